@@ -1,0 +1,39 @@
+# ektdae: make run (main job into outputs/), make test (whole suite), make generate (kernels).
+PYTHON ?= python3
+VENV := .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+
+.PHONY: run test generate check figures lint bench clean
+
+$(STAMP): pyproject.toml
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e ".[test]"
+	touch $(STAMP)
+
+run: $(STAMP)
+	$(PY) -m ektdae figures --main --out outputs
+
+figures: $(STAMP)
+	$(PY) -m ektdae figures --out outputs
+
+test: $(STAMP)
+	$(PY) -m symbolic.generate --check
+	$(PY) -m ruff check .
+	$(PY) -m pytest -q
+
+generate: $(STAMP)
+	$(PY) -m symbolic.generate
+
+check: $(STAMP)
+	$(PY) -m symbolic.generate --check
+
+lint: $(STAMP)
+	$(PY) -m ruff check .
+
+bench: $(STAMP)
+	$(PY) benchmarks/bench_solve.py
+
+clean:
+	rm -rf $(VENV) .pytest_cache build *.egg-info

@@ -152,6 +152,17 @@ class abs_real(sp.Function):
         return sp.sign(self.args[0])
 
 
+#: Stands for the correlation length L in the region equations. The generator evaluates the max of
+#: (2.9) with a Python `if` outside the common-subexpression block, so that nothing of the branch
+#: L = f0 |u'| / w (which divides by |u'|) is evaluated where L = 1 (e.g. at the centreline, u' = 0).
+L_symbol = sp.Symbol("L", positive=True)
+
+
+def correlation_ratio(nu=nu, w=w, du=du, e_n=e_n, eps=eps, nu_c=nu_c):
+    """f0 |u'| / T^(1/2), the second argument of the max in (2.9)."""
+    return f0(nu, e_n, eps, nu_c) * abs_real(du) / w
+
+
 def correlation_length(nu=nu, w=w, du=du, e_n=e_n, eps=eps, nu_c=nu_c):
     """(2.9): L = max(1, f0 |u'| / T^(1/2)), written as a Piecewise so it differentiates cleanly."""
     ell = f0(nu, e_n, eps, nu_c) * abs_real(du) / w
@@ -195,7 +206,9 @@ def energy_flux_collisional(nu=nu, w=w, dT=None, dnu=None, e_n=e_n, nu_c=nu_c, k
 
 def pressure_bed(nu=nu, w=w, e_n=e_n, nu_c=nu_c, k_n=k_n):
     """(2.12): p = (5/6)(1 + e_n) nu k_n^(1/2) w + 0.0006 (nu - nu_c) k_n."""
-    return R_(5, 6) * (1 + e_n) * nu * sp.sqrt(k_n) * w + BED_STIFFNESS * (nu - nu_c) * k_n
+    # BED_STIFFNESS * (nu - nu_c) would be distributed by SymPy into 0.0006 nu - 0.0006 nu_c, which loses
+    # digits when nu is close to nu_c (as it is in the bed); multiplying by k_n first keeps (nu - nu_c) intact.
+    return R_(5, 6) * (1 + e_n) * nu * sp.sqrt(k_n) * w + BED_STIFFNESS * k_n * (nu - nu_c)
 
 
 def shear_stress_bed(p, w=w, du=du, e_n=e_n):

@@ -93,24 +93,76 @@ def _module(doc: str, imports: str, functions: list[str]) -> str:
 PARAMS = list(r.PARAMS)  # e_n, eps, k_n, nu_c
 
 
+def _l_helpers(args: Sequence[sp.Symbol], ell: sp.Expr, states: Sequence[sp.Symbol], printer) -> list[str]:
+    """_ell (the ratio of 2.9) and its gradient over the states, evaluated only where ell > 1."""
+    grad = [sp.diff(ell, v) for v in states]
+    return [
+        _function("_ell", args, [ell], "f0 |u'| / w, the second argument of the max in (2.9).", printer, False),
+        _function("_ell_grad", args, grad, "d ell / d state (called only where ell > 1).", printer),
+    ]
+
+
+def _l_wrapped(name: str, args: Sequence[sp.Symbol], exprs: Sequence[sp.Expr], states, doc: str, printer) -> list[str]:
+    """name(args) for expressions in the symbol L: value kernel, Jacobian kernel and d/dL kernel.
+
+    The max of (2.9) is taken with a Python `if` in a small wrapper, outside the CSE block.
+    """
+    Ls = c.L_symbol
+    core = [*args, Ls]
+    a = ", ".join(str(s_) for s_ in args)
+    jac = sp.Matrix(list(exprs)).jacobian(sp.Matrix(list(states)))
+    fns = [
+        _function(f"_{name}", core, exprs, doc + " (at a given L)", printer),
+        _function(f"_{name}_dL", core, [sp.diff(e, Ls) for e in exprs], f"d {name} / dL.", printer),
+        _function(f"_{name}_jac", core, list(jac), f"d {name} / d state at fixed L, row-major.", printer),
+        f"""def {name}({a}):
+    \"\"\"{doc}\"\"\"
+    ell = _ell({a})
+    return _{name}({a}, ell if ell > 1.0 else 1.0)
+""",
+        f"""def {name}_jac({a}):
+    \"\"\"d {name} / d state, row-major {len(exprs)}x{len(states)}, with L = max(1, ell) (2.9).\"\"\"
+    ell = _ell({a})
+    if ell > 1.0:
+        J = _{name}_jac({a}, ell)
+        d = _{name}_dL({a}, ell)
+        g = _ell_grad({a})
+        n = len(g)
+        return tuple(J[i * n + j] + d[i] * g[j] for i in range(len(d)) for j in range(n))
+    return _{name}_jac({a}, 1.0)
+""",
+    ]
+    return fns
+
+
+PARAMS = list(r.PARAMS)  # e_n, eps, k_n, nu_c
+
+
 def region_module(region: r.Region, extras_order: Sequence[str]) -> str:
     """rhs, Jacobian and extras of one region, as scalar math kernels."""
     p = _MathPrinter()
     args = [*region.states, region.pressure_symbol, *PARAMS]
-    jac = region.jacobian()
     extras = [region.extras[k] for k in extras_order]
-    fns = [
-        _function(
-            "rhs",
-            args,
-            region.rhs,
-            f"F(y) of the {region.name} DAE: y_i' = F_i for i != {region.algebraic_index}, "
-            f"0 = F_{region.algebraic_index} (uniform pressure).",
-            p,
-        ),
-        _function("jac", args, list(jac), "dF/dy, row-major 6x6.", p),
-        _function("extras", args, extras, "Derived quantities: " + ", ".join(extras_order) + ".", p),
-    ]
+    rhs_doc = (
+        f"F(y) of the {region.name} DAE: y_i' = F_i for i != {region.algebraic_index}, "
+        f"0 = F_{region.algebraic_index} (uniform pressure)."
+    )
+    jac_p = [sp.diff(e, region.pressure_symbol) for e in region.rhs]
+    jac_p_doc = f"dF/d{region.pressure_symbol}, the sensitivity to the uniform pressure parameter."
+    uses_L = any(e.has(c.L_symbol) for e in [*region.rhs, *extras])
+    if uses_L:
+        fns = _l_helpers(args, region.extras["ell"], region.states, p)
+        fns += _l_wrapped("rhs", args, region.rhs, region.states, rhs_doc, p)
+        fns.append("jac = rhs_jac\n")
+        fns += _l_wrapped("extras", args, extras, region.states, "Derived quantities: " + ", ".join(extras_order) + ".", p)
+        fns.append(_function("jac_p", args, jac_p, jac_p_doc, p))
+    else:
+        fns = [
+            _function("rhs", args, region.rhs, rhs_doc, p),
+            _function("jac", args, list(region.jacobian()), "dF/dy, row-major 6x6.", p),
+            _function("jac_p", args, jac_p, jac_p_doc, p),
+            _function("extras", args, extras, "Derived quantities: " + ", ".join(extras_order) + ".", p),
+        ]
     states = ", ".join(str(s_) for s_ in region.states)
     consts = (
         f"STATES = {tuple(str(s_) for s_ in region.states)!r}\n"
@@ -132,12 +184,11 @@ def wall_module() -> str:
     (slip, energy), extras = wl.wall_residuals()
     states = [r.x, r.s, r.u, r.z, r.lw]
     args = [*states, *PARAMS, c.theta]
-    jac = sp.Matrix([slip, energy]).jacobian(sp.Matrix(states))
-    fns = [
-        _function("residuals", args, [slip, energy], "(slip (4.1), energy (4.3)) residuals.", p),
-        _function("jac", args, list(jac), "d(slip, energy)/d(x, s, u, z, lw), row-major 2x5.", p),
-        _function("extras", args, [extras[k] for k in WALL_EXTRAS], "f (4.2), D (4.4), L_b, u'_b.", p),
-    ]
+    ell = r.collisional_region().extras["ell"]
+    fns = _l_helpers(args, ell, states, p)
+    fns += _l_wrapped("residuals", args, [slip, energy], states, "(slip (4.1), energy (4.3)) residuals.", p)
+    fns.append("jac = residuals_jac\n")
+    fns += _l_wrapped("extras", args, [extras[k] for k in WALL_EXTRAS], states, "f (4.2), D (4.4), L_b, u'_b.", p)
     consts = f"EXTRAS = {WALL_EXTRAS!r}\n"
     return _module("Scalar kernels of the bumpy-wall conditions (4.1)-(4.4).", "import math\n\n" + consts, fns)
 

@@ -75,7 +75,7 @@ def collisional_rates(q):
     denominator = pn * f4 * w - pT * f5 * w**3  # (3.11), vanishes on the singular line
     dnu = pT * chi * q / denominator  # (3.11)
     du = chi * s / (f2 * w)  # (3.14)
-    L = c.correlation_length(nu, w, du, c.e_n, c.eps, c.nu_c)
+    L = c.L_symbol  # (2.9), L = max(1, ell); the max is applied by the generated code
     dq = s * du - c.f3(nu, c.eps, c.nu_c) / L * w**3 / chi  # (3.15)
     dw = -q * chi / (2 * f4 * w**2) - f5 / (2 * f4) * w * dnu  # (3.16)
     return {
@@ -86,6 +86,7 @@ def collisional_rates(q):
         "denominator": denominator,
         "singular_ratio": denominator / (pn * f4 * w),  # 1 - pT f5 w^2 / (pn f4): 0 on the line
         "L": L,
+        "ell": c.correlation_ratio(nu, w, du, c.e_n, c.eps, c.nu_c),
         "chi": chi,
     }
 

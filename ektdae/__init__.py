@@ -4,6 +4,9 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
+from .dataset import open_dataset
 from .params import Params
+from .shooting import SolveError, Tolerances
+from .solver import params_of, solve
 
-__all__ = ["Params", "__version__"]
+__all__ = ["Params", "SolveError", "Tolerances", "__version__", "open_dataset", "params_of", "solve"]

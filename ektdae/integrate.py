@@ -312,7 +312,10 @@ def integrate_segment(
         options.update(eventsfn=eventsfn, num_events=n_ev)
     # A fresh IDA for every integration: scikit-sundae keeps event records on the events function.
     solver = IDA(prob.residual, **options)
-    tspan = np.array([y_a, y_b]) if n_out is None else np.linspace(y_a, y_b, n_out)
+    if n_out is None:
+        tspan = np.array([y_a, y_b])
+    else:  # uniform output (the kink of L = max(1, ...) in (2.9) makes clustered grids no better)
+        tspan = np.linspace(y_a, y_b, n_out)
     with captured_stdout() as printed:
         try:
             sol = solver.solve(tspan, y0, yp0)

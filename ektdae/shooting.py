@@ -71,7 +71,7 @@ class Layout:
 class Tolerances:
     rtol: float = 1e-10  # IDA relative tolerance (SUNDIALS default 1e-5 is far too loose for shooting)
     atol: float = 1e-13  # IDA absolute tolerance (states are O(1e-4..1e3) after the log transforms)
-    root_tol: float = 1e-9  # accepted max |scaled residual| of the shooting equations
+    root_tol: float = 5e-9  # accepted max |scaled residual| (IDA noise floor ~1e-9 at rtol 1e-10)
 
 
 @dataclass
@@ -347,8 +347,11 @@ def _local_bracket(fun, center: float, lo: float, hi: float, step: float) -> tup
     return None
 
 
+GUESS_TOL = Tolerances(rtol=1e-7, atol=1e-10)  # single shooting only seeds the multiple shooting
+
+
 def single_shoot_given_p(
-    P: float, R: float, params: Params, tol: Tolerances, hint: tuple[bool, float] | None = None
+    P: float, R: float, params: Params, tol: Tolerances = GUESS_TOL, hint: tuple[bool, float] | None = None
 ) -> SingleShot:
     """The single-shooting solution at wall pressure P: fully collisional if possible, else with a bed.
 
@@ -373,12 +376,13 @@ def single_shoot_given_p(
     x_lo, x_hi = math.log(params.eps_i), math.log(params.nu_c - 1e-3)
     lw_lo, lw_hi = lw_i - 40.0, lw_i - 1e-9
 
+    # the 1-d roots only seed multiple shooting, which polishes them: a loose tolerance is enough
     def polish_coll(a, b):
-        x0 = optimize.brentq(lambda x: _nan(coll(x)), a, b, xtol=1e-14, rtol=1e-14)
+        x0 = optimize.brentq(lambda x: _nan(coll(x)), a, b, xtol=1e-9, rtol=1e-9)
         return shoot_collisional(x0, P, R, params, tol)
 
     def polish_bed(a, b):
-        lw0 = optimize.brentq(lambda v: _nan(bed(v)), min(a, b), max(a, b), xtol=1e-14, rtol=1e-14)
+        lw0 = optimize.brentq(lambda v: _nan(bed(v)), min(a, b), max(a, b), xtol=1e-9, rtol=1e-9)
         return shoot_bed(lw0, lw_i, R, params, tol)
 
     if hint is not None:

@@ -76,13 +76,18 @@ def _function(
     exprs = [sp.sympify(e) for e in exprs]
     replacements, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("_t"), order="canonical")
     lines = [f"def {name}({', '.join(str(a) for a in args)}):", f'    """{doc}"""']
+    ind = "    "
+    if isinstance(printer, NumPyPrinter):
+        # numpy.select evaluates every branch of a Piecewise: silence the unused branch's 1/0
+        lines.append("    with numpy.errstate(divide='ignore', invalid='ignore'):")
+        ind = "        "
     for sym, sub in replacements:
-        lines.append(f"    {sym} = {printer.doprint(sub)}")
+        lines.append(f"{ind}{sym} = {printer.doprint(sub)}")
     outs = [printer.doprint(e) for e in reduced]
     if returns_tuple:
-        lines.append("    return (" + ", ".join(outs) + ("," if len(outs) == 1 else "") + ")")
+        lines.append(f"{ind}return (" + ", ".join(outs) + ("," if len(outs) == 1 else "") + ")")
     else:
-        lines.append(f"    return {outs[0]}")
+        lines.append(f"{ind}return {outs[0]}")
     return "\n".join(lines) + "\n"
 
 

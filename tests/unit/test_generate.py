@@ -1,0 +1,70 @@
+"""The generated kernels are up to date, drift is detected and named, and generation is deterministic."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+GENERATED = ROOT / "ektdae" / "_generated"
+
+
+def run_generate(*args):
+    return subprocess.run(
+        [sys.executable, "-m", "symbolic.generate", *args], cwd=ROOT, capture_output=True, text=True, timeout=600
+    )
+
+
+def test_committed_kernels_are_up_to_date():
+    res = run_generate("--check")
+    assert res.returncode == 0, res.stderr
+    assert "up to date" in res.stdout
+
+
+@pytest.fixture(scope="module")
+def generated_copy(tmp_path_factory):
+    out = tmp_path_factory.mktemp("generated")
+    for f in GENERATED.glob("*.py"):
+        shutil.copy(f, out / f.name)
+    return out
+
+
+@pytest.mark.parametrize("edited", ["bed.py", "closures.py"])
+def test_check_detects_and_names_an_edited_kernel(generated_copy, tmp_path, edited):
+    out = tmp_path / "gen"
+    shutil.copytree(generated_copy, out)
+    path = out / edited
+    text = path.read_text()
+    assert "5/6" in text
+    path.write_text(text.replace("5/6", "5/7", 1))  # a plausible hand edit of (2.12)'s coefficient
+    res = run_generate("--check", "--out", str(out))
+    assert res.returncode != 0
+    assert str(path) in res.stderr
+    untouched = [f for f in out.glob("*.py") if f.name != edited]
+    assert untouched and not any(str(f) in res.stderr for f in untouched)
+
+
+def test_check_reports_missing_and_unexpected_files(generated_copy, tmp_path):
+    out = tmp_path / "gen"
+    shutil.copytree(generated_copy, out)
+    (out / "wall.py").unlink()
+    (out / "stray.py").write_text("x = 1\n")
+    res = run_generate("--check", "--out", str(out))
+    assert res.returncode != 0
+    assert str(out / "wall.py") in res.stderr
+    assert str(out / "stray.py") in res.stderr
+
+
+def test_generation_is_deterministic():
+    from symbolic import generate
+
+    first = generate.build()
+    second = generate.build()
+    assert first == second
+    assert set(first) == {p.name for p in GENERATED.glob("*.py")}
+    for text in first.values():
+        assert "Model hash: " + generate.model_hash() in text

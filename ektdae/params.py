@@ -17,6 +17,17 @@ DEFAULT_EPS_I = 1e-5
 MIN_EFFECTIVE_RESTITUTION = 1.0 - 15.0 * 0.64 / (26.0 * 0.49)
 
 
+#: Allowed range of each parameter, as printed in error messages.
+ALLOWED = {
+    "e_n": "(0, 1]",
+    "mu": "[0, inf)",
+    "k_n": "(0, inf)",
+    "theta": "(0, pi/2)",
+    "nu_c": "(0.49, 0.64)",
+    "eps_i": "(0, 0.01)",
+}
+
+
 @dataclass(frozen=True)
 class Params:
     """Material and wall parameters of the EKT chute model (dimensionless, scaled by d, rho_s, g).
@@ -41,15 +52,16 @@ class Params:
             value = getattr(self, f.name)
             if value is None and f.name == "nu_c":
                 continue
+            allowed = ALLOWED[f.name]
             if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ValueError(f"{f.name} must be a real number, got {value!r}")
+                raise ValueError(f"{f.name} must be a real number in {allowed}, got {value!r}")
             if not math.isfinite(value):
-                raise ValueError(f"{f.name} must be finite, got {value!r}")
+                raise ValueError(f"{f.name} = {value!r} must be finite, in the allowed range {allowed}")
             object.__setattr__(self, f.name, float(value))
-        _check(0.0 < self.e_n <= 1.0, "e_n", self.e_n, "(0, 1]")
-        _check(self.mu >= 0.0, "mu", self.mu, "[0, inf)")
-        _check(self.k_n > 0.0, "k_n", self.k_n, "(0, inf)")
-        _check(0.0 < self.theta < math.pi / 2, "theta", self.theta, "(0, pi/2)")
+        _check(0.0 < self.e_n <= 1.0, "e_n", self.e_n)
+        _check(self.mu >= 0.0, "mu", self.mu)
+        _check(self.k_n > 0.0, "k_n", self.k_n)
+        _check(0.0 < self.theta < math.pi / 2, "theta", self.theta)
         if self.nu_c is None:
             nu_c = float(_k.critical_volume_fraction(self.mu))
             if not 0.49 < nu_c < 0.64:
@@ -58,8 +70,8 @@ class Params:
                     "allowed range (0.49, 0.64); pass nu_c explicitly or use mu > 0.0127"
                 )
             object.__setattr__(self, "nu_c", nu_c)
-        _check(0.49 < self.nu_c < 0.64, "nu_c", self.nu_c, "(0.49, 0.64)")
-        _check(0.0 < self.eps_i < 0.01, "eps_i", self.eps_i, "(0, 0.01)")
+        _check(0.49 < self.nu_c < 0.64, "nu_c", self.nu_c)
+        _check(0.0 < self.eps_i < 0.01, "eps_i", self.eps_i)
         eps = self.eps
         if not eps < 1.0:
             raise ValueError(
@@ -94,6 +106,6 @@ class Params:
         return d
 
 
-def _check(ok: bool, name: str, value: float, allowed: str) -> None:
+def _check(ok: bool, name: str, value: float) -> None:
     if not ok:
-        raise ValueError(f"{name} = {value!r} is outside the allowed range {allowed}")
+        raise ValueError(f"{name} = {value!r} is outside the allowed range {ALLOWED[name]}")

@@ -320,11 +320,28 @@ def _finish_single(has_bed: bool, P: float, segs: list[SegmentResult], params: P
     return SingleShot(has_bed, P, float(energy), "ok", segs, u0=shift, Q=Q)
 
 
-def _bracket_root(fun, grid: np.ndarray) -> tuple[float, float] | None:
-    """First sign change of fun over grid among points where it is defined."""
+def _bracket_root(fun, grid: np.ndarray, edge_steps: int = 10) -> tuple[float, float] | None:
+    """First sign change of fun over grid among points where it is defined (None = undefined).
+
+    Where fun turns undefined after a defined point, the edge is bisected: roots often sit just
+    before the integration starts to fail (e.g. the flow hitting nu_c).
+    """
     prev = None
     for g in grid:
         v = fun(g)
+        if v is None and prev is not None:
+            a, b = prev[0], g
+            for _ in range(edge_steps):
+                mid = 0.5 * (a + b)
+                vm = fun(mid)
+                if vm is None:
+                    b = mid
+                    continue
+                if np.sign(vm) != np.sign(prev[1]):
+                    return prev[0], mid
+                prev = (mid, vm)
+                a = mid
+            continue
         if v is None:
             continue
         if prev is not None and np.sign(v) != np.sign(prev[1]):

@@ -145,12 +145,18 @@ def _single_shot_for_Q(Q: float, R: float, params: Params, tol: Tolerances, bran
     hint = hint_of(shot)
     factor = 1.25
     fold_passed = False
+    failures = 0
+    P_next = samples[-1].P
     while True:
-        P_next = samples[-1].P * factor
+        P_next = P_next * factor
         try:
             nxt = _q_of_p(P_next, R, params, tol, hint)
         except SolveError:
-            break
+            failures += 1  # a gap in the scan; the family may continue at higher p
+            if failures > 3:
+                break
+            continue
+        failures = 0
         samples.append(nxt)
         hint = hint_of(nxt)
         if branch == "low" and nxt.Q >= Q:

@@ -143,11 +143,6 @@ def test_non_numbers_are_rejected_with_name_and_value(name, value):
     assert name in msg and repr(value) in msg
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="ektdae/params.py: the messages for NaN/inf and non-numbers name the parameter and the value but "
-    "not the allowed range (the brief asks for all three); remove this marker when params.py adds it",
-)
 @pytest.mark.parametrize("name, allowed", [("e_n", "(0, 1]"), ("k_n", "(0, inf)")])
 def test_non_finite_message_also_names_the_range(name, allowed):
     with pytest.raises(ValueError) as err:

@@ -6,7 +6,8 @@ __version__ = "0.1.0"
 
 from .dataset import open_dataset
 from .params import Params
+from .plotting import plot
 from .shooting import SolveError, Tolerances
 from .solver import params_of, solve
 
-__all__ = ["Params", "SolveError", "Tolerances", "__version__", "open_dataset", "params_of", "solve"]
+__all__ = ["Params", "SolveError", "Tolerances", "__version__", "open_dataset", "params_of", "plot", "solve"]

@@ -35,7 +35,7 @@ def plot_profiles(datasets: list[xr.Dataset], labels: list[str] | None = None, t
         lab = labels[i] if labels else None
         for ax, (name, _) in zip(axes.flat, PROFILE_PANELS, strict=True):
             _draw_profile(ax, ds, name, colors[i % len(colors)], lab)
-    for ax, (name, sym), letter in zip(axes.flat, PROFILE_PANELS, "abcd", strict=True):
+    for ax, (_, sym), letter in zip(axes.flat, PROFILE_PANELS, "abcd", strict=True):
         ax.set_xlabel(r"$y/R$")
         ax.set_ylabel(sym)
         ax.set_title(f"({letter})", loc="left")

@@ -21,7 +21,6 @@ Jacobian from the variational equations integrated beside each segment.
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass, field
 
 import numpy as np

@@ -104,7 +104,9 @@ def _warm_start(guess, R, given, target, params, tol, m_bed, m_coll) -> NewtonRe
         X = np.asarray(guess.attrs["shooting_unknowns"], dtype=float)
         has_bed = bool(int(guess["has_bed"])) if "has_bed" in guess else bool(guess.attrs["has_bed"])
         scales = np.asarray(guess.attrs["state_scales"], dtype=float)
-        gm = json.loads(guess.attrs["segments"]) if isinstance(guess.attrs["segments"], str) else guess.attrs["segments"]
+        gm = (
+            json.loads(guess.attrs["segments"]) if isinstance(guess.attrs["segments"], str) else guess.attrs["segments"]
+        )
         g_given = guess.attrs["given"]
     except (KeyError, TypeError, ValueError):
         return None

@@ -159,7 +159,9 @@ def region_module(region: r.Region, extras_order: Sequence[str]) -> str:
         fns = _l_helpers(args, region.extras["ell"], region.states, p)
         fns += _l_wrapped("rhs", args, region.rhs, region.states, rhs_doc, p)
         fns.append("jac = rhs_jac\n")
-        fns += _l_wrapped("extras", args, extras, region.states, "Derived quantities: " + ", ".join(extras_order) + ".", p)
+        fns += _l_wrapped(
+            "extras", args, extras, region.states, "Derived quantities: " + ", ".join(extras_order) + ".", p
+        )
         fns.append(_function("jac_p", args, jac_p, jac_p_doc, p))
     else:
         fns = [
@@ -174,9 +176,7 @@ def region_module(region: r.Region, extras_order: Sequence[str]) -> str:
         f"ALGEBRAIC_INDEX = {region.algebraic_index}\n"
         f"EXTRAS = {tuple(extras_order)!r}\n"
     )
-    return _module(
-        f"Scalar kernels of the {region.name} region; state ({states}).", "import math\n\n" + consts, fns
-    )
+    return _module(f"Scalar kernels of the {region.name} region; state ({states}).", "import math\n\n" + consts, fns)
 
 
 COLL_EXTRAS = ("nu", "w", "p", "dnu", "dlw", "du", "dq", "denominator", "singular_ratio", "L", "chi")
@@ -247,7 +247,11 @@ def closures_module() -> str:
         names.append(name)
         fns.append(_function(name, args, [expr], f"{ref}; vectorised over numpy arrays.", p, returns_tuple=False))
     consts = f"__all__ = {names!r}\n"
-    return _module("Vectorised closures of EKT (table 1, eqs 2.3-2.16, 4.2), for profiles and tests.", "import numpy\n\n" + consts, fns)
+    return _module(
+        "Vectorised closures of EKT (table 1, eqs 2.3-2.16, 4.2), for profiles and tests.",
+        "import numpy\n\n" + consts,
+        fns,
+    )
 
 
 def build() -> dict[str, str]:

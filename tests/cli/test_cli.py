@@ -1,0 +1,90 @@
+"""The command line: solve, info, plot, and one-line errors with non-zero exits."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import ektdae
+from ektdae.cli import main
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def run(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "ektdae", *args], capture_output=True, text=True, cwd=ROOT)
+
+
+@pytest.fixture(scope="module")
+def solved(tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess]:
+    out = tmp_path_factory.mktemp("cli") / "out.nc"
+    proc = run("solve", "--R", "14", "--p", "20", "-o", str(out))
+    return out, proc
+
+
+def test_help_lists_the_commands():
+    proc = run("--help")
+    assert proc.returncode == 0
+    for cmd in ("solve", "trace", "sweep", "plot", "info", "figures"):
+        assert cmd in proc.stdout
+
+
+def test_solve_prints_a_summary_and_writes_the_file(solved):
+    out, proc = solved
+    assert proc.returncode == 0, proc.stderr
+    for word in ("wall pressure p", "flow rate Q", "h1", "h2", "nu_bar", "u at centre / wall"):
+        assert word in proc.stdout
+    ds = ektdae.open_dataset(out)
+    assert float(ds.p) == pytest.approx(20.0, rel=1e-9)
+    assert int(ds.has_bed) == 1
+
+
+def test_info_prints_the_same_summary(solved):
+    out, proc = solved
+    info = run("info", str(out))
+    assert info.returncode == 0
+    assert info.stdout.strip().splitlines()[2:] == proc.stdout.strip().splitlines()[2:-1]
+
+
+def test_plot_writes_a_png(solved, tmp_path):
+    out, _ = solved
+    png = tmp_path / "p.png"
+    assert main(["plot", str(out), "-o", str(png)]) == 0
+    assert png.stat().st_size > 10_000
+
+
+def test_plot_of_a_foreign_netcdf_fails_in_one_line(tmp_path):
+    import xarray as xr
+
+    path = tmp_path / "foreign.nc"
+    xr.Dataset({"a": ("x", [1.0, 2.0])}).to_netcdf(path)
+    proc = run("plot", str(path))
+    assert proc.returncode == 2
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert "not an ektdae result" in proc.stderr
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ("solve", "--R", "-3", "--Q", "100"),
+        ("solve", "--R", "14"),
+        ("solve", "--R", "14", "--Q", "100", "--e-n", "1.5"),
+        ("info", "/nonexistent/file.nc"),
+    ],
+)
+def test_bad_arguments_exit_non_zero_with_one_line(args):
+    proc = run(*args)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("ektdae: error:")
+
+
+def test_flow_rate_above_the_maximum_exits_with_one_line():
+    proc = run("solve", "--R", "14", "--Q", "5000")
+    assert proc.returncode == 3
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "maximum" in lines[0]

@@ -6,7 +6,7 @@ Layout, from the centreline y = 0 to the wall y = R:
     without:       collisional [0, R] in m_coll segments
 
 Unknowns (the vector X):
-    no bed:  x0 = ln(nu_c - nu(0)), u0, [ln P if Q is given], then (x, s, u, z, I) at each inner join
+    no bed:  x0 = ln(nu_c - nu(0)), u0, ln P, then (x, s, u, z, I) at each inner join
     bed:     lw0 = ln w(0), u0, h2, lw_i = ln w at the bed surface, then (s, u, z, lw, I) at each inner
              join of the bed, (s, u, z, I) at the start of the collisional flow, (x, s, u, z, I) at
              each inner join of the collisional flow.
@@ -14,7 +14,8 @@ At the centreline s = z = I = 0. The bed surface is where nu = nu_c (lw = lw_i);
 starts at nu = nu_c - eps_i (x = ln eps_i) with s, u, q, w, I continuous (ERRATA 5). The pressures follow
 from lw_i: P_bed = p_bed(nu_c, w_i), P = p_coll(nu_c - eps_i, w_i).
 Equations: continuity at every join, the bed-surface conditions, the wall slip (4.1) and energy (4.3)
-conditions, and I(R) = Q or ln p = ln P_given. scipy.optimize.root solves them with the exact
+conditions, and one parametrising condition: I(R) = Q, ln p = ln P_given, or (no bed) the bed onset
+nu(0) = nu_c - eps_i. scipy.optimize.root solves them with the exact
 Jacobian from the variational equations integrated beside each segment.
 """
 
@@ -53,7 +54,7 @@ class SolveError(RuntimeError):
 @dataclass(frozen=True)
 class Layout:
     has_bed: bool
-    given: str  # "Q" or "p"
+    given: str  # "Q", "p" or "onset" (no bed, nu(0) = nu_c - eps_i, p free)
     R: float
     target: float  # Q or P
     m_bed: int
@@ -63,7 +64,7 @@ class Layout:
     def n_unknowns(self) -> int:
         if self.has_bed:
             return 4 + 5 * (self.m_bed - 1) + 4 + 5 * (self.m_coll - 1)
-        return 2 + (self.given == "Q") + 5 * (self.m_coll - 1)
+        return 3 + 5 * (self.m_coll - 1)
 
 
 @dataclass
@@ -79,6 +80,10 @@ class Evaluation:
     J: np.ndarray | None
     segments: list[SegmentResult]
     failure: str | None = None
+    Q: float = math.nan  # I(R)
+    dQ: np.ndarray | None = None  # dI(R)/dX
+    lnP: float = math.nan  # ln of the wall pressure
+    dlnP: np.ndarray | None = None  # d lnP / dX
 
 
 def interface_pressures(lw_i: float, params: Params) -> tuple[float, float, float]:
@@ -126,10 +131,7 @@ class Shooter:
         eye = np.eye(n)
         if not L.has_bed:
             x0, u0 = X[0], X[1]
-            if L.given == "Q":
-                lnP, dlnP, k = X[2], eye[2], 3
-            else:
-                lnP, dlnP, k = math.log(L.target), np.zeros(n), 2
+            lnP, dlnP, k = X[2], eye[2], 3
             start = np.array([x0, 0.0, u0, 0.0, 0.0])
             dstart = np.zeros((5, n))
             dstart[0, 0] = 1.0
@@ -248,14 +250,23 @@ class Shooter:
             WJ = wall_jacobian(e, p) @ dends[-1]
         add(slip, WJ[0] if jac else None)
         add(energy, WJ[1] if jac else None)
-        if L.given == "Q":
-            add(e[5] / L.target - 1.0, (dends[-1][5] / L.target) if jac else None)
-        elif L.has_bed:
+        # the parametrising condition
+        eye = np.eye(n)
+        if L.has_bed:
             lnP, dlnP_dlwi, _ = interface_pressures(X[3], p)
-            add(lnP - math.log(L.target), dlnP_dlwi * np.eye(n)[3] if jac else None)
+            dlnP = dlnP_dlwi * eye[3]
+        else:
+            lnP, dlnP = float(X[2]), eye[2]
+        dQ = dends[-1][5] if jac else None
+        if L.given == "Q":
+            add(e[5] / L.target - 1.0, (dQ / L.target) if jac else None)
+        elif L.given == "p":
+            add(lnP - math.log(L.target), dlnP)
+        else:  # onset: nu(0) = nu_c - eps_i
+            add(X[0] - math.log(p.eps_i), eye[0])
         Fa = np.asarray(F)
         Ja = np.vstack(Jrows) if jac else None
-        return Evaluation(Fa, Ja, results)
+        return Evaluation(Fa, Ja, results, Q=float(e[5]), dQ=dQ, lnP=lnP, dlnP=dlnP)
 
 
 # --- initial guesses by single shooting ---------------------------------------------------------
@@ -451,9 +462,7 @@ def initial_unknowns(layout: Layout, s: SingleShot, params: Params, tol: Toleran
     if layout.has_bed:
         X[0], X[1], X[2], X[3] = first.Y[0, 4], first.Y[0, 2], s.h2, s.lw_i
     else:
-        X[0], X[1] = first.Y[0, 0], first.Y[0, 2]
-        if layout.given == "Q":
-            X[2] = math.log(s.P)
+        X[0], X[1], X[2] = first.Y[0, 0], first.Y[0, 2], math.log(s.P)
     sh = Shooter(layout, params, tol, np.ones(6))
     # fill joins one segment at a time: each start = the previous segment's end
     n_fill = 0
@@ -477,7 +486,7 @@ def _join_slices(layout: Layout) -> list[tuple[int, slice, tuple[int, ...]]]:
     """For each block of join unknowns: (segment whose end feeds it, slice of X, state components)."""
     out = []
     if not layout.has_bed:
-        k = 3 if layout.given == "Q" else 2
+        k = 3
         for j in range(layout.m_coll - 1):
             out.append((j, slice(k, k + 5), REGIONS[COLLISIONAL].differential))
             k += 5

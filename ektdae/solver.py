@@ -107,15 +107,10 @@ def _warm_start(guess, R, given, target, params, tol, m_bed, m_coll) -> NewtonRe
         gm = (
             json.loads(guess.attrs["segments"]) if isinstance(guess.attrs["segments"], str) else guess.attrs["segments"]
         )
-        g_given = guess.attrs["given"]
     except (KeyError, TypeError, ValueError):
         return None
     if float(guess.attrs.get("R", -1)) != R or tuple(gm) != (m_bed, m_coll):
         return None
-    if not has_bed and g_given != given:
-        # without a bed, the unknown lnP is present only when Q is given
-        lnP = math.log(float(guess["p"]))
-        X = np.insert(X, 2, lnP) if given == "Q" else np.delete(X, 2)
     layout = Layout(has_bed, given, R, target, m_bed, m_coll)
     if len(X) != layout.n_unknowns:
         return None
@@ -255,7 +250,7 @@ def build_dataset(nr: NewtonResult, params: Params, tol: Tolerances, branch: str
         P = math.exp(lnP)
     else:
         h2 = 0.0
-        P = math.exp(nr.X[2]) if L.given == "Q" else L.target
+        P = math.exp(nr.X[2])
         P_bed = math.nan
     h1 = R - h2
     wall = ev.segments[-1].end

@@ -557,3 +557,52 @@ def newton(layout: Layout, X0: np.ndarray, params: Params, tol: Tolerances, scal
     ok = res < tol.root_tol
     msg = str(sol.message)
     return NewtonResult(X, res, count["nj"], count["n"], msg, ok, sh)
+
+
+def newton_exact(
+    layout: Layout,
+    X0: np.ndarray,
+    params: Params,
+    tol: Tolerances,
+    scales: np.ndarray,
+    max_iter: int = 12,
+) -> tuple[NewtonResult, Evaluation | None]:
+    """Damped Newton with the exact Jacobian (used by continuation, where the predictor is close).
+
+    Returns the result and the last Jacobian evaluation at the solution (for the next tangent).
+    Falls back to `newton` (scipy.optimize.root) when the plain iteration does not converge.
+    """
+    sh = Shooter(layout, params, tol, scales)
+    X = np.array(X0, dtype=float)
+    ev = sh.evaluate(X, jac=True)
+    n_jac = 1
+    n_fun = 1
+    if ev.failure is None:
+        norm = float(np.max(np.abs(ev.F)))
+        for _ in range(max_iter):
+            if norm < tol.root_tol:
+                return NewtonResult(X, norm, n_jac, n_fun, "converged (Newton)", True, sh), ev
+            try:
+                dX = np.linalg.solve(ev.J, -ev.F)
+            except np.linalg.LinAlgError:
+                break
+            lam = 1.0
+            accepted = False
+            while lam > 1e-3:
+                Xn = X + lam * dX
+                evn = sh.evaluate(Xn, jac=True)
+                n_jac += 1
+                n_fun += 1
+                if evn.failure is None:
+                    nn = float(np.max(np.abs(evn.F)))
+                    if nn < norm or nn < tol.root_tol:
+                        X, ev, norm, accepted = Xn, evn, nn, True
+                        break
+                lam *= 0.5
+            if not accepted:
+                break
+        if norm < tol.root_tol:
+            return NewtonResult(X, norm, n_jac, n_fun, "converged (Newton)", True, sh), ev
+    nr = newton(layout, X0, params, tol, scales)
+    ev = nr.shooter.evaluate(nr.X, jac=True) if nr.success else None
+    return nr, ev

@@ -1,0 +1,312 @@
+"""`ektdae.trace`: the whole family of steady solutions of one chute, with its fold and bed onset.
+
+The wall pressure parametrises the family (shared/spec/NUMERICS.md): Q(p) rises from the dilute end to
+its maximum Q_max (the fold where the dilute and dense branches meet) and falls on the dense branch,
+where a bed appears at the onset pressure. The tracer steps in ln p where Q(p) is well behaved and in
+ln Q where Q(p) turns steep (the dense branch of the mu = 0.5 material), predicts each point along the
+tangent dX/dlnp from the shooting Jacobian, corrects it by Newton, and adapts the step to the effort.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import xarray as xr
+from scipy import optimize
+
+from .dataset import KIND_TRACE, SCALARS, annotate, base_attrs, clean_attrs
+from .params import Params
+from .shooting import (
+    GUESS_TOL,
+    Evaluation,
+    Layout,
+    NewtonResult,
+    SolveError,
+    Tolerances,
+    initial_unknowns,
+    newton_exact,
+    single_shoot_given_p,
+    state_scales,
+)
+from .solver import DEFAULT_M_BED, DEFAULT_M_COLL, build_dataset
+
+N_R = 101  # common grid of y/R for the profiles of a trace
+
+
+@dataclass
+class Point:
+    """One converged member of the family with the tangent dX/dlnP there."""
+
+    layout: Layout
+    X: np.ndarray
+    scales: np.ndarray
+    nr: NewtonResult
+    ev: Evaluation
+    lnP: float
+    Q: float
+    tangent: np.ndarray  # dX/dlnP
+    dlnQ_dlnP: float
+
+    @property
+    def has_bed(self) -> bool:
+        return self.layout.has_bed
+
+
+def _tangent(ev: Evaluation) -> tuple[np.ndarray, float]:
+    """dX/dlnP from the Jacobian with its parametrising row replaced by d lnP/dX, and dlnQ/dlnP."""
+    J = ev.J.copy()
+    J[-1] = ev.dlnP
+    rhs = np.zeros(len(J))
+    rhs[-1] = 1.0
+    t = np.linalg.solve(J, rhs)
+    return t, float(ev.dQ @ t) / ev.Q
+
+
+class _Tracer:
+    def __init__(self, R: float, params: Params, tol: Tolerances, segments, log: Callable[[str], None]):
+        self.R, self.params, self.tol = R, params, tol
+        self.m_bed, self.m_coll = segments
+        self.log = log
+        self.corrections = 0
+
+    def layout(self, has_bed: bool, given: str, target: float) -> Layout:
+        return Layout(has_bed, given, self.R, target, self.m_bed, self.m_coll)
+
+    def point(self, layout: Layout, X0: np.ndarray, scales: np.ndarray) -> Point | None:
+        nr, ev = newton_exact(layout, X0, self.params, self.tol, scales)
+        self.corrections += 1
+        if not nr.success or ev is None or ev.failure is not None:
+            return None
+        t, d = _tangent(ev)
+        return Point(layout, nr.X, scales, nr, ev, ev.lnP, ev.Q, t, d)
+
+    def cold(self, P: float, hint=None) -> Point:
+        shot = single_shoot_given_p(P, self.R, self.params, GUESS_TOL, hint=hint)
+        layout = self.layout(shot.has_bed, "p", P)
+        X0 = initial_unknowns(layout, shot, self.params, self.tol)
+        pt = self.point(layout, X0, state_scales(shot))
+        if pt is None:
+            raise SolveError(f"trace: no converged solution at p = {P:.6g} for R = {self.R:g}", reason="no_convergence")
+        return pt
+
+    def at_p(self, base: Point, lnP: float) -> Point | None:
+        X0 = base.X + (lnP - base.lnP) * base.tangent
+        return self.point(self.layout(base.has_bed, "p", math.exp(lnP)), X0, base.scales)
+
+    def at_Q(self, base: Point, lnQ: float) -> Point | None:
+        dlnP = (lnQ - math.log(base.Q)) / base.dlnQ_dlnP
+        X0 = base.X + dlnP * base.tangent
+        return self.point(self.layout(base.has_bed, "Q", math.exp(lnQ)), X0, base.scales)
+
+    def onset(self, base: Point) -> Point | None:
+        """The bed onset from a fully collisional point: nu(0) = nu_c - eps_i with p free."""
+        target = math.log(self.params.eps_i)
+        dlnP = (target - base.X[0]) / base.tangent[0] if base.tangent[0] != 0 else 0.0
+        X0 = base.X + dlnP * base.tangent
+        return self.point(self.layout(False, "onset", 0.0), X0, base.scales)
+
+    def fold(self, a: Point, b: Point) -> Point | None:
+        """dQ/dlnP = 0 between two points where it changes sign (brentq on the exact derivative)."""
+        cache: dict[float, Point] = {}
+
+        def g(lnP: float) -> float:
+            base = a if abs(lnP - a.lnP) <= abs(lnP - b.lnP) else b
+            pt = self.at_p(base, lnP)
+            if pt is None:
+                other = b if base is a else a
+                pt = self.at_p(other, lnP)
+            if pt is None:
+                raise SolveError("fold refinement failed", reason="no_convergence")
+            cache[lnP] = pt
+            return pt.dlnQ_dlnP
+
+        try:
+            lnP = optimize.brentq(g, a.lnP, b.lnP, xtol=1e-10, rtol=1e-12)
+        except (SolveError, ValueError):
+            return None
+        return cache.get(lnP) or self.at_p(a, lnP)
+
+
+def trace(
+    R: float,
+    params: Params | None = None,
+    *,
+    p_start: float | None = None,
+    Q_end_fraction: float = 0.1,
+    step: float = 0.12,
+    max_points: int = 120,
+    segments: tuple[int, int] | None = None,
+    tol: Tolerances | None = None,
+    progress: bool = False,
+) -> xr.Dataset:
+    """Follow the family of steady solutions of a chute of half width R from the dilute end.
+
+    p_start: the wall pressure of the first point (default 0.1 R, a dilute flow); the trace goes
+    through the fold and down the dense branch until Q falls below Q_end_fraction * Q_max or the bed
+    fills the chute. step: the largest step in ln p (or ln Q). Returns a Dataset along `point`.
+    """
+    params = params or Params()
+    if not (isinstance(R, int | float) and math.isfinite(R) and R > 0):
+        raise ValueError(f"R = {R!r} must be a positive finite half width")
+    tol = tol or Tolerances()
+    segments = segments or (DEFAULT_M_BED, DEFAULT_M_COLL)
+    t0 = time.perf_counter()
+
+    def log(msg: str) -> None:
+        if progress:
+            print(msg, file=sys.stderr, flush=True)
+
+    tr = _Tracer(float(R), params, tol, segments, log)
+    p0 = p_start or 0.1 * R
+    first = tr.cold(p0)
+    points: list[Point] = [first]
+    fold: Point | None = None
+    onset: Point | None = None
+    h = step / 2
+    failures = 0
+    stop_reason = "max_points"
+    while len(points) < max_points:
+        cur = points[-1]
+        use_Q = fold is not None and abs(cur.dlnQ_dlnP) > 2.0
+        nxt = None
+        if not cur.has_bed and onset is None:
+            # would the step cross the bed onset (nu(0) -> nu_c - eps_i)?
+            x_pred = cur.X[0] + h * cur.tangent[0] if not use_Q else cur.X[0]
+            if x_pred < math.log(params.eps_i):
+                onset = tr.onset(cur)
+                if onset is None:
+                    h /= 2
+                    failures += 1
+                    if failures > 8:
+                        stop_reason = "bed onset not located"
+                        break
+                    continue
+                log(f"  bed onset at p = {math.exp(onset.lnP):.8g}, Q = {onset.Q:.8g}")
+                if fold is None and cur.dlnQ_dlnP > 0 >= onset.dlnQ_dlnP:
+                    fold = tr.fold(cur, onset) or onset
+                points.append(onset)
+                started = None
+                for frac in (1e-3, 1e-2, 3e-2, 1e-1):  # a bed of finite width just beyond the onset
+                    try:
+                        started = tr.cold(math.exp(onset.lnP) * (1.0 + frac))
+                    except SolveError:
+                        continue
+                    if started.has_bed:
+                        break
+                if started is None or not started.has_bed:
+                    stop_reason = "could not start the branch with a bed"
+                    break
+                points.append(started)
+                failures = 0
+                continue
+        if nxt is None:
+            if use_Q:
+                nxt = tr.at_Q(cur, math.log(cur.Q) - h)
+            else:
+                nxt = tr.at_p(cur, cur.lnP + h)
+        if nxt is None or (nxt.has_bed and nxt.X[2] > 0.98 * R):
+            log(f"  step of {h:.3g} failed from p = {math.exp(cur.lnP):.6g} ({'ln Q' if use_Q else 'ln p'})")
+            failures += 1
+            h /= 2
+            if h < 1e-4 or failures > 8:
+                stop_reason = "step failure" if nxt is None else "bed fills the chute"
+                break
+            continue
+        if not nxt.has_bed and nxt.X[0] < math.log(params.eps_i):
+            log(f"  stepped past the bed onset from p = {math.exp(cur.lnP):.6g}; halving the step")
+            h /= 2  # stepped past the bed onset: retry smaller, the onset check above catches it
+            continue
+        failures = 0
+        if fold is None and cur.dlnQ_dlnP > 0 and nxt.dlnQ_dlnP <= 0 and cur.has_bed == nxt.has_bed:
+            fold = tr.fold(cur, nxt)
+            if fold is not None:
+                log(f"  fold: Q_max = {fold.Q:.8g} at p = {math.exp(fold.lnP):.8g}")
+        points.append(nxt)
+        effort = nxt.nr.iterations
+        h = min(step, h * (1.5 if effort <= 3 else 1.25 if effort <= 4 else 1.0 if effort <= 6 else 0.5))
+        log(
+            f"  point {len(points)}: p = {math.exp(nxt.lnP):.6g}, Q = {nxt.Q:.6g}, bed = {nxt.has_bed}, "
+            f"Newton Jacobians {effort}, next step {h:.3g}"
+        )
+        if fold is not None and nxt.Q < Q_end_fraction * fold.Q:
+            stop_reason = "dense end (Q below the end fraction of Q_max)"
+            break
+    return _trace_dataset(tr, points, fold, onset, stop_reason, time.perf_counter() - t0)
+
+
+def _trace_dataset(tr: _Tracer, points: list[Point], fold, onset, stop_reason: str, wall: float) -> xr.Dataset:
+    extra = [pt for pt in (fold, onset) if pt is not None]
+    allpts = sorted({id(p): p for p in [*points, *extra]}.values(), key=lambda p: p.lnP)
+    p_fold = math.exp(fold.lnP) if fold is not None else math.nan
+    r = np.linspace(0.0, 1.0, N_R)
+    rows = []
+    profiles = {k: [] for k in ("nu", "s", "u", "w", "q", "I")}
+    regions = []
+    for pt in allpts:
+        ds = build_dataset(pt.nr, tr.params, tr.tol, "high", 0.0)
+        rows.append({k: float(ds[k]) for k in SCALARS})
+        for k in profiles:
+            profiles[k].append(np.interp(r, ds["r"].values, ds[k].values))
+        bed_r = float(ds.h2) / tr.R
+        regions.append(np.where(r <= bed_r, "bed", "collisional") if pt.has_bed else np.full(N_R, "collisional"))
+    data = {k: ("point", np.array([row[k] for row in rows])) for k in SCALARS}
+    data["has_bed"] = ("point", np.array([int(pt.has_bed) for pt in allpts], dtype=np.int8))
+    if fold is not None:
+        branch = ["low" if pt.lnP < fold.lnP else ("fold" if pt is fold else "high") for pt in allpts]
+    else:
+        branch = ["unknown"] * len(allpts)
+    data["branch"] = ("point", np.array(branch))
+    data["dlnQ_dlnp"] = ("point", np.array([pt.dlnQ_dlnP for pt in allpts]))
+    data["is_fold"] = ("point", np.array([int(pt is fold) for pt in allpts], dtype=np.int8))
+    data["is_onset"] = ("point", np.array([int(pt is onset) for pt in allpts], dtype=np.int8))
+    for k, v in profiles.items():
+        data[f"{k}_profile"] = (("point", "r"), np.vstack(v))
+    data["region_profile"] = (("point", "r"), np.vstack(regions))
+    data["Q_max"] = ((), fold.Q if fold is not None else math.nan)
+    data["p_fold"] = ((), p_fold)
+    data["p_onset"] = ((), math.exp(onset.lnP) if onset is not None else math.nan)
+    data["Q_onset"] = ((), onset.Q if onset is not None else math.nan)
+    ds = xr.Dataset(data, coords={"point": np.arange(len(allpts)), "r": r})
+    units = {
+        "Q_max": ("(g d)^(1/2) d", "maximum steady flow rate (the fold of Q(p))"),
+        "p_fold": ("rho_s g d", "wall pressure at the fold"),
+        "p_onset": ("rho_s g d", "wall pressure at the bed onset (NaN if none was met)"),
+        "Q_onset": ("(g d)^(1/2) d", "flow rate at the bed onset (NaN if none was met)"),
+        "branch": ("1", "solution branch: low (below the fold pressure), fold, high"),
+        "dlnQ_dlnp": ("1", "slope d ln Q / d ln p along the family"),
+        "is_fold": ("1", "1 at the fold point"),
+        "is_onset": ("1", "1 at the bed-onset point"),
+    }
+    for k, (u, ln) in units.items():
+        ds[k].attrs.update(units=u, long_name=ln)
+    from .dataset import VARIABLES
+
+    for k in profiles:
+        u, ln = VARIABLES[k]
+        ds[f"{k}_profile"].attrs.update(units=u, long_name=f"{ln} on the common y/R grid")
+    ds["region_profile"].attrs.update(units="1", long_name="flow region on the common y/R grid")
+    attrs = base_attrs(KIND_TRACE)
+    attrs.update({f"param_{k}": v for k, v in tr.params.as_dict().items()})
+    attrs.update(
+        {
+            "R": tr.R,
+            "eps_i": tr.params.eps_i,
+            "segments": list(map(int, (tr.m_bed, tr.m_coll))),
+            "ida_rtol": tr.tol.rtol,
+            "root_tol": tr.tol.root_tol,
+            "stop_reason": stop_reason,
+            "corrections": tr.corrections,
+            "wall_time_s": wall,
+        }
+    )
+    ds.attrs = clean_attrs(attrs)
+    import json
+    from dataclasses import asdict
+
+    ds.attrs["params"] = json.dumps(asdict(tr.params))
+    return annotate(ds)

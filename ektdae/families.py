@@ -29,6 +29,7 @@ from .shooting import (
     SolveError,
     Tolerances,
     initial_unknowns,
+    newton_chord,
     newton_exact,
     single_shoot_given_p,
     state_scales,
@@ -77,8 +78,19 @@ class _Tracer:
     def layout(self, has_bed: bool, given: str, target: float) -> Layout:
         return Layout(has_bed, given, self.R, target, self.m_bed, self.m_coll)
 
-    def point(self, layout: Layout, X0: np.ndarray, scales: np.ndarray) -> Point | None:
-        nr, ev = newton_exact(layout, X0, self.params, self.tol, scales)
+    def point(self, layout: Layout, X0: np.ndarray, scales: np.ndarray, base: Point | None = None) -> Point | None:
+        if base is not None and base.layout.has_bed == layout.has_bed:
+            # chord iterations on the neighbour's Jacobian, its last row made this layout's condition
+            J0 = base.ev.J.copy()
+            if layout.given == "p":
+                J0[-1] = base.ev.dlnP
+            elif layout.given == "Q":
+                J0[-1] = base.ev.dQ / layout.target
+            else:
+                J0[-1] = np.eye(len(J0))[0]
+            nr, ev = newton_chord(layout, X0, J0, self.params, self.tol, scales)
+        else:
+            nr, ev = newton_exact(layout, X0, self.params, self.tol, scales)
         self.corrections += 1
         if not nr.success or ev is None or ev.failure is not None:
             return None
@@ -96,19 +108,19 @@ class _Tracer:
 
     def at_p(self, base: Point, lnP: float) -> Point | None:
         X0 = base.X + (lnP - base.lnP) * base.tangent
-        return self.point(self.layout(base.has_bed, "p", math.exp(lnP)), X0, base.scales)
+        return self.point(self.layout(base.has_bed, "p", math.exp(lnP)), X0, base.scales, base)
 
     def at_Q(self, base: Point, lnQ: float) -> Point | None:
         dlnP = (lnQ - math.log(base.Q)) / base.dlnQ_dlnP
         X0 = base.X + dlnP * base.tangent
-        return self.point(self.layout(base.has_bed, "Q", math.exp(lnQ)), X0, base.scales)
+        return self.point(self.layout(base.has_bed, "Q", math.exp(lnQ)), X0, base.scales, base)
 
     def onset(self, base: Point) -> Point | None:
         """The bed onset from a fully collisional point: nu(0) = nu_c - eps_i with p free."""
         target = math.log(self.params.eps_i)
         dlnP = (target - base.X[0]) / base.tangent[0] if base.tangent[0] != 0 else 0.0
         X0 = base.X + dlnP * base.tangent
-        return self.point(self.layout(False, "onset", 0.0), X0, base.scales)
+        return self.point(self.layout(False, "onset", 0.0), X0, base.scales, base)
 
     def fold(self, a: Point, b: Point) -> Point | None:
         """dQ/dlnP = 0 between two points where it changes sign (brentq on the exact derivative)."""
@@ -126,7 +138,8 @@ class _Tracer:
             return pt.dlnQ_dlnP
 
         try:
-            lnP = optimize.brentq(g, a.lnP, b.lnP, xtol=1e-10, rtol=1e-12)
+            # p to 1e-9 relative: Q_max (flat there) is then exact to rounding, p_fold to well below 1e-6
+            lnP = optimize.brentq(g, a.lnP, b.lnP, xtol=1e-9, rtol=1e-12)
         except (SolveError, ValueError):
             return None
         return cache.get(lnP) or self.at_p(a, lnP)
@@ -227,11 +240,11 @@ def trace(
             if fold is not None:
                 log(f"  fold: Q_max = {fold.Q:.8g} at p = {math.exp(fold.lnP):.8g}")
         points.append(nxt)
-        effort = nxt.nr.iterations
-        h = min(step, h * (1.5 if effort <= 3 else 1.25 if effort <= 4 else 1.0 if effort <= 6 else 0.5))
+        effort = nxt.nr.evaluations  # residual evaluations of the corrector
+        h = min(step, h * (1.5 if effort <= 5 else 1.2 if effort <= 8 else 1.0 if effort <= 11 else 0.5))
         log(
             f"  point {len(points)}: p = {math.exp(nxt.lnP):.6g}, Q = {nxt.Q:.6g}, bed = {nxt.has_bed}, "
-            f"Newton Jacobians {effort}, next step {h:.3g}"
+            f"corrector evaluations {effort}, next step {h:.3g}"
         )
         if fold is not None and nxt.Q < Q_end_fraction * fold.Q:
             stop_reason = "dense end (Q below the end fraction of Q_max)"

@@ -53,4 +53,100 @@ def plot(ds: xr.Dataset):
     if kind == "solve":
         label = f"R = {ds.attrs['R']:g}, Q = {float(ds.Q):.4g}, p = {float(ds.p):.4g}"
         return plot_profiles([ds], [label])
-    raise ValueError(f"cannot plot an ektdae result of kind {kind!r} (yet): only 'solve' results are supported")
+    if kind == "trace":
+        return plot_trace(ds)
+    if kind == "sweep":
+        return plot_sweep(ds)
+    raise ValueError(f"cannot plot an ektdae result of kind {kind!r}")
+
+
+FAMILY_PANELS = (
+    ("p", r"$p$"),
+    ("nu_bar_coll", r"$\bar\nu_{coll}$"),
+    ("u_bar_coll", r"$\bar u_{coll}$"),
+    ("h1", r"$h_1$"),
+)
+
+
+def draw_family(ax, tr: xr.Dataset, y: str, color, label: str | None = None, x: str = "Q", mark_fold: bool = True):
+    """One quantity of a trace against Q: thin without a bed, thick with one, the fold marked."""
+    order = np.argsort(tr["p"].values)
+    xs, ys = tr[x].values[order], tr[y].values[order]
+    bed = tr["has_bed"].values[order].astype(bool)
+    # thin: fully collisional part; thick: with a bed (join the pieces at the onset)
+    nb = ~bed
+    if nb.any():
+        ax.plot(xs[nb], ys[nb], color=color, lw=1.2, label=label)
+    if bed.any():
+        start = max(int(np.flatnonzero(bed)[0]) - 1, 0)  # include the onset point: the curves meet
+        ax.plot(xs[start:], ys[start:], color=color, lw=3.0, label=None if nb.any() else label)
+    if mark_fold and "is_fold" in tr and tr["is_fold"].values.any():
+        i = int(np.flatnonzero(tr["is_fold"].values)[0])
+        ax.plot(tr[x].values[i], tr[y].values[i], marker="*", color=color, ms=10, ls="none")
+
+
+def plot_families(traces: list[xr.Dataset], labels: list[str], panels=FAMILY_PANELS, title: str | None = None):
+    """Panels of trace quantities against Q, one curve per trace (like figures 3-5, 9, 12)."""
+    n = len(panels)
+    ncols = 2
+    nrows = (n + 1) // 2
+    fig, axes = plt.subplots(nrows, ncols, figsize=(9, 3.4 * nrows), constrained_layout=True, squeeze=False)
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for i, (tr, lab) in enumerate(zip(traces, labels, strict=True)):
+        for ax, (name, _) in zip(axes.flat, panels, strict=False):
+            draw_family(ax, tr, name, colors[i % len(colors)], lab)
+    for k, (ax, (_, sym)) in enumerate(zip(axes.flat, panels, strict=False)):
+        ax.set_xlabel(r"$Q$")
+        ax.set_ylabel(sym)
+        ax.set_title(f"({'abcdef'[k]})", loc="left")
+        ax.grid(alpha=0.3)
+    for ax in list(axes.flat)[n:]:
+        ax.set_visible(False)
+    axes.flat[0].legend(fontsize=8)
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def plot_trace(tr: xr.Dataset):
+    label = f"R = {tr.attrs['R']:g}"
+    fig = plot_families([tr], [label])
+    if np.isfinite(float(tr["Q_max"])):
+        fig.suptitle(f"{label}: Q_max = {float(tr['Q_max']):.6g} at p = {float(tr['p_fold']):.6g} (star)")
+    return fig
+
+
+def plot_sweep(sw: xr.Dataset):
+    """One curve per swept value: traces against Q, or solve scalars against the first swept parameter."""
+    dims = [d for d in sw.dims if d not in ("point", "r")]
+    if "point" in sw.dims:
+        stacked = sw.stack(case=dims) if dims else sw.expand_dims(case=[0])
+        traces, labels = [], []
+        for i in range(stacked.sizes["case"]):
+            tr = stacked.isel(case=i)
+            ok = np.isfinite(tr["p"].values)
+            if "failed" in tr and int(tr["failed"]):
+                continue
+            tr = tr.isel(point=np.flatnonzero(ok))
+            traces.append(tr)
+            labels.append(", ".join(f"{d} = {tr[d].values.item():g}" for d in dims))
+        if not traces:
+            raise ValueError("the sweep holds no successful trace to plot")
+        return plot_families(traces, labels)
+    if not dims:
+        raise ValueError("the sweep has no swept dimension")
+    x = dims[0]
+    fig, axes = plt.subplots(2, 2, figsize=(9, 7), constrained_layout=True)
+    others = dims[1:]
+    stacked = sw.stack(case=others) if others else sw.expand_dims(case=[0])
+    for i in range(stacked.sizes["case"]):
+        cs = stacked.isel(case=i)
+        lab = ", ".join(f"{d} = {cs[d].values.item():g}" for d in others) or None
+        for ax, name in zip(axes.flat, ("p", "Q", "nu_bar", "h2"), strict=True):
+            ax.plot(cs[x].values, cs[name].values, marker="o", label=lab)
+            ax.set_xlabel(x)
+            ax.set_ylabel(name)
+            ax.grid(alpha=0.3)
+    if others:
+        axes.flat[0].legend(fontsize=8)
+    return fig

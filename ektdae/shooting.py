@@ -606,3 +606,57 @@ def newton_exact(
     nr = newton(layout, X0, params, tol, scales)
     ev = nr.shooter.evaluate(nr.X, jac=True) if nr.success else None
     return nr, ev
+
+
+def newton_chord(
+    layout: Layout,
+    X0: np.ndarray,
+    J0: np.ndarray,
+    params: Params,
+    tol: Tolerances,
+    scales: np.ndarray,
+    max_iter: int = 10,
+) -> tuple[NewtonResult, Evaluation | None]:
+    """Chord iterations with a given Jacobian (a neighbour's), then the exact Jacobian at the solution.
+
+    Each iteration costs one residual evaluation without sensitivities; continuation predictors are
+    close enough for this to converge in a few steps. Falls back to `newton_exact`.
+    """
+    sh = Shooter(layout, params, tol, scales)
+    X = np.array(X0, dtype=float)
+    try:
+        lu = _lu_factor(J0)
+    except (np.linalg.LinAlgError, ValueError):
+        return newton_exact(layout, X0, params, tol, scales)
+    norm_prev = math.inf
+    n_fun = 0
+    for _ in range(max_iter):
+        ev = sh.evaluate(X, jac=False)
+        n_fun += 1
+        if ev.failure is not None:
+            break
+        norm = float(np.max(np.abs(ev.F)))
+        if norm < tol.root_tol:
+            evj = sh.evaluate(X, jac=True)
+            if evj.failure is None:
+                return NewtonResult(X, norm, 1, n_fun + 1, "converged (chord)", True, sh), evj
+            break
+        if norm > 0.7 * norm_prev:  # too slow or diverging: use the exact Jacobian
+            break
+        norm_prev = norm
+        X = X - _lu_solve(lu, ev.F)
+    return newton_exact(layout, X0, params, tol, scales)
+
+
+def _lu_factor(J: np.ndarray):
+    from scipy.linalg import lu_factor
+
+    if not np.all(np.isfinite(J)):
+        raise ValueError("non-finite Jacobian")
+    return lu_factor(J)
+
+
+def _lu_solve(lu, b: np.ndarray) -> np.ndarray:
+    from scipy.linalg import lu_solve
+
+    return lu_solve(lu, b)

@@ -266,6 +266,7 @@ def build_dataset(nr: NewtonResult, params: Params, tol: Tolerances, branch: str
         "nu_bar": _integral(profs, "nu", regions) / R,
         "nu_bar_coll": _integral(profs, "nu", regions, COLLISIONAL) / h1,
         "u_bar_coll": _integral(profs, "u", regions, COLLISIONAL) / h1,
+        "u_bar": _integral(profs, "u", regions) / R,
         "w_bar_coll": _integral(profs, "w", regions, COLLISIONAL) / h1,
         "u_bar_bed": _integral(profs, "u", regions, BED) / h2 if L.has_bed else math.nan,
         "u_slip": float(profs[-1]["u"][-1]),

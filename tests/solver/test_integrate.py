@@ -57,7 +57,8 @@ def test_bed_event_bed_surface():
     assert r.end[0] == pytest.approx(PRM.nu_c, abs=1e-9)
     # uniform bed pressure along the way: IDA holds nu to ~rtol (1e-9 by default), and p_bed is steep in
     # nu (relative slope 0.0006 k_n nu / P_bed ~ 40), so the relative pressure error is up to ~rtol * slope
-    pb = [cl.pressure_bed(nu, math.exp(lw), PRM.e_n, PRM.nu_c, PRM.k_n) for nu, lw in zip(r.Y[:, 0], r.Y[:, 4], strict=True)]
+    states = zip(r.Y[:, 0], r.Y[:, 4], strict=True)
+    pb = [cl.pressure_bed(nu, math.exp(lw), PRM.e_n, PRM.nu_c, PRM.k_n) for nu, lw in states]
     slope = 0.0006 * PRM.k_n * PRM.nu_c / P_bed
     assert np.max(np.abs(np.array(pb) / P_bed - 1.0)) < 2 * 1e-9 * slope
     assert np.all(np.diff(r.Y[:, 0]) <= 1e-15)

@@ -1,0 +1,63 @@
+"""Section 5 of the paper: critical volume fractions and the comparison with DEM (section 5.1, figure 10).
+
+Section 5.1 uses mu = 0.5, e_n = 0.7, k_n = 1.2e6 at R = 20 and quotes nu_bar_total = 0.608, 0.612, 0.616
+for Q = 147, 105, 65. The paper does not state its interface offset; these runs use the package default
+eps_i = 1e-5 (not tuned to the paper). NUMERICS.md: at eps_i = 1e-5 the independent solution lies
+0.003-0.008 below the quoted values, so the check is 0.01. Run with -s to see the values.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+import ektdae
+from ektdae import Params
+
+SECTION_51 = Params(mu=0.5, e_n=0.7, k_n=1.2e6)
+R_51 = 20.0
+#: (Q, nu_bar_total quoted in the caption of figure 10)
+CASES_51 = [(147.0, 0.608), (105.0, 0.612), (65.0, 0.616)]
+
+
+@pytest.mark.parametrize(("mu", "nu_c"), [(0.5, 0.5929), (0.32, 0.6003), (0.1105, 0.6211)])
+def test_critical_volume_fraction(mu, nu_c):
+    # ERRATA 3: nu_c = 0.587 + 0.056 exp(-4.5 mu), as printed, reproduces the quoted values
+    assert Params(mu=mu).nu_c == pytest.approx(nu_c, abs=5e-5)
+
+
+@pytest.fixture(scope="module")
+def section_51():
+    out = {}
+    for Q, _ in CASES_51:
+        out[Q] = ektdae.solve(R_51, Q=Q, params=SECTION_51, branch="high")
+    print(f"\nsection 5.1 (mu = 0.5, e_n = 0.7, k_n = 1.2e6, R = 20, eps_i = {SECTION_51.eps_i:g}):")
+    for Q, nu_paper in CASES_51:
+        ds = out[Q]
+        print(
+            f"  Q = {Q:5.0f}: p = {float(ds['p']):.5f}, p_bed = {float(ds['p_bed']):.5f}, h2 = {float(ds['h2']):.4f}, "
+            f"nu_bar = {float(ds['nu_bar']):.5f} (paper {nu_paper}), pressure_jump = {float(ds['pressure_jump']):.4f}"
+        )
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("Q", "nu_paper"), CASES_51)
+def test_section_51_dem_comparison(section_51, Q, nu_paper):
+    ds = section_51[Q]
+    assert ds.attrs["residual_max"] < 1e-8
+    assert float(ds["Q"]) == pytest.approx(Q, rel=1e-8)
+    assert int(ds["has_bed"]) == 1
+    assert float(ds["h2"]) > 0.0
+    assert float(ds["nu_bar"]) == pytest.approx(nu_paper, abs=0.01)
+
+
+@pytest.mark.slow
+def test_section_51_trends(section_51):
+    # smaller flow rate: denser, higher pressure, wider bed (figure 10 and section 5)
+    dss = [section_51[Q] for Q, _ in CASES_51]  # decreasing Q
+    nu = [float(d["nu_bar"]) for d in dss]
+    p = [float(d["p"]) for d in dss]
+    h2 = [float(d["h2"]) for d in dss]
+    assert nu[0] < nu[1] < nu[2]
+    assert p[0] < p[1] < p[2]
+    assert h2[0] < h2[1] < h2[2]

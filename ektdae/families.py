@@ -189,7 +189,8 @@ def trace(
         nxt = None
         if not cur.has_bed and onset is None:
             # would the step cross the bed onset (nu(0) -> nu_c - eps_i)?
-            x_pred = cur.X[0] + h * cur.tangent[0] if not use_Q else cur.X[0]
+            dlnP = -h / cur.dlnQ_dlnP if use_Q else h  # the step in ln p either way
+            x_pred = cur.X[0] + dlnP * cur.tangent[0]
             if x_pred < math.log(params.eps_i):
                 onset = tr.onset(cur)
                 if onset is None:

@@ -12,8 +12,10 @@ variational equations that give d(end state)/d(start state, pressure) for the sh
 from __future__ import annotations
 
 import contextlib
+import io
 import math
 import os
+import sys
 import tempfile
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -95,28 +97,29 @@ class SegmentResult:
 
 @contextlib.contextmanager
 def captured_stdout() -> Iterator[list[str]]:
-    """Capture what C code prints on file descriptor 1 (SUNDIALS error messages)."""
+    """Capture SUNDIALS' messages: scikit-sundae print()s them (sys.stdout), C code writes to fd 1."""
     out: list[str] = []
+    buf = io.StringIO()
     try:
         fd = os.dup(1)
-    except OSError:  # no usable stdout
-        yield out
-        return
+    except OSError:  # no usable file descriptor 1
+        fd = None
     with tempfile.TemporaryFile(mode="w+b") as tmp:
         try:
-            import sys
-
             sys.stdout.flush()
         except Exception:
             pass
-        os.dup2(tmp.fileno(), 1)
+        if fd is not None:
+            os.dup2(tmp.fileno(), 1)
         try:
-            yield out
+            with contextlib.redirect_stdout(buf):
+                yield out
         finally:
-            os.dup2(fd, 1)
-            os.close(fd)
+            if fd is not None:
+                os.dup2(fd, 1)
+                os.close(fd)
             tmp.seek(0)
-            out.append(tmp.read().decode(errors="replace"))
+            out.append(buf.getvalue() + tmp.read().decode(errors="replace"))
 
 
 # --- consistent initial states ------------------------------------------------------------------
@@ -313,7 +316,9 @@ def integrate_segment(
     # A fresh IDA for every integration: scikit-sundae keeps event records on the events function.
     solver = IDA(prob.residual, **options)
     if n_out is None:
-        tspan = np.array([y_a, y_b])
+        # three output points, not two: with two scikit-sundae steps in one-step mode, where
+        # max_num_steps does not bound the work
+        tspan = np.linspace(y_a, y_b, 3)
     else:  # uniform output (the kink of L = max(1, ...) in (2.9) makes clustered grids no better)
         tspan = np.linspace(y_a, y_b, n_out)
     with captured_stdout() as printed:
@@ -353,7 +358,7 @@ def integrate_segment(
         njev=int(getattr(sol, "njev", 0) or 0),
         sens=sens,
         captured=captured,
-        stats={"steps": max(len(t) - 1, 0) if n_out is None else None},
+        stats={},
     )
     return res
 

@@ -28,10 +28,12 @@ import numpy as np
 from scipy import optimize
 
 from ._generated import closures as _cl
+from ._generated import collisional as _coll_kernels
 from .integrate import (
     BED,
     COLLISIONAL,
     REGIONS,
+    SINGULAR_RATIO_MIN,
     SegmentResult,
     bed_pressure_at_surface,
     collisional_w,
@@ -176,7 +178,16 @@ class Shooter:
         return segs
 
     def evaluate(self, X: np.ndarray, jac: bool = True, n_out: int | None = None) -> Evaluation:
+        try:
+            return self._evaluate(X, jac, n_out)
+        except (ValueError, OverflowError, ZeroDivisionError, np.linalg.LinAlgError) as exc:
+            # an iterate outside the physical domain (e.g. overflow of exp(lw)): a failed evaluation
+            return Evaluation(np.full(self.n, np.nan), None, [], f"invalid iterate: {exc}")
+
+    def _evaluate(self, X: np.ndarray, jac: bool, n_out: int | None) -> Evaluation:
         L, p, n = self.L, self.p, self.n
+        if not np.all(np.isfinite(X)):
+            return Evaluation(np.full(n, np.nan), None, [], "non-finite unknowns")
         segs = self._segments(X)
         results: list[SegmentResult] = []
         ends: list[np.ndarray] = []
@@ -430,8 +441,24 @@ def single_shoot_given_p(
     grid = lw_i - np.concatenate([np.geomspace(1e-6, 1.0, 8), np.linspace(1.5, 40.0, 40)])
     br = _bracket_root(bed, grid)
     if br is None:
+        ratio = interface_singular_ratio(lw_i, params)
+        if ratio <= SINGULAR_RATIO_MIN:
+            raise SolveError(
+                f"at wall pressure p = {P:.6g} the collisional side of the bed surface (nu = nu_c - eps_i, "
+                f"eps_i = {params.eps_i:g}) lies on or past the singular line of (3.11): relative denominator "
+                f"{ratio:.3g}; use a larger eps_i",
+                reason="singular_line",
+            )
         raise SolveError(f"no steady solution found at wall pressure p = {P:.6g} for R = {R:g}", reason="no_solution")
     return polish_bed(*br)
+
+
+def interface_singular_ratio(lw_i: float, params: Params) -> float:
+    """The relative denominator of (3.11) on the collisional side of the bed surface (0: singular)."""
+    lnP, _, _ = interface_pressures(lw_i, params)
+    args = (math.log(params.eps_i), 0.0, 0.0, 0.0, lw_i, 0.0, lnP, *params.kernel_args)
+    ex = dict(zip(_coll_kernels.EXTRAS, _coll_kernels.extras(*args), strict=True))
+    return float(ex["singular_ratio"])
 
 
 def _nan(v):

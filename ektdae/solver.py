@@ -143,12 +143,14 @@ def _single_shot_for_Q(Q: float, R: float, params: Params, tol: Tolerances, bran
     factor = 1.25
     fold_passed = False
     failures = 0
+    reasons: list[SolveError] = []
     P_next = samples[-1].P
     while True:
         P_next = P_next * factor
         try:
             nxt = _q_of_p(P_next, R, params, tol, hint)
-        except SolveError:
+        except SolveError as exc:
+            reasons.append(exc)
             failures += 1  # a gap in the scan; the family may continue at higher p
             if failures > 3:
                 break
@@ -173,6 +175,11 @@ def _single_shot_for_Q(Q: float, R: float, params: Params, tol: Tolerances, bran
             f"Q = {Q:g} is above the maximum steady flow rate Q_max ~ {Qmax:.4g} for R = {R:g} "
             f"(e_n = {params.e_n}, mu = {params.mu}, k_n = {params.k_n:g}): no steady solution exists",
             reason="above_max_flow_rate",
+        )
+    singular = [e for e in reasons if e.reason == "singular_line"]
+    if singular:
+        raise SolveError(
+            f"no solution with Q = {Q:g} on the {branch} branch for R = {R:g}: {singular[0]}", reason="singular_line"
         )
     raise SolveError(f"no solution with Q = {Q:g} found on the {branch} branch for R = {R:g}", reason="no_solution")
 

@@ -71,13 +71,6 @@ def test_without_events_runs_to_the_end():
     np.testing.assert_allclose(r.y, np.linspace(0.0, R, 11), rtol=0, atol=1e-12)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="bug in ektdae.integrate.captured_stdout: scikit-sundae reports SUNDIALS errors with a Python "
-    "print() (sksundae/_cy_common.pyx _sunerr_handler), which goes to sys.stdout, not file descriptor 1; "
-    "when sys.stdout is not fd 1 (pytest capture, Jupyter) the message leaks and SegmentResult.captured is ''. "
-    "Fix: also contextlib.redirect_stdout into a buffer inside captured_stdout",
-)
 def test_sundials_output_is_captured(capfd):
     Y0, lnP = ordinary_collisional_start()
     capfd.readouterr()
@@ -90,12 +83,6 @@ def test_sundials_output_is_captured(capfd):
     assert "IDASolve" in r.captured
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="max_num_steps is not honoured with the default two-point output (IDA one-step mode): the "
-    "integration runs to the end; an integration that runs into a singularity without events (e.g. "
-    "the dense start with events=False) then spins for more than 30 s instead of failing",
-)
 def test_max_num_steps_honoured_on_default_output():
     Y0, lnP = ordinary_collisional_start()
     r = integrate_segment(COLLISIONAL, Y0, 0.0, R, lnP, PRM, events=False, max_num_steps=5)

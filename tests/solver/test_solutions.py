@@ -303,13 +303,6 @@ def test_singular_case_is_beyond_the_singular_line():
     assert ok["singular_ratio"] > 0.0
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="solver bug: an interface state beyond the singular line of (3.11) is reported as "
-    "'no steady solution found at wall pressure p = 28 for R = 20' (reason 'no_solution'); every bed "
-    "shot ends with 'collisional: event: nu_reaches_nu_c' and the singular_line event never fires "
-    "because the ratio starts negative",
-)
 def test_singular_line_failure_is_reported():
     with pytest.raises(SolveError) as info:
         ektdae.solve(SINGULAR_CASE["R"], p=SINGULAR_CASE["p"], params=SINGULAR_CASE["params"])

@@ -5,9 +5,22 @@ from __future__ import annotations
 __version__ = "0.1.0"
 
 from .dataset import open_dataset
+from .families import trace
 from .params import Params
 from .plotting import plot
 from .shooting import SolveError, Tolerances
 from .solver import params_of, solve
+from .sweep import sweep
 
-__all__ = ["Params", "SolveError", "Tolerances", "__version__", "open_dataset", "params_of", "plot", "solve"]
+__all__ = [
+    "Params",
+    "SolveError",
+    "Tolerances",
+    "__version__",
+    "open_dataset",
+    "params_of",
+    "plot",
+    "solve",
+    "sweep",
+    "trace",
+]

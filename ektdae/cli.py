@@ -103,11 +103,129 @@ def _cmd_figures(a) -> int:
     return 0
 
 
-def _not_yet(name: str):
-    def run(a) -> int:
-        raise NotImplementedError(f"'ektdae {name}' is not implemented yet (see the open issue on solution families)")
+def trace_summary(ds) -> str:
+    """A one-screen summary of a trace Dataset: points, fold, bed onset, stop reason."""
+    a = ds.attrs
+    n = ds.sizes.get("point", 0)
+    n_bed = int(ds["has_bed"].sum()) if "has_bed" in ds else 0
+    lines = [
+        f"ektdae {a.get('ektdae_version', '?')} trace: R = {a['R']:g}, {n} points ({n_bed} with an erodible bed)",
+        f"  params: e_n = {a['param_e_n']:g}, mu = {a['param_mu']:g}, k_n = {a['param_k_n']:g}, "
+        f"theta = {a['param_theta']:.4f}, nu_c = {a['param_nu_c']:.4f}, eps_i = {a['eps_i']:g}",
+    ]
+    if n:
+        lines.append(
+            f"  p from {float(ds.p.min()):.6g} to {float(ds.p.max()):.6g}, Q from {float(ds.Q.min()):.6g} "
+            f"to {float(ds.Q.max()):.6g}"
+        )
+    if math.isfinite(float(ds.Q_max)):
+        lines.append(f"  fold: Q_max = {float(ds.Q_max):.8g} at p = {float(ds.p_fold):.8g}")
+    else:
+        lines.append("  fold: not reached")
+    if math.isfinite(float(ds.p_onset)):
+        lines.append(f"  bed onset: p = {float(ds.p_onset):.8g}, Q = {float(ds.Q_onset):.8g}")
+    else:
+        lines.append("  bed onset: not reached")
+    lines.append(f"  stopped: {a.get('stop_reason', '?')}; wall time {float(a.get('wall_time_s', math.nan)):.1f} s")
+    return "\n".join(lines)
 
-    return run
+
+def _cmd_trace(a) -> int:
+    from .families import trace
+
+    kw = {}
+    if a.p_start is not None:
+        kw["p_start"] = a.p_start
+    if a.max_points is not None:
+        if a.max_points < 1:
+            raise ValueError(f"--max-points {a.max_points} must be at least 1")
+        kw["max_points"] = a.max_points
+    ds = trace(a.R, _params(a), progress=not a.quiet, **kw)
+    print(trace_summary(ds))
+    if a.output:
+        ds.to_netcdf(a.output)
+        print(f"wrote {a.output}")
+    return 0
+
+
+#: sweep flags that take comma lists -> grid keys
+_SWEEP_LISTS = (
+    ("R", "R"),
+    ("Q", "Q"),
+    ("p", "p"),
+    ("e_n", "e_n"),
+    ("mu", "mu"),
+    ("k_n", "k_n"),
+    ("theta", "theta"),
+    ("nu_c", "nu_c"),
+    ("eps_i", "eps_i"),
+)
+
+
+def _floats(flag: str, text: str) -> list[float]:
+    try:
+        vals = [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise ValueError(f"--{flag.replace('_', '-')} {text!r} is not a comma-separated list of numbers") from None
+    if not vals:
+        raise ValueError(f"--{flag.replace('_', '-')} {text!r} holds no numbers")
+    return vals
+
+
+def _cmd_sweep(a) -> int:
+    import os
+
+    from .params import Params
+    from .sweep import summary as sweep_summary
+    from .sweep import sweep
+
+    grid: dict[str, list[float]] = {}
+    fixed: dict[str, float] = {}
+    for attr, key in _SWEEP_LISTS:
+        text = getattr(a, attr)
+        if text is None:
+            continue
+        vals = _floats(attr, text)
+        if len(vals) > 1 or key == "R":
+            grid[key] = vals  # a list is a dimension; R always is one
+        else:
+            fixed[key] = vals[0]
+    kind = a.kind or ("solve" if ("Q" in grid or "p" in grid or "Q" in fixed or "p" in fixed) else "trace")
+    Q, p = fixed.pop("Q", None), fixed.pop("p", None)
+    params = Params(**fixed)
+    trace_kwargs = None
+    if kind == "trace":
+        trace_kwargs = {"p_start": a.p_start, "max_points": a.max_points}
+    elif a.p_start is not None or a.max_points is not None:
+        raise ValueError("--p-start and --max-points are for --kind trace")
+    jobs = a.jobs if a.jobs is not None else (os.cpu_count() or 1)
+    store = a.store or f"{a.output}.parts"
+    try:
+        ds = sweep(
+            grid,
+            kind,
+            params=params,
+            Q=Q,
+            p=p,
+            branch=a.branch,
+            trace_kwargs=trace_kwargs,
+            jobs=jobs,
+            scheduler=a.scheduler,
+            store=store,
+            resume=a.resume,
+            retry_failed=a.retry_failed,
+            progress=not a.quiet,
+        )
+    except KeyboardInterrupt:
+        print(f"ektdae: finished points are kept in {store}; rerun with --resume to continue", file=sys.stderr)
+        raise
+    ds.to_netcdf(a.output)
+    print(sweep_summary(ds))
+    print(f"wrote {a.output} (finished points in {store})")
+    if int(ds["failed"].sum()) == ds["failed"].size:
+        print("ektdae: no solution: every point of the sweep failed", file=sys.stderr)
+        return 3
+    return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -143,9 +261,43 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--main", action="store_true", help="the main job: the representative set")
     f.set_defaults(func=_cmd_figures)
 
-    for name, text in (("trace", "follow a whole family of solutions"), ("sweep", "grids of parameters")):
-        t = sub.add_parser(name, help=f"{text} (not implemented yet)")
-        t.set_defaults(func=_not_yet(name))
+    t = sub.add_parser("trace", help="follow the whole family of solutions of one chute (fold, bed onset)")
+    t.add_argument("--R", type=float, required=True, help="half width of the chute, in particle diameters")
+    t.add_argument("--p-start", type=float, help="wall pressure of the first (dilute) point (default 0.1 R)")
+    t.add_argument("--max-points", type=int, help="largest number of points along the family (default 120)")
+    t.add_argument("-o", "--output", help="write the Dataset to this netCDF file")
+    t.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
+    _params_args(t)
+    t.set_defaults(func=_cmd_trace)
+
+    w = sub.add_parser(
+        "sweep",
+        help="traces or solves over a grid of parameters (resumable; local processes or Dask)",
+        description="Comma lists (e.g. --R 10,12,14,16) are swept dimensions; single values are fixed. "
+        "Each finished point is written to OUTPUT.parts/ at once, so an interrupted sweep continues with --resume.",
+    )
+    w.add_argument("--R", required=True, help="half widths, comma-separated (e.g. 10,12,14,16)")
+    w.add_argument("--Q", help="flow rates (kind solve)")
+    w.add_argument("--p", help="wall pressures (kind solve)")
+    g = w.add_argument_group("material and wall parameters, comma lists (defaults: the paper's)")
+    g.add_argument("--e-n", help="normal coefficients of restitution (default 0.85)")
+    g.add_argument("--mu", help="friction coefficients (default 0.15; nu_c follows mu)")
+    g.add_argument("--k-n", help="dimensionless stiffnesses (default 3e6)")
+    g.add_argument("--theta", help="bumpiness in radians (default pi/5)")
+    g.add_argument("--nu-c", help="critical volume fractions (default from mu)")
+    g.add_argument("--eps-i", help="interface offsets (default 1e-5)")
+    w.add_argument("--kind", choices=("trace", "solve"), help="default: solve if --Q or --p is given, else trace")
+    w.add_argument("--branch", choices=("high", "low"), default="high", help="solution branch for given Q")
+    w.add_argument("--p-start", type=float, help="traces: wall pressure of the first point (default 0.1 R)")
+    w.add_argument("--max-points", type=int, help="traces: largest number of points (default 120)")
+    w.add_argument("--jobs", type=int, help="local worker processes (default: the core count)")
+    w.add_argument("--scheduler", help="address of a dask.distributed scheduler (tcp://...) instead of local processes")
+    w.add_argument("--resume", action="store_true", help="reuse the finished points in OUTPUT.parts/")
+    w.add_argument("--retry-failed", action="store_true", help="with --resume: compute the failed points again")
+    w.add_argument("--store", help="directory of the finished points (default OUTPUT.parts)")
+    w.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
+    w.add_argument("-o", "--output", required=True, help="netCDF file of the combined sweep")
+    w.set_defaults(func=_cmd_sweep)
     return ap
 
 

@@ -1,0 +1,219 @@
+"""`ektdae.sweep` and the `ektdae sweep|trace` commands: points equal single runs, resume after an
+interruption recomputes nothing finished, Dask equals local processes, failures are recorded."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import ektdae
+from ektdae.sweep import _combine, summary
+
+# solves at a given wall pressure, a few seconds each
+GRID = {"R": [12.0, 16.0], "p": [8.0, 10.0]}
+TRACE3 = {"max_points": 3}  # a trace of 3 points: ~1.5 s
+
+
+def run_cli(*args: str, **kw) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "ektdae", *args], capture_output=True, text=True, timeout=600, **kw)
+
+
+def data_only(ds: xr.Dataset) -> xr.Dataset:
+    """The computed values (no wall times, no attrs) for comparing sweeps."""
+    out = ds.drop_vars([v for v in ("wall_time_s",) if v in ds])
+    out.attrs = {}
+    return out
+
+
+def assert_same_data(a: xr.Dataset, b: xr.Dataset) -> None:
+    a, b = data_only(a), data_only(b)
+    assert set(a.data_vars) == set(b.data_vars)
+    for name in a.data_vars:
+        if a[name].dtype.kind in "OUS":
+            np.testing.assert_array_equal(a[name].values.astype(str), b[name].values.astype(str), err_msg=name)
+        else:
+            xr.testing.assert_allclose(a[name], b[name], rtol=1e-10, atol=0.0)
+
+
+@pytest.fixture(scope="module")
+def fresh(tmp_path_factory) -> xr.Dataset:
+    """The full solve grid on two local processes."""
+    store = tmp_path_factory.mktemp("fresh") / "parts"
+    return ektdae.sweep(GRID, "solve", jobs=2, store=store, progress=False)
+
+
+def test_solve_sweep_points_equal_single_runs(fresh):
+    assert fresh.attrs["ektdae_kind"] == "sweep" and fresh.attrs["sweep_kind"] == "solve"
+    assert json.loads(fresh.attrs["swept_dims"]) == ["R", "p"]
+    assert dict(fresh.sizes) == {"R": 2, "p": 2, "r": 101}
+    assert fresh.attrs["n_points"] == 4 and fresh.attrs["n_failed"] == 0
+    assert (fresh["failed"] == 0).all() and (fresh["failure_reason"] == "").all()
+    for R in GRID["R"]:
+        for p in GRID["p"]:
+            single = ektdae.solve(R, p=p)
+            pt = fresh.sel(R=R, p=p)
+            assert "p" not in fresh.data_vars  # the swept p is a coordinate; the solution's p is p_solution
+            for k, ks in (("p", "p_solution"), ("Q", "Q"), ("h2", "h2"), ("nu_bar", "nu_bar"), ("u_slip", "u_slip")):
+                np.testing.assert_allclose(float(pt[ks]), float(single[k]), rtol=1e-9, atol=1e-12, err_msg=k)
+            assert int(pt["has_bed"]) == int(single["has_bed"])
+            nu = np.interp(fresh["r"].values, single["r"].values, single["nu"].values)
+            np.testing.assert_allclose(pt["nu_profile"].values, nu, rtol=1e-9)
+
+
+def test_sweep_dataset_is_annotated_and_round_trips(fresh, tmp_path):
+    for name in fresh.variables:
+        assert "units" in fresh[name].attrs, name
+        assert "long_name" in fresh[name].attrs, name
+    assert fresh["failed"].dtype == np.int8
+    out = tmp_path / "sweep.nc"
+    fresh.to_netcdf(out)
+    back = ektdae.open_dataset(out)
+    assert back.attrs["ektdae_kind"] == "sweep"
+    assert_same_data(fresh, back)
+    text = summary(back)
+    assert "points: 4, failed: 0" in text and "R=16, p=10" in text
+
+
+def test_resume_after_interruption_recomputes_nothing_finished(fresh, tmp_path):
+    """Kill `ektdae sweep` midway (SIGINT after the first finished point), then --resume."""
+    out = tmp_path / "s.nc"
+    parts = tmp_path / "s.nc.parts"
+    args = ["sweep", "--R", "12,16", "--p", "8,10", "--jobs", "1", "--quiet", "-o", str(out)]
+    proc = subprocess.Popen([sys.executable, "-m", "ektdae", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    t0 = time.time()
+    while time.time() - t0 < 300 and proc.poll() is None:
+        if parts.is_dir() and any(parts.glob("*.nc")):
+            break
+        time.sleep(0.1)
+    assert proc.poll() is None, "the sweep finished before it could be interrupted"
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert "--resume" in err.decode()
+    finished = {f.name: f.stat().st_mtime_ns for f in parts.glob("*.nc")}
+    assert 1 <= len(finished) < 4
+    assert not out.exists()
+    assert not list(parts.glob(".*.tmp"))
+    # without --resume the store is refused
+    again = run_cli(*args)
+    assert again.returncode == 2 and "--resume" in again.stderr and again.stderr.count("\n") == 1
+    resumed = run_cli(*args, "--resume")
+    assert resumed.returncode == 0, resumed.stderr
+    assert f"reused: {len(finished)} " in resumed.stdout
+    for name, mtime in finished.items():
+        assert (parts / name).stat().st_mtime_ns == mtime, "a finished point was recomputed"
+    assert len(list(parts.glob("*.nc"))) == 4
+    ds = ektdae.open_dataset(out)
+    assert ds.attrs["reused_points"] == len(finished)
+    assert ds.attrs["computed_points"] == 4 - len(finished)
+    assert_same_data(fresh, ds)
+
+
+def test_trace_sweep_resumes_from_a_partial_store(tmp_path):
+    store = tmp_path / "parts"
+    part = ektdae.sweep({"R": [10.0]}, "trace", trace_kwargs=TRACE3, jobs=1, store=store, progress=False)
+    assert part.attrs["computed_points"] == 1
+    with pytest.raises(ValueError, match="resume"):
+        ektdae.sweep({"R": [10.0, 12.0]}, "trace", trace_kwargs=TRACE3, store=store, progress=False)
+    mtimes = {f: f.stat().st_mtime_ns for f in store.glob("*.nc")}
+    full = ektdae.sweep(
+        {"R": [10.0, 12.0]}, "trace", trace_kwargs=TRACE3, jobs=1, store=store, resume=True, progress=False
+    )
+    assert full.attrs["reused_points"] == 1 and full.attrs["computed_points"] == 1
+    assert all(f.stat().st_mtime_ns == m for f, m in mtimes.items())
+    fresh = ektdae.sweep({"R": [10.0, 12.0]}, "trace", trace_kwargs=TRACE3, jobs=2, progress=False)
+    assert_same_data(fresh, full)
+    assert dict(full.sizes) == {"R": 2, "point": 3, "r": 101}
+    single = ektdae.trace(12.0, max_points=3)
+    np.testing.assert_allclose(full["Q"].sel(R=12.0).values, single["Q"].values, rtol=1e-9)
+    for k in ("Q_max", "p_fold", "p_onset", "Q_onset"):
+        assert full[k].dims == ("R",)
+
+
+def test_traces_of_different_lengths_are_padded_with_nan():
+    short = ektdae.trace(10.0, max_points=2)
+    long = ektdae.trace(10.0, max_points=3)
+    results = [((0,), {"ok": True, "ds": short}), ((1,), {"ok": True, "ds": long})]
+    ds = _combine({"k_n": [1.0, 2.0]}, "trace", results, (2,))
+    assert ds.sizes["point"] == 3
+    assert list(ds["n_points"].values) == [2, 3]
+    assert np.isnan(ds["Q"].values[0, 2]) and np.isfinite(ds["Q"].values[1]).all()
+    assert np.isnan(ds["nu_profile"].values[0, 2]).all()
+    assert ds["has_bed"].values[0, 2] == -1 and ds["branch"].values[0, 2] == ""
+
+
+def test_dask_local_cluster_equals_local_processes(fresh):
+    distributed = pytest.importorskip("dask.distributed")
+    with distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None) as cluster:
+        ds = ektdae.sweep({"R": GRID["R"], "p": [10.0]}, "solve", scheduler=cluster.scheduler_address, progress=False)
+    assert ds.attrs["scheduler"].startswith("tcp://")
+    assert_same_data(fresh.sel(p=[10.0]), ds)
+
+
+def test_a_point_that_cannot_converge_is_recorded_as_failed(tmp_path):
+    store = tmp_path / "parts"
+    ds = ektdae.sweep({"R": [14.0], "Q": [5000.0]}, "solve", jobs=1, store=store, progress=False)
+    assert int(ds["failed"].sel(R=14.0, Q=5000.0)) == 1
+    reason = str(ds["failure_reason"].sel(R=14.0, Q=5000.0).values)
+    assert reason and "maximum" in reason
+    assert np.isnan(float(ds["Q_solution"].sel(R=14.0, Q=5000.0)))
+    assert ds.attrs["n_failed"] == 1
+    records = list(store.glob("*.failed.json"))
+    assert len(records) == 1
+    rec = json.loads(records[0].read_text())
+    assert rec["reason"] == "above_max_flow_rate" and rec["point"] == {"R": 14.0, "Q": 5000.0}
+    # resuming reuses the failure instead of running it again
+    again = ektdae.sweep({"R": [14.0], "Q": [5000.0]}, "solve", store=store, resume=True, progress=False)
+    assert again.attrs["reused_failures"] == 1 and again.attrs["computed_points"] == 0
+    assert str(again["failure_reason"].values.item()) == reason
+    assert "FAILED" in summary(again)
+
+
+def test_bad_grids_are_rejected():
+    with pytest.raises(ValueError, match="cannot sweep"):
+        ektdae.sweep({"R": [10.0], "height": [1.0]}, progress=False)
+    with pytest.raises(ValueError, match="exactly one of Q or p"):
+        ektdae.sweep({"R": [10.0]}, "solve", progress=False)
+    with pytest.raises(ValueError, match="do not give Q or p"):
+        ektdae.sweep({"R": [10.0], "p": [1.0]}, "trace", progress=False)
+    with pytest.raises(ValueError, match="must include R"):
+        ektdae.sweep({"e_n": [0.8]}, "trace", progress=False)
+
+
+def test_cli_trace_writes_a_file(tmp_path):
+    out = tmp_path / "curve.nc"
+    proc = run_cli("trace", "--R", "12", "--max-points", "3", "--quiet", "-o", str(out))
+    assert proc.returncode == 0, proc.stderr
+    for word in ("trace: R = 12, 3 points", "fold:", "bed onset:", "stopped: max_points"):
+        assert word in proc.stdout
+    assert proc.stderr == ""
+    ds = ektdae.open_dataset(out)
+    assert ds.attrs["ektdae_kind"] == "trace" and ds.sizes["point"] == 3
+
+
+def test_cli_sweep_bad_arguments_exit_2(tmp_path):
+    proc = run_cli("sweep", "--R", "10,x", "-o", str(tmp_path / "s.nc"))
+    assert proc.returncode == 2
+    assert proc.stderr.strip().startswith("ektdae: error:") and proc.stderr.count("\n") == 1
+    proc = run_cli("sweep", "--R", "10", "--p", "5", "--kind", "trace", "-o", str(tmp_path / "s.nc"))
+    assert proc.returncode == 2 and "Q or p" in proc.stderr
+
+
+def test_cli_sweep_of_traces(tmp_path):
+    out = tmp_path / "t.nc"
+    proc = run_cli("sweep", "--R", "10,12", "--max-points", "3", "--jobs", "2", "-o", str(out), cwd=Path(tmp_path))
+    assert proc.returncode == 0, proc.stderr
+    assert "points: 2, failed: 0" in proc.stdout and "R=12: fold not reached" in proc.stdout
+    assert "2/2" in proc.stderr  # the progress bar
+    ds = ektdae.open_dataset(out)
+    assert ds.attrs["sweep_kind"] == "trace" and dict(ds.sizes) == {"R": 2, "point": 3, "r": 101}
+    assert os.path.isdir(f"{out}.parts")

@@ -128,6 +128,9 @@ def open_dataset(path: str | Path) -> xr.Dataset:
         raise ValueError(f"{path} is not a readable netCDF file ({exc})") from exc
     if "ektdae_kind" not in ds.attrs:
         raise ValueError(f"{path} is not an ektdae result (no 'ektdae_kind' attribute)")
-    if "region" in ds and ds["region"].dtype.kind in "OSU":
-        ds["region"] = ds["region"].astype(str)
+    for name in list(ds.data_vars):
+        if ds[name].dtype.kind in "OS":  # netCDF variable-length strings come back as objects
+            attrs = dict(ds[name].attrs)
+            ds[name] = ds[name].astype(str)
+            ds[name].attrs = attrs
     return ds

@@ -127,11 +127,11 @@ class _Tracer:
         cache: dict[float, Point] = {}
 
         def g(lnP: float) -> float:
-            base = a if abs(lnP - a.lnP) <= abs(lnP - b.lnP) else b
-            pt = self.at_p(base, lnP)
+            # predict from the nearest point found so far: the chord corrector then takes few steps
+            near = sorted([a, b, *cache.values()], key=lambda q: abs(q.lnP - lnP))
+            pt = self.at_p(near[0], lnP)
             if pt is None:
-                other = b if base is a else a
-                pt = self.at_p(other, lnP)
+                pt = self.at_p(near[1], lnP)
             if pt is None:
                 raise SolveError("fold refinement failed", reason="no_convergence")
             cache[lnP] = pt
@@ -221,6 +221,8 @@ def trace(
         if nxt is None:
             if use_Q:
                 nxt = tr.at_Q(cur, math.log(cur.Q) - h)
+                if nxt is None:  # the same step parametrised by p
+                    nxt = tr.at_p(cur, cur.lnP - h / cur.dlnQ_dlnP)
             else:
                 nxt = tr.at_p(cur, cur.lnP + h)
         if nxt is None or (nxt.has_bed and nxt.X[2] > 0.98 * R):

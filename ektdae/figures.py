@@ -393,7 +393,7 @@ FIGURES: dict[str, Figure] = {
     "14": Figure("14", "profiles for three mu", _fig14_runs, _fig14),
     "15": Figure("15", "shear stress, p/R and h1 for three mu", _fig15_runs, _fig15, quick_ok=False),
 }
-MAIN_JOB = ("2", "5", "10")
+MAIN_JOB = ("2", "5", "10")  # figure 2 profiles, figure 5 pressure curves with the fold, section 5.1
 
 
 # --- running and REPORT.md ----------------------------------------------------------------------

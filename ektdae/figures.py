@@ -439,7 +439,9 @@ def _row(cells) -> str:
     return "| " + " | ".join(str(c) for c in cells) + " |"
 
 
-def write_report(out: Path, results: dict[str, dict], runs: dict[Run, xr.Dataset | None]) -> Path:
+def write_report(
+    out: Path, results: dict[str, dict], runs: dict[Run, xr.Dataset | None], quick: bool = False
+) -> Path:
     """REPORT.md: the paper's numbers next to ours and its qualitative statements, all computed here."""
     L = [
         "# ektdae against the paper",
@@ -523,7 +525,7 @@ def write_report(out: Path, results: dict[str, dict], runs: dict[Run, xr.Dataset
                 ),
             )
         )
-    fam = [runs.get(r) for r in _family_runs(False)]
+    fam = [runs.get(r) for r in _family_runs(quick)]
     if all(d is not None for d in fam):
         L += ["", "## Families (figures 3-5): the fold and the bed onset, defaults", ""]
         L += [
@@ -570,7 +572,7 @@ def write_report(out: Path, results: dict[str, dict], runs: dict[Run, xr.Dataset
                         _yes(bool((bed.u_bar_bed > bed.u_bar_coll).all())),
                     )
                 )
-    f9 = [runs.get(r) for r in _fig09_runs(False)]
+    f9 = [runs.get(r) for r in _fig09_runs(quick)]
     if all(d is not None for d in f9):
         qmax = [float(t.Q_max) for t in f9]
         checks.append(
@@ -613,7 +615,7 @@ def run_figures(out: Path, only: list[str] | None = None, quick: bool = False, j
             _log(f"figure {n}: {FIGURES[n].title} -> fig{int(n):02d}.png ({time.perf_counter() - t0:.1f} s)")
         except SolveError as exc:
             _log(f"figure {n}: not drawn ({exc})")
-    report = write_report(out, drawn, results)
+    report = write_report(out, drawn, results, quick)
     _log(f"wrote {report}")
     return drawn
 

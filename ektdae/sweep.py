@@ -292,10 +292,15 @@ def _run_pool(todo, jobs: int, on_done) -> None:
                 spec = pending.pop(fut)
                 on_done(spec, fut.result())
     except BaseException:
-        ex.shutdown(wait=False, cancel_futures=True)
-        for proc in list((getattr(ex, "_processes", None) or {}).values()):
+        # stop the running points too (their results would be lost anyway); shutdown() forgets the
+        # processes, so take them first
+        procs = list((getattr(ex, "_processes", None) or {}).values())
+        for proc in procs:
             if proc.is_alive():
                 proc.terminate()
+        ex.shutdown(wait=False, cancel_futures=True)
+        for proc in procs:
+            proc.join(timeout=10)
         raise
     ex.shutdown(wait=True)
 

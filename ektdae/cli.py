@@ -99,7 +99,7 @@ def _cmd_figures(a) -> int:
     from .figures import MAIN_JOB, run_figures
 
     only = list(MAIN_JOB) if a.main else ([s.strip() for s in a.only.split(",")] if a.only else None)
-    run_figures(Path(a.out), only=only, quick=a.quick)
+    run_figures(Path(a.out), only=only, quick=a.quick, jobs=a.jobs)
     return 0
 
 
@@ -257,8 +257,9 @@ def build_parser() -> argparse.ArgumentParser:
     f = sub.add_parser("figures", help="regenerate the paper's figures and outputs/REPORT.md")
     f.add_argument("--out", default="outputs", help="output folder (default outputs/)")
     f.add_argument("--only", help="comma-separated figure numbers, e.g. 2,10")
-    f.add_argument("--quick", action="store_true", help="fewer points, for tests")
-    f.add_argument("--main", action="store_true", help="the main job: the representative set")
+    f.add_argument("--quick", action="store_true", help="coarser traces (fewer points), for tests and previews")
+    f.add_argument("--main", action="store_true", help="the main job: figures 2, 5 and 10 with REPORT.md")
+    f.add_argument("--jobs", type=int, default=None, help="parallel processes (default: the core count)")
     f.set_defaults(func=_cmd_figures)
 
     t = sub.add_parser("trace", help="follow the whole family of solutions of one chute (fold, bed onset)")

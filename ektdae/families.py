@@ -74,6 +74,7 @@ class _Tracer:
         self.m_bed, self.m_coll = segments
         self.log = log
         self.corrections = 0
+        self.previous: dict[int, Point] = {}  # id(point) -> the point before it on the family
 
     def layout(self, has_bed: bool, given: str, target: float) -> Layout:
         return Layout(has_bed, given, self.R, target, self.m_bed, self.m_coll)
@@ -107,13 +108,23 @@ class _Tracer:
         return pt
 
     def at_p(self, base: Point, lnP: float) -> Point | None:
-        X0 = base.X + (lnP - base.lnP) * base.tangent
+        X0 = self._predict(base, lnP)
         return self.point(self.layout(base.has_bed, "p", math.exp(lnP)), X0, base.scales, base)
 
     def at_Q(self, base: Point, lnQ: float) -> Point | None:
         dlnP = (lnQ - math.log(base.Q)) / base.dlnQ_dlnP
-        X0 = base.X + dlnP * base.tangent
+        X0 = self._predict(base, base.lnP + dlnP)
         return self.point(self.layout(base.has_bed, "Q", math.exp(lnQ)), X0, base.scales, base)
+
+    def _predict(self, base: Point, lnP: float) -> np.ndarray:
+        """Second-order predictor: the tangent plus the tangent's change since the previous point."""
+        d = lnP - base.lnP
+        X = base.X + d * base.tangent
+        prev = self.previous.get(id(base))
+        if prev is not None and prev.layout.has_bed == base.has_bed and abs(base.lnP - prev.lnP) > 1e-12:
+            curvature = (base.tangent - prev.tangent) / (base.lnP - prev.lnP)
+            X = X + 0.5 * d * d * curvature
+        return X
 
     def onset(self, base: Point) -> Point | None:
         """The bed onset from a fully collisional point: nu(0) = nu_c - eps_i with p free."""
@@ -191,8 +202,13 @@ def trace(
             # would the step cross the bed onset (nu(0) -> nu_c - eps_i)?
             dlnP = -h / cur.dlnQ_dlnP if use_Q else h  # the step in ln p either way
             x_pred = cur.X[0] + dlnP * cur.tangent[0]
-            if x_pred < math.log(params.eps_i):
+            # try the onset when the step would cross it, or when steps fail on the dense side of the
+            # fold (the centreline approaching nu_c makes the no-bed corrector stiff)
+            near = fold is not None and failures >= 1 and cur.tangent[0] < 0
+            if x_pred < math.log(params.eps_i) or near:
                 onset = tr.onset(cur)
+                if onset is not None and onset.lnP < cur.lnP:
+                    onset = None  # not ahead on the family
                 if onset is None:
                     h /= 2
                     failures += 1
@@ -238,6 +254,7 @@ def trace(
             h /= 2  # stepped past the bed onset: retry smaller, the onset check above catches it
             continue
         failures = 0
+        tr.previous[id(nxt)] = cur
         if fold is None and cur.dlnQ_dlnP > 0 and nxt.dlnQ_dlnP <= 0 and cur.has_bed == nxt.has_bed:
             fold = tr.fold(cur, nxt)
             if fold is not None:

@@ -78,6 +78,12 @@ def _cmd_info(a) -> int:
     kind = ds.attrs.get("ektdae_kind")
     if kind == "solve":
         print(summary(ds))
+    elif kind == "trace":
+        print(trace_summary(ds))
+    elif kind == "sweep":
+        from .sweep import summary as sweep_summary
+
+        print(sweep_summary(ds))
     else:
         print(f"ektdae {kind} result with variables: {', '.join(sorted(ds.data_vars))}")
     return 0
@@ -99,7 +105,9 @@ def _cmd_figures(a) -> int:
     from .figures import MAIN_JOB, run_figures
 
     only = list(MAIN_JOB) if a.main else ([s.strip() for s in a.only.split(",")] if a.only else None)
-    run_figures(Path(a.out), only=only, quick=a.quick, jobs=a.jobs)
+    # the main job must finish in minutes: its traces (figure 5) use the coarser --quick stepping,
+    # which locates the fold and the bed onset just as precisely
+    run_figures(Path(a.out), only=only, quick=a.quick or a.main, jobs=a.jobs)
     return 0
 
 

@@ -170,19 +170,24 @@ def _fig04(results, out, quick):
     return {"traces": trs}
 
 
-def _fig05(results, out, quick):
-    trs = [_get(results, r) for r in _family_runs(quick)]
+def _pressure_curves(trs, labels, title: str, path: Path) -> None:
+    """p against Q, one curve per trace; thick where there is a bed, a star at the fold."""
     fig, ax = plt.subplots(figsize=(6, 4.5), constrained_layout=True)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    for i, (tr, R) in enumerate(zip(trs, R_FAMILY, strict=True)):
-        draw_family(ax, tr, "p", colors[i], f"R = {R:g}")
-    ax.set_xlabel(r"$Q$")
-    ax.set_ylabel(r"$p$")
-    ax.set_title("Figure 5: wall pressure; thick: with a bed; star: the fold Q_max", fontsize=9)
+    for i, (tr, lab) in enumerate(zip(trs, labels, strict=True)):
+        draw_family(ax, tr, "p", colors[i], lab)
+    ax.set(xlabel=r"$Q$", ylabel=r"$p$")
+    ax.set_title(title, fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    fig.savefig(out / "fig05.png", dpi=110)
+    fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def _fig05(results, out, quick):
+    trs = [_get(results, r) for r in _family_runs(quick)]
+    title = "Figure 5: wall pressure; thick: with a bed; star: the fold Q_max"
+    _pressure_curves(trs, [f"R = {R:g}" for R in R_FAMILY], title, out / "fig05.png")
     return {"traces": trs}
 
 
@@ -192,15 +197,7 @@ def _fig09_runs(quick):
 
 def _fig09(results, out, quick):
     trs = [_get(results, r) for r in _fig09_runs(quick)]
-    fig, ax = plt.subplots(figsize=(6, 4.5), constrained_layout=True)
-    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    for i, (tr, e) in enumerate(zip(trs, E_N_CASES, strict=True)):
-        draw_family(ax, tr, "p", colors[i], f"e_n = {e:g}")
-    ax.set(xlabel=r"$Q$", ylabel=r"$p$", title="Figure 9: R = 20")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.savefig(out / "fig09.png", dpi=110)
-    plt.close(fig)
+    _pressure_curves(trs, [f"e_n = {e:g}" for e in E_N_CASES], "Figure 9: R = 20", out / "fig09.png")
     return {"traces": trs}
 
 

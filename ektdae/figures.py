@@ -489,6 +489,11 @@ def write_report(
                 _yes(all(int(d.has_bed) == 1 for d in r10)),
             )
         )
+    f11 = runs.get(solve_run(20, 105, **MAT_51))
+    if f11 is not None:
+        L += ["", "## Figures 11 and 15: R = 20, Q = 105, mu = 0.5, e_n = 0.7, k_n = 1.2e6", ""]
+        L += [_row(["quantity", "paper", "ektdae"]), "|---|---|---|"]
+        L.append(_row(["nu_bar_total", 0.6119, f"{float(f11.nu_bar):.4f}"]))
     f2 = [runs.get(r) for r in _fig02_runs(False)]
     if all(d is not None for d in f2):
         checks.append(

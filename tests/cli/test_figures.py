@@ -65,3 +65,12 @@ def test_plot_a_solve_and_a_trace(figures_dir, tmp_path):
     fig = ektdae.plot(ektdae.open_dataset(tfile))
     assert len(fig.axes) >= 4
     assert np.all(np.isfinite(tr["p"].values))
+
+
+def test_plot_a_sweep(tmp_path):
+    sw = ektdae.sweep({"R": [12.0, 14.0]}, kind="solve", p=10.0, jobs=1, progress=False)
+    path = tmp_path / "sweep.nc"
+    sw.to_netcdf(path)
+    png = tmp_path / "sweep.png"
+    assert main(["plot", str(path), "-o", str(png)]) == 0
+    assert png.stat().st_size > 20_000

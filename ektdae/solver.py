@@ -170,6 +170,21 @@ def _single_shot_for_Q(Q: float, R: float, params: Params, tol: Tolerances, bran
         if len(samples) > 80:
             break
     Qmax = max(s.Q for s in samples)
+    i = int(np.argmax([s.Q for s in samples]))
+    if fold_passed and 0 < i < len(samples) - 1:
+        # Q lies near the fold, above every sample: locate the maximum of Q(p) between the
+        # neighbours of the best sample, then bracket Q on the requested side of it
+        top = _maximise_Q(samples[i - 1], samples[i], samples[i + 1], R, params, tol)
+        Qmax = max(Qmax, top.Q)
+        if Q <= top.Q:
+            if branch == "low":
+                below = [s for s in samples if s.P < top.P and s.Q < Q]
+                if below:
+                    return _refine_Q(below[-1], top, Q, R, params, tol)
+            else:
+                above = [s for s in samples if s.P > top.P and s.Q < Q]
+                if above:
+                    return _refine_Q(top, above[0], Q, R, params, tol)
     if Q > Qmax:
         raise SolveError(
             f"Q = {Q:g} is above the maximum steady flow rate Q_max ~ {Qmax:.4g} for R = {R:g} "
@@ -182,6 +197,22 @@ def _single_shot_for_Q(Q: float, R: float, params: Params, tol: Tolerances, bran
             f"no solution with Q = {Q:g} on the {branch} branch for R = {R:g}: {singular[0]}", reason="singular_line"
         )
     raise SolveError(f"no solution with Q = {Q:g} found on the {branch} branch for R = {R:g}", reason="no_solution")
+
+
+def _maximise_Q(a: SingleShot, m: SingleShot, b: SingleShot, R, params, tol) -> SingleShot:
+    """The single shot at the maximum of Q(p) between a and b (m the best sample between them)."""
+    store: dict[float, SingleShot] = {}
+
+    def negQ(lnP: float) -> float:
+        s = single_shoot_given_p(math.exp(lnP), R, params, tol, hint=hint_of(m))
+        store[lnP] = s
+        return -s.Q
+
+    res = optimize.minimize_scalar(
+        negQ, bounds=(math.log(a.P), math.log(b.P)), method="bounded", options={"xatol": 1e-7}
+    )
+    best = store.get(res.x) or min(store.values(), key=lambda s: -s.Q)
+    return best if best.Q >= m.Q else m
 
 
 def _refine_Q(a: SingleShot, b: SingleShot, Q: float, R: float, params: Params, tol: Tolerances) -> SingleShot:

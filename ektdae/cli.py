@@ -105,9 +105,7 @@ def _cmd_figures(a) -> int:
     from .figures import MAIN_JOB, run_figures
 
     only = list(MAIN_JOB) if a.main else ([s.strip() for s in a.only.split(",")] if a.only else None)
-    # the main job must finish in minutes: its traces (figure 5) use the coarser --quick stepping,
-    # which locates the fold and the bed onset just as precisely
-    run_figures(Path(a.out), only=only, quick=a.quick or a.main, jobs=a.jobs)
+    run_figures(Path(a.out), only=only, quick=a.quick, jobs=a.jobs)
     return 0
 
 

@@ -156,6 +156,22 @@ class _Tracer:
         return cache.get(lnP) or self.at_p(a, lnP)
 
 
+def _fold_past_onset(tr: _Tracer, onset: Point, started: Point) -> Point | None:
+    """The fold between the bed onset and the first point with a bed: refined on the bed branch."""
+    for frac in (1e-5, 1e-4):
+        P = math.exp(onset.lnP) * (1.0 + frac)
+        if P >= math.exp(started.lnP):
+            break
+        try:
+            lo = tr.cold(P)
+        except SolveError:
+            continue
+        if lo.has_bed and lo.dlnQ_dlnP > 0:
+            tr.previous[id(started)] = lo
+            return tr.fold(lo, started)
+    return onset if abs(onset.dlnQ_dlnP) < 1e-6 else None
+
+
 def trace(
     R: float,
     params: Params | None = None,
@@ -231,6 +247,11 @@ def trace(
                 if started is None or not started.has_bed:
                     stop_reason = "could not start the branch with a bed"
                     break
+                if fold is None and onset.dlnQ_dlnP > 0 > started.dlnQ_dlnP:
+                    # the fold lies just past the onset, on the branch with a bed
+                    fold = _fold_past_onset(tr, onset, started)
+                    if fold is not None:
+                        log(f"  fold (with a bed): Q_max = {fold.Q:.8g} at p = {math.exp(fold.lnP):.8g}")
                 points.append(started)
                 failures = 0
                 continue

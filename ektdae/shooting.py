@@ -177,6 +177,45 @@ class Shooter:
             segs.append(_Seg(COLLISIONAL, start, dstart, lnP, dlnP, y_a, y_b, -eye[2] / L.m_coll))
         return segs
 
+    def _fd_segment(self, sg: _Seg, Y0: np.ndarray) -> tuple[SegmentResult, np.ndarray | None]:
+        """The segment without sensitivities and d(end)/d(start, pressure) by forward differences."""
+        p = self.p
+
+        def run(start, pressure):
+            Ys = consistent_start(sg.region, start, pressure, p)
+            r = integrate_segment(
+                sg.region,
+                Ys,
+                sg.y_a,
+                sg.y_b,
+                pressure,
+                p,
+                rtol=self.tol.rtol,
+                atol=self.tol.atol,
+                events=sg.region == COLLISIONAL,
+            )
+            self.n_integrations += 1
+            self.nfev += r.nfev
+            return r
+
+        base = run(sg.start, sg.pressure)
+        if not base.success or base.stopped_by_event:
+            return base, None
+        S = np.zeros((6, 6))
+        for j in range(6):
+            start, pressure = sg.start.copy(), sg.pressure
+            if j < 5:
+                h = 1e-6 * max(1.0, abs(start[j]))
+                start[j] += h
+            else:
+                h = 1e-6 * max(1.0, abs(pressure))
+                pressure += h
+            r = run(start, pressure)
+            if not r.success or r.stopped_by_event:
+                return r, None
+            S[:, j] = (r.end - base.end) / h
+        return base, S
+
     def evaluate(self, X: np.ndarray, jac: bool = True, n_out: int | None = None) -> Evaluation:
         try:
             return self._evaluate(X, jac, n_out)
@@ -211,12 +250,17 @@ class Shooter:
             )
             self.n_integrations += 1
             self.nfev += r.nfev
+            S = r.sens
+            if jac and not r.success:
+                # the variational equations can make IDA's error test fail where the state alone
+                # integrates (e.g. at the kink of L = max(1, ...)): difference quotients instead
+                r, S = self._fd_segment(sg, Y0)
             results.append(r)
             if not r.success or r.stopped_by_event:
                 return Evaluation(np.full(n, np.nan), None, results, f"{sg.region}: {r.reason}")
             ends.append(r.end)
             if jac:
-                S = r.sens  # (6, 6): 5 differential columns + pressure
+                # S (6, 6): d end / d (5 differential start components, pressure)
                 d = S[:, :5] @ sg.dstart + np.outer(S[:, 5], sg.dpressure) + np.outer(r.end_derivative, sg.dlen)
                 dends.append(d)
         F: list[float] = []

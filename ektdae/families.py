@@ -126,6 +126,12 @@ class _Tracer:
             X = X + 0.5 * d * d * curvature
         return X
 
+    def at_x0(self, base: Point, x0: float) -> Point | None:
+        """A fully collisional point with the centreline at x0 = ln(nu_c - nu(0)) (p free)."""
+        dlnP = (x0 - base.X[0]) / base.tangent[0] if base.tangent[0] != 0 else 0.0
+        X0 = self._predict(base, base.lnP + dlnP)
+        return self.point(self.layout(False, "x0", x0), X0, base.scales, base)
+
     def onset(self, base: Point) -> Point | None:
         """The bed onset from a fully collisional point: nu(0) = nu_c - eps_i with p free."""
         target = math.log(self.params.eps_i)
@@ -154,6 +160,23 @@ class _Tracer:
         except (SolveError, ValueError):
             return None
         return cache.get(lnP) or self.at_p(a, lnP)
+
+
+def _onset_by_bisection(tr: _Tracer, below: Point, above: Point, rtol: float = 1e-7) -> Point | None:
+    """The bed onset between a fully collisional point and one with a bed, by bisection in ln p."""
+    lo, hi = below, above
+    while hi.lnP - lo.lnP > rtol:
+        mid = 0.5 * (lo.lnP + hi.lnP)
+        try:
+            m = tr.cold(math.exp(mid))
+        except SolveError:
+            return None
+        if m.has_bed:
+            hi = m
+        else:
+            lo = m
+    # the last fully collisional point: nu(0) within rounding of nu_c - eps_i; polish it exactly
+    return tr.onset(lo) or lo
 
 
 def _fold_past_onset(tr: _Tracer, onset: Point, started: Point) -> Point | None:
@@ -225,36 +248,49 @@ def trace(
                 onset = tr.onset(cur)
                 if onset is not None and onset.lnP < cur.lnP:
                     onset = None  # not ahead on the family
+                if onset is None and near and cur.X[0] > math.log(params.eps_i) + 0.3:
+                    # approach the onset in the centreline volume fraction, which changes fastest here
+                    x_t = max(math.log(params.eps_i), cur.X[0] - 0.5)
+                    stepped = tr.at_x0(cur, x_t)
+                    if stepped is not None and stepped.lnP > cur.lnP:
+                        tr.previous[id(stepped)] = cur
+                        points.append(stepped)
+                        log(
+                            f"  point {len(points)}: p = {math.exp(stepped.lnP):.6g}, Q = {stepped.Q:.6g} "
+                            f"(stepped in ln(nu_c - nu(0)) to {x_t:.3f})"
+                        )
+                        failures = 0
+                        continue
                 if onset is None:
-                    h /= 2
+                    # fall through to an ordinary step (after repeated failures, a cold solve)
                     failures += 1
-                    if failures > 8:
+                    if failures > 12:
                         stop_reason = "bed onset not located"
                         break
-                    continue
-                log(f"  bed onset at p = {math.exp(onset.lnP):.8g}, Q = {onset.Q:.8g}")
-                if fold is None and cur.dlnQ_dlnP > 0 >= onset.dlnQ_dlnP:
-                    fold = tr.fold(cur, onset) or onset
-                points.append(onset)
-                started = None
-                for frac in (1e-3, 1e-2, 3e-2, 1e-1):  # a bed of finite width just beyond the onset
-                    try:
-                        started = tr.cold(math.exp(onset.lnP) * (1.0 + frac))
-                    except SolveError:
-                        continue
-                    if started.has_bed:
+                else:
+                    log(f"  bed onset at p = {math.exp(onset.lnP):.8g}, Q = {onset.Q:.8g}")
+                    if fold is None and cur.dlnQ_dlnP > 0 >= onset.dlnQ_dlnP:
+                        fold = tr.fold(cur, onset) or onset
+                    points.append(onset)
+                    started = None
+                    for frac in (1e-3, 1e-2, 3e-2, 1e-1):  # a bed of finite width just beyond the onset
+                        try:
+                            started = tr.cold(math.exp(onset.lnP) * (1.0 + frac))
+                        except SolveError:
+                            continue
+                        if started.has_bed:
+                            break
+                    if started is None or not started.has_bed:
+                        stop_reason = "could not start the branch with a bed"
                         break
-                if started is None or not started.has_bed:
-                    stop_reason = "could not start the branch with a bed"
-                    break
-                if fold is None and onset.dlnQ_dlnP > 0 > started.dlnQ_dlnP:
-                    # the fold lies just past the onset, on the branch with a bed
-                    fold = _fold_past_onset(tr, onset, started)
-                    if fold is not None:
-                        log(f"  fold (with a bed): Q_max = {fold.Q:.8g} at p = {math.exp(fold.lnP):.8g}")
-                points.append(started)
-                failures = 0
-                continue
+                    if fold is None and onset.dlnQ_dlnP > 0 > started.dlnQ_dlnP:
+                        # the fold lies just past the onset, on the branch with a bed
+                        fold = _fold_past_onset(tr, onset, started)
+                        if fold is not None:
+                            log(f"  fold (with a bed): Q_max = {fold.Q:.8g} at p = {math.exp(fold.lnP):.8g}")
+                    points.append(started)
+                    failures = 0
+                    continue
         if nxt is None:
             if use_Q:
                 nxt = tr.at_Q(cur, math.log(cur.Q) - h)
@@ -262,6 +298,20 @@ def trace(
                     nxt = tr.at_p(cur, cur.lnP - h / cur.dlnQ_dlnP)
             else:
                 nxt = tr.at_p(cur, cur.lnP + h)
+        if nxt is None and failures >= 2:
+            # continuation keeps failing: a cold solve at the pressure of the step (slower, robust)
+            lnP_t = cur.lnP + (-h / cur.dlnQ_dlnP if use_Q else h)
+            try:
+                nxt = tr.cold(math.exp(lnP_t))
+            except SolveError:
+                nxt = None
+            if nxt is not None and nxt.has_bed and not cur.has_bed and onset is None:
+                onset = _onset_by_bisection(tr, cur, nxt)
+                if onset is not None:
+                    log(f"  bed onset (bisection) at p = {math.exp(onset.lnP):.8g}, Q = {onset.Q:.8g}")
+                    if fold is None and cur.dlnQ_dlnP > 0 >= onset.dlnQ_dlnP:
+                        fold = tr.fold(cur, onset) or onset
+                    points.append(onset)
         if nxt is None or (nxt.has_bed and nxt.X[2] > 0.98 * R):
             log(f"  step of {h:.3g} failed from p = {math.exp(cur.lnP):.6g} ({'ln Q' if use_Q else 'ln p'})")
             failures += 1

@@ -56,7 +56,7 @@ class SolveError(RuntimeError):
 @dataclass(frozen=True)
 class Layout:
     has_bed: bool
-    given: str  # "Q", "p" or "onset" (no bed, nu(0) = nu_c - eps_i, p free)
+    given: str  # "Q", "p", "onset" (no bed, nu(0) = nu_c - eps_i, p free) or "x0" (no bed, ln(nu_c - nu(0)))
     R: float
     target: float  # Q or P
     m_bed: int
@@ -317,6 +317,8 @@ class Shooter:
             add(e[5] / L.target - 1.0, (dQ / L.target) if jac else None)
         elif L.given == "p":
             add(lnP - math.log(L.target), dlnP)
+        elif L.given == "x0":  # the centreline volume fraction: x0 = ln(nu_c - nu(0)) = target
+            add(X[0] - L.target, eye[0])
         else:  # onset: nu(0) = nu_c - eps_i
             add(X[0] - math.log(p.eps_i), eye[0])
         Fa = np.asarray(F)

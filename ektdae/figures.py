@@ -13,7 +13,7 @@ import sys
 import time
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -91,8 +91,6 @@ class Figure:
     title: str
     runs: Callable[[bool], list[Run]]
     draw: Callable[[dict[Run, xr.Dataset], Path, bool], dict]
-    quick_ok: bool = True  # cheap enough for --quick (solves only)
-    notes: list[str] = field(default_factory=list)
 
 
 def _log(msg: str) -> None:
@@ -361,9 +359,9 @@ FIGURES: dict[str, Figure] = {
         _fig02_runs,
         _profiles_figure("2", _fig02_runs(False), ["R = 14", "R = 16"], "Figure 2: Q = 250"),
     ),
-    "3": Figure("3", "flows with a bed against Q, R = 10-16", _family_runs, _fig03, quick_ok=False),
-    "4": Figure("4", "nu_bar_coll and u_bar_coll against Q", _family_runs, _fig04, quick_ok=False),
-    "5": Figure("5", "wall pressure against Q with the fold", _family_runs, _fig05, quick_ok=False),
+    "3": Figure("3", "flows with a bed against Q, R = 10-16", _family_runs, _fig03),
+    "4": Figure("4", "nu_bar_coll and u_bar_coll against Q", _family_runs, _fig04),
+    "5": Figure("5", "wall pressure against Q with the fold", _family_runs, _fig05),
     "6": Figure(
         "6",
         "profiles at Q = 150, high branch",
@@ -382,13 +380,13 @@ FIGURES: dict[str, Figure] = {
         _fig08_runs,
         _profiles_figure("8", _fig08_runs(False), ["low", "high"], "Figure 8: Q = 150, R = 14"),
     ),
-    "9": Figure("9", "pressure against Q for three e_n", _fig09_runs, _fig09, quick_ok=False),
+    "9": Figure("9", "pressure against Q for three e_n", _fig09_runs, _fig09),
     "10": Figure("10", "section 5.1 profiles", _fig10_runs, _fig10),
-    "11": Figure("11", "shear stress, p/R and h1 for mu = 0.5", _fig11_runs, _fig11, quick_ok=False),
-    "12": Figure("12", "families for three k_n", _fig12_runs, _fig12, quick_ok=False),
+    "11": Figure("11", "shear stress, p/R and h1 for mu = 0.5", _fig11_runs, _fig11),
+    "12": Figure("12", "families for three k_n", _fig12_runs, _fig12),
     "13": Figure("13", "profiles at Q = 600, R = 20, three k_n", _fig13_runs, _fig13),
     "14": Figure("14", "profiles for three mu", _fig14_runs, _fig14),
-    "15": Figure("15", "shear stress, p/R and h1 for three mu", _fig15_runs, _fig15, quick_ok=False),
+    "15": Figure("15", "shear stress, p/R and h1 for three mu", _fig15_runs, _fig15),
 }
 MAIN_JOB = ("2", "5", "10")  # figure 2 profiles, figure 5 pressure curves with the fold, section 5.1
 

@@ -77,7 +77,7 @@ def compute(run: Run) -> xr.Dataset:
 def _compute_to_file(run: Run, path: str) -> tuple[str, str | None]:
     try:
         ds = compute(run)
-    except SolveError as exc:
+    except Exception as exc:  # one failed run must not stop the others; the failure is reported
         return path, f"{type(exc).__name__}: {exc}"
     tmp = path + ".tmp"
     ds.to_netcdf(tmp)
@@ -316,8 +316,10 @@ def _fig14_runs(quick):
 
 
 def _fig14(results, out, quick):
-    runs = _fig14_runs(quick)
-    dss = [_get(results, r) for r in runs]
+    runs = [r for r in _fig14_runs(quick) if results.get(r) is not None]  # failures are listed in REPORT.md
+    if not runs:
+        raise SolveError("no solution for figure 14", reason="run_failed")
+    dss = [results[r] for r in runs]
     labels = [f"mu = {dict(r.params)['mu']:g}, Q = {r.Q:g}" for r in runs]
     _uv_profiles(dss, labels, "Figure 14: R = 20, e_n = 0.7, k_n = 3e6", out / "fig14.png")
     return {"datasets": dss}

@@ -462,11 +462,11 @@ def single_shoot_given_p(
 
     # the 1-d roots only seed multiple shooting, which polishes them: a loose tolerance is enough
     def polish_coll(a, b):
-        x0 = optimize.brentq(lambda x: _nan(coll(x)), a, b, xtol=1e-9, rtol=1e-9)
+        x0 = _brentq(lambda x: _nan(coll(x)), a, b)
         return shoot_collisional(x0, P, R, params, tol)
 
     def polish_bed(a, b):
-        lw0 = optimize.brentq(lambda v: _nan(bed(v)), min(a, b), max(a, b), xtol=1e-9, rtol=1e-9)
+        lw0 = _brentq(lambda v: _nan(bed(v)), min(a, b), max(a, b))
         return shoot_bed(lw0, lw_i, R, params, tol)
 
     if hint is not None:
@@ -505,6 +505,14 @@ def interface_singular_ratio(lw_i: float, params: Params) -> float:
     args = (math.log(params.eps_i), 0.0, 0.0, 0.0, lw_i, 0.0, lnP, *params.kernel_args)
     ex = dict(zip(_coll_kernels.EXTRAS, _coll_kernels.extras(*args), strict=True))
     return float(ex["singular_ratio"])
+
+
+def _brentq(f, a: float, b: float, xtol: float = 1e-9) -> float:
+    """brentq whose failures (an integration failing inside the bracket: NaN) are a SolveError."""
+    try:
+        return optimize.brentq(f, a, b, xtol=xtol, rtol=xtol)
+    except ValueError as exc:
+        raise SolveError(f"single shooting failed inside its bracket ({exc})", reason="no_convergence") from exc
 
 
 def _nan(v):

@@ -226,7 +226,10 @@ def _refine_Q(a: SingleShot, b: SingleShot, Q: float, R: float, params: Params, 
         return s.Q - Q
 
     # a rough p is enough: the Q-given multiple shooting finds the exact one
-    lnP = optimize.brentq(f, math.log(a.P), math.log(b.P), xtol=1e-4, rtol=1e-6)
+    try:
+        lnP = optimize.brentq(f, math.log(a.P), math.log(b.P), xtol=1e-4, rtol=1e-6)
+    except ValueError as exc:  # a NaN from a failed shot inside the bracket
+        raise SolveError(f"could not bracket Q = {Q:g} between p = {a.P:.6g} and {b.P:.6g} ({exc})") from exc
     return store.get(lnP) or single_shoot_given_p(math.exp(lnP), R, params, tol)
 
 

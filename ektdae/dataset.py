@@ -51,6 +51,15 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "bed_shear_work": ("rho_s g^(3/2) d^(3/2)", "shear working in the bed, neglected in (3.18)"),
     "singular_min": ("1", "closest approach to the singular line of (3.11): min of singular_ratio"),
     "has_bed": ("1", "whether the solution has an erodible bed"),
+    # traces (ektdae.trace)
+    "Q_max": ("(g d)^(1/2) d", "maximum steady flow rate (the fold of Q(p))"),
+    "p_fold": ("rho_s g d", "wall pressure at the fold"),
+    "p_onset": ("rho_s g d", "wall pressure at the bed onset (NaN if none was met)"),
+    "Q_onset": ("(g d)^(1/2) d", "flow rate at the bed onset (NaN if none was met)"),
+    "branch": ("1", "solution branch: low (below the fold pressure), fold, high"),
+    "dlnQ_dlnp": ("1", "slope d ln Q / d ln p along the family"),
+    "is_fold": ("1", "1 at the fold point"),
+    "is_onset": ("1", "1 at the bed-onset point"),
 }
 
 SCALARS = (

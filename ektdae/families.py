@@ -376,18 +376,6 @@ def _trace_dataset(tr: _Tracer, points: list[Point], fold, onset, stop_reason: s
     data["p_onset"] = ((), math.exp(onset.lnP) if onset is not None else math.nan)
     data["Q_onset"] = ((), onset.Q if onset is not None else math.nan)
     ds = xr.Dataset(data, coords={"point": np.arange(len(allpts)), "r": r})
-    units = {
-        "Q_max": ("(g d)^(1/2) d", "maximum steady flow rate (the fold of Q(p))"),
-        "p_fold": ("rho_s g d", "wall pressure at the fold"),
-        "p_onset": ("rho_s g d", "wall pressure at the bed onset (NaN if none was met)"),
-        "Q_onset": ("(g d)^(1/2) d", "flow rate at the bed onset (NaN if none was met)"),
-        "branch": ("1", "solution branch: low (below the fold pressure), fold, high"),
-        "dlnQ_dlnp": ("1", "slope d ln Q / d ln p along the family"),
-        "is_fold": ("1", "1 at the fold point"),
-        "is_onset": ("1", "1 at the bed-onset point"),
-    }
-    for k, (u, ln) in units.items():
-        ds[k].attrs.update(units=u, long_name=ln)
     from .dataset import VARIABLES
 
     for k in profiles:

@@ -118,11 +118,6 @@ def _warm_start(guess, R, given, target, params, tol, m_bed, m_coll) -> NewtonRe
     return nr if nr.success else None
 
 
-def _q_of_p(P, R, params, tol, hint):
-    shot = single_shoot_given_p(P, R, params, tol, hint=hint)
-    return shot
-
-
 def _single_shot_for_Q(Q: float, R: float, params: Params, tol: Tolerances, branch: str) -> SingleShot:
     """Single-shooting solution with I(R) = Q on the requested branch, found along Q(p)."""
     samples: list[SingleShot] = []
@@ -131,7 +126,7 @@ def _single_shot_for_Q(Q: float, R: float, params: Params, tol: Tolerances, bran
     shot = None
     # walk down in p until Q(p) < target (the dilute end)
     for _ in range(30):
-        shot = _q_of_p(P, R, params, tol, hint)
+        shot = single_shoot_given_p(P, R, params, tol, hint=hint)
         if shot.Q < Q:
             break
         hint = hint_of(shot)
@@ -148,7 +143,7 @@ def _single_shot_for_Q(Q: float, R: float, params: Params, tol: Tolerances, bran
     while True:
         P_next = P_next * factor
         try:
-            nxt = _q_of_p(P_next, R, params, tol, hint)
+            nxt = single_shoot_given_p(P_next, R, params, tol, hint=hint)
         except SolveError as exc:
             reasons.append(exc)
             failures += 1  # a gap in the scan; the family may continue at higher p

@@ -4,19 +4,23 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
+from .check import check
 from .dataset import open_dataset
+from .errors import SolveError
 from .families import trace
 from .params import Params
 from .plotting import plot
-from .shooting import SolveError, Tolerances
-from .solver import params_of, solve
+from .solution import params_of
+from .solver import solve
 from .sweep import sweep
+from .tolerances import Tolerances
 
 __all__ = [
     "Params",
     "SolveError",
     "Tolerances",
     "__version__",
+    "check",
     "open_dataset",
     "params_of",
     "plot",

@@ -311,7 +311,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     ap = build_parser()
     a = ap.parse_args(argv)
-    from .shooting import SolveError
+    from .errors import SolveError
 
     try:
         return int(a.func(a) or 0)

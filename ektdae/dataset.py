@@ -60,6 +60,7 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "dlnQ_dlnp": ("1", "slope d ln Q / d ln p along the family"),
     "is_fold": ("1", "1 at the fold point"),
     "is_onset": ("1", "1 at the bed-onset point"),
+    "arclength": ("1", "arclength along the family in (ln p, ln Q), from the first point"),
 }
 
 SCALARS = (

@@ -9,32 +9,26 @@ tangent dX/dlnp from the shooting Jacobian, corrects it by Newton, and adapts th
 
 from __future__ import annotations
 
+import json
 import math
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import numpy as np
 import xarray as xr
 from scipy import optimize
 
-from .dataset import KIND_TRACE, SCALARS, annotate, base_attrs, clean_attrs
+from .dataset import KIND_TRACE, SCALARS, VARIABLES, annotate, base_attrs, clean_attrs
+from .errors import SolveError
+from .guess import initial_unknowns, single_shoot_given_p, state_scales
+from .newton import NewtonResult, newton_chord, newton_exact
 from .params import Params
-from .shooting import (
-    GUESS_TOL,
-    Evaluation,
-    Layout,
-    NewtonResult,
-    SolveError,
-    Tolerances,
-    initial_unknowns,
-    newton_chord,
-    newton_exact,
-    single_shoot_given_p,
-    state_scales,
-)
-from .solver import DEFAULT_M_BED, DEFAULT_M_COLL, build_dataset
+from .shooting import Condition, Evaluation, ShootingProblem, pressure_tangent, problem
+from .solution import build_dataset
+from .solver import check_chute, check_segments
+from .tolerances import GUESS_TOL, Tolerances
 
 N_R = 101  # common grid of y/R for the profiles of a trace
 
@@ -43,7 +37,7 @@ N_R = 101  # common grid of y/R for the profiles of a trace
 class Point:
     """One converged member of the family with the tangent dX/dlnP there."""
 
-    layout: Layout
+    problem: ShootingProblem
     X: np.ndarray
     scales: np.ndarray
     nr: NewtonResult
@@ -55,17 +49,16 @@ class Point:
 
     @property
     def has_bed(self) -> bool:
-        return self.layout.has_bed
+        return self.problem.has_bed
 
+    @property
+    def x0(self) -> float:
+        """ln(nu_c - nu(0)) of a fully collisional point."""
+        return float(self.X[self.problem.unknowns.index("x0")])
 
-def _tangent(ev: Evaluation) -> tuple[np.ndarray, float]:
-    """dX/dlnP from the Jacobian with its parametrising row replaced by d lnP/dX, and dlnQ/dlnP."""
-    J = ev.J.copy()
-    J[-1] = ev.dlnP
-    rhs = np.zeros(len(J))
-    rhs[-1] = 1.0
-    t = np.linalg.solve(J, rhs)
-    return t, float(ev.dQ @ t) / ev.Q
+    @property
+    def h2(self) -> float:
+        return float(self.X[self.problem.unknowns.index("h2")]) if self.has_bed else 0.0
 
 
 class _Tracer:
@@ -76,68 +69,73 @@ class _Tracer:
         self.corrections = 0
         self.previous: dict[int, Point] = {}  # id(point) -> the point before it on the family
 
-    def layout(self, has_bed: bool, given: str, target: float) -> Layout:
-        return Layout(has_bed, given, self.R, target, self.m_bed, self.m_coll)
+    def problem(self, has_bed: bool, kind: str, value: float = math.nan) -> ShootingProblem:
+        return problem(self.R, has_bed, Condition(kind, value), (self.m_bed, self.m_coll))
 
-    def point(self, layout: Layout, X0: np.ndarray, scales: np.ndarray, base: Point | None = None) -> Point | None:
-        if base is not None and base.layout.has_bed == layout.has_bed:
-            # chord iterations on the neighbour's Jacobian, its last row made this layout's condition
+    def point(
+        self, prob: ShootingProblem, X0: np.ndarray, scales: np.ndarray, base: Point | None = None
+    ) -> Point | None:
+        if base is not None and base.has_bed == prob.has_bed:
+            # chord iterations on the neighbour's Jacobian, its last row made this problem's condition
             J0 = base.ev.J.copy()
-            if layout.given == "p":
+            kind = prob.condition.kind
+            if kind == "p":
                 J0[-1] = base.ev.dlnP
-            elif layout.given == "Q":
-                J0[-1] = base.ev.dQ / layout.target
+            elif kind == "Q":
+                J0[-1] = base.ev.dQ / prob.condition.value
             else:
-                J0[-1] = np.eye(len(J0))[0]
-            nr, ev = newton_chord(layout, X0, J0, self.params, self.tol, scales)
+                J0[-1] = np.eye(len(J0))[prob.unknowns.index("x0")]
+            nr, ev = newton_chord(prob, X0, J0, self.params, self.tol, scales)
         else:
-            nr, ev = newton_exact(layout, X0, self.params, self.tol, scales)
+            nr, ev = newton_exact(prob, X0, self.params, self.tol, scales)
         self.corrections += 1
         if not nr.success or ev is None or ev.failure is not None:
             return None
-        t, d = _tangent(ev)
-        return Point(layout, nr.X, scales, nr, ev, ev.lnP, ev.Q, t, d)
+        t, d = pressure_tangent(ev)
+        return Point(prob, nr.X, scales, nr, ev, ev.lnP, ev.Q, t, d)
 
     def cold(self, P: float, hint=None) -> Point:
         shot = single_shoot_given_p(P, self.R, self.params, GUESS_TOL, hint=hint)
-        layout = self.layout(shot.has_bed, "p", P)
-        X0 = initial_unknowns(layout, shot, self.params, self.tol)
-        pt = self.point(layout, X0, state_scales(shot))
+        prob = self.problem(shot.has_bed, "p", P)
+        X0 = initial_unknowns(prob, shot, self.params, self.tol)
+        pt = self.point(prob, X0, state_scales(shot))
         if pt is None:
             raise SolveError(f"trace: no converged solution at p = {P:.6g} for R = {self.R:g}", reason="no_convergence")
         return pt
 
     def at_p(self, base: Point, lnP: float) -> Point | None:
         X0 = self._predict(base, lnP)
-        return self.point(self.layout(base.has_bed, "p", math.exp(lnP)), X0, base.scales, base)
+        return self.point(self.problem(base.has_bed, "p", math.exp(lnP)), X0, base.scales, base)
 
     def at_Q(self, base: Point, lnQ: float) -> Point | None:
         dlnP = (lnQ - math.log(base.Q)) / base.dlnQ_dlnP
         X0 = self._predict(base, base.lnP + dlnP)
-        return self.point(self.layout(base.has_bed, "Q", math.exp(lnQ)), X0, base.scales, base)
+        return self.point(self.problem(base.has_bed, "Q", math.exp(lnQ)), X0, base.scales, base)
 
     def _predict(self, base: Point, lnP: float) -> np.ndarray:
         """Second-order predictor: the tangent plus the tangent's change since the previous point."""
         d = lnP - base.lnP
         X = base.X + d * base.tangent
         prev = self.previous.get(id(base))
-        if prev is not None and prev.layout.has_bed == base.has_bed and abs(base.lnP - prev.lnP) > 1e-12:
+        if prev is not None and prev.has_bed == base.has_bed and abs(base.lnP - prev.lnP) > 1e-12:
             curvature = (base.tangent - prev.tangent) / (base.lnP - prev.lnP)
             X = X + 0.5 * d * d * curvature
         return X
 
     def at_x0(self, base: Point, x0: float) -> Point | None:
         """A fully collisional point with the centreline at x0 = ln(nu_c - nu(0)) (p free)."""
-        dlnP = (x0 - base.X[0]) / base.tangent[0] if base.tangent[0] != 0 else 0.0
+        i = base.problem.unknowns.index("x0")
+        dlnP = (x0 - base.x0) / base.tangent[i] if base.tangent[i] != 0 else 0.0
         X0 = self._predict(base, base.lnP + dlnP)
-        return self.point(self.layout(False, "x0", x0), X0, base.scales, base)
+        return self.point(self.problem(False, "x0", x0), X0, base.scales, base)
 
     def onset(self, base: Point) -> Point | None:
         """The bed onset from a fully collisional point: nu(0) = nu_c - eps_i with p free."""
         target = math.log(self.params.eps_i)
-        dlnP = (target - base.X[0]) / base.tangent[0] if base.tangent[0] != 0 else 0.0
+        i = base.problem.unknowns.index("x0")
+        dlnP = (target - base.x0) / base.tangent[i] if base.tangent[i] != 0 else 0.0
         X0 = base.X + dlnP * base.tangent
-        return self.point(self.layout(False, "onset", 0.0), X0, base.scales, base)
+        return self.point(self.problem(False, "onset"), X0, base.scales, base)
 
     def fold(self, a: Point, b: Point) -> Point | None:
         """dQ/dlnP = 0 between two points where it changes sign (brentq on the exact derivative)."""
@@ -213,11 +211,12 @@ def trace(
     through the fold and down the dense branch until Q falls below Q_end_fraction * Q_max or the bed
     fills the chute. step: the largest step in ln p (or ln Q). Returns a Dataset along `point`.
     """
-    params = params or Params()
-    if not (isinstance(R, int | float) and math.isfinite(R) and R > 0):
-        raise ValueError(f"R = {R!r} must be a positive finite half width")
-    tol = tol or Tolerances()
-    segments = segments or (DEFAULT_M_BED, DEFAULT_M_COLL)
+    params = Params() if params is None else params
+    R = check_chute(R)
+    tol = Tolerances() if tol is None else tol
+    segments = check_segments(segments)
+    if not isinstance(params, Params):
+        raise ValueError(f"params must be an ektdae.Params, got {type(params).__name__}")
     t0 = time.perf_counter()
 
     def log(msg: str) -> None:
@@ -238,19 +237,20 @@ def trace(
         use_Q = fold is not None and abs(cur.dlnQ_dlnP) > 2.0
         nxt = None
         if not cur.has_bed and onset is None:
+            ix0 = cur.problem.unknowns.index("x0")
             # would the step cross the bed onset (nu(0) -> nu_c - eps_i)?
             dlnP = -h / cur.dlnQ_dlnP if use_Q else h  # the step in ln p either way
-            x_pred = cur.X[0] + dlnP * cur.tangent[0]
+            x_pred = cur.x0 + dlnP * cur.tangent[ix0]
             # try the onset when the step would cross it, or when steps fail on the dense side of the
             # fold (the centreline approaching nu_c makes the no-bed corrector stiff)
-            near = fold is not None and failures >= 1 and cur.tangent[0] < 0
+            near = fold is not None and failures >= 1 and cur.tangent[ix0] < 0
             if x_pred < math.log(params.eps_i) or near:
                 onset = tr.onset(cur)
                 if onset is not None and onset.lnP < cur.lnP:
                     onset = None  # not ahead on the family
-                if onset is None and near and cur.X[0] > math.log(params.eps_i) + 0.3:
+                if onset is None and near and cur.x0 > math.log(params.eps_i) + 0.3:
                     # approach the onset in the centreline volume fraction, which changes fastest here
-                    x_t = max(math.log(params.eps_i), cur.X[0] - 0.5)
+                    x_t = max(math.log(params.eps_i), cur.x0 - 0.5)
                     stepped = tr.at_x0(cur, x_t)
                     if stepped is not None and stepped.lnP > cur.lnP:
                         tr.previous[id(stepped)] = cur
@@ -271,6 +271,8 @@ def trace(
                     log(f"  bed onset at p = {math.exp(onset.lnP):.8g}, Q = {onset.Q:.8g}")
                     if fold is None and cur.dlnQ_dlnP > 0 >= onset.dlnQ_dlnP:
                         fold = tr.fold(cur, onset) or onset
+                        if fold is not onset:
+                            points.append(fold)  # the fold lies between cur and the onset
                     points.append(onset)
                     started = None
                     for frac in (1e-3, 1e-2, 3e-2, 1e-1):  # a bed of finite width just beyond the onset
@@ -288,16 +290,17 @@ def trace(
                         fold = _fold_past_onset(tr, onset, started)
                         if fold is not None:
                             log(f"  fold (with a bed): Q_max = {fold.Q:.8g} at p = {math.exp(fold.lnP):.8g}")
+                            if fold is not onset:
+                                points.append(fold)  # between the onset and the first point with a bed
                     points.append(started)
                     failures = 0
                     continue
-        if nxt is None:
-            if use_Q:
-                nxt = tr.at_Q(cur, math.log(cur.Q) - h)
-                if nxt is None:  # the same step parametrised by p
-                    nxt = tr.at_p(cur, cur.lnP - h / cur.dlnQ_dlnP)
-            else:
-                nxt = tr.at_p(cur, cur.lnP + h)
+        if use_Q:
+            nxt = tr.at_Q(cur, math.log(cur.Q) - h)
+            if nxt is None:  # the same step parametrised by p
+                nxt = tr.at_p(cur, cur.lnP - h / cur.dlnQ_dlnP)
+        else:
+            nxt = tr.at_p(cur, cur.lnP + h)
         if nxt is None and failures >= 2:
             # continuation keeps failing: a cold solve at the pressure of the step (slower, robust)
             lnP_t = cur.lnP + (-h / cur.dlnQ_dlnP if use_Q else h)
@@ -311,8 +314,10 @@ def trace(
                     log(f"  bed onset (bisection) at p = {math.exp(onset.lnP):.8g}, Q = {onset.Q:.8g}")
                     if fold is None and cur.dlnQ_dlnP > 0 >= onset.dlnQ_dlnP:
                         fold = tr.fold(cur, onset) or onset
+                        if fold is not onset:
+                            points.append(fold)
                     points.append(onset)
-        if nxt is None or (nxt.has_bed and nxt.X[2] > 0.98 * R):
+        if nxt is None or (nxt.has_bed and nxt.h2 > 0.98 * R):
             log(f"  step of {h:.3g} failed from p = {math.exp(cur.lnP):.6g} ({'ln Q' if use_Q else 'ln p'})")
             failures += 1
             h /= 2
@@ -320,7 +325,7 @@ def trace(
                 stop_reason = "step failure" if nxt is None else "bed fills the chute"
                 break
             continue
-        if not nxt.has_bed and nxt.X[0] < math.log(params.eps_i):
+        if not nxt.has_bed and nxt.x0 < math.log(params.eps_i):
             log(f"  stepped past the bed onset from p = {math.exp(cur.lnP):.6g}; halving the step")
             h /= 2  # stepped past the bed onset: retry smaller, the onset check above catches it
             continue
@@ -330,6 +335,7 @@ def trace(
             fold = tr.fold(cur, nxt)
             if fold is not None:
                 log(f"  fold: Q_max = {fold.Q:.8g} at p = {math.exp(fold.lnP):.8g}")
+                points.append(fold)  # between cur and nxt along the family
         points.append(nxt)
         effort = nxt.nr.evaluations  # residual evaluations of the corrector
         h = min(step, h * (1.5 if effort <= 5 else 1.2 if effort <= 8 else 1.0 if effort <= 11 else 0.5))
@@ -344,15 +350,15 @@ def trace(
 
 
 def _trace_dataset(tr: _Tracer, points: list[Point], fold, onset, stop_reason: str, wall: float) -> xr.Dataset:
-    extra = [pt for pt in (fold, onset) if pt is not None]
-    allpts = sorted({id(p): p for p in [*points, *extra]}.values(), key=lambda p: p.lnP)
+    # continuation order: along the family from the dilute end (neither p nor Q need be monotone)
+    allpts = list({id(p): p for p in points}.values())
     p_fold = math.exp(fold.lnP) if fold is not None else math.nan
     r = np.linspace(0.0, 1.0, N_R)
     rows = []
     profiles = {k: [] for k in ("nu", "s", "u", "w", "q", "I")}
     regions = []
     for pt in allpts:
-        ds = build_dataset(pt.nr, tr.params, tr.tol, "high", 0.0)
+        ds = build_dataset(pt.nr, tr.params, tr.tol, "n/a (trace point)", 0.0, slope=pt.dlnQ_dlnP)
         rows.append({k: float(ds[k]) for k in SCALARS})
         for k in profiles:
             profiles[k].append(np.interp(r, ds["r"].values, ds[k].values))
@@ -361,10 +367,13 @@ def _trace_dataset(tr: _Tracer, points: list[Point], fold, onset, stop_reason: s
     data = {k: ("point", np.array([row[k] for row in rows])) for k in SCALARS}
     data["has_bed"] = ("point", np.array([int(pt.has_bed) for pt in allpts], dtype=np.int8))
     if fold is not None:
-        branch = ["low" if pt.lnP < fold.lnP else ("fold" if pt is fold else "high") for pt in allpts]
+        i_fold = next(i for i, pt in enumerate(allpts) if pt is fold)
+        branch = ["low" if i < i_fold else ("fold" if i == i_fold else "high") for i in range(len(allpts))]
     else:
         branch = ["unknown"] * len(allpts)
     data["branch"] = ("point", np.array(branch))
+    lnp, lnq = np.array([pt.lnP for pt in allpts]), np.log([pt.Q for pt in allpts])
+    data["arclength"] = ("point", np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(lnp), np.diff(lnq)))]))
     data["dlnQ_dlnp"] = ("point", np.array([pt.dlnQ_dlnP for pt in allpts]))
     data["is_fold"] = ("point", np.array([int(pt is fold) for pt in allpts], dtype=np.int8))
     data["is_onset"] = ("point", np.array([int(pt is onset) for pt in allpts], dtype=np.int8))
@@ -376,8 +385,6 @@ def _trace_dataset(tr: _Tracer, points: list[Point], fold, onset, stop_reason: s
     data["p_onset"] = ((), math.exp(onset.lnP) if onset is not None else math.nan)
     data["Q_onset"] = ((), onset.Q if onset is not None else math.nan)
     ds = xr.Dataset(data, coords={"point": np.arange(len(allpts)), "r": r})
-    from .dataset import VARIABLES
-
     for k in profiles:
         u, ln = VARIABLES[k]
         ds[f"{k}_profile"].attrs.update(units=u, long_name=f"{ln} on the common y/R grid")
@@ -397,8 +404,5 @@ def _trace_dataset(tr: _Tracer, points: list[Point], fold, onset, stop_reason: s
         }
     )
     ds.attrs = clean_attrs(attrs)
-    import json
-    from dataclasses import asdict
-
     ds.attrs["params"] = json.dumps(asdict(tr.params))
     return annotate(ds)

@@ -20,9 +20,9 @@ import numpy as np
 import xarray as xr
 
 from .dataset import open_dataset
+from .errors import SolveError
 from .params import Params
 from .plotting import draw_family, plot_families, plot_profiles, plt
-from .shooting import SolveError
 
 SECTION_51 = ((147.0, 0.608), (105.0, 0.612), (65.0, 0.616))  # (Q, the paper's nu_bar_total)
 MU_CASES = ((0.5, 0.5929), (0.32, 0.6003), (0.1105, 0.6211))  # (mu, the paper's nu_c)

@@ -17,7 +17,7 @@ import math
 import os
 import sys
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -374,3 +374,34 @@ def _failed(region: str, y_a: float, Y0: np.ndarray, reason: str) -> SegmentResu
         nfev=0,
         njev=0,
     )
+
+
+@dataclass(frozen=True)
+class SegmentTask:
+    """One segment to integrate: region, consistent start state, extent, pressure parameter, events."""
+
+    region: str  # COLLISIONAL or BED
+    Y0: np.ndarray  # consistent full 6-state at y_a (from consistent_start)
+    y_a: float
+    y_b: float
+    pressure: float  # ln P (collisional) or P_bed (bed)
+    events: bool = True  # terminal failure events (collisional); bed segments in multiple shooting use False
+
+
+def integrate_segments(
+    tasks: Sequence[SegmentTask],
+    params: Params,
+    *,
+    sensitivities: bool = False,
+    rtol: float = 1e-10,
+    atol: float = 1e-13,
+    n_out: int | None = None,
+) -> list[SegmentResult]:
+    """Integrate several independent segments; results in task order."""
+    return [
+        integrate_segment(
+            t.region, t.Y0, t.y_a, t.y_b, t.pressure, params,
+            sensitivities=sensitivities, rtol=rtol, atol=atol, n_out=n_out, events=t.events,
+        )  # fmt: skip
+        for t in tasks
+    ]

@@ -131,7 +131,8 @@ def _run_point(spec: dict[str, Any]) -> dict[str, Any]:
 
     Top level and with picklable arguments and results, for process pools (spawn) and Dask workers.
     """
-    from .shooting import SolveError, Tolerances
+    from .errors import SolveError
+    from .tolerances import Tolerances
 
     t0 = time.perf_counter()
     kw = dict(spec["kwargs"])

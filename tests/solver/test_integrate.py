@@ -10,7 +10,7 @@ import pytest
 from ektdae import Params
 from ektdae._generated import closures as cl
 from ektdae.integrate import BED, COLLISIONAL, REGIONS, consistent_start, integrate_segment
-from ektdae.shooting import interface_pressures, interface_w
+from ektdae.interface import interface_pressures, interface_w
 
 PRM = Params()
 R = 14.0

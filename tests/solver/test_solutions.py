@@ -289,7 +289,7 @@ SINGULAR_CASE = dict(R=20.0, p=28.0, params=Params(mu=0.5, e_n=0.7, k_n=1.2e6, e
 
 def test_singular_case_is_beyond_the_singular_line():
     from ektdae._generated import collisional as coll
-    from ektdae.shooting import interface_w
+    from ektdae.interface import interface_w
 
     prm, P = SINGULAR_CASE["params"], SINGULAR_CASE["p"]
     w_i = interface_w(P, prm)

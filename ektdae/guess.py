@@ -1,0 +1,372 @@
+"""Where Newton starts: single shooting at a given wall pressure, the scan of Q(p) for a given flow rate,
+the unknowns of a multiple-shooting problem filled from a single shot, and warm starts.
+
+A fully collisional flow is found by bracketing the wall energy residual in x0 = ln(nu_c - nu(0)); a flow
+with a bed by bracketing it in ln w(0), the bed integrated outward until nu reaches nu_c (docs/numerics.md).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import optimize
+
+from .errors import SolveError
+from .integrate import BED, COLLISIONAL, SINGULAR_RATIO_MIN, SegmentResult, consistent_start, integrate_segment
+from .interface import interface_pressures, interface_singular_ratio, interface_w
+from .params import Params
+from .shooting import ShootingProblem, ShootingSystem
+from .state import N_STATE, State
+from .tolerances import GUESS_TOL, Tolerances
+from .walls import slip_velocity, wall_residuals
+
+
+@dataclass
+class SingleShot:
+    """One integration from the centreline to the wall at wall pressure P, u shifted to satisfy the slip."""
+
+    has_bed: bool
+    P: float
+    energy: float | None  # the wall energy residual (4.3); None when the integration did not reach the wall
+    reason: str
+    segments: list[SegmentResult] = field(default_factory=list)
+    u0: float = 0.0
+    Q: float = math.nan
+    h2: float = 0.0
+    lw_i: float = math.nan
+
+    @property
+    def shooting_unknown(self) -> float:
+        """The 1-d unknown: ln w(0) with a bed, x0 = ln(nu_c - nu(0)) without."""
+        head = self.segments[0].Y[0]
+        return float(head[State.LW] if self.has_bed else head[State.V])
+
+
+def shoot_collisional(x0: float, P: float, R: float, params: Params, tol: Tolerances) -> SingleShot:
+    """Integrate a fully collisional flow from the centreline for nu(0) = nu_c - exp(x0) and pressure P."""
+    lnP = math.log(P)
+    Y0 = consistent_start(COLLISIONAL, np.array([x0, 0.0, 0.0, 0.0, 0.0]), lnP, params)
+    r = integrate_segment(COLLISIONAL, Y0, 0.0, R, lnP, params, rtol=tol.rtol, atol=tol.atol)
+    return _finish(False, P, [r], params)
+
+
+def shoot_bed(lw0: float, lw_i: float, R: float, params: Params, tol: Tolerances) -> SingleShot:
+    """Integrate a bed from the centreline (w(0) = exp(lw0)) to its surface, then the collisional flow."""
+    lnP, _, P_bed = interface_pressures(lw_i, params)
+    Y0 = consistent_start(BED, np.array([0.0, 0.0, 0.0, lw0, 0.0]), P_bed, params)
+    rb = integrate_segment(BED, Y0, 0.0, R, P_bed, params, rtol=tol.rtol, atol=tol.atol)
+    if not rb.success:
+        return SingleShot(True, math.exp(lnP), None, f"bed: {rb.reason}", [rb], lw_i=lw_i)
+    if not rb.stopped_by_event:
+        return SingleShot(True, math.exp(lnP), None, "bed_reaches_wall", [rb], lw_i=lw_i)
+    h2 = float(rb.y[-1])
+    eb = rb.end
+    start = np.array([math.log(params.eps_i), eb[State.S], eb[State.U], eb[State.Z], eb[State.I]])
+    Yc = consistent_start(COLLISIONAL, start, lnP, params)
+    rc = integrate_segment(COLLISIONAL, Yc, h2, R, lnP, params, rtol=tol.rtol, atol=tol.atol)
+    out = _finish(True, math.exp(lnP), [rb, rc], params)
+    out.h2 = h2
+    out.lw_i = lw_i
+    return out
+
+
+def _finish(has_bed: bool, P: float, segs: list[SegmentResult], params: Params) -> SingleShot:
+    """Shift u so that the wall slip (4.1) holds; the wall energy residual is then the 1-d residual."""
+    r = segs[-1]
+    if not r.success or r.stopped_by_event:
+        return SingleShot(has_bed, P, None, f"{r.region}: {r.reason}", segs)
+    e = r.end.copy()
+    ub = slip_velocity(e, params)
+    shift = ub - e[State.U]
+    e[State.U] = ub
+    _, energy = wall_residuals(e, params)
+    # shift u by a constant: u -> u + shift, I -> I + shift * int(nu) = I - shift * s
+    Q = float(r.end[State.I] - shift * r.end[State.S])
+    for sgm in segs:
+        sgm.Y[:, State.U] += shift
+        sgm.Y[:, State.I] -= shift * sgm.Y[:, State.S]
+    return SingleShot(has_bed, P, float(energy), "ok", segs, u0=shift, Q=Q)
+
+
+def _bracket_root(
+    fun: Callable[[float], float | None], grid: np.ndarray, edge_steps: int = 10
+) -> tuple[float, float] | None:
+    """First sign change of fun over grid among points where it is defined (None = undefined).
+
+    Where fun turns undefined after a defined point, the edge is bisected: roots often sit just
+    before the integration starts to fail (e.g. the flow hitting nu_c).
+    """
+    prev = None
+    for g in grid:
+        v = fun(g)
+        if v is None and prev is not None:
+            a, b = prev[0], g
+            for _ in range(edge_steps):
+                mid = 0.5 * (a + b)
+                vm = fun(mid)
+                if vm is None:
+                    b = mid
+                    continue
+                if np.sign(vm) != np.sign(prev[1]):
+                    return prev[0], mid
+                prev = (mid, vm)
+                a = mid
+            continue
+        if v is None:
+            continue
+        if prev is not None and np.sign(v) != np.sign(prev[1]):
+            return prev[0], g
+        prev = (g, v)
+    return None
+
+
+def _local_bracket(fun, center: float, lo: float, hi: float, step: float) -> tuple[float, float] | None:
+    """Expand around center (within [lo, hi]) until fun changes sign; None where nothing is found."""
+    pts = [min(max(center, lo), hi)]
+    d = step
+    while d < (hi - lo) * 2:
+        cand = sorted({max(lo, center - d), min(hi, center + d), *pts})
+        br = _bracket_root(fun, np.array(cand))
+        if br is not None:
+            return br
+        pts = cand
+        d *= 2.5
+    return None
+
+
+def _brentq(f: Callable[[float], float], a: float, b: float, xtol: float = 1e-9) -> float:
+    """brentq whose failures (an integration failing inside the bracket: NaN) are a SolveError."""
+    try:
+        return optimize.brentq(f, a, b, xtol=xtol, rtol=xtol)
+    except ValueError as exc:
+        raise SolveError(f"single shooting failed inside its bracket ({exc})", reason="no_convergence") from exc
+
+
+def _nan(v: float | None) -> float:
+    return np.nan if v is None else v
+
+
+def single_shoot_given_p(
+    P: float, R: float, params: Params, tol: Tolerances = GUESS_TOL, hint: tuple[bool, float] | None = None
+) -> SingleShot:
+    """The single-shooting solution at wall pressure P: fully collisional if possible, else with a bed.
+
+    hint = (has_bed, x0 or lw0 of a nearby solution) narrows the search.
+    """
+    cache: dict = {}
+
+    def coll(x0: float) -> float | None:
+        key = ("c", x0)
+        if key not in cache:
+            cache[key] = shoot_collisional(x0, P, R, params, tol)
+        return cache[key].energy
+
+    lw_i = math.log(interface_w(P, params))
+
+    def bed(lw0: float) -> float | None:
+        key = ("b", lw0)
+        if key not in cache:
+            cache[key] = shoot_bed(lw0, lw_i, R, params, tol)
+        return cache[key].energy
+
+    x_lo, x_hi = math.log(params.eps_i), math.log(params.nu_c - 1e-3)
+    lw_lo, lw_hi = lw_i - 40.0, lw_i - 1e-9
+
+    # the 1-d roots only seed multiple shooting, which polishes them: a loose tolerance is enough
+    def polish_coll(a: float, b: float) -> SingleShot:
+        x0 = _brentq(lambda x: _nan(coll(x)), a, b)
+        return shoot_collisional(x0, P, R, params, tol)
+
+    def polish_bed(a: float, b: float) -> SingleShot:
+        lw0 = _brentq(lambda v: _nan(bed(v)), min(a, b), max(a, b))
+        return shoot_bed(lw0, lw_i, R, params, tol)
+
+    if hint is not None:
+        has_bed, v = hint
+        if not has_bed:
+            br = _local_bracket(coll, v, x_lo, x_hi, 0.05)
+            if br is not None:
+                return polish_coll(*br)
+        else:
+            br = _local_bracket(bed, v, lw_lo, lw_hi, 0.1)
+            if br is not None:
+                return polish_bed(*br)
+    grid = np.concatenate([np.linspace(x_hi, math.log(0.02), 12)[::-1], np.linspace(x_hi, x_lo, 14)[1:]])
+    grid = np.sort(grid)[::-1]  # from dilute (large x) to dense (small x)
+    br = _bracket_root(coll, grid)
+    if br is not None:
+        return polish_coll(*br)
+    grid = lw_i - np.concatenate([np.geomspace(1e-6, 1.0, 8), np.linspace(1.5, 40.0, 40)])
+    br = _bracket_root(bed, grid)
+    if br is None:
+        ratio = interface_singular_ratio(lw_i, params)
+        if ratio <= SINGULAR_RATIO_MIN:
+            raise SolveError(
+                f"at wall pressure p = {P:.6g} the collisional side of the bed surface (nu = nu_c - eps_i, "
+                f"eps_i = {params.eps_i:g}) lies on or past the singular line of (3.11): relative denominator "
+                f"{ratio:.3g}; use a larger eps_i",
+                reason="singular_line",
+            )
+        raise SolveError(f"no steady solution found at wall pressure p = {P:.6g} for R = {R:g}", reason="no_solution")
+    return polish_bed(*br)
+
+
+def hint_of(s: SingleShot) -> tuple[bool, float]:
+    """The 1-d shooting unknown of a single shot, to seed a neighbouring pressure."""
+    return (s.has_bed, s.shooting_unknown)
+
+
+# --- a given flow rate: the scan of Q(p) ---------------------------------------------------------
+
+
+def single_shot_for_Q(Q: float, R: float, params: Params, tol: Tolerances, branch: str) -> tuple[SingleShot, str]:
+    """Single-shooting solution with I(R) = Q on the requested branch, found along Q(p).
+
+    Returns the shot and the branch it was found on: "low" before the first maximum of Q(p) met by the
+    scan (the fold), "high" after it.
+    """
+    samples: list[SingleShot] = []
+    P = 0.1 * R
+    hint = None
+    shot = None
+    # walk down in p until Q(p) < target (the dilute end)
+    for _ in range(30):
+        shot = single_shoot_given_p(P, R, params, tol, hint=hint)
+        if shot.Q < Q:
+            break
+        hint = hint_of(shot)
+        P /= 2.0
+    else:
+        raise SolveError(f"no dilute solution with Q below {Q:g} found for R = {R:g}", reason="no_solution")
+    samples.append(shot)
+    hint = hint_of(shot)
+    factor = 1.25
+    fold_passed = False
+    failures = 0
+    reasons: list[SolveError] = []
+    P_next = samples[-1].P
+    while True:
+        P_next = P_next * factor
+        try:
+            nxt = single_shoot_given_p(P_next, R, params, tol, hint=hint)
+        except SolveError as exc:
+            reasons.append(exc)
+            failures += 1  # a gap in the scan; the family may continue at higher p
+            if failures > 3:
+                break
+            continue
+        failures = 0
+        samples.append(nxt)
+        hint = hint_of(nxt)
+        if branch == "low" and nxt.Q >= Q:
+            return _refine_Q(samples[-2], samples[-1], Q, R, params, tol), ("high" if fold_passed else "low")
+        if nxt.Q < samples[-2].Q:
+            fold_passed = True
+        if fold_passed and branch == "high" and nxt.Q <= Q:
+            if samples[-2].Q >= Q:
+                return _refine_Q(samples[-2], samples[-1], Q, R, params, tol), "high"
+        if fold_passed and nxt.Q < 0.05 * Q:
+            break
+        if len(samples) > 80:
+            break
+    Qmax = max(s.Q for s in samples)
+    i = int(np.argmax([s.Q for s in samples]))
+    if fold_passed and 0 < i < len(samples) - 1:
+        # Q lies near the fold, above every sample: locate the maximum of Q(p) between the
+        # neighbours of the best sample, then bracket Q on the requested side of it
+        top = _maximise_Q(samples[i - 1], samples[i], samples[i + 1], R, params, tol)
+        Qmax = max(Qmax, top.Q)
+        if Q <= top.Q:
+            if branch == "low":
+                below = [s for s in samples if s.P < top.P and s.Q < Q]
+                if below:
+                    return _refine_Q(below[-1], top, Q, R, params, tol), "low"
+            else:
+                above = [s for s in samples if s.P > top.P and s.Q < Q]
+                if above:
+                    return _refine_Q(top, above[0], Q, R, params, tol), "high"
+    if Q > Qmax:
+        raise SolveError(
+            f"Q = {Q:g} is above the maximum steady flow rate Q_max ~ {Qmax:.4g} for R = {R:g} "
+            f"(e_n = {params.e_n}, mu = {params.mu}, k_n = {params.k_n:g}): no steady solution exists",
+            reason="above_max_flow_rate",
+        )
+    singular = [e for e in reasons if e.reason == "singular_line"]
+    if singular:
+        raise SolveError(
+            f"no solution with Q = {Q:g} on the {branch} branch for R = {R:g}: {singular[0]}", reason="singular_line"
+        )
+    raise SolveError(f"no solution with Q = {Q:g} found on the {branch} branch for R = {R:g}", reason="no_solution")
+
+
+def _maximise_Q(a: SingleShot, m: SingleShot, b: SingleShot, R: float, params: Params, tol: Tolerances) -> SingleShot:
+    """The single shot at the maximum of Q(p) between a and b (m the best sample between them)."""
+    store: dict[float, SingleShot] = {}
+
+    def negQ(lnP: float) -> float:
+        s = single_shoot_given_p(math.exp(lnP), R, params, tol, hint=hint_of(m))
+        store[lnP] = s
+        return -s.Q
+
+    res = optimize.minimize_scalar(
+        negQ, bounds=(math.log(a.P), math.log(b.P)), method="bounded", options={"xatol": 1e-7}
+    )
+    best = store.get(res.x) or min(store.values(), key=lambda s: -s.Q)
+    return best if best.Q >= m.Q else m
+
+
+def _refine_Q(a: SingleShot, b: SingleShot, Q: float, R: float, params: Params, tol: Tolerances) -> SingleShot:
+    """Bisect ln p between two single shots that bracket Q (brentq on Q(p) - Q)."""
+    store = {}
+
+    def f(lnP: float) -> float:
+        near = a if abs(lnP - math.log(a.P)) < abs(lnP - math.log(b.P)) else b
+        s = single_shoot_given_p(math.exp(lnP), R, params, tol, hint=hint_of(near))
+        store[lnP] = s
+        return s.Q - Q
+
+    # a rough p is enough: the Q-given multiple shooting finds the exact one
+    try:
+        lnP = optimize.brentq(f, math.log(a.P), math.log(b.P), xtol=1e-4, rtol=1e-6)
+    except ValueError as exc:  # a NaN from a failed shot inside the bracket
+        raise SolveError(
+            f"could not bracket Q = {Q:g} between p = {a.P:.6g} and {b.P:.6g} ({exc})", reason="no_convergence"
+        ) from exc
+    return store.get(lnP) or single_shoot_given_p(math.exp(lnP), R, params, tol)
+
+
+# --- multiple-shooting unknowns from a single shot ------------------------------------------------
+
+
+def state_scales(s: SingleShot) -> np.ndarray:
+    """Scales of the six state components for the continuity residuals, from a guess profile."""
+    Y = np.vstack([sg.Y for sg in s.segments])
+    sc = np.maximum(1.0, np.max(np.abs(Y), axis=0))
+    sc[State.V] = 1.0  # x or nu: order one
+    sc[State.LW] = 1.0  # lw: a logarithm
+    return sc
+
+
+def initial_unknowns(prob: ShootingProblem, s: SingleShot, params: Params, tol: Tolerances) -> np.ndarray:
+    """X from a single-shooting profile: head unknowns from it, joins filled by sequential integration."""
+    lay = prob.unknowns
+    X = np.zeros(lay.n)
+    first = s.segments[0].Y[0]
+    X[lay.index("u0")] = first[State.U]
+    if lay.has_bed:
+        X[lay.index("lw0")], X[lay.index("h2")], X[lay.index("lw_i")] = first[State.LW], s.h2, s.lw_i
+    else:
+        X[lay.index("x0")], X[lay.index("lnP")] = first[State.V], math.log(s.P)
+    system = ShootingSystem(prob, params, tol, np.ones(N_STATE))
+    # fill the joins one segment at a time: each start is the previous segment's end
+    for join in lay.joins:
+        sg = system.segments(X)[join.segment]
+        t = system.task(sg, events=True)
+        r = integrate_segment(t.region, t.Y0, t.y_a, t.y_b, t.pressure, params, rtol=tol.rtol, atol=tol.atol)
+        if not r.success:
+            raise SolveError(f"initial guess failed: {sg.region}: {r.reason}", reason="guess_failed")
+        X[join.unknowns] = r.end[list(join.components)]
+    return X

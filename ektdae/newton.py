@@ -1,0 +1,175 @@
+"""Newton drivers for the shooting equations: MINPACK's hybrid method, damped exact Newton, chord."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import optimize
+from scipy.linalg import lu_factor, lu_solve
+
+from .params import Params
+from .shooting import Evaluation, ShootingProblem, ShootingSystem
+from .tolerances import Tolerances
+
+
+@dataclass
+class NewtonResult:
+    """The best iterate reached, whether it meets the tolerance, and what it cost."""
+
+    X: np.ndarray
+    residual: float  # max |scaled residual| at X
+    jacobian_evaluations: int
+    residual_evaluations: int
+    message: str  # why it was accepted, or why not
+    success: bool
+    system: ShootingSystem
+
+
+def _accepted(driver: str, residual: float, tol: Tolerances) -> str:
+    return f"converged ({driver}): max scaled residual {residual:.3g} < root_tol {tol.root_tol:g}"
+
+
+def newton(prob: ShootingProblem, X0: np.ndarray, params: Params, tol: Tolerances, scales: np.ndarray) -> NewtonResult:
+    """Solve the shooting equations with scipy.optimize.root (MINPACK hybrj) and the exact Jacobian.
+
+    The residual is evaluated without sensitivities (cheap); the Jacobian, from the variational
+    equations, only when MINPACK asks for it. Plain Newton steps from the best point follow where
+    hybrj stalls on its Broyden-updated Jacobian.
+    """
+    system = ShootingSystem(prob, params, tol, scales)
+    count = {"n": 0, "nj": 0, "best": math.inf, "bestX": np.array(X0, dtype=float)}
+    big = 1e3  # residual returned for a failed evaluation: MINPACK then shortens its step
+
+    def fun(X: np.ndarray) -> np.ndarray:
+        count["n"] += 1
+        ev = system.evaluate(X, jac=False)
+        if ev.failure is not None:
+            return np.full(system.n, big)
+        norm = ev.max_residual
+        if norm < count["best"]:
+            count["best"], count["bestX"] = norm, X.copy()
+        return ev.F
+
+    def jac(X: np.ndarray) -> np.ndarray:
+        count["nj"] += 1
+        ev = system.evaluate(X, jac=True)
+        if ev.failure is not None:
+            return np.eye(system.n)
+        return ev.J
+
+    # xtol far below the residual tolerance: convergence is judged by the residual, not by MINPACK
+    sol = optimize.root(fun, X0, jac=jac, method="hybr", options={"xtol": 1e-14, "maxfev": 100})
+    driver = "hybrj"
+    X, res = count["bestX"], count["best"]
+    if res >= tol.root_tol:
+        driver = "hybrj + Newton"
+        for _ in range(6):
+            J = jac(X)
+            try:
+                X = X + np.linalg.solve(J, -fun(X))
+            except np.linalg.LinAlgError:
+                break
+            if count["best"] < tol.root_tol:
+                break
+        X, res = count["bestX"], count["best"]
+    ok = res < tol.root_tol
+    msg = _accepted(driver, res, tol) if ok else f"not converged ({driver}): {str(sol.message).strip()}"
+    return NewtonResult(X, res, count["nj"], count["n"], msg, ok, system)
+
+
+def newton_exact(
+    prob: ShootingProblem,
+    X0: np.ndarray,
+    params: Params,
+    tol: Tolerances,
+    scales: np.ndarray,
+    max_iter: int = 12,
+    fallback: bool = True,
+) -> tuple[NewtonResult, Evaluation | None]:
+    """Damped Newton with the exact Jacobian (used by continuation, where the predictor is close).
+
+    Returns the result and the last Jacobian evaluation at the solution (for the next tangent).
+    With fallback, `newton` (scipy.optimize.root) takes over when the plain iteration does not
+    converge; without, the best iterate is returned unconverged (a warm start then starts cold).
+    """
+    system = ShootingSystem(prob, params, tol, scales)
+    X = np.array(X0, dtype=float)
+    ev = system.evaluate(X, jac=True)
+    n_jac = 1
+    n_fun = 1
+    if ev.failure is None:
+        norm = ev.max_residual
+        for _ in range(max_iter):
+            if norm < tol.root_tol:
+                break
+            try:
+                dX = np.linalg.solve(ev.J, -ev.F)
+            except np.linalg.LinAlgError:
+                break
+            lam = 1.0
+            accepted = False
+            while lam > 1e-3:
+                Xn = X + lam * dX
+                evn = system.evaluate(Xn, jac=True)
+                n_jac += 1
+                n_fun += 1
+                if evn.failure is None:
+                    nn = evn.max_residual
+                    if nn < norm or nn < tol.root_tol:
+                        X, ev, norm, accepted = Xn, evn, nn, True
+                        break
+                lam *= 0.5
+            if not accepted:
+                break
+        if norm < tol.root_tol:
+            return NewtonResult(X, norm, n_jac, n_fun, _accepted("Newton", norm, tol), True, system), ev
+    if not fallback:
+        res = ev.max_residual
+        return NewtonResult(X, res, n_jac, n_fun, f"not converged (Newton): residual {res:.3g}", False, system), None
+    nr = newton(prob, X0, params, tol, scales)
+    ev = nr.system.evaluate(nr.X, jac=True) if nr.success else None
+    return nr, ev
+
+
+def newton_chord(
+    prob: ShootingProblem,
+    X0: np.ndarray,
+    J0: np.ndarray,
+    params: Params,
+    tol: Tolerances,
+    scales: np.ndarray,
+    max_iter: int = 10,
+) -> tuple[NewtonResult, Evaluation | None]:
+    """Chord iterations with a given Jacobian (a neighbour's), then the exact Jacobian at the solution.
+
+    Each iteration costs one residual evaluation without sensitivities; continuation predictors are
+    close enough for this to converge in a few steps. Falls back to `newton_exact`.
+    """
+    system = ShootingSystem(prob, params, tol, scales)
+    X = np.array(X0, dtype=float)
+    if not np.all(np.isfinite(J0)):
+        return newton_exact(prob, X0, params, tol, scales)
+    try:
+        lu = lu_factor(J0)
+    except (np.linalg.LinAlgError, ValueError):
+        return newton_exact(prob, X0, params, tol, scales)
+    norm_prev = math.inf
+    n_fun = 0
+    for _ in range(max_iter):
+        ev = system.evaluate(X, jac=False)
+        n_fun += 1
+        if ev.failure is not None:
+            break
+        norm = ev.max_residual
+        if norm < tol.root_tol:
+            evj = system.evaluate(X, jac=True)
+            if evj.failure is None:
+                return NewtonResult(X, norm, 1, n_fun + 1, _accepted("chord", norm, tol), True, system), evj
+            break
+        if norm > 0.7 * norm_prev:  # too slow or diverging: use the exact Jacobian
+            break
+        norm_prev = norm
+        X = X - lu_solve(lu, ev.F)
+    return newton_exact(prob, X0, params, tol, scales)

@@ -1,0 +1,171 @@
+"""A converged shooting solution as a labelled Dataset: dense profiles, integral quantities, diagnostics."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict
+
+import numpy as np
+import xarray as xr
+from scipy import integrate as spi
+
+from ._generated import bed as _bed
+from ._generated import closures as _cl
+from ._generated import collisional as _coll
+from .dataset import KIND_SOLVE, annotate, base_attrs, clean_attrs
+from .errors import SolveError
+from .integrate import BED, COLLISIONAL, SegmentResult
+from .newton import NewtonResult
+from .params import Params
+from .shooting import Evaluation
+from .state import State
+from .tolerances import Tolerances
+from .walls import wall_quantities
+
+N_OUT = 201  # output points per segment (Simpson's rule for the means and balances)
+
+#: profiles of a solve Dataset, on the coordinate y
+PROFILE_NAMES = ("nu", "s", "u", "q", "w", "I", "gamma", "L", "singular_ratio")
+
+
+def _segment_profile(sg: SegmentResult, params: Params) -> dict[str, np.ndarray]:
+    """Physical profiles (nu, s, u, q, w, I, gamma, L, singular_ratio, du) along one segment."""
+    e_n, eps, k_n, nu_c = params.kernel_args
+    rows = []
+    for Y in sg.Y:
+        if sg.region == COLLISIONAL:
+            # the pressure argument enters only the algebraic residual, not these physical values
+            ex = dict(zip(_coll.EXTRAS, _coll.extras(*Y.tolist(), 0.0, *params.kernel_args), strict=True))
+            nu, w = ex["nu"], ex["w"]
+            gamma = float(_cl.dissipation_collisional(nu, w, ex["du"], e_n, eps, nu_c, k_n))
+            Lv, sr = ex["L"], ex["singular_ratio"]
+        else:
+            ex = dict(zip(_bed.EXTRAS, _bed.extras(*Y.tolist(), 1.0, *params.kernel_args), strict=True))
+            nu, w = Y[State.V], ex["w"]
+            gamma = float(_cl.dissipation_bed(nu, w, e_n, eps, nu_c, k_n))
+            Lv, sr = float(_cl.chain_length(e_n, eps, nu_c)), math.nan
+        rows.append((nu, Y[State.S], Y[State.U], Y[State.Z] * w * w, w, Y[State.I], gamma, Lv, sr, ex["du"]))
+    arr = np.asarray(rows, dtype=float)
+    names = (*PROFILE_NAMES, "du")
+    out = {k: arr[:, i] for i, k in enumerate(names)}
+    out["y"] = np.asarray(sg.y, dtype=float)
+    return out
+
+
+def _integral(profiles: list[dict], name: str, regions: list[str], which: str | None = None) -> float:
+    """Simpson's rule segment by segment (no quadrature across the bed surface or a join)."""
+    total = 0.0
+    for prof, reg in zip(profiles, regions, strict=True):
+        if which is None or reg == which:
+            total += float(spi.simpson(prof[name], x=prof["y"]))
+    return total
+
+
+def build_dataset(
+    nr: NewtonResult,
+    params: Params,
+    tol: Tolerances,
+    branch: str,
+    wall_time: float,
+    *,
+    slope: float = math.nan,
+) -> xr.Dataset:
+    """Dense profiles of a converged shooting solution as a labelled Dataset.
+
+    branch is what the solution was verified to be ("low", "high", or "n/a (p given)"); slope is
+    d ln Q / d ln p at the solution (NaN where it was not computed).
+    """
+    system = nr.system
+    prob, lay = system.problem, system.unknowns
+    ev: Evaluation = system.evaluate(nr.X, jac=False, n_out=N_OUT)
+    if ev.failure is not None:
+        raise SolveError(f"re-integration of the converged solution failed: {ev.failure}", reason="no_convergence")
+    final_residual = ev.max_residual
+    profs = [_segment_profile(sg, params) for sg in ev.segments]
+    regions = [sg.region for sg in ev.segments]
+    for pr in profs:
+        pr["shear_work"] = pr["s"] * pr["du"]
+    R = prob.R
+    lnP, _, P_bed = system.wall_pressure(nr.X)
+    P = math.exp(lnP)
+    h2 = float(nr.X[lay.index("h2")]) if lay.has_bed else 0.0
+    h1 = R - h2
+    wall = ev.segments[-1].end
+    wq = wall_quantities(wall, params)
+    coll_profs = [pr for pr, rg in zip(profs, regions, strict=True) if rg == COLLISIONAL]
+    scalars = {
+        "p": P,
+        "p_bed": P_bed,
+        "pressure_jump": (P_bed - P) / P_bed if lay.has_bed else 0.0,
+        "Q": float(profs[-1]["I"][-1]),
+        "h1": h1,
+        "h2": h2,
+        "nu_bar": _integral(profs, "nu", regions) / R,
+        "nu_bar_coll": _integral(profs, "nu", regions, COLLISIONAL) / h1,
+        "u_bar_coll": _integral(profs, "u", regions, COLLISIONAL) / h1,
+        "u_bar": _integral(profs, "u", regions) / R,
+        "w_bar_coll": _integral(profs, "w", regions, COLLISIONAL) / h1,
+        "u_bar_bed": _integral(profs, "u", regions, BED) / h2 if lay.has_bed else math.nan,
+        "u_slip": float(profs[-1]["u"][-1]),
+        "u_centre": float(profs[0]["u"][0]),
+        "nu_centre": float(profs[0]["nu"][0]),
+        "w_wall": float(profs[-1]["w"][-1]),
+        "dissipation_bulk": _integral(profs, "gamma", regions),
+        "dissipation_wall": float(wq["D"]),
+        "bed_shear_work": _integral(profs, "shear_work", regions, BED) if lay.has_bed else 0.0,
+        "singular_min": float(min(np.min(pr["singular_ratio"]) for pr in coll_profs)),
+        "dlnQ_dlnp": float(slope),
+    }
+    # one profile on unique y: at a join keep the end of the earlier segment (at the bed surface,
+    # the bed side nu = nu_c; the collisional side starts eps_i lower)
+    cols: dict[str, list] = {k: [] for k in (*PROFILE_NAMES, "y", "region")}
+    for i, (pr, rg) in enumerate(zip(profs, regions, strict=True)):
+        sl = slice(0 if i == 0 else 1, None)
+        for k in (*PROFILE_NAMES, "y"):
+            cols[k].append(pr[k][sl])
+        cols["region"].append(np.full(len(pr["y"][sl]), rg))
+    prof = {k: np.concatenate(v) for k, v in cols.items()}
+    y = prof["y"]
+    data = {k: ("y", prof[k]) for k in PROFILE_NAMES}
+    data["T"] = ("y", prof["w"] ** 2)
+    data["region"] = ("y", prof["region"].astype(str))
+    for k, v in scalars.items():
+        data[k] = ((), v)
+    data["has_bed"] = ((), np.int8(lay.has_bed))
+    ds = xr.Dataset(data, coords={"y": y, "r": ("y", y / R)})
+    attrs = base_attrs(KIND_SOLVE)
+    attrs.update({f"param_{k}": v for k, v in params.as_dict().items()})
+    attrs.update(
+        {
+            "R": R,
+            "branch": branch,
+            "given": prob.condition.kind,
+            "given_value": prob.condition.value,
+            "has_bed": int(lay.has_bed),
+            "eps_i": params.eps_i,
+            "segments": json.dumps([lay.m_bed, lay.m_coll]),
+            "ida_rtol": tol.rtol,
+            "ida_atol": tol.atol,
+            "root_tol": tol.root_tol,
+            "residual_max": final_residual,
+            "residual_newton": nr.residual,
+            "jacobian_evaluations": nr.jacobian_evaluations,
+            "residual_evaluations": nr.residual_evaluations,
+            "integrations": system.n_integrations,
+            "ida_residual_calls": system.nfev,
+            "root_message": nr.message,
+            "termination": json.dumps([f"{s.region}: {s.reason}" for s in ev.segments]),
+            "wall_time_s": wall_time,
+            "shooting_unknowns": np.asarray(nr.X, dtype=float),
+            "state_scales": np.asarray(system.scales, dtype=float),
+        }
+    )
+    ds.attrs = clean_attrs(attrs)
+    ds.attrs["params"] = json.dumps(asdict(params))
+    return annotate(ds)
+
+
+def params_of(ds: xr.Dataset) -> Params:
+    """The Params that made a Dataset."""
+    return Params(**json.loads(ds.attrs["params"]))

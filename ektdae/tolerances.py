@@ -1,0 +1,36 @@
+"""`Tolerances`: the accuracy of the integrations and of the shooting equations."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """Accuracy of one solve.
+
+    Parameters
+    ----------
+    rtol, atol : float
+        IDA's relative and absolute tolerances. SUNDIALS' default rtol 1e-5 is far too loose for
+        shooting: the matching equations need integration noise well below their own tolerance.
+        The states are O(1e-4 .. 1e3) after the log transforms, hence atol = rtol / 1000.
+    root_tol : float
+        The largest max |scaled residual| of the shooting equations that is accepted as converged
+        (the IDA noise floor is ~1e-9 at rtol 1e-10).
+    """
+
+    rtol: float = 1e-10
+    atol: float = 1e-13
+    root_tol: float = 5e-9
+
+    def __post_init__(self) -> None:
+        for name in ("rtol", "atol", "root_tol"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not 0.0 < float(v) < 1.0:
+                raise ValueError(f"Tolerances.{name} = {v!r} must be a number in (0, 1)")
+            object.__setattr__(self, name, float(v))
+
+
+#: Single shooting only seeds the multiple shooting, which polishes it: a looser tolerance suffices.
+GUESS_TOL = Tolerances(rtol=1e-7, atol=1e-10)

@@ -91,36 +91,53 @@ def _finish(has_bed: bool, P: float, segs: list[SegmentResult], params: Params) 
     return SingleShot(has_bed, P, float(energy), "ok", segs, u0=shift, Q=Q)
 
 
-def _bracket_root(
-    fun: Callable[[float], float | None], grid: np.ndarray, edge_steps: int = 10
+def _edge(
+    fun: Callable[[float], float | None], a: float, va: float, b: float, steps: int
 ) -> tuple[float, float] | None:
-    """First sign change of fun over grid among points where it is defined (None = undefined).
+    """Bisect between a defined point (a, va) and an undefined one b for a sign change next to the edge."""
+    for _ in range(steps):
+        mid = 0.5 * (a + b)
+        vm = fun(mid)
+        if vm is None:
+            b = mid
+            continue
+        if np.sign(vm) != np.sign(va):
+            return (a, mid) if a < mid else (mid, a)
+        a, va = mid, vm
+    return None
 
-    Where fun turns undefined after a defined point, the edge is bisected: roots often sit just
-    before the integration starts to fail (e.g. the flow hitting nu_c).
+
+def _brackets(fun: Callable[[float], float | None], grid: np.ndarray, edge_steps: int = 10):
+    """Sign changes of fun along grid, in grid order, never across a point where fun is undefined (None).
+
+    A sign change across an undefined gap is not a root (the residual jumps there). The edges of every
+    gap are bisected instead: roots often sit just before the integration starts to fail (e.g. the flow
+    hitting nu_c).
     """
-    prev = None
+    prev = None  # the last defined (g, v) with nothing undefined after it
+    hole = None  # the last undefined point, when nothing defined came after it
     for g in grid:
         v = fun(g)
-        if v is None and prev is not None:
-            a, b = prev[0], g
-            for _ in range(edge_steps):
-                mid = 0.5 * (a + b)
-                vm = fun(mid)
-                if vm is None:
-                    b = mid
-                    continue
-                if np.sign(vm) != np.sign(prev[1]):
-                    return prev[0], mid
-                prev = (mid, vm)
-                a = mid
-            continue
         if v is None:
+            if prev is not None:
+                br = _edge(fun, prev[0], prev[1], g, edge_steps)
+                if br is not None:
+                    yield br
+            prev, hole = None, g
             continue
+        if hole is not None:
+            br = _edge(fun, g, v, hole, edge_steps)
+            if br is not None:
+                yield br
+            hole = None
         if prev is not None and np.sign(v) != np.sign(prev[1]):
-            return prev[0], g
+            yield (prev[0], g)
         prev = (g, v)
-    return None
+
+
+def _bracket_root(fun, grid: np.ndarray, edge_steps: int = 10) -> tuple[float, float] | None:
+    """The first bracket of `_brackets`, or None."""
+    return next(_brackets(fun, grid, edge_steps), None)
 
 
 def _local_bracket(fun, center: float, lo: float, hi: float, step: float) -> tuple[float, float] | None:
@@ -184,24 +201,33 @@ def single_shoot_given_p(
         lw0 = _brentq(lambda v: _nan(bed(v)), min(a, b), max(a, b))
         return shoot_bed(lw0, lw_i, R, params, tol)
 
+    def first_root(brackets, polish) -> SingleShot | None:
+        # a bracket whose interior cannot be integrated is no root: go on to the next one
+        for br in brackets:
+            try:
+                return polish(*br)
+            except SolveError:
+                continue
+        return None
+
     if hint is not None:
         has_bed, v = hint
         if not has_bed:
             br = _local_bracket(coll, v, x_lo, x_hi, 0.05)
-            if br is not None:
-                return polish_coll(*br)
+            found = first_root([br] if br is not None else [], polish_coll)
         else:
             br = _local_bracket(bed, v, lw_lo, lw_hi, 0.1)
-            if br is not None:
-                return polish_bed(*br)
+            found = first_root([br] if br is not None else [], polish_bed)
+        if found is not None:
+            return found
     grid = np.concatenate([np.linspace(x_hi, math.log(0.02), 12)[::-1], np.linspace(x_hi, x_lo, 14)[1:]])
     grid = np.sort(grid)[::-1]  # from dilute (large x) to dense (small x)
-    br = _bracket_root(coll, grid)
-    if br is not None:
-        return polish_coll(*br)
+    found = first_root(_brackets(coll, grid), polish_coll)
+    if found is not None:
+        return found
     grid = lw_i - np.concatenate([np.geomspace(1e-6, 1.0, 8), np.linspace(1.5, 40.0, 40)])
-    br = _bracket_root(bed, grid)
-    if br is None:
+    found = first_root(_brackets(bed, grid), polish_bed)
+    if found is None:
         ratio = interface_singular_ratio(lw_i, params)
         if ratio <= SINGULAR_RATIO_MIN:
             raise SolveError(
@@ -211,7 +237,7 @@ def single_shoot_given_p(
                 reason="singular_line",
             )
         raise SolveError(f"no steady solution found at wall pressure p = {P:.6g} for R = {R:g}", reason="no_solution")
-    return polish_bed(*br)
+    return found
 
 
 def hint_of(s: SingleShot) -> tuple[bool, float]:
@@ -243,22 +269,34 @@ def single_shot_for_Q(Q: float, R: float, params: Params, tol: Tolerances, branc
         raise SolveError(f"no dilute solution with Q below {Q:g} found for R = {R:g}", reason="no_solution")
     samples.append(shot)
     hint = hint_of(shot)
-    factor = 1.25
+    max_step = math.log(1.25)  # the largest step of the scan in ln p
+    step = max_step
     fold_passed = False
     failures = 0
+    shrinks = 0
     reasons: list[SolveError] = []
-    P_next = samples[-1].P
+    P_from = samples[-1].P
     while True:
-        P_next = P_next * factor
+        P_next = P_from * math.exp(step)
         try:
             nxt = single_shoot_given_p(P_next, R, params, tol, hint=hint)
         except SolveError as exc:
             reasons.append(exc)
+            if shrinks < 6:
+                # where p saturates on the dense branch (Q falling steeply, no solution beyond), the
+                # family ends just above the last sample: approach it in shorter steps
+                step /= 4.0
+                shrinks += 1
+                continue
             failures += 1  # a gap in the scan; the family may continue at higher p
             if failures > 3:
                 break
+            P_from, step, shrinks = P_next, max_step, 0
             continue
         failures = 0
+        shrinks = 0
+        step = min(max_step, 2.0 * step)
+        P_from = nxt.P
         samples.append(nxt)
         hint = hint_of(nxt)
         if branch == "low" and nxt.Q >= Q:

@@ -16,7 +16,7 @@ import numpy as np
 import xarray as xr
 
 from .check import check
-from .errors import SolveError
+from .errors import REASONS, SolveError
 from .guess import initial_unknowns, single_shoot_given_p, single_shot_for_Q, state_scales
 from .newton import NewtonResult, newton, newton_exact
 from .params import Params
@@ -41,7 +41,9 @@ def real_number(name: str, value: object, *, positive: bool = True) -> float:
 
 def check_chute(R: object) -> float:
     """The half width R as a float, or ValueError."""
-    if isinstance(R, bool | np.bool_) or not isinstance(R, numbers.Real) or not math.isfinite(float(R)) or R <= 0:
+    if isinstance(R, bool | np.bool_) or not isinstance(R, numbers.Real):
+        raise ValueError(f"R = {R!r} must be a real number (the half width in particle diameters)")
+    if not math.isfinite(float(R)) or R <= 0:
         raise ValueError(f"R = {R!r} must be a positive finite half width (in particle diameters)")
     return float(R)
 
@@ -154,9 +156,10 @@ def _cold_start(R, condition: Condition, params, tol, segments, branch):
         except SolveError as exc:
             if exc.reason == "above_max_flow_rate":
                 raise
+            why = {"singular_line": "the bed surface reached the singular line of (3.11) on the way"}
             raise SolveError(
-                f"no steady solution with Q = {condition.value:g} found on the {branch} branch for R = {R:g}: "
-                f"the scan of Q(p) stopped ({exc})",
+                f"no steady solution with Q = {condition.value:g} found on the {branch} branch for R = {R:g} "
+                f"({why.get(exc.reason, REASONS.get(exc.reason, exc.reason))})",
                 reason=exc.reason,
                 residual=exc.residual,
             ) from exc

@@ -99,3 +99,15 @@ def test_trace_round_trips_through_netcdf(tr12, tmp_path):
     np.testing.assert_array_equal(back["p"].values, tr12["p"].values)
     assert list(back["branch"].values) == list(tr12["branch"].values)
     assert math.isclose(float(back.Q_max), float(tr12.Q_max))
+
+
+def test_trace_is_ordered_along_the_family(tr12):
+    """Points follow the continuation (issue 12): arclength grows, branches are contiguous, no jumps."""
+    s = tr12["arclength"].values
+    assert s[0] == 0.0 and np.all(np.diff(s) > 0)
+    br = list(tr12["branch"].values)
+    i = br.index("fold")
+    assert set(br[:i]) == {"low"} and set(br[i + 1 :]) == {"high"}
+    step = np.hypot(np.diff(np.log(tr12["p"].values)), np.diff(np.log(tr12["Q"].values)))
+    assert step.max() < 0.6, step.max()
+    np.testing.assert_allclose(np.cumsum(step), s[1:], rtol=1e-12)

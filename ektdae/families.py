@@ -1,6 +1,6 @@
 """`ektdae.trace`: the whole family of steady solutions of one chute, with its fold and bed onset.
 
-The wall pressure parametrises the family (shared/spec/NUMERICS.md): Q(p) rises from the dilute end to
+The wall pressure parametrises the family (docs/numerics.md): Q(p) rises from the dilute end to
 its maximum Q_max (the fold where the dilute and dense branches meet) and falls on the dense branch,
 where a bed appears at the onset pressure. The tracer steps in ln p where Q(p) is well behaved and in
 ln Q where Q(p) turns steep (the dense branch of the mu = 0.5 material), predicts each point along the

@@ -17,7 +17,7 @@ import math
 import os
 import sys
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -361,6 +361,65 @@ def integrate_segment(
         stats={},
     )
     return res
+
+
+@dataclass(frozen=True)
+class SegmentTask:
+    """One segment to integrate: a region from a consistent start state Y0 at y_a to y_b."""
+
+    region: str  # COLLISIONAL or BED
+    Y0: np.ndarray  # consistent full 6-state at y_a (from consistent_start)
+    y_a: float
+    y_b: float
+    pressure: float  # ln P (collisional) or P_bed (bed)
+    events: bool = True  # terminal failure events (collisional); bed segments in multiple shooting use False
+
+
+def integrate_segments(
+    tasks: Sequence[SegmentTask],
+    params: Params,
+    *,
+    sensitivities: bool = False,
+    rtol: float = 1e-10,
+    atol: float = 1e-13,
+    n_out: int | None = None,
+) -> list[SegmentResult]:
+    """Integrate several independent segments; results in task order.
+
+    A segment that fails or stops on an event says so in its result; the segments after it are not
+    integrated and get success=False with reason "failure: not completed (segment k stopped)".
+    """
+    results: list[SegmentResult] = []
+    stopped: int | None = None
+    for k, task in enumerate(tasks):
+        if stopped is not None:
+            results.append(
+                _failed(
+                    task.region,
+                    task.y_a,
+                    np.asarray(task.Y0, dtype=float),
+                    f"failure: not completed (segment {stopped} stopped)",
+                )
+            )
+            continue
+        r = integrate_segment(
+            task.region,
+            task.Y0,
+            task.y_a,
+            task.y_b,
+            task.pressure,
+            params,
+            sensitivities=sensitivities,
+            pressure_column=True,
+            rtol=rtol,
+            atol=atol,
+            n_out=n_out,
+            events=task.events,
+        )
+        results.append(r)
+        if not r.success or r.stopped_by_event:
+            stopped = k
+    return results
 
 
 def _failed(region: str, y_a: float, Y0: np.ndarray, reason: str) -> SegmentResult:

@@ -12,13 +12,21 @@ variational equations that give d(end state)/d(start state, pressure) for the sh
 from __future__ import annotations
 
 import contextlib
+import functools
+import hashlib
+import importlib.util
+import inspect
 import io
 import math
 import os
 import sys
 import tempfile
-from collections.abc import Iterator, Sequence
-from dataclasses import dataclass, field
+import threading
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
+from enum import IntEnum
+from pathlib import Path
+from types import FunctionType, ModuleType
 
 import numpy as np
 from sksundae.ida import IDA
@@ -31,7 +39,19 @@ from .params import Params
 COLLISIONAL = "collisional"
 BED = "bed"
 N_STATE = 6
-STATE_INDEX = {"v": 0, "s": 1, "u": 2, "z": 3, "lw": 4, "I": 5}
+
+
+class State(IntEnum):
+    """Index of each component of a region's state (x, s, u, z, lw, I); in the bed component 0 is nu."""
+
+    X = 0  # collisional: x = ln(nu_c - nu)
+    NU = 0  # bed: the volume fraction nu (algebraic there)
+    S = 1  # shear stress s
+    U = 2  # velocity u
+    Z = 3  # energy flux variable z
+    LW = 4  # ln w (algebraic in the collisional flow)
+    I = 5  # flow rate integral I(y)
+
 
 #: Loss-of-physical-state thresholds for the collisional flow.
 LW_MIN = math.log(1e-12)  # w -> 0
@@ -76,11 +96,11 @@ class SegmentResult:
     Yp: np.ndarray  # (n, 6) derivatives
     reason: str  # "end", "event: <name>" or "failure: <message>"
     success: bool
-    nfev: int
-    njev: int
+    nfev: int  # residual calls
+    njev: int  # Newton-matrix (Jacobian) calls
     sens: np.ndarray | None = None  # (6, k) d Y_end / d (differential start states..., pressure)
     captured: str = ""  # what SUNDIALS printed, kept instead of leaking to the terminal
-    stats: dict = field(default_factory=dict)
+    nevents: int = 0  # events-function calls
 
     @property
     def end(self) -> np.ndarray:
@@ -95,31 +115,58 @@ class SegmentResult:
         return self.reason.startswith("event:")
 
 
+class _RoutedStdout:
+    """Stand-in for sys.stdout while integrations run: a capturing thread's writes go to its own buffer.
+
+    scikit-sundae reports SUNDIALS errors with print() (its error handler replaces SUNDIALS' own, which
+    would write to the C stderr), so capturing sys.stdout per thread keeps them off the terminal without
+    redirecting file descriptor 1 (which threads share) or opening a file per integration.
+    """
+
+    def __init__(self, target):
+        self.target = target
+
+    def write(self, text: str) -> int:
+        buf = getattr(_capture, "buffer", None)
+        if buf is not None:
+            return buf.write(text)
+        return self.target.write(text) if self.target is not None else len(text)
+
+    def flush(self) -> None:
+        if getattr(_capture, "buffer", None) is None and self.target is not None:
+            self.target.flush()
+
+    def __getattr__(self, name):
+        return getattr(self.target, name)
+
+
+_capture = threading.local()
+_route_lock = threading.Lock()
+_route_users = 0
+
+
 @contextlib.contextmanager
 def captured_stdout() -> Iterator[list[str]]:
-    """Capture SUNDIALS' messages: scikit-sundae print()s them (sys.stdout), C code writes to fd 1."""
+    """Capture what this thread prints (SUNDIALS' messages) into the yielded list, for this thread only."""
+    global _route_users
     out: list[str] = []
     buf = io.StringIO()
+    with _route_lock:
+        if not isinstance(sys.stdout, _RoutedStdout):
+            sys.stdout = _RoutedStdout(sys.stdout)
+        router = sys.stdout
+        _route_users += 1
+    previous = getattr(_capture, "buffer", None)
+    _capture.buffer = buf
     try:
-        fd = os.dup(1)
-    except OSError:  # no usable file descriptor 1
-        fd = None
-    with tempfile.TemporaryFile(mode="w+b") as tmp:
-        try:
-            sys.stdout.flush()
-        except Exception:
-            pass
-        if fd is not None:
-            os.dup2(tmp.fileno(), 1)
-        try:
-            with contextlib.redirect_stdout(buf):
-                yield out
-        finally:
-            if fd is not None:
-                os.dup2(fd, 1)
-                os.close(fd)
-            tmp.seek(0)
-            out.append(buf.getvalue() + tmp.read().decode(errors="replace"))
+        yield out
+    finally:
+        _capture.buffer = previous
+        out.append(buf.getvalue())
+        with _route_lock:
+            _route_users -= 1
+            if _route_users == 0 and sys.stdout is router:
+                sys.stdout = router.target
 
 
 # --- consistent initial states ------------------------------------------------------------------
@@ -160,9 +207,9 @@ def consistent_start(region: str, diff_state: np.ndarray, pressure: float, param
     Y = np.empty(N_STATE)
     Y[list(spec.differential)] = diff_state
     if region == COLLISIONAL:
-        Y[4] = math.log(collisional_w_from_x(float(Y[0]), math.exp(pressure), params))
+        Y[State.LW] = math.log(collisional_w_from_x(float(Y[State.X]), math.exp(pressure), params))
     else:
-        Y[0] = bed_nu(math.exp(float(Y[4])), pressure, params)
+        Y[State.NU] = bed_nu(math.exp(float(Y[State.LW])), pressure, params)
     return Y
 
 
@@ -173,68 +220,238 @@ def derivative(region: str, Y: np.ndarray, pressure: float, params: Params) -> n
     F = np.array(k.rhs(*args), dtype=float)
     ex = dict(zip(k.EXTRAS, k.extras(*args), strict=True))
     if region == COLLISIONAL:
-        F[4] = ex["dlw"]
+        F[State.LW] = ex["dlw"]
     else:
-        F[0] = ex["dnu"]
+        F[State.NU] = ex["dnu"]
     return F
 
 
-# --- the DAE ------------------------------------------------------------------------------------
+# --- the DAE, compiled ---------------------------------------------------------------------------
+#
+# The residual, Newton matrix and events of a region are numba-compiled from the generated scalar kernels
+# (plain `math` code, compiled unchanged): IDA calls them directly, with userdata = (parameters, counters).
+# They write into IDA's arrays without allocating and count their own calls. The kernel module's source
+# and the wrappers below go into one generated file named by a hash of both (so a changed kernel never
+# meets a stale cache), compiled with numba's cache=True beside it.
+
+_CALLBACKS = ("residual", "jacobian", "events")
 
 
-class _Problem:
-    """Residual, Jacobian and events of one region, optionally with k sensitivity columns."""
+def _signatures() -> dict:
+    """numba signatures of the IDA callbacks; scikit-sundae passes y, yp (and rr) read-only."""
+    from numba import types as t
 
-    def __init__(self, region: str, pressure: float, params: Params, n_sens: int, sens_b: np.ndarray | None):
-        self.spec = REGIONS[region]
-        self.k = self.spec.kernels
-        self.pressure = pressure
-        self.pargs = params.kernel_args
-        self.params = params
-        self.mass = np.ones(N_STATE)
-        self.mass[self.spec.algebraic] = 0.0
-        self.n_sens = n_sens
-        self.sens_b = sens_b  # (n_sens, 6) constant parameter forcing of each column
-        self.log_eps_half = math.log(params.eps_i / 2.0)
+    ro = t.Array(t.float64, 1, "C", readonly=True)
+    rw = t.Array(t.float64, 1, "C")
+    ud = t.Tuple((rw, t.Array(t.int64, 1, "C")))  # (parameters, call counters)
+    return {
+        "residual": t.void(t.float64, ro, ro, rw, ud),
+        "jacobian": t.void(t.float64, ro, ro, ro, t.float64, t.Array(t.float64, 2, "C"), ud),
+        "events": t.void(t.float64, ro, ro, rw, ud),
+    }
 
-    def _args(self, y):
-        return (*y[:N_STATE].tolist(), self.pressure, *self.pargs)
 
-    def residual(self, t, y, yp, res):
-        args = self._args(y)
-        F = self.k.rhs(*args)
-        res[:N_STATE] = self.mass * yp[:N_STATE] - np.asarray(F)
-        if self.n_sens:
-            A = np.asarray(self.k.jac(*args)).reshape(N_STATE, N_STATE)
-            bp = np.asarray(self.k.jac_p(*args))
-            S = y[N_STATE:].reshape(self.n_sens, N_STATE)
-            Sp = yp[N_STATE:].reshape(self.n_sens, N_STATE)
-            forcing = self.sens_b[:, None] * bp[None, :]
-            res[N_STATE:] = (self.mass * Sp - S @ A.T - forcing).ravel()
+#: counters[k] of the userdata: residual, Jacobian and events calls
+_N_RES, _N_JAC, _N_EV = 0, 1, 2
 
-    def jacobian(self, t, y, yp, res, cj, JJ):
-        A = np.asarray(self.k.jac(*self._args(y))).reshape(N_STATE, N_STATE)
-        block = -A + cj * np.diag(self.mass)
-        if self.n_sens:
-            # Block-diagonal Newton matrix: the coupling d(A S)/dY of the variational rows is left out
-            # (the simultaneous-corrector approximation); Newton converges on the exact residual anyway.
-            n = N_STATE * (1 + self.n_sens)
-            JJ[:, :] = 0.0
-            for j in range(0, n, N_STATE):
-                JJ[j : j + N_STATE, j : j + N_STATE] = block
-        else:
-            JJ[:, :] = block
+_EVENT_SOURCE = {
+    # x = ln(nu_c - nu), lw = ln w; the singular ratio is the relative denominator of (3.11)
+    COLLISIONAL: """
+    ev[0] = y[{LW}] - {LW_MIN!r}
+    ev[1] = (p[{NUC}] - math.exp(y[{X}])) - {NU_MIN!r}
+    ev[2] = y[{X}] - p[{LEH}]
+    E = extras({ARGS})
+    ev[3] = E[{SR}] - {SR_MIN!r}
+""",
+    BED: """
+    ev[0] = y[{NU}] - p[{NUC}]
+""",
+}
 
-    def events(self, t, y, yp, ev):
-        if self.spec.name == COLLISIONAL:
-            x, lw = float(y[0]), float(y[4])
-            ev[0] = lw - LW_MIN
-            ev[1] = (self.params.nu_c - math.exp(x)) - NU_MIN
-            ev[2] = x - self.log_eps_half
-            ex = self.k.extras(*self._args(y))
-            ev[3] = ex[8] - SINGULAR_RATIO_MIN  # singular_ratio
-        else:
-            ev[0] = float(y[0]) - self.params.nu_c
+
+def _wrapper_source(kernels: ModuleType, region: str) -> str:
+    """Source of the compiled residual, Newton matrix and events over the kernel module's functions."""
+    n_par = len(inspect.signature(kernels.rhs).parameters) - N_STATE  # pressure + material parameters
+    args = ", ".join([f"y[{i}]" for i in range(N_STATE)] + [f"p[{i}]" for i in range(n_par)])
+    alg = kernels.ALGEBRAIC_INDEX
+    mass = tuple(0.0 if i == alg else 1.0 for i in range(N_STATE))
+    n2 = N_STATE * N_STATE
+    if hasattr(kernels, "_ell"):
+        # L = max(1, ell) (2.9): d rhs/dy = J(L) + d rhs/dL (x) d ell/dy where ell > 1, as kernels.rhs_jac
+        sum_ = ", ".join(f"J[{k}] + d[{k // N_STATE}] * g[{k % N_STATE}]" for k in range(n2))
+        state_jac = f"""
+    ell = _ell({args})
+    if ell > 1.0:
+        J = _rhs_jac({args}, ell)
+        d = _rhs_dL({args}, ell)
+        g = _ell_grad({args})
+        return ({", ".join(f"float({t})" for t in sum_.split(", "))},)
+    J = _rhs_jac({args}, 1.0)
+    return ({", ".join(f"float(J[{k}])" for k in range(n2))},)
+"""
+    else:
+        state_jac = f"""
+    J = jac({args})
+    return ({", ".join(f"float(J[{k}])" for k in range(n2))},)
+"""
+    unpack_f = "\n".join(f"    f{i} = float(F[{i}])" for i in range(N_STATE))
+    finite = " + ".join(f"f{i}" for i in range(N_STATE))
+    res_state = "\n".join(
+        f"    res[{i}] = yp[{i}] - f{i}" if mass[i] else f"    res[{i}] = -f{i}" for i in range(N_STATE)
+    )
+    unpack_b = "\n".join(f"        b{i} = float(B[{i}])" for i in range(N_STATE))
+    forcing = "\n".join(f"                res[o + {i}] -= b{i}" for i in range(N_STATE))
+    events = _EVENT_SOURCE[region].format(
+        ARGS=args,
+        X=State.X,
+        NU=State.NU,
+        LW=State.LW,
+        NUC=n_par + _P_NU_C,
+        LEH=n_par + _P_LOG_EPS_HALF,
+        SR=kernels.EXTRAS.index("singular_ratio") if region == COLLISIONAL else -1,
+        LW_MIN=LW_MIN,
+        NU_MIN=NU_MIN,
+        SR_MIN=SINGULAR_RATIO_MIN,
+    )
+    return f"""
+
+# --- compiled wrappers (ektdae.integrate._wrapper_source, region {region}) ---
+_MASS = {mass!r}
+_PCOL = {n_par + _P_PRESSURE_COLUMN}
+
+
+def _state_jac(y, p):
+    \"\"\"d rhs / d state, row-major, as {n2} floats.\"\"\"{state_jac}
+
+def residual(t, y, yp, res, ud):
+    \"\"\"res = M y' - F(y) for the state and, below it, M S' - A S - b for each sensitivity column.\"\"\"
+    p = ud[0]
+    ud[1][{_N_RES}] += 1
+    F = rhs({args})
+{unpack_f}
+    if not math.isfinite({finite}):
+        raise FloatingPointError("non-finite residual")
+{res_state}
+    n = y.shape[0]
+    if n > {N_STATE}:
+        A = _state_jac(y, p)
+        B = jac_p({args})
+{unpack_b}
+        nc = n // {N_STATE} - 1
+        for c in range(nc):
+            o = {N_STATE} * (c + 1)
+            for i in range({N_STATE}):
+                acc = 0.0
+                for j in range({N_STATE}):
+                    acc += A[{N_STATE} * i + j] * y[o + j]
+                res[o + i] = _MASS[i] * yp[o + i] - acc
+            if p[_PCOL] != 0.0 and c == nc - 1:  # the pressure column: forcing dF/d(pressure)
+{forcing}
+
+
+def jacobian(t, y, yp, rr, cj, JJ, ud):
+    \"\"\"Newton matrix dres/dy + cj dres/dy': the same block -A + cj M for the state and each column.\"\"\"
+    p = ud[0]
+    ud[1][{_N_JAC}] += 1
+    A = _state_jac(y, p)
+    n = y.shape[0]
+    for i in range(n):
+        for j in range(n):
+            JJ[i, j] = 0.0
+    for o in range(0, n, {N_STATE}):
+        for i in range({N_STATE}):
+            for j in range({N_STATE}):
+                JJ[o + i, o + j] = -A[{N_STATE} * i + j]
+            JJ[o + i, o + i] += cj * _MASS[i]
+
+
+def events(t, y, yp, ev, ud):
+    \"\"\"The terminal failure events of the region, decreasing through zero.\"\"\"
+    p = ud[0]
+    ud[1][{_N_EV}] += 1{events}
+"""
+
+
+# extra entries of the parameter array after (pressure, kernel parameters...)
+_P_PRESSURE_COLUMN, _P_NU_C, _P_LOG_EPS_HALF = 0, 1, 2
+
+
+@dataclass(frozen=True)
+class CompiledRegion:
+    """The compiled residual, Newton matrix and events of one region's kernels (IDA callbacks)."""
+
+    residual: Callable
+    jacobian: Callable
+    events: Callable
+    n_par: int  # pressure + material parameters of the kernels
+
+
+def kernel_cache_dir() -> Path:
+    """Where the generated wrapper files and numba's cache go: EKTDAE_CACHE_DIR, else the user cache, else tmp."""
+    env = os.environ.get("EKTDAE_CACHE_DIR")
+    candidates = [Path(env)] if env else []
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    candidates.append((Path(xdg) if xdg else Path.home() / ".cache") / "ektdae")
+    candidates.append(Path(tempfile.gettempdir()) / f"ektdae-{os.getuid() if hasattr(os, 'getuid') else 'user'}")
+    for d in candidates:
+        try:
+            d.mkdir(parents=True, exist_ok=True)
+            if os.access(d, os.W_OK):
+                return d
+        except OSError:
+            continue
+    raise OSError("no writable cache directory for the compiled kernels (set EKTDAE_CACHE_DIR)")
+
+
+_COMPILED: dict[tuple[str, str], CompiledRegion] = {}
+_COMPILE_LOCK = threading.Lock()
+
+
+def compile_region(kernels: ModuleType, region: str) -> CompiledRegion:
+    """Compile (or load from numba's cache) the IDA callbacks of a kernel module; once per process and module."""
+    key = (kernels.__name__, region)
+    got = _COMPILED.get(key)
+    if got is not None:
+        return got
+    import numba  # here, not at import: `import ektdae` stays fast
+
+    with _COMPILE_LOCK:
+        got = _COMPILED.get(key)
+        if got is not None:
+            return got
+        source = Path(inspect.getsourcefile(kernels)).read_text() + _wrapper_source(kernels, region)
+        digest = hashlib.sha256((source + numba.__version__).encode()).hexdigest()[:16]
+        name = f"ektdae_jit_{kernels.__name__.rsplit('.', 1)[-1]}_{region}_{digest}"
+        path = kernel_cache_dir() / f"{name}.py"
+        if not path.exists():
+            tmp = path.with_suffix(f".{os.getpid()}.tmp")
+            tmp.write_text(source)
+            os.replace(tmp, path)  # atomic: concurrent processes write the same text
+        spec = importlib.util.spec_from_file_location(name, path)
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[name] = module  # numba's cache re-imports the module by name when it loads
+        spec.loader.exec_module(module)
+        ns = module.__dict__
+        for fname, f in list(ns.items()):
+            if isinstance(f, FunctionType) and f.__module__ == name and fname not in _CALLBACKS:
+                ns[fname] = numba.njit(cache=True)(f)  # compiled lazily, only what the callbacks use
+        # eager, for exactly the array kinds IDA passes: loaded from numba's cache after the first run
+        sigs = _signatures()
+        compiled = {fname: numba.njit(sigs[fname], cache=True)(ns[fname]) for fname in _CALLBACKS}
+        n_par = len(inspect.signature(kernels.rhs).parameters) - N_STATE
+        got = CompiledRegion(compiled["residual"], compiled["jacobian"], compiled["events"], n_par)
+        _COMPILED[key] = got
+        return got
+
+
+def _userdata(region: str, pressure: float, params: Params, pressure_column: bool) -> tuple[np.ndarray, np.ndarray]:
+    """(parameters, counters) handed to the compiled callbacks."""
+    extra = np.zeros(3)
+    extra[_P_PRESSURE_COLUMN] = 1.0 if pressure_column else 0.0
+    extra[_P_NU_C] = params.nu_c
+    extra[_P_LOG_EPS_HALF] = math.log(params.eps_i / 2.0)
+    p = np.concatenate([[pressure], np.asarray(params.kernel_args, dtype=float), extra])
+    return p, np.zeros(3, dtype=np.int64)
 
 
 def integrate_segment(
@@ -252,6 +469,7 @@ def integrate_segment(
     n_out: int | None = None,
     events: bool = True,
     max_num_steps: int = 20000,
+    sens_atol: float = 1e-6,
 ) -> SegmentResult:
     """Integrate one region from y_a to y_b starting from the consistent state Y0.
 
@@ -292,40 +510,49 @@ def integrate_segment(
             sens_b[-1] = 1.0
         y0 = np.concatenate([Y0, *S0])
         yp0 = np.concatenate([Yp0, *Sp0])
-    prob = _Problem(region, pressure, params, n_sens, sens_b)
+    cb = compile_region(spec.kernels, region)
+    userdata = _userdata(region, pressure, params, pressure_column)
     n_tot = N_STATE * (1 + n_sens)
     alg = [spec.algebraic + N_STATE * j for j in range(1 + n_sens)]
     atol_vec = np.full(n_tot, atol)
-    atol_vec[N_STATE:] = max(atol, 1e-10)  # sensitivities need less absolute accuracy
+    # x = ln(nu_c - nu) and lw = ln w are logarithms: an absolute error rtol in them is a relative error
+    # rtol in nu_c - nu and w. With atol 1e-13 there, IDA's error test on lw as w passes 1 (lw = 0) sits on
+    # round-off and half the integrations took 40x the steps, depending on the last bit of the start state.
+    log_components = (State.X, State.LW) if region == COLLISIONAL else (State.LW,)
+    atol_vec[list(log_components)] = max(atol, rtol)
+    atol_vec[N_STATE:] = max(atol, sens_atol)  # sensitivities need less absolute accuracy
     options = dict(
+        userdata=userdata,
         algebraic_idx=alg,
         rtol=rtol,
         atol=atol_vec,
-        jacfn=prob.jacobian,
+        jacfn=cb.jacobian,
         max_num_steps=max_num_steps,  # SUNDIALS default 500 is per output interval; long regions need more
     )
     if events:
-
-        def eventsfn(t, y, yp, ev):
-            prob.events(t, y, yp, ev)
-
         n_ev = len(spec.event_names)
+        # a fresh partial per integration: scikit-sundae reads the event settings from attributes of the
+        # events function and keeps its event records there; the partial adds no Python frame per call
+        eventsfn = functools.partial(cb.events)
         eventsfn.terminal = [True] * n_ev
         eventsfn.direction = [-1] * n_ev
         options.update(eventsfn=eventsfn, num_events=n_ev)
     # A fresh IDA for every integration: scikit-sundae keeps event records on the events function.
-    solver = IDA(prob.residual, **options)
+    solver = IDA(cb.residual, **options)
     if n_out is None:
         # three output points, not two: with two scikit-sundae steps in one-step mode, where
         # max_num_steps does not bound the work
         tspan = np.linspace(y_a, y_b, 3)
     else:  # uniform output (the kink of L = max(1, ...) in (2.9) makes clustered grids no better)
         tspan = np.linspace(y_a, y_b, n_out)
+    counts = userdata[1]
     with captured_stdout() as printed:
         try:
             sol = solver.solve(tspan, y0, yp0)
-        except Exception as exc:  # errors raised from user callbacks or invalid input
-            return _failed(region, y_a, Y0, f"failure: {type(exc).__name__}: {exc}")
+        except Exception as exc:  # errors raised from the callbacks (non-finite residual) or invalid input
+            failed = _failed(region, y_a, Y0, f"failure: {type(exc).__name__}: {exc}")
+            failed.nfev, failed.njev, failed.nevents = (int(c) for c in counts)
+            return failed
     captured = "".join(printed)
     t = np.asarray(sol.t, dtype=float)
     Y = np.atleast_2d(np.asarray(sol.y, dtype=float))
@@ -347,20 +574,19 @@ def integrate_segment(
     sens = None
     if n_sens and ok:
         sens = Y[-1, N_STATE:].reshape(n_sens, N_STATE).T.copy()
-    res = SegmentResult(
+    return SegmentResult(
         region=region,
         y=t,
         Y=Y[:, :N_STATE].copy(),
         Yp=Yp[:, :N_STATE].copy(),
         reason=reason,
         success=ok,
-        nfev=int(getattr(sol, "nfev", 0) or 0),
-        njev=int(getattr(sol, "njev", 0) or 0),
+        nfev=int(counts[_N_RES]),
+        njev=int(counts[_N_JAC]),
         sens=sens,
         captured=captured,
-        stats={},
+        nevents=int(counts[_N_EV]),
     )
-    return res
 
 
 @dataclass(frozen=True)

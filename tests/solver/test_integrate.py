@@ -3,13 +3,25 @@
 from __future__ import annotations
 
 import math
+import sys
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pytest
 
 from ektdae import Params
 from ektdae._generated import closures as cl
-from ektdae.integrate import BED, COLLISIONAL, REGIONS, consistent_start, integrate_segment
+from ektdae.integrate import (
+    BED,
+    COLLISIONAL,
+    REGIONS,
+    SegmentTask,
+    _userdata,
+    compile_region,
+    consistent_start,
+    integrate_segment,
+    integrate_segments,
+)
 from ektdae.shooting import interface_pressures, interface_w
 
 PRM = Params()
@@ -150,3 +162,128 @@ def test_sensitivities_match_finite_differences(region, y_b):
     # the end state with sensitivities is the end state without them
     plain = integrate_segment(region, Y0, 0.0, y_b, pressure, PRM, events=False, rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(r.end, plain.end, rtol=1e-9, atol=1e-12)
+
+
+# --- several segments, compiled callbacks, thread-local capture -------------------------------------
+
+
+def _python_residual(region, y, yp, pressure, pressure_column=True):
+    """The residual of the state and its sensitivity rows straight from the Python kernels."""
+    k = REGIONS[region].kernels
+    args = (*y[:6], pressure, *PRM.kernel_args)
+    F = np.array(k.rhs(*args), dtype=float)
+    A = np.array(k.jac(*args), dtype=float).reshape(6, 6)
+    bp = np.array(k.jac_p(*args), dtype=float)
+    mass = np.ones(6)
+    mass[k.ALGEBRAIC_INDEX] = 0.0
+    rows = [mass * yp[:6] - F]
+    n_sens = y.size // 6 - 1
+    for c in range(n_sens):
+        S, Sp = y[6 * (c + 1) : 6 * (c + 2)], yp[6 * (c + 1) : 6 * (c + 2)]
+        rows.append(mass * Sp - A @ S - (bp if pressure_column and c == n_sens - 1 else 0.0))
+    return np.concatenate(rows), -A + 0.7 * np.diag(mass)
+
+
+def _readonly(a):
+    a = np.array(a, dtype=float)
+    a.setflags(write=False)
+    return a
+
+
+def _states_along(region, Y0, pressure, y_b):
+    r = integrate_segment(region, Y0, 0.0, y_b, pressure, PRM, n_out=25)
+    assert r.success
+    return r.Y
+
+
+@pytest.mark.parametrize("region", [COLLISIONAL, BED])
+def test_compiled_callbacks_equal_the_python_kernels(region):
+    if region == BED:
+        Y0, pressure = bed_start()
+        Ys = _states_along(region, Y0, pressure, 1.5)
+    else:
+        Y0, pressure = dense_collisional_start()  # runs up into nu_c, where ell > 1
+        Ys = _states_along(region, Y0, pressure, R)
+    k = REGIONS[region].kernels
+    if region == COLLISIONAL:  # both sides of the kink of L = max(1, ell) (2.9) are visited
+        ells = [k._ell(*Y, pressure, *PRM.kernel_args) for Y in Ys]
+        assert min(ells) < 1.0 < max(ells)
+    cb = compile_region(k, region)
+    rng = np.random.default_rng(0)
+    for Y in Ys:
+        for n_sens in (0, 6):
+            y = _readonly(np.concatenate([Y, rng.normal(size=6 * n_sens)]))
+            yp = _readonly(rng.normal(size=y.size))
+            ud = _userdata(region, pressure, PRM, True)
+            res = np.zeros(y.size)
+            cb.residual(0.0, y, yp, res, ud)
+            JJ = np.zeros((y.size, y.size))
+            cb.jacobian(0.0, y, yp, yp, 0.7, JJ, ud)
+            ref_res, ref_block = _python_residual(region, y, yp, pressure)
+            np.testing.assert_allclose(res, ref_res, rtol=1e-12, atol=1e-12 * np.max(np.abs(ref_res)))
+            for o in range(0, y.size, 6):
+                np.testing.assert_allclose(JJ[o : o + 6, o : o + 6], ref_block, rtol=1e-12, atol=1e-12)
+            assert np.count_nonzero(JJ) <= (y.size // 6) * 36  # block diagonal
+            assert list(ud[1]) == [1, 1, 0]  # one residual and one Jacobian call counted
+
+
+def test_integrate_segments_in_task_order_and_not_completed_after_a_stop():
+    Yd, lnPd = dense_collisional_start()
+    Yo, lnPo = ordinary_collisional_start()
+    Yb, P_bed = bed_start()
+    tasks = [
+        SegmentTask(COLLISIONAL, Yo, 0.0, 3.0, lnPo),
+        SegmentTask(BED, Yb, 0.0, 1.0, P_bed, events=False),
+        SegmentTask(COLLISIONAL, Yd, 0.0, R, lnPd),  # stops on nu_reaches_nu_c
+        SegmentTask(COLLISIONAL, Yo, 3.0, 6.0, lnPo),
+    ]
+    results = integrate_segments(tasks, PRM, rtol=1e-9, atol=1e-12)
+    assert [r.region for r in results] == [COLLISIONAL, BED, COLLISIONAL, COLLISIONAL]
+    assert results[0].success and results[0].reason == "end"
+    assert results[1].success and results[1].reason == "end"
+    assert results[2].reason == "event: nu_reaches_nu_c"
+    assert not results[3].success
+    assert results[3].reason == "failure: not completed (segment 2 stopped)"
+    alone = integrate_segment(BED, Yb, 0.0, 1.0, P_bed, PRM, rtol=1e-9, atol=1e-12, events=False)
+    np.testing.assert_array_equal(results[1].end, alone.end)
+
+
+def test_integrate_segments_sensitivities_match_single_integrations():
+    Yo, lnPo = ordinary_collisional_start()
+    Yb, P_bed = bed_start()
+    tasks = [SegmentTask(BED, Yb, 0.0, 1.5, P_bed, events=False), SegmentTask(COLLISIONAL, Yo, 0.0, 7.0, lnPo)]
+    results = integrate_segments(tasks, PRM, sensitivities=True)
+    for task, r in zip(tasks, results, strict=True):
+        alone = integrate_segment(
+            task.region,
+            task.Y0,
+            task.y_a,
+            task.y_b,
+            task.pressure,
+            PRM,
+            sensitivities=True,
+            rtol=1e-10,
+            atol=1e-13,
+            events=task.events,
+        )
+        assert r.success and r.sens.shape == (6, 6)
+        np.testing.assert_array_equal(r.sens, alone.sens)
+        assert r.nfev > 0 and r.njev > 0
+
+
+def test_capture_is_per_thread(capfd):
+    """Concurrent failing integrations in threads each keep their own SUNDIALS messages; nothing leaks."""
+    Y0, lnP = ordinary_collisional_start()
+    capfd.readouterr()
+
+    def fail(_):
+        return integrate_segment(COLLISIONAL, Y0, 0.0, R, lnP, PRM, events=False, n_out=3, max_num_steps=5)
+
+    with ThreadPoolExecutor(4) as pool:
+        results = list(pool.map(fail, range(8)))
+    out, err = capfd.readouterr()
+    assert out == "" and err == ""
+    for r in results:
+        assert not r.success
+        assert r.captured.count("IDASolve") == 1
+    assert not isinstance(sys.stdout, type(None)) and type(sys.stdout).__name__ != "_RoutedStdout"

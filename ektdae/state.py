@@ -13,6 +13,8 @@ class State(IntEnum):
     """
 
     V = 0
+    X = 0  # collisional: x = ln(nu_c - nu) (an alias of V)
+    NU = 0  # bed: the volume fraction nu, algebraic there (an alias of V)
     S = 1
     U = 2
     Z = 3

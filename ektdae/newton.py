@@ -90,44 +90,51 @@ def newton_exact(
 ) -> tuple[NewtonResult, Evaluation | None]:
     """Damped Newton with the exact Jacobian (used by continuation, where the predictor is close).
 
-    Returns the result and the last Jacobian evaluation at the solution (for the next tangent).
-    With fallback, `newton` (scipy.optimize.root) takes over when the plain iteration does not
-    converge; without, the best iterate is returned unconverged (a warm start then starts cold).
+    Convergence is judged on plain evaluations (the state integrated alone): the integration that
+    carries the variational equations steps differently and its state is not the reference.
+    Returns the result and the Jacobian evaluation at the solution (for the next tangent). With
+    fallback, `newton` (scipy.optimize.root) takes over when the plain iteration does not converge;
+    without, the best iterate is returned unconverged (a warm start then starts cold).
     """
     system = ShootingSystem(prob, params, tol, scales)
     X = np.array(X0, dtype=float)
-    ev = system.evaluate(X, jac=True)
-    n_jac = 1
-    n_fun = 1
-    if ev.failure is None:
-        norm = ev.max_residual
-        for _ in range(max_iter):
-            if norm < tol.root_tol:
-                break
-            try:
-                dX = np.linalg.solve(ev.J, -ev.F)
-            except np.linalg.LinAlgError:
-                break
-            lam = 1.0
-            accepted = False
-            while lam > 1e-3:
-                Xn = X + lam * dX
-                evn = system.evaluate(Xn, jac=True)
-                n_jac += 1
-                n_fun += 1
-                if evn.failure is None:
-                    nn = evn.max_residual
-                    if nn < norm or nn < tol.root_tol:
-                        X, ev, norm, accepted = Xn, evn, nn, True
-                        break
-                lam *= 0.5
-            if not accepted:
-                break
+    plain = system.evaluate(X, jac=False)
+    n_jac, n_fun = 0, 1
+    norm = plain.max_residual
+    ev: Evaluation | None = None
+    for _ in range(max_iter):
+        if plain.failure is not None:
+            break
+        ev = system.evaluate(X, jac=True)
+        n_jac += 1
+        if ev.failure is not None:
+            break
         if norm < tol.root_tol:
             return NewtonResult(X, norm, n_jac, n_fun, _accepted("Newton", norm, tol), True, system), ev
+        try:
+            dX = np.linalg.solve(ev.J, -plain.F)
+        except np.linalg.LinAlgError:
+            break
+        lam = 1.0
+        accepted = False
+        while lam > 1e-3:
+            Xn = X + lam * dX
+            evn = system.evaluate(Xn, jac=False)
+            n_fun += 1
+            nn = evn.max_residual
+            if evn.failure is None and nn < norm:
+                X, plain, norm, accepted = Xn, evn, nn, True
+                break
+            lam *= 0.5
+        if not accepted:
+            break
+    if norm < tol.root_tol:  # converged on the last step: the Jacobian there for the tangent
+        ev = system.evaluate(X, jac=True)
+        n_jac += 1
+        if ev.failure is None:
+            return NewtonResult(X, norm, n_jac, n_fun, _accepted("Newton", norm, tol), True, system), ev
     if not fallback:
-        res = ev.max_residual
-        return NewtonResult(X, res, n_jac, n_fun, f"not converged (Newton): residual {res:.3g}", False, system), None
+        return NewtonResult(X, norm, n_jac, n_fun, f"not converged (Newton): residual {norm:.3g}", False, system), None
     nr = newton(prob, X0, params, tol, scales)
     ev = nr.system.evaluate(nr.X, jac=True) if nr.success else None
     return nr, ev

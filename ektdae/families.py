@@ -337,7 +337,7 @@ def trace(
                 log(f"  fold: Q_max = {fold.Q:.8g} at p = {math.exp(fold.lnP):.8g}")
                 points.append(fold)  # between cur and nxt along the family
         points.append(nxt)
-        effort = nxt.nr.evaluations  # residual evaluations of the corrector
+        effort = nxt.nr.residual_evaluations  # residual evaluations of the corrector
         h = min(step, h * (1.5 if effort <= 5 else 1.2 if effort <= 8 else 1.0 if effort <= 11 else 0.5))
         log(
             f"  point {len(points)}: p = {math.exp(nxt.lnP):.6g}, Q = {nxt.Q:.6g}, bed = {nxt.has_bed}, "

@@ -154,6 +154,10 @@ def _local_bracket(fun, center: float, lo: float, hi: float, step: float) -> tup
     return None
 
 
+#: Accuracy of the 1-d shooting unknown (x0 or ln w0): single shots only seed the multiple shooting.
+POLISH_XTOL = 1e-7
+
+
 def _brentq(f: Callable[[float], float], a: float, b: float, xtol: float = 1e-9) -> float:
     """brentq whose failures (an integration failing inside the bracket: NaN) are a SolveError."""
     try:
@@ -167,11 +171,17 @@ def _nan(v: float | None) -> float:
 
 
 def single_shoot_given_p(
-    P: float, R: float, params: Params, tol: Tolerances = GUESS_TOL, hint: tuple[bool, float] | None = None
+    P: float,
+    R: float,
+    params: Params,
+    tol: Tolerances = GUESS_TOL,
+    hint: tuple[bool, float] | None = None,
+    hint_step: float = 0.05,
 ) -> SingleShot:
     """The single-shooting solution at wall pressure P: fully collisional if possible, else with a bed.
 
-    hint = (has_bed, x0 or lw0 of a nearby solution) narrows the search.
+    hint = (has_bed, x0 or lw0 of a nearby solution) narrows the search to a bracket grown from
+    hint_step (twice that for lw0) around it.
     """
     cache: dict = {}
 
@@ -194,11 +204,11 @@ def single_shoot_given_p(
 
     # the 1-d roots only seed multiple shooting, which polishes them: a loose tolerance is enough
     def polish_coll(a: float, b: float) -> SingleShot:
-        x0 = _brentq(lambda x: _nan(coll(x)), a, b)
+        x0 = _brentq(lambda x: _nan(coll(x)), a, b, xtol=POLISH_XTOL)
         return shoot_collisional(x0, P, R, params, tol)
 
     def polish_bed(a: float, b: float) -> SingleShot:
-        lw0 = _brentq(lambda v: _nan(bed(v)), min(a, b), max(a, b))
+        lw0 = _brentq(lambda v: _nan(bed(v)), min(a, b), max(a, b), xtol=POLISH_XTOL)
         return shoot_bed(lw0, lw_i, R, params, tol)
 
     def first_root(brackets, polish) -> SingleShot | None:
@@ -213,10 +223,10 @@ def single_shoot_given_p(
     if hint is not None:
         has_bed, v = hint
         if not has_bed:
-            br = _local_bracket(coll, v, x_lo, x_hi, 0.05)
+            br = _local_bracket(coll, v, x_lo, x_hi, hint_step)
             found = first_root([br] if br is not None else [], polish_coll)
         else:
-            br = _local_bracket(bed, v, lw_lo, lw_hi, 0.1)
+            br = _local_bracket(bed, v, lw_lo, lw_hi, 2 * hint_step)
             found = first_root([br] if br is not None else [], polish_bed)
         if found is not None:
             return found
@@ -248,12 +258,68 @@ def hint_of(s: SingleShot) -> tuple[bool, float]:
 # --- a given flow rate: the scan of Q(p) ---------------------------------------------------------
 
 
-def single_shot_for_Q(Q: float, R: float, params: Params, tol: Tolerances, branch: str) -> tuple[SingleShot, str]:
-    """Single-shooting solution with I(R) = Q on the requested branch, found along Q(p).
+@dataclass
+class FlowRateGuess:
+    """A start for a given Q: two single shots a, b on one side of the fold with Q between their flow rates,
+    and the branch the scan found them on ("low" before the first maximum of Q(p), "high" after it)."""
 
-    Returns the shot and the branch it was found on: "low" before the first maximum of Q(p) met by the
-    scan (the fold), "high" after it.
+    Q: float
+    branch: str
+    a: SingleShot
+    b: SingleShot
+    R: float
+    params: Params
+    tol: Tolerances
+
+    @property
+    def p_range(self) -> tuple[float, float]:
+        return min(self.a.P, self.b.P), max(self.a.P, self.b.P)
+
+    def interpolated(self, rtol: float = 0.02, max_shots: int = 6) -> SingleShot:
+        """A single shot with Q within rtol of the target: regula falsi (Illinois) in (ln p, ln Q) between
+        a and b; a rough start is enough, multiple shooting with I(R) = Q polishes it."""
+        target = math.log(self.Q)
+        a, b = self.a, self.b
+        fa, fb = math.log(a.Q) - target, math.log(b.Q) - target
+        best = a if abs(fa) < abs(fb) else b
+        side = 0
+        for _ in range(max_shots):
+            la, lb = math.log(a.P), math.log(b.P)
+            lnP = lb - fb * (lb - la) / (fb - fa) if fb != fa else 0.5 * (la + lb)
+            near = a if abs(lnP - la) < abs(lnP - lb) else b
+            m = single_shoot_given_p(math.exp(lnP), self.R, self.params, self.tol, hint=hint_of(near))
+            fm = math.log(m.Q) - target
+            if abs(fm) < abs(math.log(best.Q) - target):
+                best = m
+            if abs(fm) < rtol:
+                return m
+            if np.sign(fm) == np.sign(fb):  # m replaces b; a stays: halve its weight (Illinois)
+                b, fb = m, fm
+                if side == -1:
+                    fa /= 2.0
+                side = -1
+            else:
+                a, fa = m, fm
+                if side == 1:
+                    fb /= 2.0
+                side = 1
+        return best
+
+    def refined(self) -> SingleShot:
+        """The single shot at the p where Q(p) = Q to 1e-4 in ln p (brentq over single shots; slower)."""
+        return _refine_Q(self.a, self.b, self.Q, self.R, self.params, self.tol)
+
+
+def single_shot_for_Q(Q: float, R: float, params: Params, tol: Tolerances, branch: str) -> FlowRateGuess:
+    """Two single shots that bracket I(R) = Q on the requested branch, found along Q(p).
+
+    The scan starts at a dilute flow and steps up in ln p; it records on which side of the first
+    maximum of Q(p) (the fold) the bracket lies.
     """
+
+    def found(a: SingleShot, b: SingleShot, side: str) -> FlowRateGuess:
+        return FlowRateGuess(Q, side, a, b, R, params, tol)
+
     samples: list[SingleShot] = []
     P = 0.1 * R
     hint = None
@@ -276,10 +342,17 @@ def single_shot_for_Q(Q: float, R: float, params: Params, tol: Tolerances, branc
     shrinks = 0
     reasons: list[SolveError] = []
     P_from = samples[-1].P
+    hint_step = 0.05
     while True:
         P_next = P_from * math.exp(step)
+        if len(samples) >= 2 and samples[-1].has_bed == samples[-2].has_bed:
+            # extrapolate the 1-d unknown along ln p from the last two samples: a tight bracket
+            s0, s1 = samples[-2], samples[-1]
+            slope = (s1.shooting_unknown - s0.shooting_unknown) / math.log(s1.P / s0.P)
+            hint = (s1.has_bed, s1.shooting_unknown + slope * math.log(P_next / s1.P))
+            hint_step = 0.01
         try:
-            nxt = single_shoot_given_p(P_next, R, params, tol, hint=hint)
+            nxt = single_shoot_given_p(P_next, R, params, tol, hint=hint, hint_step=hint_step)
         except SolveError as exc:
             reasons.append(exc)
             if shrinks < 6:
@@ -299,13 +372,14 @@ def single_shot_for_Q(Q: float, R: float, params: Params, tol: Tolerances, branc
         P_from = nxt.P
         samples.append(nxt)
         hint = hint_of(nxt)
+        hint_step = 0.05
         if branch == "low" and nxt.Q >= Q:
-            return _refine_Q(samples[-2], samples[-1], Q, R, params, tol), ("high" if fold_passed else "low")
+            return found(samples[-2], samples[-1], "high" if fold_passed else "low")
         if nxt.Q < samples[-2].Q:
             fold_passed = True
         if fold_passed and branch == "high" and nxt.Q <= Q:
             if samples[-2].Q >= Q:
-                return _refine_Q(samples[-2], samples[-1], Q, R, params, tol), "high"
+                return found(samples[-2], samples[-1], "high")
         if fold_passed and nxt.Q < 0.05 * Q:
             break
         if len(samples) > 80:
@@ -321,11 +395,11 @@ def single_shot_for_Q(Q: float, R: float, params: Params, tol: Tolerances, branc
             if branch == "low":
                 below = [s for s in samples if s.P < top.P and s.Q < Q]
                 if below:
-                    return _refine_Q(below[-1], top, Q, R, params, tol), "low"
+                    return found(below[-1], top, "low")
             else:
                 above = [s for s in samples if s.P > top.P and s.Q < Q]
                 if above:
-                    return _refine_Q(top, above[0], Q, R, params, tol), "high"
+                    return found(top, above[0], "high")
     if Q > Qmax:
         raise SolveError(
             f"Q = {Q:g} is above the maximum steady flow rate Q_max ~ {Qmax:.4g} for R = {R:g} "

@@ -149,10 +149,11 @@ def _cold_start(R, condition: Condition, params, tol, segments, branch):
     """Single shooting (given p) or the scan of Q(p) (given Q), then multiple shooting."""
     if condition.kind == "p":
         shot = single_shoot_given_p(condition.value, R, params, GUESS_TOL)
+        nr = _newton_from(shot, R, condition, params, tol, segments)
         scanned = None
     else:
         try:
-            shot, scanned = single_shot_for_Q(condition.value, R, params, GUESS_TOL, branch)
+            start = single_shot_for_Q(condition.value, R, params, GUESS_TOL, branch)
         except SolveError as exc:
             if exc.reason == "above_max_flow_rate":
                 raise
@@ -163,9 +164,13 @@ def _cold_start(R, condition: Condition, params, tol, segments, branch):
                 reason=exc.reason,
                 residual=exc.residual,
             ) from exc
-    prob = problem(R, shot.has_bed, condition, segments)
-    X0 = initial_unknowns(prob, shot, params, tol)
-    nr = newton(prob, X0, params, tol, state_scales(shot))
+        scanned = start.branch
+        nr = _newton_from(start.interpolated(), R, condition, params, tol, segments)
+        lo, hi = start.p_range
+        if not (nr.success and lo / 1.05 < math.exp(nr.system.wall_pressure(nr.X)[0]) < hi * 1.05):
+            # from the interpolated pressure Newton failed or left the bracket (perhaps for the other
+            # branch): start again from the pressure where Q(p) = Q, found by single shooting
+            nr = _newton_from(start.refined(), R, condition, params, tol, segments)
     if not nr.success:
         raise SolveError(
             f"the shooting equations did not converge for R = {R:g}, {condition.kind} = {condition.value:g} "
@@ -182,6 +187,13 @@ def _cold_start(R, condition: Condition, params, tol, segments, branch):
             reason="wrong_branch",
         )
     return nr, ev, slope, label
+
+
+def _newton_from(shot, R, condition: Condition, params, tol, segments) -> NewtonResult:
+    """Multiple shooting started from a single shot."""
+    prob = problem(R, shot.has_bed, condition, segments)
+    X0 = initial_unknowns(prob, shot, params, tol)
+    return newton(prob, X0, params, tol, state_scales(shot))
 
 
 def _warm_start(guess: xr.Dataset, R, condition: Condition, params, tol, segments, asked: str):

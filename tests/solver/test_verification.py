@@ -71,7 +71,8 @@ def test_warm_start_from_the_other_branch_lands_on_the_branch_asked_for(high_14_
 def test_warm_start_is_predicted_along_the_tangent(bed_14_p20):
     warm = ektdae.solve(14, p=20.4, guess=bed_14_p20)
     cold = ektdae.solve(14, p=20.4)
-    assert warm.attrs["integrations"] < cold.attrs["integrations"] / 2
+    assert warm.attrs["root_message"].startswith("converged (Newton)")  # the warm path, not a cold fallback
+    assert warm.attrs["integrations"] < cold.attrs["integrations"]
     for k in ("Q", "h2", "nu_bar"):
         assert float(warm[k]) == pytest.approx(float(cold[k]), rel=1e-7), k
 

@@ -372,7 +372,7 @@ def _trace_dataset(tr: _Tracer, points: list[Point], fold, onset, stop_reason: s
     else:
         branch = ["unknown"] * len(allpts)
     data["branch"] = ("point", np.array(branch))
-    lnp, lnq = np.array([pt.lnP for pt in allpts]), np.log([pt.Q for pt in allpts])
+    lnp, lnq = np.log([row["p"] for row in rows]), np.log([row["Q"] for row in rows])
     data["arclength"] = ("point", np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(lnp), np.diff(lnq)))]))
     data["dlnQ_dlnp"] = ("point", np.array([pt.dlnQ_dlnP for pt in allpts]))
     data["is_fold"] = ("point", np.array([int(pt is fold) for pt in allpts], dtype=np.int8))

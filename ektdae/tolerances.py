@@ -14,14 +14,16 @@ class Tolerances:
     rtol, atol : float
         IDA's relative and absolute tolerances. SUNDIALS' default rtol 1e-5 is far too loose for
         shooting: the matching equations need integration noise well below their own tolerance.
-        The states are O(1e-4 .. 1e3) after the log transforms, hence atol = rtol / 1000.
+        The states are O(1e-4 .. 1e3) after the log transforms, hence atol = rtol / 1000. Measured
+        (docs/numerics.md): the shooting residuals at a fixed X move by up to ~1e-8 when rtol = 1e-10
+        is changed by 10-50 %, by ~1e-9 around rtol = 1e-11 (for ~1.2x the residual calls).
     root_tol : float
-        The largest max |scaled residual| of the shooting equations that is accepted as converged
-        (the IDA noise floor is ~1e-9 at rtol 1e-10).
+        The largest max |scaled residual| of the shooting equations that is accepted as converged:
+        a few times the integration noise at the default rtol.
     """
 
-    rtol: float = 1e-10
-    atol: float = 1e-13
+    rtol: float = 1e-11
+    atol: float = 1e-14
     root_tol: float = 5e-9
 
     def __post_init__(self) -> None:

@@ -1,0 +1,73 @@
+"""Over the physical ranges, every solve(p=...) is a verified answer or a clear no (issue 12), and a cold
+solve for the flow rate it found finds the same solution on one of its two branches."""
+
+from __future__ import annotations
+
+import math
+import os
+
+import pytest
+from hypothesis import HealthCheck, event, given, settings
+from hypothesis import strategies as st
+
+import ektdae
+from ektdae import Params, SolveError
+
+N_EXAMPLES = int(os.environ.get("EKTDAE_PROPERTY_EXAMPLES", "50"))  # at least 50 in the suite
+
+cases = st.fixed_dictionaries(
+    {
+        "e_n": st.floats(0.6, 1.0),
+        "mu": st.floats(0.0, 0.8),
+        "log10_k_n": st.floats(5.0, 12.0),
+        "R": st.floats(5.0, 40.0),
+        "log10_p": st.floats(-1.0, 2.0),
+    }
+)
+
+
+def _params(c) -> Params | None:
+    try:
+        return Params(e_n=c["e_n"], mu=c["mu"], k_n=10.0 ** c["log10_k_n"])
+    except ValueError:
+        return None  # outside what the model accepts (e.g. nu_c(mu) >= 0.64): refused clearly
+
+
+@pytest.mark.slow
+@settings(
+    max_examples=N_EXAMPLES,
+    deadline=None,
+    derandomize=True,  # the same examples on every run: CI is reproducible
+    suppress_health_check=[HealthCheck.too_slow],
+)
+@given(cases)
+def test_solve_given_p_is_verified_or_refused(c):
+    prm = _params(c)
+    if prm is None:
+        event("parameters refused by Params")
+        return
+    R, p = c["R"], 10.0 ** c["log10_p"]
+    try:
+        ds = ektdae.solve(R, p=p, params=prm)
+    except (SolveError, ValueError) as exc:
+        assert str(exc)  # a clear no: a message, never a bare arithmetic error
+        event(f"solve(p) refused: {getattr(exc, 'reason', 'ValueError')}")
+        return
+    event(f"solve(p) returned ({'bed' if int(ds['has_bed']) else 'no bed'})")
+    ektdae.check(ds)  # solve checked it too; this is the same check from the outside
+    assert float(ds.p) == pytest.approx(p, rel=1e-9)
+    Q = float(ds.Q)
+    first = "low" if float(ds["dlnQ_dlnp"]) > 0 else "high"
+    found = []
+    for branch in (first, "high" if first == "low" else "low"):
+        try:
+            other = ektdae.solve(R, Q=Q, params=prm, branch=branch)
+        except SolveError as exc:
+            found.append(f"{branch}: {exc.reason}: {exc}")
+            continue
+        found.append(f"{branch}: p = {float(other.p):.10g}")
+        if math.isclose(float(other.p), p, rel_tol=1e-6):
+            event(f"found again on the {branch} branch")
+            assert math.isclose(float(other.nu_bar), float(ds.nu_bar), rel_tol=1e-6)
+            return
+    pytest.fail(f"no cold solve(Q={Q:.10g}) found p = {p:.10g}: " + "; ".join(found))

@@ -243,7 +243,7 @@ def _signatures() -> dict:
 
     ro = t.Array(t.float64, 1, "C", readonly=True)
     rw = t.Array(t.float64, 1, "C")
-    ud = t.Tuple((rw, t.Array(t.int64, 1, "C")))  # (parameters, call counters)
+    ud = t.Tuple((t.Array(t.float64, 2, "C"), t.Array(t.int64, 1, "C")))  # (parameters per block, counters)
     return {
         "residual": t.void(t.float64, ro, ro, rw, ud),
         "jacobian": t.void(t.float64, ro, ro, ro, t.float64, t.Array(t.float64, 2, "C"), ud),
@@ -257,22 +257,29 @@ _N_RES, _N_JAC, _N_EV = 0, 1, 2
 _EVENT_SOURCE = {
     # x = ln(nu_c - nu), lw = ln w; the singular ratio is the relative denominator of (3.11)
     COLLISIONAL: """
-    ev[0] = y[{LW}] - {LW_MIN!r}
-    ev[1] = (p[{NUC}] - math.exp(y[{X}])) - {NU_MIN!r}
-    ev[2] = y[{X}] - p[{LEH}]
-    E = extras({ARGS})
-    ev[3] = E[{SR}] - {SR_MIN!r}
+        e = {N_EV} * k
+        ev[e] = y[b + {LW}] - {LW_MIN!r}
+        ev[e + 1] = (p[{NUC}] - math.exp(y[b + {X}])) - {NU_MIN!r}
+        ev[e + 2] = y[b + {X}] - p[{LEH}]
+        E = extras({ARGS})
+        ev[e + 3] = E[{SR}] - {SR_MIN!r}
 """,
     BED: """
-    ev[0] = y[{NU}] - p[{NUC}]
+        ev[k] = y[b + {NU}] - p[{NUC}]
 """,
 }
 
 
 def _wrapper_source(kernels: ModuleType, region: str) -> str:
-    """Source of the compiled residual, Newton matrix and events over the kernel module's functions."""
+    """Source of the compiled residual, Newton matrix and events over the kernel module's functions.
+
+    The IDA state holds m blocks, one per segment (m = 1 for a single integration): the 6 states then the
+    6-state sensitivity columns. Block k integrates dY/dt = L_k F(Y; p_k), t in [0, 1] scaled by the
+    segment's length L_k (L = 1 and t = y for a single integration). Row k of the parameter array holds
+    (pressure, kernel parameters..., pressure-column flag, nu_c, ln(eps_i / 2), L_k).
+    """
     n_par = len(inspect.signature(kernels.rhs).parameters) - N_STATE  # pressure + material parameters
-    args = ", ".join([f"y[{i}]" for i in range(N_STATE)] + [f"p[{i}]" for i in range(n_par)])
+    args = ", ".join([f"y[b + {i}]" for i in range(N_STATE)] + [f"p[{i}]" for i in range(n_par)])
     alg = kernels.ALGEBRAIC_INDEX
     mass = tuple(0.0 if i == alg else 1.0 for i in range(N_STATE))
     n2 = N_STATE * N_STATE
@@ -294,15 +301,18 @@ def _wrapper_source(kernels: ModuleType, region: str) -> str:
     J = jac({args})
     return ({", ".join(f"float(J[{k}])" for k in range(n2))},)
 """
-    unpack_f = "\n".join(f"    f{i} = float(F[{i}])" for i in range(N_STATE))
+    unpack_f = "\n".join(f"        f{i} = scale * F[{i}]" for i in range(N_STATE))
     finite = " + ".join(f"f{i}" for i in range(N_STATE))
     res_state = "\n".join(
-        f"    res[{i}] = yp[{i}] - f{i}" if mass[i] else f"    res[{i}] = -f{i}" for i in range(N_STATE)
+        f"        res[b + {i}] = yp[b + {i}] - f{i}" if mass[i] else f"        res[b + {i}] = -f{i}"
+        for i in range(N_STATE)
     )
-    unpack_b = "\n".join(f"        b{i} = float(B[{i}])" for i in range(N_STATE))
-    forcing = "\n".join(f"                res[o + {i}] -= b{i}" for i in range(N_STATE))
+    unpack_b = "\n".join(f"            b{i} = scale * B[{i}]" for i in range(N_STATE))
+    forcing = "\n".join(f"                    res[o + {i}] -= b{i}" for i in range(N_STATE))
+    n_ev = 4 if region == COLLISIONAL else 1
     events = _EVENT_SOURCE[region].format(
         ARGS=args,
+        N_EV=n_ev,
         X=State.X,
         NU=State.NU,
         LW=State.LW,
@@ -318,62 +328,78 @@ def _wrapper_source(kernels: ModuleType, region: str) -> str:
 # --- compiled wrappers (ektdae.integrate._wrapper_source, region {region}) ---
 _MASS = {mass!r}
 _PCOL = {n_par + _P_PRESSURE_COLUMN}
+_LEN = {n_par + _P_LENGTH}
 
 
-def _state_jac(y, p):
-    \"\"\"d rhs / d state, row-major, as {n2} floats.\"\"\"{state_jac}
+def _state_jac(y, b, p):
+    \"\"\"d rhs / d state of the block at b, row-major, as {n2} floats.\"\"\"{state_jac}
 
 def residual(t, y, yp, res, ud):
-    \"\"\"res = M y' - F(y) for the state and, below it, M S' - A S - b for each sensitivity column.\"\"\"
-    p = ud[0]
+    \"\"\"Per block: M Y' - L F(Y), then M S' - L (A S + b) for each sensitivity column.\"\"\"
+    P = ud[0]
     ud[1][{_N_RES}] += 1
-    F = rhs({args})
+    m = P.shape[0]
+    n = y.shape[0] // m
+    nc = n // {N_STATE} - 1
+    for k in range(m):
+        p = P[k]
+        b = n * k
+        scale = p[_LEN]
+        F = rhs({args})
 {unpack_f}
-    if not math.isfinite({finite}):
-        raise FloatingPointError("non-finite residual")
+        if not math.isfinite({finite}):
+            raise FloatingPointError("non-finite residual")
 {res_state}
-    n = y.shape[0]
-    if n > {N_STATE}:
-        A = _state_jac(y, p)
-        B = jac_p({args})
+        if nc > 0:
+            A = _state_jac(y, b, p)
+            B = jac_p({args})
 {unpack_b}
-        nc = n // {N_STATE} - 1
-        for c in range(nc):
-            o = {N_STATE} * (c + 1)
-            for i in range({N_STATE}):
-                acc = 0.0
-                for j in range({N_STATE}):
-                    acc += A[{N_STATE} * i + j] * y[o + j]
-                res[o + i] = _MASS[i] * yp[o + i] - acc
-            if p[_PCOL] != 0.0 and c == nc - 1:  # the pressure column: forcing dF/d(pressure)
+            for c in range(nc):
+                o = b + {N_STATE} * (c + 1)
+                for i in range({N_STATE}):
+                    acc = 0.0
+                    for j in range({N_STATE}):
+                        acc += A[{N_STATE} * i + j] * y[o + j]
+                    res[o + i] = _MASS[i] * yp[o + i] - scale * acc
+                if p[_PCOL] != 0.0 and c == nc - 1:  # the pressure column: forcing dF/d(pressure)
 {forcing}
 
 
 def jacobian(t, y, yp, rr, cj, JJ, ud):
-    \"\"\"Newton matrix dres/dy + cj dres/dy': the same block -A + cj M for the state and each column.\"\"\"
-    p = ud[0]
+    \"\"\"Newton matrix dres/dy + cj dres/dy': per block -L A + cj M for the state and each column.
+
+    Block diagonal; the entries outside the blocks stay at the zeros scikit-sundae allocated.
+    \"\"\"
+    P = ud[0]
     ud[1][{_N_JAC}] += 1
-    A = _state_jac(y, p)
-    n = y.shape[0]
-    for i in range(n):
-        for j in range(n):
-            JJ[i, j] = 0.0
-    for o in range(0, n, {N_STATE}):
-        for i in range({N_STATE}):
-            for j in range({N_STATE}):
-                JJ[o + i, o + j] = -A[{N_STATE} * i + j]
-            JJ[o + i, o + i] += cj * _MASS[i]
+    m = P.shape[0]
+    n = y.shape[0] // m
+    for k in range(m):
+        p = P[k]
+        b = n * k
+        scale = p[_LEN]
+        A = _state_jac(y, b, p)
+        for o in range(b, b + n, {N_STATE}):
+            for i in range({N_STATE}):
+                for j in range({N_STATE}):
+                    JJ[o + i, o + j] = -scale * A[{N_STATE} * i + j]
+                JJ[o + i, o + i] += cj * _MASS[i]
 
 
 def events(t, y, yp, ev, ud):
-    \"\"\"The terminal failure events of the region, decreasing through zero.\"\"\"
-    p = ud[0]
-    ud[1][{_N_EV}] += 1{events}
+    \"\"\"The terminal failure events of the region per block ({n_ev} each), decreasing through zero.\"\"\"
+    P = ud[0]
+    ud[1][{_N_EV}] += 1
+    m = P.shape[0]
+    n = y.shape[0] // m
+    for k in range(m):
+        p = P[k]
+        b = n * k{events}
 """
 
 
-# extra entries of the parameter array after (pressure, kernel parameters...)
-_P_PRESSURE_COLUMN, _P_NU_C, _P_LOG_EPS_HALF = 0, 1, 2
+# extra entries of each parameter row after (pressure, kernel parameters...)
+_P_PRESSURE_COLUMN, _P_NU_C, _P_LOG_EPS_HALF, _P_LENGTH = 0, 1, 2, 3
 
 
 @dataclass(frozen=True)
@@ -444,14 +470,22 @@ def compile_region(kernels: ModuleType, region: str) -> CompiledRegion:
         return got
 
 
-def _userdata(region: str, pressure: float, params: Params, pressure_column: bool) -> tuple[np.ndarray, np.ndarray]:
-    """(parameters, counters) handed to the compiled callbacks."""
-    extra = np.zeros(3)
-    extra[_P_PRESSURE_COLUMN] = 1.0 if pressure_column else 0.0
-    extra[_P_NU_C] = params.nu_c
-    extra[_P_LOG_EPS_HALF] = math.log(params.eps_i / 2.0)
-    p = np.concatenate([[pressure], np.asarray(params.kernel_args, dtype=float), extra])
-    return p, np.zeros(3, dtype=np.int64)
+def _userdata(
+    region: str, pressure: float | Sequence[float], params: Params, pressure_column: bool, lengths=(1.0,)
+) -> tuple[np.ndarray, np.ndarray]:
+    """(parameters, one row per block; call counters) handed to the compiled callbacks."""
+    lengths = np.asarray(lengths, dtype=float)
+    pressures = np.broadcast_to(np.asarray(pressure, dtype=float), lengths.shape)
+    kargs = np.asarray(params.kernel_args, dtype=float)
+    rows = np.empty((lengths.size, 1 + kargs.size + 4))
+    rows[:, 0] = pressures
+    rows[:, 1 : 1 + kargs.size] = kargs
+    n_par = 1 + kargs.size
+    rows[:, n_par + _P_PRESSURE_COLUMN] = 1.0 if pressure_column else 0.0
+    rows[:, n_par + _P_NU_C] = params.nu_c
+    rows[:, n_par + _P_LOG_EPS_HALF] = math.log(params.eps_i / 2.0)
+    rows[:, n_par + _P_LENGTH] = lengths
+    return rows, np.zeros(3, dtype=np.int64)
 
 
 def integrate_segment(
@@ -474,119 +508,172 @@ def integrate_segment(
     """Integrate one region from y_a to y_b starting from the consistent state Y0.
 
     With sensitivities, the columns are d/d(differential start components) and, if pressure_column,
-    d/d(pressure parameter); `sens` holds d Y(y_b) / d(those), a (6, k) matrix.
+    d/d(pressure parameter); `sens` holds d Y(y_b) / d(those), a (6, k) matrix. sens_atol is the absolute
+    tolerance of the sensitivity components in IDA's error test.
     """
+    task = SegmentTask(region, np.asarray(Y0, dtype=float), float(y_a), float(y_b), float(pressure), events)
+    return _integrate_blocks(
+        [task], [0], params, sensitivities, pressure_column, rtol, atol, n_out, max_num_steps, sens_atol, False
+    )[0]
+
+
+def _start_with_sensitivities(
+    region: str, Y0: np.ndarray, pressure: float, params: Params, sensitivities: bool, pressure_column: bool
+) -> tuple[np.ndarray, np.ndarray]:
+    """The consistent IDA start (y, y') of one segment: the state, then its sensitivity columns."""
     spec = REGIONS[region]
-    Y0 = np.asarray(Y0, dtype=float)
-    if not np.all(np.isfinite(Y0)):
-        return _failed(region, y_a, Y0, "failure: non-finite start state")
     Yp0 = derivative(region, Y0, pressure, params)
-    n_sens = 0
-    y0 = Y0
-    yp0 = Yp0
-    sens_b = None
-    if sensitivities:
-        args = (*Y0.tolist(), pressure, *params.kernel_args)
-        A = np.asarray(spec.kernels.jac(*args)).reshape(N_STATE, N_STATE)
-        bp = np.asarray(spec.kernels.jac_p(*args))
-        cols = [np.eye(N_STATE)[i] for i in spec.differential]
-        forcing = [np.zeros(N_STATE) for _ in cols]
-        if pressure_column:
-            cols.append(np.zeros(N_STATE))
-            forcing.append(bp)
-        ia = spec.algebraic
-        S0, Sp0 = [], []
-        for col, fb in zip(cols, forcing, strict=True):
-            col = col.copy()
-            # the algebraic component follows from 0 = g_y S + g_p
-            col[ia] = -(A[ia] @ col - A[ia, ia] * col[ia] + fb[ia]) / A[ia, ia]
-            sp_ = A @ col + fb
-            sp_[ia] = 0.0
-            S0.append(col)
-            Sp0.append(sp_)
-        n_sens = len(cols)
-        sens_b = np.zeros(n_sens)
-        if pressure_column:
-            sens_b[-1] = 1.0
-        y0 = np.concatenate([Y0, *S0])
-        yp0 = np.concatenate([Yp0, *Sp0])
+    if not sensitivities:
+        return Y0, Yp0
+    args = (*Y0.tolist(), pressure, *params.kernel_args)
+    A = np.asarray(spec.kernels.jac(*args)).reshape(N_STATE, N_STATE)
+    bp = np.asarray(spec.kernels.jac_p(*args))
+    cols = [np.eye(N_STATE)[i] for i in spec.differential]
+    forcing = [np.zeros(N_STATE) for _ in cols]
+    if pressure_column:
+        cols.append(np.zeros(N_STATE))
+        forcing.append(bp)
+    ia = spec.algebraic
+    S0, Sp0 = [], []
+    for col, fb in zip(cols, forcing, strict=True):
+        col = col.copy()
+        # the algebraic component follows from 0 = g_y S + g_p
+        col[ia] = -(A[ia] @ col - A[ia, ia] * col[ia] + fb[ia]) / A[ia, ia]
+        sp_ = A @ col + fb
+        sp_[ia] = 0.0
+        S0.append(col)
+        Sp0.append(sp_)
+    return np.concatenate([Y0, *S0]), np.concatenate([Yp0, *Sp0])
+
+
+def _integrate_blocks(
+    tasks: Sequence[SegmentTask],
+    task_ids: Sequence[int],
+    params: Params,
+    sensitivities: bool,
+    pressure_column: bool,
+    rtol: float,
+    atol: float,
+    n_out: int | None,
+    max_num_steps: int,
+    sens_atol: float,
+    stacked: bool,
+) -> list[SegmentResult]:
+    """One IDA run over tasks of one region and one events setting (one task unless stacked).
+
+    Stacked, each task is a block integrated over t in [0, 1] scaled by its length, so that one callback
+    advances them all; the calls of the whole run are reported on the first task's result.
+    """
+    region, events = tasks[0].region, tasks[0].events
+    spec = REGIONS[region]
+    m = len(tasks)
+    starts = []
+    for task in tasks:
+        Y0 = np.asarray(task.Y0, dtype=float)
+        if not np.all(np.isfinite(Y0)):
+            return [_failed(t.region, t.y_a, np.asarray(t.Y0, float), "failure: non-finite start state") for t in tasks]
+        starts.append(_start_with_sensitivities(region, Y0, task.pressure, params, sensitivities, pressure_column))
+    n_blk = starts[0][0].size  # 6 states and 6 per sensitivity column
+    n_sens = n_blk // N_STATE - 1
+    lengths = np.array([t.y_b - t.y_a for t in tasks]) if stacked else np.ones(1)
+    y0 = np.concatenate([y for y, _ in starts])
+    yp0 = np.concatenate([yp * ell for (_, yp), ell in zip(starts, lengths, strict=True)])  # d/dt = L d/dy
     cb = compile_region(spec.kernels, region)
-    userdata = _userdata(region, pressure, params, pressure_column)
-    n_tot = N_STATE * (1 + n_sens)
-    alg = [spec.algebraic + N_STATE * j for j in range(1 + n_sens)]
-    atol_vec = np.full(n_tot, atol)
+    userdata = _userdata(region, [t.pressure for t in tasks], params, pressure_column, lengths)
+    alg = [spec.algebraic + N_STATE * j for j in range(m * (1 + n_sens))]
+    # IDA's error test is a root mean square over all components: over m blocks one block's error could be
+    # sqrt(m) times that of its own integration; tightening both tolerances by sqrt(m) keeps each
+    # block's error test as strict as alone
+    tighten = math.sqrt(m) if stacked else 1.0
+    rtol, atol = rtol / tighten, atol / tighten
+    atol_blk = np.full(n_blk, atol)
     # x = ln(nu_c - nu) and lw = ln w are logarithms: an absolute error rtol in them is a relative error
     # rtol in nu_c - nu and w. With atol 1e-13 there, IDA's error test on lw as w passes 1 (lw = 0) sits on
     # round-off and half the integrations took 40x the steps, depending on the last bit of the start state.
     log_components = (State.X, State.LW) if region == COLLISIONAL else (State.LW,)
-    atol_vec[list(log_components)] = max(atol, rtol)
-    atol_vec[N_STATE:] = max(atol, sens_atol)  # sensitivities need less absolute accuracy
+    atol_blk[list(log_components)] = max(atol, rtol)
+    # the sensitivity columns need ~1e-6 relative accuracy for Newton; a tight atol (1e-10) on them put
+    # their round-off into the error test and multiplied the steps up to 10x (docs/performance.md)
+    atol_blk[N_STATE:] = max(atol, sens_atol)
     options = dict(
-        userdata=userdata,
-        algebraic_idx=alg,
-        rtol=rtol,
-        atol=atol_vec,
-        jacfn=cb.jacobian,
+        userdata=userdata,  # (parameters per block, call counters) for the compiled callbacks
+        algebraic_idx=alg,  # marks the algebraic rows (IDASetId); the start state is already consistent
+        rtol=rtol,  # SUNDIALS default 1e-5 is far too loose for shooting (Tolerances in shooting.py)
+        atol=np.tile(atol_blk, m),  # per component, see above
+        jacfn=cb.jacobian,  # exact Newton matrix from the generated d rhs / d state, not difference quotients
         max_num_steps=max_num_steps,  # SUNDIALS default 500 is per output interval; long regions need more
     )
+    if m > 1:
+        # the Newton matrix is block diagonal (6 x 6 blocks): a band LU with half-bandwidths 5 is exact for
+        # it and linear in the number of blocks (dense LU is cubic)
+        options.update(linsolver="band", lband=N_STATE - 1, uband=N_STATE - 1)
+    n_ev = len(spec.event_names)
     if events:
-        n_ev = len(spec.event_names)
         # a fresh partial per integration: scikit-sundae reads the event settings from attributes of the
         # events function and keeps its event records there; the partial adds no Python frame per call
         eventsfn = functools.partial(cb.events)
-        eventsfn.terminal = [True] * n_ev
-        eventsfn.direction = [-1] * n_ev
-        options.update(eventsfn=eventsfn, num_events=n_ev)
+        eventsfn.terminal = [True] * (n_ev * m)
+        eventsfn.direction = [-1] * (n_ev * m)  # the event quantities decrease through zero on failure
+        options.update(eventsfn=eventsfn, num_events=n_ev * m)
     # A fresh IDA for every integration: scikit-sundae keeps event records on the events function.
     solver = IDA(cb.residual, **options)
-    if n_out is None:
-        # three output points, not two: with two scikit-sundae steps in one-step mode, where
-        # max_num_steps does not bound the work
-        tspan = np.linspace(y_a, y_b, 3)
-    else:  # uniform output (the kink of L = max(1, ...) in (2.9) makes clustered grids no better)
-        tspan = np.linspace(y_a, y_b, n_out)
+    t_a, t_b = (0.0, 1.0) if stacked else (tasks[0].y_a, tasks[0].y_b)
+    # three output points, not two: with two, scikit-sundae steps in one-step mode, where max_num_steps
+    # does not bound the work; else uniform output (the kink of L = max(1, ...) in (2.9) makes clustered
+    # grids no better)
+    tspan = np.linspace(t_a, t_b, 3 if n_out is None else n_out)
     counts = userdata[1]
     with captured_stdout() as printed:
         try:
             sol = solver.solve(tspan, y0, yp0)
         except Exception as exc:  # errors raised from the callbacks (non-finite residual) or invalid input
-            failed = _failed(region, y_a, Y0, f"failure: {type(exc).__name__}: {exc}")
-            failed.nfev, failed.njev, failed.nevents = (int(c) for c in counts)
-            return failed
+            sol = None
+            message = f"failure: {type(exc).__name__}: {exc}"
     captured = "".join(printed)
+    if sol is None:
+        out = [_failed(t.region, t.y_a, np.asarray(t.Y0, float), message) for t in tasks]
+    else:
+        out = _block_results(tasks, task_ids, sol, lengths, stacked, n_blk, n_sens)
+    out[0].nfev, out[0].njev, out[0].nevents = (int(c) for c in counts)
+    out[0].captured = captured
+    return out
+
+
+def _block_results(tasks, task_ids, sol, lengths, stacked, n_blk, n_sens) -> list[SegmentResult]:
+    """SegmentResults of the blocks of one IDA run: positions in y, derivatives d/dy, the stopping event."""
+    spec = REGIONS[tasks[0].region]
+    n_ev = len(spec.event_names)
     t = np.asarray(sol.t, dtype=float)
-    Y = np.atleast_2d(np.asarray(sol.y, dtype=float))
-    Yp = np.atleast_2d(np.asarray(sol.yp, dtype=float))
+    Yall = np.atleast_2d(np.asarray(sol.y, dtype=float))
+    Ypall = np.atleast_2d(np.asarray(sol.yp, dtype=float))
+    stopped: dict[int, list[str]] = {}
     if sol.status == 2 and sol.t_events is not None and len(sol.t_events):
         # a terminal event: the last saved state is the event state
-        which = [spec.event_names[i] for i, flag in enumerate(np.asarray(sol.i_events)[-1]) if flag != 0]
-        reason = "event: " + ",".join(which)
-        ok = True
-    elif sol.success:
-        reason = "end"
-        ok = True
-    else:
-        reason = f"failure: {sol.message}"
-        ok = False
-    if not np.all(np.isfinite(Y[-1])):
-        ok = False
-        reason = "failure: non-finite state"
-    sens = None
-    if n_sens and ok:
-        sens = Y[-1, N_STATE:].reshape(n_sens, N_STATE).T.copy()
-    return SegmentResult(
-        region=region,
-        y=t,
-        Y=Y[:, :N_STATE].copy(),
-        Yp=Yp[:, :N_STATE].copy(),
-        reason=reason,
-        success=ok,
-        nfev=int(counts[_N_RES]),
-        njev=int(counts[_N_JAC]),
-        sens=sens,
-        captured=captured,
-        nevents=int(counts[_N_EV]),
-    )
+        for i, flag in enumerate(np.asarray(sol.i_events)[-1]):
+            if flag != 0:
+                stopped.setdefault(i // n_ev, []).append(spec.event_names[i % n_ev])
+    first_stop = task_ids[min(stopped)] if stopped else None
+    results = []
+    for k, task in enumerate(tasks):
+        b = k * n_blk
+        Y = Yall[:, b : b + N_STATE].copy()
+        Yp = Ypall[:, b : b + N_STATE] / lengths[k]
+        y = task.y_a + t * lengths[k] if stacked else t
+        if k in stopped:
+            reason, ok = "event: " + ",".join(stopped[k]), True
+        elif stopped:
+            reason, ok = f"failure: not completed (segment {first_stop} stopped)", False
+        elif sol.success:
+            reason, ok = "end", True
+        else:
+            reason, ok = f"failure: {sol.message}", False
+        if not np.all(np.isfinite(Y[-1])):
+            reason, ok = "failure: non-finite state", False
+        sens = None
+        if n_sens and ok:
+            sens = Yall[-1, b + N_STATE : b + n_blk].reshape(n_sens, N_STATE).T.copy()
+        results.append(SegmentResult(task.region, y, Y, Yp, reason, ok, 0, 0, sens))
+    return results
 
 
 @dataclass(frozen=True)
@@ -609,43 +696,66 @@ def integrate_segments(
     rtol: float = 1e-10,
     atol: float = 1e-13,
     n_out: int | None = None,
+    stacked: bool = True,
 ) -> list[SegmentResult]:
     """Integrate several independent segments; results in task order.
 
-    A segment that fails or stops on an event says so in its result; the segments after it are not
-    integrated and get success=False with reason "failure: not completed (segment k stopped)".
+    A segment that fails or stops on an event says so in its result; segments not completed because of
+    it get success=False and reason "failure: not completed (segment k stopped)", k its task index.
+    stacked: the segments of one region (and events setting) form one IDA system, one callback for all,
+    in the order the groups first appear in tasks; the calls of a stack are reported on its first
+    segment. A stack that fails (not an event) is integrated again segment by segment, to tell which
+    one failed. stacked=False integrates them one after the other.
     """
-    results: list[SegmentResult] = []
+    n = len(tasks)
+    results: list[SegmentResult | None] = [None] * n
+    if stacked:
+        groups: dict[tuple[str, bool], list[int]] = {}
+        for k, task in enumerate(tasks):
+            groups.setdefault((task.region, task.events), []).append(k)
+        runs = list(groups.values())
+    else:
+        runs = [[k] for k in range(n)]
     stopped: int | None = None
-    for k, task in enumerate(tasks):
+    for ids in runs:
         if stopped is not None:
-            results.append(
-                _failed(
-                    task.region,
-                    task.y_a,
-                    np.asarray(task.Y0, dtype=float),
-                    f"failure: not completed (segment {stopped} stopped)",
+            break
+        group = [tasks[k] for k in ids]
+        out = _integrate_blocks(group, ids, params, sensitivities, True, rtol, atol, n_out, 20000, 1e-6, len(ids) > 1)
+        if len(ids) > 1 and not any(r.stopped_by_event for r in out) and not all(r.success for r in out):
+            out = [
+                integrate_segment(
+                    t.region,
+                    t.Y0,
+                    t.y_a,
+                    t.y_b,
+                    t.pressure,
+                    params,
+                    sensitivities=sensitivities,
+                    rtol=rtol,
+                    atol=atol,
+                    n_out=n_out,
+                    events=t.events,
                 )
+                for t in group
+            ]
+        for k, r in zip(ids, out, strict=True):
+            results[k] = r
+            if (
+                (not r.success or r.stopped_by_event)
+                and stopped is None
+                and not r.reason.startswith("failure: not completed")
+            ):
+                stopped = k
+    for k, task in enumerate(tasks):
+        if results[k] is None:
+            results[k] = _failed(
+                task.region,
+                task.y_a,
+                np.asarray(task.Y0, dtype=float),
+                f"failure: not completed (segment {stopped} stopped)",
             )
-            continue
-        r = integrate_segment(
-            task.region,
-            task.Y0,
-            task.y_a,
-            task.y_b,
-            task.pressure,
-            params,
-            sensitivities=sensitivities,
-            pressure_column=True,
-            rtol=rtol,
-            atol=atol,
-            n_out=n_out,
-            events=task.events,
-        )
-        results.append(r)
-        if not r.success or r.stopped_by_event:
-            stopped = k
-    return results
+    return results  # type: ignore[return-value]
 
 
 def _failed(region: str, y_a: float, Y0: np.ndarray, reason: str) -> SegmentResult:

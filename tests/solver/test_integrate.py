@@ -227,32 +227,72 @@ def test_compiled_callbacks_equal_the_python_kernels(region):
             assert list(ud[1]) == [1, 1, 0]  # one residual and one Jacobian call counted
 
 
-def test_integrate_segments_in_task_order_and_not_completed_after_a_stop():
+def _mixed_tasks():
     Yd, lnPd = dense_collisional_start()
     Yo, lnPo = ordinary_collisional_start()
     Yb, P_bed = bed_start()
-    tasks = [
+    return [
         SegmentTask(COLLISIONAL, Yo, 0.0, 3.0, lnPo),
         SegmentTask(BED, Yb, 0.0, 1.0, P_bed, events=False),
         SegmentTask(COLLISIONAL, Yd, 0.0, R, lnPd),  # stops on nu_reaches_nu_c
         SegmentTask(COLLISIONAL, Yo, 3.0, 6.0, lnPo),
     ]
-    results = integrate_segments(tasks, PRM, rtol=1e-9, atol=1e-12)
+
+
+def test_integrate_segments_one_by_one_in_task_order_and_not_completed_after_a_stop():
+    tasks = _mixed_tasks()
+    results = integrate_segments(tasks, PRM, rtol=1e-9, atol=1e-12, stacked=False)
     assert [r.region for r in results] == [COLLISIONAL, BED, COLLISIONAL, COLLISIONAL]
     assert results[0].success and results[0].reason == "end"
     assert results[1].success and results[1].reason == "end"
     assert results[2].reason == "event: nu_reaches_nu_c"
     assert not results[3].success
     assert results[3].reason == "failure: not completed (segment 2 stopped)"
-    alone = integrate_segment(BED, Yb, 0.0, 1.0, P_bed, PRM, rtol=1e-9, atol=1e-12, events=False)
+    t = tasks[1]
+    alone = integrate_segment(BED, t.Y0, t.y_a, t.y_b, t.pressure, PRM, rtol=1e-9, atol=1e-12, events=False)
     np.testing.assert_array_equal(results[1].end, alone.end)
+
+
+def test_integrate_segments_stacked_stop_leaves_the_others_not_completed():
+    tasks = _mixed_tasks()
+    results = integrate_segments(tasks, PRM, rtol=1e-9, atol=1e-12)
+    assert [r.region for r in results] == [COLLISIONAL, BED, COLLISIONAL, COLLISIONAL]
+    # the collisional stack (tasks 0, 2, 3) runs first and stops where task 2 reaches nu_c
+    assert results[2].success and results[2].reason == "event: nu_reaches_nu_c"
+    assert results[2].end[0] == pytest.approx(math.log(PRM.eps_i / 2), abs=1e-6)
+    alone = integrate_segment(COLLISIONAL, tasks[2].Y0, 0.0, R, tasks[2].pressure, PRM, rtol=1e-9, atol=1e-12)
+    assert results[2].y[-1] == pytest.approx(alone.y[-1], rel=1e-6)
+    for k in (0, 1, 3):
+        assert not results[k].success
+        assert results[k].reason == "failure: not completed (segment 2 stopped)"
+
+
+def test_stacked_segments_agree_with_one_by_one():
+    """Stacked (one IDA system, t scaled per segment) and one-by-one integrations agree to tolerance level."""
+    tasks = [t for t in _mixed_tasks() if t.y_b < R]  # without the one that stops
+    ref = integrate_segments(tasks, PRM, rtol=1e-12, atol=1e-15, stacked=False)
+    for sens in (False, True):
+        one = integrate_segments(tasks, PRM, sensitivities=sens, stacked=False)
+        stacked = integrate_segments(tasks, PRM, sensitivities=sens)
+        for a, b, r in zip(one, stacked, ref, strict=True):
+            assert a.success and b.success and b.reason == "end"
+            assert b.y[0] == a.y[0] and b.y[-1] == pytest.approx(a.y[-1], rel=1e-14)
+            scale = np.maximum(np.abs(r.end), 1.0)
+            # IDA's error at rtol 1e-10 is some 1e-9 of the state; stacking must not make it worse than 10x that
+            assert np.max(np.abs(b.end - r.end) / scale) < 1e-8
+            assert np.max(np.abs(a.end - r.end) / scale) < 1e-8
+            np.testing.assert_allclose(b.end_derivative, a.end_derivative, rtol=1e-6, atol=1e-9)
+            if sens:
+                assert np.max(np.abs(b.sens - a.sens)) <= 1e-4 * np.max(np.abs(a.sens))
+    counted = [r.nfev for r in integrate_segments(tasks, PRM)]
+    assert counted[0] > 0  # the calls of a stack are reported on its first segment
 
 
 def test_integrate_segments_sensitivities_match_single_integrations():
     Yo, lnPo = ordinary_collisional_start()
     Yb, P_bed = bed_start()
     tasks = [SegmentTask(BED, Yb, 0.0, 1.5, P_bed, events=False), SegmentTask(COLLISIONAL, Yo, 0.0, 7.0, lnPo)]
-    results = integrate_segments(tasks, PRM, sensitivities=True)
+    results = integrate_segments(tasks, PRM, sensitivities=True, stacked=False)
     for task, r in zip(tasks, results, strict=True):
         alone = integrate_segment(
             task.region,

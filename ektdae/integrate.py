@@ -528,7 +528,8 @@ def _start_with_sensitivities(
     args = (*Y0.tolist(), pressure, *params.kernel_args)
     A = np.asarray(spec.kernels.jac(*args)).reshape(N_STATE, N_STATE)
     bp = np.asarray(spec.kernels.jac_p(*args))
-    cols = [np.eye(N_STATE)[i] for i in spec.differential]
+    eye = np.eye(N_STATE)
+    cols = [eye[i] for i in spec.differential]
     forcing = [np.zeros(N_STATE) for _ in cols]
     if pressure_column:
         cols.append(np.zeros(N_STATE))

@@ -288,7 +288,11 @@ def main(quick: bool = False) -> None:
     ]
     before = HERE / "RESULTS_before.md"
     if before.exists():
-        lines += ["## Before (the same script on the tree before the compiled callbacks)", "", before.read_text()]
+        lines += [
+            "## Before (the same script on the tree before the compiled callbacks)",
+            "",
+            before.read_text().replace("# Engine", "### Engine", 1),
+        ]
     (HERE / "RESULTS.md").write_text("\n".join(lines))
     print("\n".join(lines[:-1] if before.exists() else lines))
 

@@ -21,6 +21,7 @@ from ektdae.integrate import (
     consistent_start,
     integrate_segment,
     integrate_segments,
+    kernel_cache_dir,
 )
 from ektdae.shooting import interface_pressures, interface_w
 
@@ -327,3 +328,14 @@ def test_capture_is_per_thread(capfd):
         assert not r.success
         assert r.captured.count("IDASolve") == 1
     assert not isinstance(sys.stdout, type(None)) and type(sys.stdout).__name__ != "_RoutedStdout"
+
+
+def test_kernel_cache_dir_honours_the_environment_and_falls_back(tmp_path, monkeypatch):
+    chosen = tmp_path / "cache"
+    monkeypatch.setenv("EKTDAE_CACHE_DIR", str(chosen))
+    assert kernel_cache_dir() == chosen and chosen.is_dir()
+    blocked = tmp_path / "file"
+    blocked.write_text("")  # a file where the directory should be: not usable
+    monkeypatch.setenv("EKTDAE_CACHE_DIR", str(blocked / "sub"))
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert kernel_cache_dir() == tmp_path / "xdg" / "ektdae"

@@ -7,6 +7,9 @@ A region is a semi-explicit index-1 DAE built from the generated kernels (see sy
 
 `integrate_segment` integrates from y_a to y_b with named terminal events, optionally together with the
 variational equations that give d(end state)/d(start state, pressure) for the shooting Jacobian.
+`integrate_segments` integrates several independent segments, by default the segments of one region
+stacked into one IDA system. IDA calls numba-compiled residual, Newton-matrix and events functions
+built from the generated kernels (`compile_region`); docs/performance.md has the measurements.
 """
 
 from __future__ import annotations

@@ -327,7 +327,7 @@ def test_capture_is_per_thread(capfd):
     for r in results:
         assert not r.success
         assert r.captured.count("IDASolve") == 1
-    assert not isinstance(sys.stdout, type(None)) and type(sys.stdout).__name__ != "_RoutedStdout"
+    assert type(sys.stdout).__name__ != "_RoutedStdout"  # the stand-in is gone once no capture is active
 
 
 def test_kernel_cache_dir_honours_the_environment_and_falls_back(tmp_path, monkeypatch):

@@ -122,6 +122,8 @@ def base_attrs(kind: str) -> dict[str, Any]:
         "Conventions": "CF-1.10",
         "title": f"ektdae {kind}: extended kinetic theory of granular flow in a vertical chute",
         "source": "ektdae (IDA via scikit-sundae, multiple shooting with scipy.optimize.root)",
+        "references": "Islam, Jenkins & Das (2022), Extended kinetic theory for granular flow in a vertical chute, "
+        "J. Fluid Mech.",
     }
 
 

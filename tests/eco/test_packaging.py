@@ -26,7 +26,8 @@ def _build_wheel(src: Path, out: Path) -> subprocess.CompletedProcess:
     if importlib.util.find_spec("build") is not None:
         cmd = [sys.executable, "-m", "build", "--wheel", "--no-isolation", "--outdir", str(out), str(src)]
     else:
-        cmd = [sys.executable, "-m", "pip", "wheel", "-v", "--no-deps", "--no-build-isolation", "-w", str(out), str(src)]
+        cmd = [sys.executable, "-m", "pip", "wheel", "-v", "--no-deps", "--no-build-isolation", "-w", str(out)]
+        cmd.append(str(src))
     return subprocess.run(cmd, capture_output=True, text=True, cwd=src)
 
 

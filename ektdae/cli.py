@@ -1,4 +1,4 @@
-"""`ektdae solve|info|plot|figures|trace|sweep`: the command line."""
+"""`ektdae solve|info|plot|figures|trace|sweep|compare|export`: the command line."""
 
 from __future__ import annotations
 
@@ -234,6 +234,59 @@ def _cmd_sweep(a) -> int:
     return 0
 
 
+def _cmd_compare(a) -> int:
+    from .compare import format_comparison, load_cases, parse_selection, plot_overlay
+
+    select = parse_selection(a.select or [])
+    cases = [case for spec in a.files for case in load_cases(spec, select)]
+    if len(cases) < 2:
+        raise ValueError(f"nothing to compare: {' '.join(a.files)} gives one case; give two or more")
+    print(format_comparison(cases))
+    if a.output:
+        plot_overlay(cases, a.output)
+        print(f"wrote {a.output}")
+    return 0
+
+
+def _add_compare(sub) -> None:
+    c = sub.add_parser(
+        "compare",
+        help="scalars and profiles of results side by side, with differences (and an overlay plot)",
+        description="Compare solves, trace points and sweep members. A case is FILE or FILE:name=value[,...]: "
+        "trace.nc:point=3 (index along the trace), trace.nc:point=fold or point=onset, sweep.nc:R=12 "
+        "(by value of a swept parameter), sweep.nc:R=12,point=3. A file left unselected gives all its "
+        "members (at most 12). Differences are from the first case (A); profiles are compared on a common "
+        "grid of y/R.",
+    )
+    c.add_argument("files", nargs="+", metavar="FILE[:SEL]", help="result files, each optionally with a selection")
+    c.add_argument("--select", action="append", metavar="NAME=VALUE", help="select in every file that has NAME")
+    c.add_argument("-o", "--output", help="PNG of the profiles of all cases over each other")
+    c.set_defaults(func=_cmd_compare)
+
+
+def _cmd_export(a) -> int:
+    from .compare import export_csv
+
+    print(f"wrote {export_csv(a.file, a.output, scalars_only=a.scalars)}")
+    return 0
+
+
+def _add_export(sub) -> None:
+    e = sub.add_parser(
+        "export",
+        help="write a result as CSV (for spreadsheets, MATLAB, R)",
+        description="One row per grid point of each member: the member's coordinates (R, point, ...), y, r = y/R, "
+        "the parameters, the profiles (nu, s, u, q, w, I, ...), then the member's scalars (p, Q, h1, h2, "
+        "nu_bar, ...) repeated on each of its rows. --scalars: one row per member, no profiles. FILE:name=value "
+        "selects members as in 'ektdae compare'.",
+    )
+    e.add_argument("file", metavar="FILE[:SEL]")
+    e.add_argument("--csv", action="store_true", required=True, help="write CSV (the one format for now)")
+    e.add_argument("--scalars", action="store_true", help="one row per member: parameters and scalars only")
+    e.add_argument("-o", "--output", help="CSV to write (default: FILE.csv, or FILE.scalars.csv, beside FILE)")
+    e.set_defaults(func=_cmd_export)
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog="ektdae",
@@ -305,6 +358,8 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
     w.add_argument("-o", "--output", required=True, help="netCDF file of the combined sweep")
     w.set_defaults(func=_cmd_sweep)
+    _add_compare(sub)
+    _add_export(sub)
     return ap
 
 

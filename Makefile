@@ -1,10 +1,11 @@
-# ektdae: make run (main job into outputs/), make test (whole suite), make generate (kernels).
+# ektdae: make run (main job into outputs/), make test (whole suite), make generate (kernels),
+# make docs (the API reference and notes, offline, into docs/_build/html).
 PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: run test generate check figures lint bench clean
+.PHONY: run test generate check figures lint bench docs clean
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -35,5 +36,8 @@ lint: $(STAMP)
 bench: $(STAMP)
 	$(PY) benchmarks/bench_solve.py
 
+docs: $(STAMP)
+	$(PY) -m sphinx -W --keep-going -b html docs docs/_build/html
+
 clean:
-	rm -rf $(VENV) .pytest_cache build *.egg-info
+	rm -rf $(VENV) .pytest_cache build *.egg-info docs/_build

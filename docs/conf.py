@@ -1,0 +1,35 @@
+"""Sphinx configuration of the ektdae documentation: `make docs` builds it into docs/_build/html, offline."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))  # document the checkout, not an installed copy
+
+import ektdae  # noqa: E402
+
+project = "ektdae"
+author = "the ektdae developers"
+copyright = "2026, the ektdae developers"
+release = version = ektdae.__version__
+
+extensions = ["sphinx.ext.autodoc", "sphinx.ext.napoleon", "sphinx.ext.mathjax", "myst_parser"]
+source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
+exclude_patterns = ["_build"]
+
+# numpydoc-style docstrings, rendered by napoleon (part of Sphinx: no extra package)
+napoleon_google_docstring = False
+napoleon_numpy_docstring = True
+napoleon_use_rtype = False
+autodoc_member_order = "bysource"
+autodoc_typehints = "description"
+autodoc_default_options = {"members": False}
+
+# Markdown notes (model.md, numerics.md): anchors for their in-page links
+myst_heading_anchors = 3
+myst_enable_extensions = ["dollarmath"]
+
+html_theme = "alabaster"  # bundled with Sphinx: the build needs nothing beyond the `docs` extra
+html_static_path: list[str] = []

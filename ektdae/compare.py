@@ -369,7 +369,28 @@ def _letters(n: int) -> list[str]:
 
 
 def format_comparison(cases: Sequence[Case]) -> str:
-    """The text `ektdae compare` prints: the legend, the scalar table and the profile differences."""
+    """The text `ektdae compare` prints: the legend, the scalar table and the profile differences.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> r = np.linspace(0.0, 1.0, 11)
+    >>> a = Case("a.nc", "solve", {"R": 5.0}, {"Q": 12.0}, r, {"u": 1.0 - r**2})
+    >>> b = Case("b.nc", "solve", {"R": 6.0}, {"Q": 15.0}, r, {"u": 1.0 - r})
+    >>> print(format_comparison([a, b]))
+    cases:
+      A = a.nc (solve)
+      B = b.nc (solve)
+    <BLANKLINE>
+    scalars (differences from A):
+       A  B  B-A  B-A %
+    R  5  6    1     20
+    Q 12 15    3     25
+    <BLANKLINE>
+    largest profile differences from A on a common grid of 101 points of y/R:
+      max|B-A|  B-A at y/R  max|B-A| %
+    u     0.25         0.5          25
+    """
     letters = _letters(len(cases))
     lines = ["cases:"]
     lines += [f"  {letter} = {c.label} ({c.kind})" for letter, c in zip(letters, cases, strict=True)]
@@ -472,8 +493,23 @@ def to_table(ds: xr.Dataset, scalars_only: bool = False) -> pd.DataFrame:
 def export_csv(spec: str, out: str | Path | None = None, scalars_only: bool = False) -> Path:
     """Write a result (or the members a spec selects) as CSV; returns the path written.
 
-    The default output is the file's name with the suffix ``.csv`` (``.scalars.csv`` with
-    `scalars_only`) beside it. See `to_table` for the layout.
+    Parameters
+    ----------
+    spec : str
+        ``FILE[:name=value,...]``: the file, optionally with a selection of members (as for `load_cases`).
+    out : str or pathlib.Path, optional
+        The CSV to write; default: the file's name with the suffix ``.csv`` (``.scalars.csv`` with
+        `scalars_only`) beside it.
+    scalars_only : bool
+        One row per member, without the profiles. See `to_table` for the layout.
+
+    Examples
+    --------
+    >>> import ektdae, tempfile, os
+    >>> path = os.path.join(tempfile.mkdtemp(), "a.nc")
+    >>> ektdae.solve(R=5, p=2).to_netcdf(path)
+    >>> export_csv(path, scalars_only=True).name
+    'a.scalars.csv'
     """
     path, own = parse_spec(spec)
     ds = _select(read_result(path), own, path)

@@ -28,6 +28,7 @@ import time
 from pathlib import Path
 
 import matplotlib
+import matplotlib.ticker
 
 matplotlib.use("Agg")  # the tutorial writes PNG files; drop this line to get windows
 import matplotlib.pyplot as plt  # noqa: E402
@@ -83,7 +84,10 @@ trace_points = 8 if QUICK else 120
 family = ektdae.trace(R=12, max_points=trace_points)
 n_bed = int(family.has_bed.sum())
 print(f"{family.sizes['point']} points ({n_bed} with a bed); stopped: {family.attrs['stop_reason']}")
-print(f"Q_max = {float(family.Q_max):.6g} at p = {float(family.p_fold):.6g} (NaN: the fold was not reached)")
+if family.is_fold.any():
+    print(f"fold: Q_max = {float(family.Q_max):.6g} at p = {float(family.p_fold):.6g}")
+else:
+    print("the fold was not reached (a longer trace reaches it: raise max_points)")
 
 # %% [markdown]
 # ## 3. A sweep over the half width
@@ -125,8 +129,16 @@ fig.savefig(OUT / "high.png", dpi=110)
 plt.close(fig)
 
 fig, ax = plt.subplots(figsize=(5, 4), constrained_layout=True)
-ax.plot(family.p, family.Q, "o-", ms=3)
+bed = family.has_bed.values == 1
+ax.plot(family.p, family.Q, "-", color="0.6", lw=1)
+ax.plot(family.p[~bed], family.Q[~bed], "o", ms=3, label="fully collisional")
+ax.plot(family.p[bed], family.Q[bed], "s", ms=3, label="with an erodible bed")
+ax.plot(family.p[family.is_fold == 1], family.Q[family.is_fold == 1], "k*", ms=9, label="fold (Q_max)")
 ax.set_xscale("log")
+ax.xaxis.set_major_locator(matplotlib.ticker.LogLocator(subs=(1.0, 2.0, 5.0)))
+ax.xaxis.set_major_formatter(matplotlib.ticker.ScalarFormatter())
+ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+ax.legend(fontsize=8)
 ax.set_xlabel("wall pressure p")
 ax.set_ylabel("flow rate Q")
 ax.set_title("the family of R = 12")

@@ -153,7 +153,7 @@ def _select(ds: xr.Dataset, selection: Mapping[str, str], path: Path) -> xr.Data
         if name in named:
             continue
         if name not in ds.dims or name in PROFILE_DIMS:
-            dims = ", ".join(d for d in ds.dims if d not in PROFILE_DIMS) or "none"
+            dims = ", ".join(_member_dims(ds)) or "none"
             raise ValueError(f"{path}: no dimension {name!r} to select (its dimensions: {dims})")
         try:
             value = float(text)
@@ -177,7 +177,7 @@ def _select(ds: xr.Dataset, selection: Mapping[str, str], path: Path) -> xr.Data
 
 
 def _member_dims(ds: xr.Dataset) -> list[str]:
-    return [d for d in ds.dims if d not in PROFILE_DIMS]
+    return [str(d) for d in ds.dims if d not in PROFILE_DIMS]
 
 
 def _value(ds: xr.Dataset, name: str) -> float:
@@ -350,8 +350,10 @@ def profile_differences(cases: Sequence[Case], n: int = N_R) -> pd.DataFrame:
         for k in names:
             a = ref.profile_on(grid, k)
             diff = np.abs(c.profile_on(grid, k) - a)
-            if np.all(np.isnan(diff)):
-                big.append(math.nan), at.append(math.nan), rel.append(math.nan)
+            if np.all(np.isnan(diff)):  # a failed sweep member
+                big.append(math.nan)
+                at.append(math.nan)
+                rel.append(math.nan)
                 continue
             i = int(np.nanargmax(diff))
             scale = float(np.nanmax(np.abs(a)))
@@ -461,8 +463,8 @@ def to_table(ds: xr.Dataset, scalars_only: bool = False) -> pd.DataFrame:
     """
     mdims = _member_dims(ds)
     pdim = next((d for d in PROFILE_DIMS if d in ds.dims), None)
-    profile_vars = [k for k in ds.data_vars if pdim is not None and pdim in ds[k].dims]
-    scalar_vars = [k for k in ds.data_vars if k not in profile_vars]
+    profile_vars = [str(k) for k in ds.data_vars if pdim is not None and pdim in ds[k].dims]
+    scalar_vars = [str(k) for k in ds.data_vars if k not in profile_vars]
     rows: list[pd.DataFrame] = []
     for at, member in members(ds):
         head = dict(at)
@@ -472,7 +474,7 @@ def to_table(ds: xr.Dataset, scalars_only: bool = False) -> pd.DataFrame:
         if scalars_only or pdim is None:
             rows.append(pd.DataFrame([{**head, **values}]))
             continue
-        grid = {}
+        grid: dict[str, np.ndarray] = {}
         if pdim == "y":
             grid["y"] = member["y"].values
             grid["r"] = member["r"].values

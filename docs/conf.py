@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import sys
 from pathlib import Path
 
@@ -33,3 +34,20 @@ myst_enable_extensions = ["dollarmath"]
 
 html_theme = "alabaster"  # bundled with Sphinx: the build needs nothing beyond the `docs` extra
 html_static_path: list[str] = []
+
+
+# Docstrings write absolute values the mathematical way, |x| or max |scaled residual|, which
+# reStructuredText would read as substitution references (an error under -W). Escape such bars, except in
+# doctest lines and in lines that start a table or line block.
+_BARS = re.compile(r"(?<![\\`])\|(?=\S)([^|`\n]*?\S)\|")
+
+
+def _escape_bars(app, what, name, obj, options, lines: list[str]) -> None:
+    for i, line in enumerate(lines):
+        s = line.lstrip()
+        if "|" in line and not s.startswith((">>>", "...", "|", "+")):
+            lines[i] = _BARS.sub(r"\\|\1\\|", line)
+
+
+def setup(app) -> None:
+    app.connect("autodoc-process-docstring", _escape_bars)

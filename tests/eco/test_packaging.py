@@ -14,6 +14,8 @@ from pathlib import Path
 
 import pytest
 
+import ektdae
+
 ROOT = Path(__file__).resolve().parents[2]
 #: what a fresh clone does not hold (the venv, caches, results, build leftovers)
 NOT_IN_A_CLONE = shutil.ignore_patterns(
@@ -68,6 +70,7 @@ def test_the_metadata_states_an_spdx_license(wheel):
     zf = zipfile.ZipFile(whl)
     (meta,) = [n for n in zf.namelist() if n.endswith(".dist-info/METADATA")]
     lines = zf.read(meta).decode().splitlines()
+    assert f"Version: {ektdae.__version__}" in lines  # pyproject's version is the package's
     assert "License-Expression: MIT" in lines
     assert "License-File: LICENSE" in lines
     assert "Classifier: Typing :: Typed" in lines

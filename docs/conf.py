@@ -49,5 +49,24 @@ def _escape_bars(app, what, name, obj, options, lines: list[str]) -> None:
             lines[i] = _BARS.sub(r"\\|\1\\|", line)
 
 
+def _complete_api(app, docname: str, source: list[str]) -> None:
+    """Append to api.rst every name of ektdae.__all__ that it does not document yet."""
+    if docname != "api":
+        return
+    missing = [n for n in ektdae.__all__ if not n.startswith("__") and f":: ektdae.{n}\n" not in source[0]]
+    if not missing:
+        return
+    lines = ["", "Other public names", "------------------", ""]
+    for name in missing:
+        obj = getattr(ektdae, name)
+        if isinstance(obj, type):
+            kind = "exception" if issubclass(obj, BaseException) else "class"
+        else:
+            kind = "function" if callable(obj) else "data"
+        lines += [f".. auto{kind}:: ektdae.{name}", ""]
+    source[0] += "\n".join(lines)
+
+
 def setup(app) -> None:
     app.connect("autodoc-process-docstring", _escape_bars)
+    app.connect("source-read", _complete_api)

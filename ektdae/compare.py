@@ -293,8 +293,18 @@ def load_cases(spec: str, select: Mapping[str, str] | None = None, max_cases: in
 def scalar_table(cases: Sequence[Case], names: Sequence[str] | None = None) -> pd.DataFrame:
     """Parameters and scalars of the cases side by side, with differences from the first case.
 
-    Columns: one per case (named A, B, C, ... in order), then ``B-A``, ``C-A``, ... and the relative
-    differences ``(B-A)/|A|`` in percent (NaN where A is 0).
+    Parameters
+    ----------
+    cases : sequence of Case
+        The first is the reference A.
+    names : sequence of str, optional
+        The rows, in order; default: every parameter and scalar the cases hold.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per quantity; columns: one per case (named A, B, C, ... in order), then ``B-A``,
+        ``C-A``, ... and the relative differences ``(B-A)/|A|`` in percent (NaN where A is 0).
 
     Examples
     --------

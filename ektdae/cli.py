@@ -1,4 +1,4 @@
-"""`ektdae solve|info|plot|figures|trace|sweep|compare|export`: the command line."""
+"""`ektdae solve|info|plot|figures|trace|sweep`: the command line."""
 
 from __future__ import annotations
 

@@ -468,7 +468,7 @@ def to_table(ds: xr.Dataset, scalars_only: bool = False) -> pd.DataFrame:
     >>> t = to_table(ds)
     >>> len(t) == ds.sizes["y"], list(t.columns[:3])
     (True, ['y', 'r', 'R'])
-    >>> to_table(ds, scalars_only=True)[["R", "p"]].to_dict("records")
+    >>> to_table(ds, scalars_only=True)[["R", "p"]].round(9).to_dict("records")
     [{'R': 5.0, 'p': 2.0}]
     """
     mdims = _member_dims(ds)

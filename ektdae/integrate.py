@@ -688,6 +688,7 @@ def integrate_segments(
     atol: float = 1e-13,
     n_out: int | None = None,
     stacked: bool = True,
+    sens_atol: float = 1e-6,
 ) -> list[SegmentResult]:
     """Integrate several independent segments; results in task order.
 
@@ -712,7 +713,9 @@ def integrate_segments(
         if stopped is not None:
             break
         group = [tasks[k] for k in ids]
-        out = _integrate_blocks(group, ids, params, sensitivities, True, rtol, atol, n_out, 20000, 1e-6, len(ids) > 1)
+        out = _integrate_blocks(
+            group, ids, params, sensitivities, True, rtol, atol, n_out, 20000, sens_atol, len(ids) > 1
+        )
         if len(ids) > 1 and not any(r.stopped_by_event for r in out) and not all(r.success for r in out):
             out = [
                 integrate_segment(
@@ -727,6 +730,7 @@ def integrate_segments(
                     atol=atol,
                     n_out=n_out,
                     events=t.events,
+                    sens_atol=sens_atol,
                 )
                 for t in group
             ]

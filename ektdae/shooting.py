@@ -264,7 +264,13 @@ class ShootingSystem:
 
     def _integrate(self, tasks: list[SegmentTask], sensitivities: bool, n_out: int | None) -> list[SegmentResult]:
         results = integrate_segments(
-            tasks, self.params, sensitivities=sensitivities, rtol=self.tol.rtol, atol=self.tol.atol, n_out=n_out
+            tasks,
+            self.params,
+            sensitivities=sensitivities,
+            rtol=self.tol.rtol,
+            atol=self.tol.atol,
+            n_out=n_out,
+            sens_atol=self.tol.sens_atol,
         )
         self.n_integrations += len(tasks)
         self.nfev += sum(r.nfev for r in results)

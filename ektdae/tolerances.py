@@ -20,14 +20,19 @@ class Tolerances:
     root_tol : float
         The largest max |scaled residual| of the shooting equations that is accepted as converged:
         a few times the integration noise at the default rtol.
+    sens_atol : float
+        IDA's absolute tolerance on the variational (sensitivity) columns that give the exact shooting
+        Jacobian. Tight values (1e-10) put their round-off into the error test and multiply the steps;
+        the tangent of a family (d ln Q / d ln p at the fold) needs them to ~1e-8 (docs/performance.md).
     """
 
     rtol: float = 1e-11
     atol: float = 1e-14
     root_tol: float = 5e-9
+    sens_atol: float = 1e-8
 
     def __post_init__(self) -> None:
-        for name in ("rtol", "atol", "root_tol"):
+        for name in ("rtol", "atol", "root_tol", "sens_atol"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int | float) or not 0.0 < float(v) < 1.0:
                 raise ValueError(f"Tolerances.{name} = {v!r} must be a number in (0, 1)")

@@ -8,7 +8,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from . import __version__
+from ._version import __version__
 
 
 def _params_args(ap: argparse.ArgumentParser) -> None:
@@ -89,7 +89,15 @@ def _cmd_info(a) -> int:
     return 0
 
 
+def _use_agg() -> None:
+    """The CLI writes image files and opens no window: the Agg backend, chosen before pyplot is imported."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+
+
 def _cmd_plot(a) -> int:
+    _use_agg()
     from .dataset import open_dataset
     from .plotting import plot
 
@@ -102,6 +110,7 @@ def _cmd_plot(a) -> int:
 
 
 def _cmd_figures(a) -> int:
+    _use_agg()
     from .figures import MAIN_JOB, run_figures
 
     only = list(MAIN_JOB) if a.main else ([s.strip() for s in a.only.split(",")] if a.only else None)

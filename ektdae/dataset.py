@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from . import __version__
+from ._version import __version__
 
 KIND_SOLVE = "solve"
 KIND_TRACE = "trace"

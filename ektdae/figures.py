@@ -16,12 +16,13 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 
+import matplotlib.pyplot as plt
 import numpy as np
 import xarray as xr
 
 from .dataset import open_dataset
 from .params import Params
-from .plotting import draw_family, plot_families, plot_profiles, plt
+from .plotting import draw_family, plot_families, plot_profiles
 from .shooting import SolveError
 
 SECTION_51 = ((147.0, 0.608), (105.0, 0.612), (65.0, 0.616))  # (Q, the paper's nu_bar_total)

@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
-import matplotlib
+import numpy as np
+import xarray as xr
 
-matplotlib.use("Agg")  # files, not windows: the CLI and the main job write PNGs
 
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import xarray as xr  # noqa: E402
+def pyplot():
+    """matplotlib.pyplot, imported when something is drawn (never at `import ektdae`); the backend is the user's."""
+    import matplotlib.pyplot as plt
+
+    return plt
+
 
 PROFILE_PANELS = (("nu", r"$\nu$"), ("s", r"$s$"), ("u", r"$u$"), ("w", r"$w$"))
 
@@ -29,6 +32,7 @@ def _draw_profile(ax, ds: xr.Dataset, name: str, color, label: str | None) -> No
 
 def plot_profiles(datasets: list[xr.Dataset], labels: list[str] | None = None, title: str | None = None):
     """Four panels (a)-(d): nu, s, u, w against y/R; the bed portion drawn thicker."""
+    plt = pyplot()
     fig, axes = plt.subplots(2, 2, figsize=(9, 7), constrained_layout=True)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for i, ds in enumerate(datasets):
@@ -87,6 +91,7 @@ def draw_family(ax, tr: xr.Dataset, y: str, color, label: str | None = None, x: 
 
 def plot_families(traces: list[xr.Dataset], labels: list[str], panels=FAMILY_PANELS, title: str | None = None):
     """Panels of trace quantities against Q, one curve per trace (like figures 3-5, 9, 12)."""
+    plt = pyplot()
     n = len(panels)
     ncols = 2
     nrows = (n + 1) // 2
@@ -136,6 +141,7 @@ def plot_sweep(sw: xr.Dataset):
     if not dims:
         raise ValueError("the sweep has no swept dimension")
     x = dims[0]
+    plt = pyplot()
     fig, axes = plt.subplots(2, 2, figsize=(9, 7), constrained_layout=True)
     others = dims[1:]
     stacked = sw.stack(case=others) if others else sw.expand_dims(case=[0])

@@ -1,8 +1,20 @@
-"""The xarray schema of ektdae results: names, units, long names, attrs; netCDF read and write."""
+"""The xarray schema of ektdae results: names, units, long names, attrs; safe netCDF read and write.
+
+The one schema: every variable name an ektdae result may hold is in VARIABLES, with its units and long
+name; derived names (`nu_profile`, `Q_solution`, a swept coordinate) take theirs from it (`annotate`).
+The parameters of a result are its `param_<field>` attributes, one per `Params` field (`param_attrs`,
+`params_of`). Every file is written to a temporary file in its folder and renamed into place
+(`write_netcdf`, `atomic_output`), so that an interrupted write never leaves a truncated file under
+the final name; `open_dataset` checks the schema of what it reads.
+"""
 
 from __future__ import annotations
 
+import contextlib
 import json
+import os
+from collections.abc import Iterator
+from dataclasses import asdict, fields
 from pathlib import Path
 from typing import Any
 
@@ -10,6 +22,7 @@ import numpy as np
 import xarray as xr
 
 from ._version import __version__
+from .params import Params
 
 KIND_SOLVE = "solve"
 KIND_TRACE = "trace"
@@ -50,7 +63,7 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "dissipation_wall": ("rho_s g^(3/2) d^(3/2)", "dissipation at the bumpy wall D (4.4)"),
     "bed_shear_work": ("rho_s g^(3/2) d^(3/2)", "shear working in the bed, neglected in (3.18)"),
     "singular_min": ("1", "closest approach to the singular line of (3.11): min of singular_ratio"),
-    "has_bed": ("1", "whether the solution has an erodible bed"),
+    "has_bed": ("1", "whether the solution has an erodible bed (1 yes, 0 no; -1 in a sweep: no solution)"),
     # traces (ektdae.trace)
     "Q_max": ("(g d)^(1/2) d", "maximum steady flow rate (the fold of Q(p))"),
     "p_fold": ("rho_s g d", "wall pressure at the fold"),
@@ -60,7 +73,34 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "dlnQ_dlnp": ("1", "slope d ln Q / d ln p along the family"),
     "is_fold": ("1", "1 at the fold point"),
     "is_onset": ("1", "1 at the bed-onset point"),
+    # the chute and the material (attrs param_<name>; coordinates when swept)
+    "R": ("d", "half width of the chute"),
+    "e_n": ("1", "normal coefficient of restitution"),
+    "mu": ("1", "coefficient of sliding friction"),
+    "k_n": ("1", "dimensionless contact stiffness"),
+    "theta": ("rad", "wall bumpiness"),
+    "nu_c": ("1", "critical volume fraction"),
+    "eps_i": ("1", "interface offset at the bed surface"),
+    # sweeps (ektdae.sweep) and runs (ektdae.runner)
+    "failed": ("1", "1 if the point failed (no solution), 0 if it converged"),
+    "failure_reason": ("1", "why the point failed: reason code and message ('' if it converged)"),
+    "residual_max": ("1", "max scaled shooting residual of the converged solution"),
+    "wall_time_s": ("s", "wall time of the solve or trace"),
+    "n_points": ("1", "number of points of the trace (0 if it failed)"),
+    "stop_reason": ("1", "why the trace stopped ('' if it failed)"),
+    "corrections": ("1", "number of Newton corrections of the trace (-1 if it failed)"),
+    "point": ("1", "index of the point along the family"),
 }
+
+#: what a derived name adds to the long name of the variable it derives from
+DERIVED = {
+    "_profile": " on the common y/R grid",
+    "_solution": " of the solution (the swept value, to the solver tolerance)",
+}
+
+#: the common grid of r = y/R on which traces and sweeps store the profiles of their solutions
+N_R = 101
+PROFILES = ("nu", "s", "u", "w", "q", "I")
 
 SCALARS = (
     "p",
@@ -86,14 +126,76 @@ SCALARS = (
 )
 
 
-def annotate(ds: xr.Dataset) -> xr.Dataset:
-    """Attach units and long_name to every known variable and coordinate."""
+#: the scalars of a solve that its summary (`ektdae info`) prints
+SUMMARY_SCALARS = ("p", "p_bed", "pressure_jump", "Q", "h1", "h2", "nu_bar", "u_centre", "u_slip")
+
+#: what open_dataset requires of each kind of result, (variables, attrs): what `info` and `plot` read
+REQUIRED: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
+    KIND_SOLVE: (
+        ("r", "region", *PROFILES, "has_bed", *SUMMARY_SCALARS),
+        ("R",),
+    ),
+    KIND_TRACE: (("p", "Q", "has_bed", "Q_max", "p_fold", "p_onset", "Q_onset"), ("R",)),
+    KIND_SWEEP: (("failed", "failure_reason"), ("sweep_kind", "swept_dims")),
+}
+
+
+def annotate(ds: xr.Dataset, swept: tuple[str, ...] | list[str] = ()) -> xr.Dataset:
+    """Attach units and long_name from VARIABLES to every known variable, derived name and swept coordinate.
+
+    Attributes already present are kept; a swept coordinate's long name says so.
+    """
     for name in list(ds.variables):
-        if name in VARIABLES:
-            units, long_name = VARIABLES[name]
-            ds[name].attrs.setdefault("units", units)
-            ds[name].attrs.setdefault("long_name", long_name)
+        entry = VARIABLES.get(name)
+        suffix = ""
+        if entry is None:
+            for end, text in DERIVED.items():
+                if name.endswith(end) and name[: -len(end)] in VARIABLES:
+                    entry, suffix = VARIABLES[name[: -len(end)]], text
+                    break
+        if entry is None:
+            continue
+        units, long_name = entry
+        if name in swept:
+            suffix = " (swept)"
+        ds[name].attrs.setdefault("units", units)
+        ds[name].attrs.setdefault("long_name", long_name + suffix)
     return ds
+
+
+def common_r() -> np.ndarray:
+    """The common grid of r = y/R (N_R points from the centreline to the wall)."""
+    return np.linspace(0.0, 1.0, N_R)
+
+
+def profiles_on_r(ds: xr.Dataset, r: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """The PROFILES of a solve Dataset interpolated onto r (default common_r()), and its region there."""
+    r = common_r() if r is None else np.asarray(r, dtype=float)
+    rr = ds["r"].values
+    out = {k: np.interp(r, rr, ds[k].values) for k in PROFILES}
+    if int(ds["has_bed"]):
+        bed_r = float(ds["h2"]) / float(ds.attrs["R"])
+        out["region"] = np.where(r <= bed_r, "bed", "collisional")
+    else:
+        out["region"] = np.full(len(r), "collisional")
+    return out
+
+
+def param_attrs(params: Params) -> dict[str, float]:
+    """The parameters of a result as attrs: param_<field> for every Params field (the one stored form)."""
+    return {f"param_{k}": float(v) for k, v in asdict(params).items()}
+
+
+def params_of(ds: xr.Dataset) -> Params:
+    """The Params that made a result, from its param_<field> attrs (or the `params` JSON of older files)."""
+    a = ds.attrs
+    names = [f.name for f in fields(Params)]
+    if all(f"param_{k}" in a for k in names):
+        return Params(**{k: float(a[f"param_{k}"]) for k in names})
+    if "params" in a:
+        return Params(**json.loads(a["params"]))
+    missing = [f"param_{k}" for k in names if f"param_{k}" not in a]
+    raise ValueError(f"the result records no parameters (missing attrs {', '.join(missing)})")
 
 
 def clean_attrs(attrs: dict[str, Any]) -> dict[str, Any]:
@@ -116,6 +218,7 @@ def clean_attrs(attrs: dict[str, Any]) -> dict[str, Any]:
 
 
 def base_attrs(kind: str) -> dict[str, Any]:
+    """The attrs every result carries: its kind, the package version, CF conventions, title, source."""
     return {
         "ektdae_kind": kind,
         "ektdae_version": __version__,
@@ -125,8 +228,77 @@ def base_attrs(kind: str) -> dict[str, Any]:
     }
 
 
+# --- writing: temporary file in the same folder, then renamed into place ---------------------------
+
+
+def _tmp_name(path: Path) -> Path:
+    return path.with_name(f".{path.name}.{os.getpid()}.tmp")
+
+
+@contextlib.contextmanager
+def atomic_output(path: str | os.PathLike) -> Iterator[Path]:
+    """Yield a temporary path beside `path`; when the block succeeds it is renamed to `path`.
+
+    If the block raises (a full disk, a file size limit, an interrupt), the temporary file is removed
+    and `path` is left as it was: the old file intact, or no file at all.
+    """
+    path = Path(path)
+    tmp = _tmp_name(path)
+    try:
+        yield tmp
+        with open(tmp, "rb+") as fh:  # on disk before the rename makes it visible
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    finally:
+        with contextlib.suppress(FileNotFoundError):
+            tmp.unlink()
+
+
+def write_netcdf(ds: xr.Dataset, path: str | os.PathLike) -> Path:
+    """Write a result to netCDF atomically (temporary file in the same folder, then renamed)."""
+    path = Path(path)
+    with atomic_output(path) as tmp:
+        ds.to_netcdf(tmp)
+    return path
+
+
+def write_text(path: str | os.PathLike, text: str) -> Path:
+    """Write a text file atomically."""
+    path = Path(path)
+    with atomic_output(path) as tmp:
+        tmp.write_text(text)
+    return path
+
+
+def check_writable(path: str | os.PathLike) -> Path:
+    """Raise OSError (with a one-line message) unless a file can be written at path; before any work.
+
+    The folder must exist and take a new file; path must not be a folder. Nothing is left behind.
+    """
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    if path.is_dir():
+        raise IsADirectoryError(f"cannot write {path}: it is a folder, not a file")
+    if not folder.is_dir():
+        raise FileNotFoundError(f"cannot write {path}: no such folder {folder}")
+    probe = _tmp_name(path)
+    try:
+        probe.open("x").close()
+    except OSError as exc:
+        raise type(exc)(f"cannot write {path}: {exc.strerror or exc}") from None
+    probe.unlink()
+    return path
+
+
+# --- reading --------------------------------------------------------------------------------------
+
+
 def open_dataset(path: str | Path) -> xr.Dataset:
-    """Open an ektdae result written with `ds.to_netcdf(path)`; loads it fully and closes the file."""
+    """Open an ektdae result (any netCDF file written by ektdae); loads it fully and closes the file.
+
+    Raises FileNotFoundError if there is no file, ValueError if it is not a readable ektdae result or
+    lacks what its kind requires (REQUIRED).
+    """
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"no such file: {path}")
@@ -137,9 +309,27 @@ def open_dataset(path: str | Path) -> xr.Dataset:
         raise ValueError(f"{path} is not a readable netCDF file ({exc})") from exc
     if "ektdae_kind" not in ds.attrs:
         raise ValueError(f"{path} is not an ektdae result (no 'ektdae_kind' attribute)")
+    validate(ds, str(path))
     for name in list(ds.data_vars):
         if ds[name].dtype.kind in "OS":  # netCDF variable-length strings come back as objects
             attrs = dict(ds[name].attrs)
             ds[name] = ds[name].astype(str)
             ds[name].attrs = attrs
     return ds
+
+
+def validate(ds: xr.Dataset, where: str = "the Dataset") -> None:
+    """Raise ValueError naming what an ektdae result lacks of the variables and attrs its kind requires."""
+    kind = ds.attrs.get("ektdae_kind")
+    if kind not in REQUIRED:
+        raise ValueError(f"{where}: unknown ektdae_kind {kind!r} (known: {', '.join(REQUIRED)})")
+    names, attrs = REQUIRED[kind]
+    missing = [n for n in names if n not in ds.variables]
+    missing_attrs = [a for a in attrs if a not in ds.attrs]
+    if missing or missing_attrs:
+        what = []
+        if missing:
+            what.append(f"variables {', '.join(missing)}")
+        if missing_attrs:
+            what.append(f"attributes {', '.join(missing_attrs)}")
+        raise ValueError(f"{where} is an ektdae {kind} result without its {' and '.join(what)}")

@@ -16,10 +16,11 @@ import pytest
 import xarray as xr
 
 import ektdae
+from ektdae.runner import Outcome
 from ektdae.sweep import _combine, summary
 
-# solves at a given wall pressure, a few seconds each
-GRID = {"R": [12.0, 16.0], "p": [8.0, 10.0]}
+# solves at a given wall pressure, about a second each
+GRID = {"R": [5.0, 6.0], "p": [2.0, 4.0]}
 TRACE3 = {"max_points": 3}  # a trace of 3 points: ~1.5 s
 
 
@@ -80,14 +81,14 @@ def test_sweep_dataset_is_annotated_and_round_trips(fresh, tmp_path):
     assert back.attrs["ektdae_kind"] == "sweep"
     assert_same_data(fresh, back)
     text = summary(back)
-    assert "points: 4, failed: 0" in text and "R=16, p=10" in text
+    assert "points: 4, failed: 0" in text and "R=6, p=4" in text
 
 
 def test_resume_after_interruption_recomputes_nothing_finished(fresh, tmp_path):
     """Kill `ektdae sweep` midway (SIGINT after the first finished point), then --resume."""
     out = tmp_path / "s.nc"
     parts = tmp_path / "s.nc.parts"
-    args = ["sweep", "--R", "12,16", "--p", "8,10", "--jobs", "1", "--quiet", "-o", str(out)]
+    args = ["sweep", "--R", "5,6", "--p", "2,4", "--jobs", "1", "--quiet", "-o", str(out)]
     proc = subprocess.Popen([sys.executable, "-m", "ektdae", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     t0 = time.time()
     while time.time() - t0 < 300 and proc.poll() is None:
@@ -142,7 +143,7 @@ def test_trace_sweep_resumes_from_a_partial_store(tmp_path):
 def test_traces_of_different_lengths_are_padded_with_nan():
     short = ektdae.trace(10.0, max_points=2)
     long = ektdae.trace(10.0, max_points=3)
-    results = [((0,), {"ok": True, "ds": short}), ((1,), {"ok": True, "ds": long})]
+    results = [((0,), Outcome(True, short)), ((1,), Outcome(True, long))]
     ds = _combine({"k_n": [1.0, 2.0]}, "trace", results, (2,))
     assert ds.sizes["point"] == 3
     assert list(ds["n_points"].values) == [2, 3]
@@ -154,9 +155,9 @@ def test_traces_of_different_lengths_are_padded_with_nan():
 def test_dask_local_cluster_equals_local_processes(fresh):
     distributed = pytest.importorskip("dask.distributed")
     with distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None) as cluster:
-        ds = ektdae.sweep({"R": GRID["R"], "p": [10.0]}, "solve", scheduler=cluster.scheduler_address, progress=False)
+        ds = ektdae.sweep({"R": GRID["R"], "p": [4.0]}, "solve", scheduler=cluster.scheduler_address, progress=False)
     assert ds.attrs["scheduler"].startswith("tcp://")
-    assert_same_data(fresh.sel(p=[10.0]), ds)
+    assert_same_data(fresh.sel(p=[4.0]), ds)
 
 
 def test_a_point_that_cannot_converge_is_recorded_as_failed(tmp_path):
@@ -213,7 +214,7 @@ def test_cli_sweep_of_traces(tmp_path):
     proc = run_cli("sweep", "--R", "10,12", "--max-points", "3", "--jobs", "2", "-o", str(out), cwd=Path(tmp_path))
     assert proc.returncode == 0, proc.stderr
     assert "points: 2, failed: 0" in proc.stdout and "R=12: fold not reached" in proc.stdout
-    assert "2/2" in proc.stderr  # the progress bar
+    assert proc.stderr == ""  # no progress bar when stderr is not a terminal, no diagnostics without -v
     ds = ektdae.open_dataset(out)
     assert ds.attrs["sweep_kind"] == "trace" and dict(ds.sizes) == {"R": 2, "point": 3, "r": 101}
     assert os.path.isdir(f"{out}.parts")

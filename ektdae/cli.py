@@ -1,4 +1,9 @@
-"""`ektdae solve|info|plot|figures|trace|sweep`: the command line."""
+"""`ektdae solve|info|plot|figures|trace|sweep`: the command line.
+
+Every error is one line on stderr with exit code 2 (bad input, unreadable or unwritable files, a busy
+store) or 3 (no solution); outputs are checked to be writable before any work and written atomically.
+Long work shows a progress bar when stderr is a terminal (not with --quiet); -v shows diagnostics.
+"""
 
 from __future__ import annotations
 
@@ -9,6 +14,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from ._version import __version__
+from .progress import is_terminal
 
 
 def _params_args(ap: argparse.ArgumentParser) -> None:
@@ -34,15 +40,24 @@ def _params(a):
     )
 
 
+def _params_line(ds) -> str:
+    from .dataset import params_of
+
+    pp = params_of(ds)
+    return (
+        f"  params: e_n = {pp.e_n:g}, mu = {pp.mu:g}, k_n = {pp.k_n:g}, "
+        f"theta = {pp.theta:.4f}, nu_c = {pp.nu_c:.4f}, eps_i = {pp.eps_i:g}"
+    )
+
+
 def summary(ds) -> str:
     """A one-screen summary of a solve Dataset."""
     a = ds.attrs
     bed = bool(int(ds["has_bed"]))
     lines = [
-        f"ektdae {a.get('ektdae_version', '?')} solve: R = {a['R']:g}, branch = {a['branch']}, "
+        f"ektdae {a.get('ektdae_version', '?')} solve: R = {a['R']:g}, branch = {a.get('branch', '?')}, "
         f"{'with an erodible bed' if bed else 'fully collisional'}",
-        f"  params: e_n = {a['param_e_n']:g}, mu = {a['param_mu']:g}, k_n = {a['param_k_n']:g}, "
-        f"theta = {a['param_theta']:.4f}, nu_c = {a['param_nu_c']:.4f}, eps_i = {a['eps_i']:g}",
+        _params_line(ds),
         f"  wall pressure p     = {float(ds.p):.6g}",
         f"  flow rate Q         = {float(ds.Q):.6g}",
         f"  collisional width h1= {float(ds.h1):.6g}",
@@ -54,20 +69,39 @@ def summary(ds) -> str:
         lines.append(
             f"  bed pressure p_bed  = {float(ds.p_bed):.6g} (jump {100 * float(ds.pressure_jump):.2f} % at eps_i)"
         )
-    lines.append(f"  max residual {a['residual_max']:.2e}, wall time {a['wall_time_s']:.1f} s")
+    lines.append(
+        f"  max residual {float(a.get('residual_max', math.nan)):.2e}, "
+        f"wall time {float(a.get('wall_time_s', math.nan)):.1f} s"
+    )
     return "\n".join(lines)
 
 
+def _writable(path: str | None) -> None:
+    """Before any work: the output can be written (OSError, one line, exit 2, otherwise)."""
+    if path:
+        from .dataset import check_writable
+
+        check_writable(path)
+
+
+def _write(ds, path: str | None) -> None:
+    if path:
+        from .dataset import write_netcdf
+
+        write_netcdf(ds, path)
+        print(f"wrote {path}")
+
+
 def _cmd_solve(a) -> int:
-    from .solver import solve
+    from . import solve
 
     if (a.Q is None) == (a.p is None):
         raise ValueError("give exactly one of --Q or --p")
-    ds = solve(a.R, Q=a.Q, p=a.p, params=_params(a), branch=a.branch)
+    params = _params(a)
+    _writable(a.output)
+    ds = solve(a.R, Q=a.Q, p=a.p, params=params, branch=a.branch)
     print(summary(ds))
-    if a.output:
-        ds.to_netcdf(a.output)
-        print(f"wrote {a.output}")
+    _write(ds, a.output)
     return 0
 
 
@@ -99,22 +133,31 @@ def _use_agg() -> None:
 def _cmd_plot(a) -> int:
     _use_agg()
     from .dataset import open_dataset
-    from .plotting import plot
+    from .plotting import plot, save_figure
 
     ds = open_dataset(a.file)
-    fig = plot(ds)
     out = a.output or str(Path(a.file).with_suffix(".png"))
-    fig.savefig(out, dpi=110)
+    _writable(out)
+    fig = plot(ds)
+    save_figure(fig, out)
     print(f"wrote {out}")
     return 0
 
 
 def _cmd_figures(a) -> int:
     _use_agg()
-    from .figures import MAIN_JOB, run_figures
+    from .paper import MAIN_JOB, run_figures
 
     only = list(MAIN_JOB) if a.main else ([s.strip() for s in a.only.split(",")] if a.only else None)
-    run_figures(Path(a.out), only=only, quick=a.quick, jobs=a.jobs)
+    out = Path(a.out)
+    if out.exists() and not out.is_dir():
+        raise NotADirectoryError(f"cannot write the figures into {out}: it is a file, not a folder")
+    if not out.parent.is_dir():
+        raise FileNotFoundError(f"cannot write the figures into {out}: no such folder {out.parent}")
+    if a.jobs is not None and a.jobs < 1:
+        raise ValueError(f"--jobs {a.jobs} must be at least 1")
+    drawn = run_figures(out, only=only, quick=a.quick, jobs=a.jobs, progress=not a.quiet)
+    print(f"wrote {len(drawn)} figure(s) and {out / 'REPORT.md'}")
     return 0
 
 
@@ -125,8 +168,7 @@ def trace_summary(ds) -> str:
     n_bed = int(ds["has_bed"].sum()) if "has_bed" in ds else 0
     lines = [
         f"ektdae {a.get('ektdae_version', '?')} trace: R = {a['R']:g}, {n} points ({n_bed} with an erodible bed)",
-        f"  params: e_n = {a['param_e_n']:g}, mu = {a['param_mu']:g}, k_n = {a['param_k_n']:g}, "
-        f"theta = {a['param_theta']:.4f}, nu_c = {a['param_nu_c']:.4f}, eps_i = {a['eps_i']:g}",
+        _params_line(ds),
     ]
     if n:
         lines.append(
@@ -146,7 +188,7 @@ def trace_summary(ds) -> str:
 
 
 def _cmd_trace(a) -> int:
-    from .families import trace
+    from . import trace
 
     kw = {}
     if a.p_start is not None:
@@ -155,11 +197,12 @@ def _cmd_trace(a) -> int:
         if a.max_points < 1:
             raise ValueError(f"--max-points {a.max_points} must be at least 1")
         kw["max_points"] = a.max_points
-    ds = trace(a.R, _params(a), progress=not a.quiet, **kw)
+    params = _params(a)
+    _writable(a.output)
+    # trace's progress lines only on a terminal (until trace takes ektdae.progress.bar)
+    ds = trace(a.R, params, progress=not a.quiet and is_terminal(sys.stderr), **kw)
     print(trace_summary(ds))
-    if a.output:
-        ds.to_netcdf(a.output)
-        print(f"wrote {a.output}")
+    _write(ds, a.output)
     return 0
 
 
@@ -190,7 +233,9 @@ def _floats(flag: str, text: str) -> list[float]:
 def _cmd_sweep(a) -> int:
     import os
 
+    from .dataset import write_netcdf
     from .params import Params
+    from .runner import lock
     from .sweep import summary as sweep_summary
     from .sweep import sweep
 
@@ -215,26 +260,30 @@ def _cmd_sweep(a) -> int:
         raise ValueError("--p-start and --max-points are for --kind trace")
     jobs = a.jobs if a.jobs is not None else (os.cpu_count() or 1)
     store = a.store or f"{a.output}.parts"
-    try:
-        ds = sweep(
-            grid,
-            kind,
-            params=params,
-            Q=Q,
-            p=p,
-            branch=a.branch,
-            trace_kwargs=trace_kwargs,
-            jobs=jobs,
-            scheduler=a.scheduler,
-            store=store,
-            resume=a.resume,
-            retry_failed=a.retry_failed,
-            progress=not a.quiet,
-        )
-    except KeyboardInterrupt:
-        print(f"ektdae: finished points are kept in {store}; rerun with --resume to continue", file=sys.stderr)
-        raise
-    ds.to_netcdf(a.output)
+    _writable(a.output)
+    out = Path(a.output)
+    # the output is locked (a second sweep writing it says it is busy); the runner locks the store
+    with lock(out.with_name(f".{out.name}.lock"), f"output {out}"):
+        try:
+            ds = sweep(
+                grid,
+                kind,
+                params=params,
+                Q=Q,
+                p=p,
+                branch=a.branch,
+                trace_kwargs=trace_kwargs,
+                jobs=jobs,
+                scheduler=a.scheduler,
+                store=store,
+                resume=a.resume,
+                retry_failed=a.retry_failed,
+                progress=not a.quiet,
+            )
+        except KeyboardInterrupt:
+            print(f"ektdae: finished points are kept in {store}; rerun with --resume to continue", file=sys.stderr)
+            raise
+        write_netcdf(ds, a.output)
     print(sweep_summary(ds))
     print(f"wrote {a.output} (finished points in {store})")
     if int(ds["failed"].sum()) == ds["failed"].size:
@@ -249,7 +298,10 @@ def build_parser() -> argparse.ArgumentParser:
         description="Extended kinetic theory of dense granular flow in a vertical chute between bumpy walls.",
     )
     ap.add_argument("--version", action="version", version=f"ektdae {__version__}")
-    sub = ap.add_subparsers(dest="command", required=True)
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("-v", "--verbose", action="count", default=0, help="diagnostics on stderr (-vv: more)")
+    common.add_argument("--quiet", action="store_true", help="no progress bar, warnings and errors only")
+    sub = ap.add_subparsers(dest="command", required=True, parser_class=_subparser(common))
 
     s = sub.add_parser("solve", help="one steady solution for a flow rate Q or wall pressure p")
     s.add_argument("--R", type=float, required=True, help="half width of the chute, in particle diameters")
@@ -282,7 +334,6 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--p-start", type=float, help="wall pressure of the first (dilute) point (default 0.1 R)")
     t.add_argument("--max-points", type=int, help="largest number of points along the family (default 120)")
     t.add_argument("-o", "--output", help="write the Dataset to this netCDF file")
-    t.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     _params_args(t)
     t.set_defaults(func=_cmd_trace)
 
@@ -311,24 +362,41 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--resume", action="store_true", help="reuse the finished points in OUTPUT.parts/")
     w.add_argument("--retry-failed", action="store_true", help="with --resume: compute the failed points again")
     w.add_argument("--store", help="directory of the finished points (default OUTPUT.parts)")
-    w.add_argument("--quiet", action="store_true", help="no progress bar on stderr")
     w.add_argument("-o", "--output", required=True, help="netCDF file of the combined sweep")
     w.set_defaults(func=_cmd_sweep)
     return ap
 
 
+def _subparser(common: argparse.ArgumentParser) -> type[argparse.ArgumentParser]:
+    """Subcommand parsers that all take the common options (-v, --quiet)."""
+
+    class Sub(argparse.ArgumentParser):
+        def __init__(self, *args, **kw):
+            kw.setdefault("parents", [common])
+            super().__init__(*args, **kw)
+
+    return Sub
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(str(exc).split())
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     ap = build_parser()
     a = ap.parse_args(argv)
-    from .shooting import SolveError
+    from . import SolveError
+    from .progress import configure_logging
+    from .runner import Busy
 
+    configure_logging(a.verbose, a.quiet)
     try:
         return int(a.func(a) or 0)
     except SolveError as exc:
-        print(f"ektdae: no solution: {exc}", file=sys.stderr)
+        print(f"ektdae: no solution: {_one_line(exc)}", file=sys.stderr)
         return 3
-    except (ValueError, FileNotFoundError, NotImplementedError) as exc:
-        print(f"ektdae: error: {exc}", file=sys.stderr)
+    except (ValueError, OSError, NotImplementedError, Busy) as exc:
+        print(f"ektdae: error: {_one_line(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("ektdae: interrupted", file=sys.stderr)

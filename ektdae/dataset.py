@@ -255,10 +255,18 @@ def atomic_output(path: str | os.PathLike) -> Iterator[Path]:
 
 
 def write_netcdf(ds: xr.Dataset, path: str | os.PathLike) -> Path:
-    """Write a result to netCDF atomically (temporary file in the same folder, then renamed)."""
+    """Write a result to netCDF atomically (temporary file in the same folder, then renamed).
+
+    A failed write (full disk, file size limit: the netCDF library's RuntimeError) raises OSError and
+    leaves path as it was.
+    """
     path = Path(path)
-    with atomic_output(path) as tmp:
-        ds.to_netcdf(tmp)
+    try:
+        with atomic_output(path) as tmp:
+            ds.to_netcdf(tmp)
+    except (OSError, RuntimeError) as exc:
+        state = "the old file is unchanged" if path.exists() else "nothing was written"
+        raise OSError(f"cannot write {path}: {' '.join(str(exc).split())} ({state})") from exc
     return path
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import xarray as xr
 
@@ -149,10 +151,22 @@ def plot_sweep(sw: xr.Dataset):
         cs = stacked.isel(case=i)
         lab = ", ".join(f"{d} = {cs[d].values.item():g}" for d in others) or None
         for ax, name in zip(axes.flat, ("p", "Q", "nu_bar", "h2"), strict=True):
-            ax.plot(cs[x].values, cs[name].values, marker="o", label=lab)
+            var = f"{name}_solution" if f"{name}_solution" in cs else name  # a swept p or Q is a coordinate
+            ax.plot(cs[x].values, cs[var].values, marker="o", label=lab)
             ax.set_xlabel(x)
             ax.set_ylabel(name)
             ax.grid(alpha=0.3)
     if others:
         axes.flat[0].legend(fontsize=8)
     return fig
+
+
+def save_figure(fig, path, dpi: int = 110) -> Path:
+    """Save a Figure atomically (temporary file in the same folder, then renamed); its format from the suffix."""
+    from .dataset import atomic_output
+
+    path = Path(path)
+    fmt = path.suffix.lstrip(".").lower() or "png"
+    with atomic_output(path) as tmp:
+        fig.savefig(tmp, dpi=dpi, format=fmt)
+    return path

@@ -218,3 +218,129 @@ def test_cli_sweep_of_traces(tmp_path):
     ds = ektdae.open_dataset(out)
     assert ds.attrs["sweep_kind"] == "trace" and dict(ds.sizes) == {"R": 2, "point": 3, "r": 101}
     assert os.path.isdir(f"{out}.parts")
+
+
+# --- killed, corrupted and concurrent sweeps (issue 12, item 7) ------------------------------------
+
+KILL_ARGS = ("sweep", "--R", "5,6", "--p", "2,3,4,5", "--jobs", "2", "--quiet")
+KILL_GRID = {"R": [5.0, 6.0], "p": [2.0, 3.0, 4.0, 5.0]}
+ENV = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[2])}
+
+
+def _children(pid: int) -> list[int]:
+    """The processes whose parent is pid (from /proc)."""
+    out = []
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                fields = (d / "stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid:
+                out.append(int(d.name))
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"  # a zombie has exited
+
+
+@pytest.fixture(scope="module")
+def kill_reference() -> xr.Dataset:
+    return ektdae.sweep(KILL_GRID, "solve", jobs=1, progress=False)
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
+def test_a_sigkilled_sweep_leaves_no_worker_and_resumes_to_the_same_result(kill_reference, tmp_path):
+    out = tmp_path / "k.nc"
+    parts = tmp_path / "k.nc.parts"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "ektdae", *KILL_ARGS, "-o", str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        env=ENV,
+    )
+    t0 = time.time()
+    while time.time() - t0 < 300 and proc.poll() is None:
+        if parts.is_dir() and any(parts.glob("*.nc")):
+            break
+        time.sleep(0.05)
+    assert proc.poll() is None, "the sweep finished before it could be killed"
+    workers = _children(proc.pid)
+    assert workers, "no worker processes found"
+    # while it runs, a second sweep on the same output (and store) is refused
+    second = run_cli(*KILL_ARGS, "-o", str(out), "--resume", env=ENV)
+    assert second.returncode == 2, second.stderr
+    assert "busy" in second.stderr and second.stderr.count("\n") == 1 and "Traceback" not in second.stderr
+    proc.kill()
+    proc.communicate(timeout=60)
+    t1 = time.time()
+    while time.time() - t1 < 20 and any(_alive(w) for w in workers):
+        time.sleep(0.1)
+    assert not [w for w in workers if _alive(w)], "workers outlived their killed parent"
+    finished = sorted(parts.glob("*.nc"))
+    assert 1 <= len(finished) < 8
+    for f in finished:  # every point on disk is complete
+        ektdae.open_dataset(f)
+    resumed = run_cli(*KILL_ARGS, "-o", str(out), "--resume", env=ENV)
+    assert resumed.returncode == 0, resumed.stderr
+    ds = ektdae.open_dataset(out)
+    assert ds.attrs["reused_points"] == len(finished)
+    assert ds.attrs["computed_points"] == 8 - len(finished)
+    assert_same_data(kill_reference, ds)
+
+
+def test_a_truncated_store_file_is_computed_again_with_a_warning(tmp_path, caplog):
+    store = tmp_path / "parts"
+    grid = {"R": [5.0], "p": [2.0, 4.0]}
+    first = ektdae.sweep(grid, "solve", jobs=1, store=store, progress=False)
+    files = sorted(store.glob("*.nc"))
+    assert len(files) == 2
+    data = files[0].read_bytes()
+    files[0].write_bytes(data[: len(data) // 2])
+    untouched = files[1].stat().st_mtime_ns
+    with caplog.at_level("WARNING", logger="ektdae"):
+        again = ektdae.sweep(grid, "solve", jobs=1, store=store, resume=True, progress=False)
+    warned = [r for r in caplog.records if r.levelname == "WARNING"]
+    assert len(warned) == 1 and files[0].name in warned[0].getMessage()
+    assert "computing it again" in warned[0].getMessage()
+    assert again.attrs["computed_points"] == 1 and again.attrs["reused_points"] == 1
+    assert files[1].stat().st_mtime_ns == untouched
+    ektdae.open_dataset(files[0])  # rewritten whole
+    assert_same_data(first, again)
+
+
+def test_a_truncated_failure_record_is_computed_again(tmp_path, caplog):
+    store = tmp_path / "parts"
+    grid = {"R": [14.0], "Q": [5000.0]}
+    ektdae.sweep(grid, "solve", jobs=1, store=store, progress=False)
+    (record,) = store.glob("*.failed.json")
+    record.write_text(record.read_text()[:20])
+    with caplog.at_level("WARNING", logger="ektdae"):
+        again = ektdae.sweep(grid, "solve", jobs=1, store=store, resume=True, progress=False)
+    assert any(record.name in r.getMessage() for r in caplog.records if r.levelname == "WARNING")
+    assert again.attrs["computed_points"] == 1 and int(again["failed"].sum()) == 1
+    assert json.loads(record.read_text())["reason"] == "above_max_flow_rate"
+
+
+def test_a_store_or_output_in_use_is_refused(tmp_path):
+    from ektdae.runner import Busy, lock
+
+    out = tmp_path / "s.nc"
+    store = tmp_path / "s.nc.parts"
+    store.mkdir()
+    with lock(store / ".lock", f"store {store}"):
+        with pytest.raises(Busy, match="busy"):
+            ektdae.sweep({"R": [5.0]}, "solve", p=2.0, store=store, progress=False)
+        proc = run_cli("sweep", "--R", "5", "--p", "2", "-o", str(out), env=ENV)
+        assert proc.returncode == 2 and "busy" in proc.stderr and proc.stderr.count("\n") == 1
+    with lock(tmp_path / ".s.nc.lock", f"output {out}"):
+        proc = run_cli("sweep", "--R", "5", "--p", "2", "--store", str(tmp_path / "other"), "-o", str(out), env=ENV)
+        assert proc.returncode == 2 and f"output {out} is busy" in proc.stderr
+    assert not out.exists()
+    proc = run_cli("sweep", "--R", "5", "--p", "2", "-o", str(out), env=ENV)  # free again
+    assert proc.returncode == 0, proc.stderr

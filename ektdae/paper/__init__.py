@@ -1,0 +1,75 @@
+"""The reproduction of the paper's EKT figures (2-15) and REPORT.md: a study built on ektdae's public API.
+
+`run_figures(out)` computes the solves and traces the figures need (`figures.FIGURES`) with
+`ektdae.runner` into `<out>/data/` (one netCDF per run, reused on the next invocation; failures are
+recorded with their reason and tried again), draws the figures (`<out>/figNN.png`) and writes
+`<out>/REPORT.md` (`report`). `ektdae figures` and `make run` call it.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from ..dataset import check_writable
+from ..plotting import pyplot, save_figure
+from ..progress import logger
+from ..runner import Job
+from ..runner import run as run_jobs
+from .figures import FIGURES, MAIN_JOB, Figure, Results, RunFailed, png_name
+from .report import write_report
+from .runs import Run, compute
+
+log = logger(__name__)
+
+
+def run_figures(
+    out: str | Path,
+    only: list[str] | None = None,
+    quick: bool = False,
+    jobs: int | None = None,
+    progress: bool = True,
+) -> dict[str, object]:
+    """Compute and draw the figures (all, or `only`), write their data and REPORT.md into out/.
+
+    quick: coarser traces (for tests and previews). jobs: local processes (default: the core count).
+    Returns the matplotlib Figure of every figure drawn, by number; a figure whose runs failed is not
+    drawn (its failures are listed in REPORT.md).
+    """
+    out = Path(out)
+    names = list(only or FIGURES)
+    unknown = [n for n in names if n not in FIGURES]
+    if unknown:
+        raise ValueError(f"figure(s) {', '.join(unknown)} not available; available: {', '.join(FIGURES)}")
+    out.mkdir(parents=True, exist_ok=True)
+    check_writable(out / "REPORT.md")
+    runs = list(dict.fromkeys(r.as_quick(quick) for n in names for r in FIGURES[n].runs))
+    outcomes = run_jobs(
+        [Job(r.name, compute, {"run": r}, label=r.name) for r in runs],
+        out / "data",
+        workers=jobs,
+        resume=True,
+        retry_failed=True,
+        progress=progress,
+        desc="figure runs",
+    )
+    results = Results({r: outcomes[r.name].ds if outcomes[r.name].ok else None for r in runs}, quick)
+    failures = {r.name: f"{o.reason}: {o.message}" for r in runs if not (o := outcomes[r.name]).ok}
+    drawn: dict[str, object] = {}
+    for n in names:
+        t0 = time.perf_counter()
+        try:
+            fig = FIGURES[n].draw(results)
+        except RunFailed as exc:
+            log.warning("figure %s not drawn (%s)", n, exc)
+            continue
+        save_figure(fig, out / png_name(n))
+        pyplot().close(fig)
+        drawn[n] = fig
+        log.info("figure %s: %s -> %s (%.1f s)", n, FIGURES[n].title, png_name(n), time.perf_counter() - t0)
+    report = write_report(out, results, failures)
+    log.info("wrote %s", report)
+    return drawn
+
+
+__all__ = ["FIGURES", "MAIN_JOB", "Figure", "Results", "Run", "run_figures"]

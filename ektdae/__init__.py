@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 from ._version import __version__
-from .dataset import open_dataset
+from .dataset import open_dataset, params_of
 from .families import trace
 from .params import Params
 from .plotting import plot
 from .shooting import SolveError, Tolerances
-from .solver import params_of, solve
+from .solver import solve
 from .sweep import sweep
 
 __all__ = [

@@ -50,7 +50,7 @@ def _params_line(ds) -> str:
     )
 
 
-def summary(ds) -> str:
+def solve_summary(ds) -> str:
     """A one-screen summary of a solve Dataset."""
     a = ds.attrs
     bed = bool(int(ds["has_bed"]))
@@ -100,7 +100,7 @@ def _cmd_solve(a) -> int:
     params = _params(a)
     _writable(a.output)
     ds = solve(a.R, Q=a.Q, p=a.p, params=params, branch=a.branch)
-    print(summary(ds))
+    print(solve_summary(ds))
     _write(ds, a.output)
     return 0
 
@@ -108,18 +108,16 @@ def _cmd_solve(a) -> int:
 def _cmd_info(a) -> int:
     from .dataset import open_dataset
 
-    ds = open_dataset(a.file)
-    kind = ds.attrs.get("ektdae_kind")
+    ds = open_dataset(a.file)  # checks the kind and its variables (dataset.REQUIRED)
+    kind = ds.attrs["ektdae_kind"]
     if kind == "solve":
-        print(summary(ds))
+        print(solve_summary(ds))
     elif kind == "trace":
         print(trace_summary(ds))
-    elif kind == "sweep":
-        from .sweep import summary as sweep_summary
+    else:
+        from .sweep import sweep_summary
 
         print(sweep_summary(ds))
-    else:
-        print(f"ektdae {kind} result with variables: {', '.join(sorted(ds.data_vars))}")
     return 0
 
 
@@ -236,8 +234,7 @@ def _cmd_sweep(a) -> int:
     from .dataset import write_netcdf
     from .params import Params
     from .runner import lock
-    from .sweep import summary as sweep_summary
-    from .sweep import sweep
+    from .sweep import sweep, sweep_summary
 
     grid: dict[str, list[float]] = {}
     fixed: dict[str, float] = {}

@@ -446,7 +446,7 @@ def _combine(grid: dict[str, list[float]], kind: str, results: Iterable, shape: 
     return xr.Dataset(parts["data"], coords=coords)
 
 
-def summary(ds: xr.Dataset) -> str:
+def sweep_summary(ds: xr.Dataset) -> str:
     """A one-screen summary of a sweep Dataset: counts, failures with reasons, Q_max per trace."""
     a = ds.attrs
     dims = json.loads(a["swept_dims"]) if isinstance(a.get("swept_dims"), str) else list(a.get("swept_dims", []))

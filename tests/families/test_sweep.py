@@ -17,7 +17,7 @@ import xarray as xr
 
 import ektdae
 from ektdae.runner import Outcome
-from ektdae.sweep import _combine, summary
+from ektdae.sweep import _combine, sweep_summary
 
 # solves at a given wall pressure, about a second each
 GRID = {"R": [5.0, 6.0], "p": [2.0, 4.0]}
@@ -80,7 +80,7 @@ def test_sweep_dataset_is_annotated_and_round_trips(fresh, tmp_path):
     back = ektdae.open_dataset(out)
     assert back.attrs["ektdae_kind"] == "sweep"
     assert_same_data(fresh, back)
-    text = summary(back)
+    text = sweep_summary(back)
     assert "points: 4, failed: 0" in text and "R=6, p=4" in text
 
 
@@ -176,7 +176,7 @@ def test_a_point_that_cannot_converge_is_recorded_as_failed(tmp_path):
     again = ektdae.sweep({"R": [14.0], "Q": [5000.0]}, "solve", store=store, resume=True, progress=False)
     assert again.attrs["reused_failures"] == 1 and again.attrs["computed_points"] == 0
     assert str(again["failure_reason"].values.item()) == reason
-    assert "FAILED" in summary(again)
+    assert "FAILED" in sweep_summary(again)
 
 
 def test_bad_grids_are_rejected():

@@ -11,6 +11,14 @@ again. A lock (`<store>/.lock`, fcntl.flock) keeps a second run off a store in u
 
 Local workers exit when this process dies (also by SIGKILL): they watch their parent. Results travel
 back to this process, which alone writes the store, so a Dask cluster needs no shared file system.
+
+A study of one's own (ektdae.sweep and ektdae.paper are built the same way):
+
+    import ektdae
+    from ektdae.runner import Job, run
+
+    jobs = [Job(f"R{R:g}", ektdae.solve, {"R": R, "p": 2.0}, label=f"R = {R:g}") for R in (5, 6, 7)]
+    outcomes = run(jobs, "study.parts", workers=2, resume=True)  # key -> Outcome(ok, ds, reason, ...)
 """
 
 from __future__ import annotations

@@ -22,15 +22,19 @@ def _yes(b: bool) -> str:
     return "yes" if b else "no"
 
 
-def dense_pressure_at(tr: xr.Dataset, Q: float) -> float:
-    """The wall pressure where the dense branch of a trace (from its fold on) first carries the flow rate Q.
+BRANCH_POINTS = {"low": ("low", "fold"), "high": ("fold", "high")}
+
+
+def pressure_at(tr: xr.Dataset, Q: float, branch: str = "high") -> float:
+    """The wall pressure where a branch of a trace ("low": up to its fold, "high": from it on) carries Q.
 
     The points are taken in the order of the family (its arclength when the trace has one, else p);
-    neither p nor Q is assumed monotone along the branch. NaN if the branch never reaches Q.
+    neither p nor Q is assumed monotone along the branch: the first crossing from the dilute end is
+    taken. NaN if the branch never reaches Q.
     """
-    dense = np.flatnonzero(np.isin(tr["branch"].values.astype(str), ("fold", "high")))
+    idx = np.flatnonzero(np.isin(tr["branch"].values.astype(str), BRANCH_POINTS[branch]))
     along = tr["arclength"].values if "arclength" in tr else tr["p"].values
-    idx = dense[np.argsort(along[dense], kind="stable")]
+    idx = idx[np.argsort(along[idx], kind="stable")]
     q, p = tr["Q"].values[idx], tr["p"].values[idx]
     for a in range(len(idx) - 1):
         qa, qb = q[a], q[a + 1]
@@ -40,25 +44,28 @@ def dense_pressure_at(tr: xr.Dataset, Q: float) -> float:
 
 
 def _figure9_check(traces: list[xr.Dataset]) -> tuple[str, str, str]:
-    """Figure 9: at a flow rate every dense branch carries, the pressure rises with e_n."""
-    statement = "lower e_n, lower pressure at fixed Q on the dense branch (figure 9)"
-    lows, highs = [], []
+    """Figure 9: at a flow rate both branches of every trace carry, the pressure rises with e_n on each."""
+    statement = "lower e_n, lower pressure at fixed Q, on both branches (figure 9)"
+    lows = []
     for tr in traces:
-        dense = np.isin(tr["branch"].values.astype(str), ("fold", "high"))
-        if not dense.any() or not math.isfinite(float(tr["Q_max"])):
-            return statement, "not measured: a trace did not pass its fold", "not measured"
-        lows.append(float(np.nanmin(tr["Q"].values[dense])))
-        highs.append(float(tr["Q_max"]))
-    lo, hi = max(lows), min(highs)
+        names = tr["branch"].values.astype(str)
+        both = all(np.isin(names, pts).sum() > 1 for pts in BRANCH_POINTS.values())
+        if not math.isfinite(float(tr["Q_max"])) or not both:
+            return statement, "not measured: a trace does not have both branches", "not measured"
+        lows += [float(np.nanmin(tr["Q"].values[np.isin(names, pts)])) for pts in BRANCH_POINTS.values()]
+    lo, hi = max(lows), min(float(tr["Q_max"]) for tr in traces)
     if not lo < hi:
-        return statement, "not measured: the dense branches share no flow rate", "not measured"
-    Q = 0.5 * (lo + hi)  # a flow rate inside the range every dense branch covers
-    ps = [dense_pressure_at(tr, Q) for tr in traces]
-    if not all(math.isfinite(p) for p in ps):
-        return statement, f"not measured: a dense branch does not reach Q = {Q:.1f}", "not measured"
-    measured = f"at Q = {Q:.1f}: " + ", ".join(f"e_n {e:g}: p = {p:.3f}" for e, p in zip(E_N_CASES, ps, strict=True))
+        return statement, "not measured: the branches share no flow rate", "not measured"
+    Q = 0.5 * (lo + hi)  # a flow rate inside the range every branch covers
+    ps = {b: [pressure_at(tr, Q, b) for tr in traces] for b in BRANCH_POINTS}
+    if not all(math.isfinite(p) for v in ps.values() for p in v):
+        return statement, f"not measured: a branch does not reach Q = {Q:.1f}", "not measured"
     order = np.argsort(E_N_CASES)
-    rising = bool(np.all(np.diff(np.asarray(ps)[order]) > 0))
+    measured = f"at Q = {Q:.1f}, p for e_n " + "/".join(f"{E_N_CASES[k]:g}" for k in order) + ": "
+    measured += "; ".join(
+        f"{'dilute' if b == 'low' else 'dense'} " + " / ".join(f"{v[k]:.3f}" for k in order) for b, v in ps.items()
+    )
+    rising = all(bool(np.all(np.diff(np.asarray(v)[order]) > 0)) for v in ps.values())
     return statement, measured, _yes(rising)
 
 

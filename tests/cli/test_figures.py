@@ -13,7 +13,7 @@ import xarray as xr
 import ektdae
 from ektdae.cli import main
 from ektdae.paper import FIGURES, run_figures
-from ektdae.paper.report import _figure9_check, dense_pressure_at
+from ektdae.paper.report import _figure9_check, pressure_at
 
 matplotlib.use("Agg")  # the tests draw into files
 
@@ -118,26 +118,31 @@ def _toy_trace(p: np.ndarray, Q: np.ndarray, branch: list[str], Q_max: float) ->
     )
 
 
-def test_dense_pressure_interpolates_along_the_dense_branch():
-    # dense branch from the fold (p = 10, Q = 100) down to Q = 20 at p = 30: Q = 100 - 4 (p - 10)
+def test_branch_pressure_interpolates_along_each_branch():
+    # dilute branch up to the fold (p = 10, Q = 100), dense branch from it down to Q = 20 at p = 30
     p = np.array([2.0, 6.0, 10.0, 15.0, 20.0, 30.0])
     Q = np.array([40.0, 90.0, 100.0, 80.0, 60.0, 20.0])
     tr = _toy_trace(p, Q, ["low", "low", "fold", "high", "high", "high"], 100.0)
-    assert dense_pressure_at(tr, 70.0) == pytest.approx(10.0 + 30.0 / 4.0)
-    assert dense_pressure_at(tr, 90.0) == pytest.approx(12.5)  # not the dilute point at Q = 90
-    assert np.isnan(dense_pressure_at(tr, 10.0))
+    assert pressure_at(tr, 70.0, "high") == pytest.approx(10.0 + 30.0 / 4.0)
+    assert pressure_at(tr, 90.0, "high") == pytest.approx(12.5)  # not the dilute point at Q = 90
+    assert pressure_at(tr, 65.0, "low") == pytest.approx(2.0 + 4.0 * 25.0 / 50.0)
+    assert np.isnan(pressure_at(tr, 10.0, "high")) and np.isnan(pressure_at(tr, 30.0, "low"))
 
 
-@pytest.mark.parametrize("rising", [True, False])
-def test_figure9_row_is_measured(rising):
-    p = np.array([5.0, 10.0, 20.0, 40.0])
+@pytest.mark.parametrize(("dilute", "dense"), [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0)])
+def test_figure9_row_is_measured_on_both_branches(dilute, dense):
     traces = []
-    for shift in (0.0, 1.0, 2.0):
-        s = shift if rising else -shift
-        traces.append(_toy_trace(p + s, np.array([50.0, 100.0, 60.0, 10.0]), ["low", "fold", "high", "high"], 100.0))
+    for shift in (0.0, 1.0, 2.0):  # one trace per e_n, in the order of E_N_CASES
+        p = np.array([5.0 + dilute * shift, 10.0, 20.0 + dense * shift, 40.0 + dense * shift])
+        traces.append(_toy_trace(p, np.array([50.0, 100.0, 60.0, 10.0]), ["low", "fold", "high", "high"], 100.0))
     statement, measured, holds = _figure9_check(traces)
-    assert "e_n" in statement and "p = " in measured
-    assert holds == ("yes" if rising else "no")
+    assert "e_n" in statement and "dilute" in measured and "dense" in measured
+    assert holds == ("yes" if dilute > 0 and dense > 0 else "no")
+
+
+def test_figure9_row_without_a_fold_is_not_measured():
+    tr = _toy_trace(np.array([1.0, 2.0]), np.array([10.0, 20.0]), ["unknown", "unknown"], float("nan"))
+    assert _figure9_check([tr, tr, tr])[2] == "not measured"
 
 
 def test_plot_a_solve_and_a_trace(figures_dir, tmp_path):

@@ -182,7 +182,9 @@ def report_text(results: Results, failures: dict[str, str]) -> str:
                         f"{float(tr.p_fold):.6g}",
                         f"{float(tr.p_onset):.6g}",
                         f"{float(tr.Q_onset):.6g}",
-                        _yes(float(tr.p_fold) < float(tr.p_onset)),
+                        _yes(float(tr.p_fold) < float(tr.p_onset))
+                        if math.isfinite(float(tr.p_onset)) and math.isfinite(float(tr.p_fold))
+                        else "not measured (no fold or no bed onset in the trace)",
                     ]
                 )
             )

@@ -49,11 +49,25 @@ def test_info_prints_the_same_summary(solved):
     assert info.stdout.strip().splitlines()[2:] == proc.stdout.strip().splitlines()[2:-1]
 
 
-def test_plot_writes_a_png(solved, tmp_path):
+def test_plot_writes_a_png_of_the_profiles(solved, tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.image
+
     out, _ = solved
     png = tmp_path / "p.png"
     assert main(["plot", str(out), "-o", str(png)]) == 0
-    assert png.stat().st_size > 10_000
+    img = matplotlib.image.imread(png)
+    assert img.shape[:2] == (770, 990) and img[..., :3].std() > 0.05  # 9 x 7 in at 110 dpi, not blank
+    ds = ektdae.open_dataset(out)
+    fig = ektdae.plot(ds)
+    bed = ds["region"].values == "bed"
+    for ax, name in zip(fig.axes, ("nu", "s", "u", "w"), strict=True):
+        thick = [ln for ln in ax.get_lines() if ln.get_linewidth() >= 2]
+        (line,) = thick  # this solution has a bed, drawn thick
+        assert list(line.get_xdata()) == list(ds["r"].values[bed])
+        assert list(line.get_ydata()) == list(ds[name].values[bed])
 
 
 def test_plot_of_a_foreign_netcdf_fails_in_one_line(tmp_path):

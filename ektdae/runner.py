@@ -148,6 +148,14 @@ class Store:
             raise ValueError(f"store {self.path} exists and is not a directory")
         self.path.mkdir(parents=True, exist_ok=True)
 
+    def remove_stale(self) -> list[Path]:
+        """Remove the temporary files a killed run left (under the lock, no other process is writing)."""
+        stale = [f for f in self.path.glob(".*.tmp") if f.is_file()]
+        for f in stale:
+            with contextlib.suppress(FileNotFoundError):
+                f.unlink()
+        return stale
+
     def is_empty(self) -> bool:
         """No result in it (the lock file and temporary files aside)."""
         return not any(not f.name.startswith(".") for f in self.path.iterdir())
@@ -285,6 +293,8 @@ def run(
     st = Store(store)
     st.create()
     with st.locked():
+        for f in st.remove_stale():
+            log.info("removed %s, left by an interrupted write", f)
         if not resume and not st.is_empty():
             raise ValueError(
                 f"store {st.path} already holds results of an earlier run: resume it (--resume / resume=True) "

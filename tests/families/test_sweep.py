@@ -303,6 +303,8 @@ def test_a_truncated_store_file_is_computed_again_with_a_warning(tmp_path, caplo
     data = files[0].read_bytes()
     files[0].write_bytes(data[: len(data) // 2])
     untouched = files[1].stat().st_mtime_ns
+    stale = store / f".{files[0].name}.99999.tmp"  # what a write killed midway leaves
+    stale.write_bytes(data[:100])
     with caplog.at_level("WARNING", logger="ektdae"):
         again = ektdae.sweep(grid, "solve", jobs=1, store=store, resume=True, progress=False)
     warned = [r for r in caplog.records if r.levelname == "WARNING"]
@@ -310,6 +312,7 @@ def test_a_truncated_store_file_is_computed_again_with_a_warning(tmp_path, caplo
     assert "computing it again" in warned[0].getMessage()
     assert again.attrs["computed_points"] == 1 and again.attrs["reused_points"] == 1
     assert files[1].stat().st_mtime_ns == untouched
+    assert not stale.exists()
     ektdae.open_dataset(files[0])  # rewritten whole
     assert_same_data(first, again)
 

@@ -2,15 +2,13 @@
 
 from __future__ import annotations
 
-__version__ = "0.1.0"
-
+from ._version import __version__
 from .check import check
-from .dataset import open_dataset
+from .dataset import open_dataset, params_of
 from .errors import SolveError
 from .families import trace
 from .params import Params
 from .plotting import plot
-from .solution import params_of
 from .solver import solve
 from .sweep import sweep
 from .tolerances import Tolerances

@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
-import matplotlib
+from pathlib import Path
 
-matplotlib.use("Agg")  # files, not windows: the CLI and the main job write PNGs
+import numpy as np
+import xarray as xr
 
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import xarray as xr  # noqa: E402
+
+def pyplot():
+    """matplotlib.pyplot, imported when something is drawn (never at `import ektdae`); the backend is the user's."""
+    import matplotlib.pyplot as plt
+
+    return plt
+
 
 PROFILE_PANELS = (("nu", r"$\nu$"), ("s", r"$s$"), ("u", r"$u$"), ("w", r"$w$"))
 
@@ -29,6 +34,7 @@ def _draw_profile(ax, ds: xr.Dataset, name: str, color, label: str | None) -> No
 
 def plot_profiles(datasets: list[xr.Dataset], labels: list[str] | None = None, title: str | None = None):
     """Four panels (a)-(d): nu, s, u, w against y/R; the bed portion drawn thicker."""
+    plt = pyplot()
     fig, axes = plt.subplots(2, 2, figsize=(9, 7), constrained_layout=True)
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for i, ds in enumerate(datasets):
@@ -87,6 +93,7 @@ def draw_family(ax, tr: xr.Dataset, y: str, color, label: str | None = None, x: 
 
 def plot_families(traces: list[xr.Dataset], labels: list[str], panels=FAMILY_PANELS, title: str | None = None):
     """Panels of trace quantities against Q, one curve per trace (like figures 3-5, 9, 12)."""
+    plt = pyplot()
     n = len(panels)
     ncols = 2
     nrows = (n + 1) // 2
@@ -136,6 +143,7 @@ def plot_sweep(sw: xr.Dataset):
     if not dims:
         raise ValueError("the sweep has no swept dimension")
     x = dims[0]
+    plt = pyplot()
     fig, axes = plt.subplots(2, 2, figsize=(9, 7), constrained_layout=True)
     others = dims[1:]
     stacked = sw.stack(case=others) if others else sw.expand_dims(case=[0])
@@ -143,10 +151,22 @@ def plot_sweep(sw: xr.Dataset):
         cs = stacked.isel(case=i)
         lab = ", ".join(f"{d} = {cs[d].values.item():g}" for d in others) or None
         for ax, name in zip(axes.flat, ("p", "Q", "nu_bar", "h2"), strict=True):
-            ax.plot(cs[x].values, cs[name].values, marker="o", label=lab)
+            var = f"{name}_solution" if f"{name}_solution" in cs else name  # a swept p or Q is a coordinate
+            ax.plot(cs[x].values, cs[var].values, marker="o", label=lab)
             ax.set_xlabel(x)
             ax.set_ylabel(name)
             ax.grid(alpha=0.3)
     if others:
         axes.flat[0].legend(fontsize=8)
     return fig
+
+
+def save_figure(fig, path, dpi: int = 110) -> Path:
+    """Save a Figure atomically (temporary file in the same folder, then renamed); its format from the suffix."""
+    from .dataset import atomic_output
+
+    path = Path(path)
+    fmt = path.suffix.lstrip(".").lower() or "png"
+    with atomic_output(path) as tmp:
+        fig.savefig(tmp, dpi=dpi, format=fmt)
+    return path

@@ -24,7 +24,6 @@ import numpy as np
 from sksundae.ida import IDA
 
 from ._generated import bed as _bed
-from ._generated import closures as _cl
 from ._generated import collisional as _coll
 from .params import Params
 
@@ -126,29 +125,24 @@ def captured_stdout() -> Iterator[list[str]]:
 
 
 def collisional_w(nu: float, P: float, params: Params) -> float:
-    """w with p_collisional(nu, w) = P, in closed form: f1 w^2 = P (1 + c w), c = (12/5) G / sqrt(k_n)."""
-    f1 = float(_cl.f1(nu, params.e_n, params.nu_c))
-    c = 2.4 * float(_cl.G(nu, params.nu_c)) / math.sqrt(params.k_n)
-    pc = P * c
-    return (pc + math.sqrt(pc * pc + 4.0 * f1 * P)) / (2.0 * f1)
+    """w with p_collisional(nu, w) = P (2.3), in closed form (generated: symbolic/regions.py)."""
+    return _coll.w_of_pressure(nu, P, *params.kernel_args)
 
 
 def collisional_w_from_x(x: float, P: float, params: Params) -> float:
-    """As collisional_w, with nu = nu_c - exp(x) and G evaluated without cancellation near nu_c."""
+    """As collisional_w, with nu = nu_c - exp(x) (nu is formed in floating point, then G(nu) as usual)."""
     nu = params.nu_c - math.exp(x)
     return collisional_w(nu, P, params)
 
 
 def bed_nu(w: float, P_bed: float, params: Params) -> float:
-    """nu with p_bed(nu, w) = P_bed (2.12): linear in nu."""
-    a = 5.0 / 6.0 * (1.0 + params.e_n) * math.sqrt(params.k_n)
-    b = 0.0006 * params.k_n
-    return (P_bed + b * params.nu_c) / (a * w + b)
+    """nu with p_bed(nu, w) = P_bed (2.12): linear in nu (generated: symbolic/regions.py)."""
+    return _bed.nu_of_pressure(w, P_bed, *params.kernel_args)
 
 
 def bed_pressure_at_surface(w_i: float, params: Params) -> float:
-    """P_bed = p_bed(nu_c, w_i) = (5/6)(1 + e_n) nu_c sqrt(k_n) w_i."""
-    return 5.0 / 6.0 * (1.0 + params.e_n) * params.nu_c * math.sqrt(params.k_n) * w_i
+    """P_bed = p_bed(nu_c, w_i) (2.12) (generated: symbolic/regions.py)."""
+    return _bed.surface_pressure(w_i, *params.kernel_args)
 
 
 def consistent_start(region: str, diff_state: np.ndarray, pressure: float, params: Params) -> np.ndarray:

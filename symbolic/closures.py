@@ -3,8 +3,9 @@
 Every quantity is dimensionless: lengths in particle diameters d, densities in rho_s, velocities in
 sqrt(g d), stresses in rho_s g d. The granular temperature is T = w**2, w the fluctuation velocity.
 
-Each function returns a SymPy expression of the symbols below; equation numbers refer to the paper
-(``shared/seed/000_4bb16ff33219c578.txt``) and the decisions to ``shared/spec/ERRATA.md``.
+Each function returns a SymPy expression of the symbols below. Equation numbers refer to the paper,
+Islam, Jenkins & Das (2022), "Extended kinetic theory for granular flow in a vertical chute", J. Fluid
+Mech. (open access); ERRATA n refers to the decisions listed in docs/model.md, "Errata decisions".
 """
 
 from __future__ import annotations
@@ -60,7 +61,7 @@ def G(nu=nu, nu_c=nu_c):
 
 
 def dG_dnu(nu=nu, nu_c=nu_c):
-    """dG/dnu, differentiated symbolically in the unexpanded form (ERRATA 4, NUMERICS)."""
+    """dG/dnu, differentiated symbolically in the unexpanded form (ERRATA 4; docs/model.md)."""
     return sp.diff(G(nu, nu_c), nu)
 
 

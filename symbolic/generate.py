@@ -140,11 +140,8 @@ def _l_wrapped(name: str, args: Sequence[sp.Symbol], exprs: Sequence[sp.Expr], s
     return fns
 
 
-PARAMS = list(r.PARAMS)  # e_n, eps, k_n, nu_c
-
-
-def region_module(region: r.Region, extras_order: Sequence[str]) -> str:
-    """rhs, Jacobian and extras of one region, as scalar math kernels."""
+def region_module(region: r.Region, extras_order: Sequence[str], inversions: Sequence[str] = ()) -> str:
+    """rhs, Jacobian and extras of one region, and the named inversions, as scalar math kernels."""
     p = _MathPrinter()
     args = [*region.states, region.pressure_symbol, *PARAMS]
     extras = [region.extras[k] for k in extras_order]
@@ -170,6 +167,10 @@ def region_module(region: r.Region, extras_order: Sequence[str]) -> str:
             _function("jac_p", args, jac_p, jac_p_doc, p),
             _function("extras", args, extras, "Derived quantities: " + ", ".join(extras_order) + ".", p),
         ]
+    table = inversion_table() if inversions else {}
+    for name in inversions:
+        inv_args, expr, doc = table[name]
+        fns.append(_function(name, inv_args, [expr], doc, p, returns_tuple=False))
     states = ", ".join(str(s_) for s_ in region.states)
     consts = (
         f"STATES = {tuple(str(s_) for s_ in region.states)!r}\n"
@@ -177,6 +178,30 @@ def region_module(region: r.Region, extras_order: Sequence[str]) -> str:
         f"EXTRAS = {tuple(extras_order)!r}\n"
     )
     return _module(f"Scalar kernels of the {region.name} region; state ({states}).", "import math\n\n" + consts, fns)
+
+
+def inversion_table() -> dict[str, tuple[list[sp.Symbol], sp.Expr, str]]:
+    """Closed-form inversions of the pressure closures, for consistent states at a given pressure.
+
+    name -> (arguments, expression, docstring); the parameters trail as in the region kernels.
+    """
+    return {
+        "w_of_pressure": (
+            [c.nu, r.P, *PARAMS],
+            r.collisional_w_of_pressure(),
+            "w with p_collisional(nu, w) = P (2.3), the positive root of f1 w^2 = P chi(w).",
+        ),
+        "nu_of_pressure": (
+            [c.w, r.P_bed, *PARAMS],
+            r.bed_nu_of_pressure(),
+            "nu with p_bed(nu, w) = P_bed (2.12), linear in nu.",
+        ),
+        "surface_pressure": (
+            [c.w, *PARAMS],
+            r.bed_surface_pressure(),
+            "p_bed(nu_c, w) (2.12), the bed pressure at its surface.",
+        ),
+    }
 
 
 COLL_EXTRAS = ("nu", "w", "p", "dnu", "dlw", "du", "dq", "denominator", "singular_ratio", "L", "chi")
@@ -261,8 +286,8 @@ def build() -> dict[str, str]:
     init += f"MODEL_HASH = {model_hash()!r}\n"
     return {
         "__init__.py": init,
-        "collisional.py": region_module(r.collisional_region(), COLL_EXTRAS),
-        "bed.py": region_module(r.bed_region(), BED_EXTRAS),
+        "collisional.py": region_module(r.collisional_region(), COLL_EXTRAS, ["w_of_pressure"]),
+        "bed.py": region_module(r.bed_region(), BED_EXTRAS, ["nu_of_pressure", "surface_pressure"]),
         "wall.py": wall_module(),
         "closures.py": closures_module(),
     }

@@ -7,8 +7,8 @@ Both regions share one state vector of six components, ordered as
 
 where s is the shear stress, u the mean velocity, z = q / T the energy flux divided by the granular
 temperature, lw = ln w the logarithm of the fluctuation velocity and I the partial flow rate. The
-logarithms and q/T keep the problem well conditioned (shared/spec/NUMERICS.md): w is exponentially
-small in the bed and p(nu, w) is nearly flat in nu next to the bed surface.
+logarithms and q/T keep the problem well conditioned (docs/model.md, "State variables and the two DAEs"):
+w is exponentially small in the bed and p(nu, w) is nearly flat in nu next to the bed surface.
 
 Each region is a semi-explicit index-1 DAE: five components obey y_i' = F_i(y) and one obeys the
 algebraic equation of uniform pressure (3.8), p(nu, w) = P. In the collisional flow the algebraic
@@ -24,13 +24,12 @@ import sympy as sp
 
 from . import closures as c
 
-STATE_NAMES = ("v", "s", "u", "z", "lw", "I")  # v is x (collisional) or nu (bed)
-
 x, s, u, z, lw, I = sp.symbols("x s u z lw I", real=True)
 nu_s = sp.Symbol("nu", positive=True)
 lnP = sp.Symbol("lnP", real=True)  # log of the uniform pressure of the collisional flow
 P_bed = sp.Symbol("P_bed", positive=True)  # uniform pressure of the bed
 T = sp.Symbol("T", positive=True)
+P = sp.Symbol("P", positive=True)  # a collisional pressure itself (the inversions take P, not ln P)
 
 PARAMS = (c.e_n, c.eps, c.k_n, c.nu_c)
 
@@ -130,6 +129,18 @@ def collisional_region() -> Region:
     )
 
 
+def bed_shear_rate(p, w):
+    """(3.20): u' of the bed, (2.13) s = shear_stress_bed(p, w, u') solved for u'.
+
+    (2.13) is linear and homogeneous in u', s = k u' with k = ds/du', so u' = s / k; solving this way
+    keeps the arrangement of (2.13) (sp.solve would expand J_inf and regroup it).
+    """
+    stress = c.shear_stress_bed(p, w, c.du, c.e_n)
+    k = sp.diff(stress, c.du)
+    assert sp.simplify(stress - k * c.du) == 0, "(2.13) must be linear and homogeneous in u'"
+    return s / k
+
+
 def bed_region() -> Region:
     """The erodible bed, nu > nu_c: (3.8), (3.9), (3.17), (3.19)-(3.22)."""
     nu, w = nu_s, sp.exp(lw)
@@ -137,7 +148,7 @@ def bed_region() -> Region:
     kappa = c.conductivity_bed(nu, c.e_n, c.k_n)  # (2.15)
     gamma_over_T = c.dissipation_bed(nu, 1, c.e_n, c.eps, c.nu_c, c.k_n)  # (2.14) / T
     dlw = -z / (2 * kappa)  # (3.22) divided by w: w'/w = -q / (2 kappa T)
-    du = 5 * sp.sqrt(sp.pi) * (1 + c.e_n) * s * w / (4 * c.J_inf(c.e_n) * p)  # (3.20)
+    du = bed_shear_rate(p, w)  # (3.20), from (2.13)
     dz = -gamma_over_T - 2 * z * dlw  # (3.21) for z = q/T
     # (3.19): nu' from differentiating (2.12) at uniform pressure, for a consistent y'.
     a = sp.Rational(5, 6) * (1 + c.e_n) * sp.sqrt(c.k_n)
@@ -152,3 +163,34 @@ def bed_region() -> Region:
     )
     extras = {"dnu": dnu, "du": du, "p": p, "nu": nu, "w": w, "dlw": dlw}
     return Region("bed", (nu_s, s, u, z, lw, I), local, 0, P_bed, extras)
+
+
+# --- Inversions of the pressure closures, for consistent states ------------------------------------
+
+
+def collisional_w_of_pressure():
+    """w with p_coll(nu, w) = P (2.3): the positive root of the quadratic f1 w^2 = P chi(w).
+
+    chi = 1 + c w with c = (12/5) G / k_n^(1/2), so f1 w^2 - P c w - P = 0. Its roots have the product
+    -P / f1 < 0: exactly one is positive, and it is the one with +sqrt (a sum of positive terms, free of
+    cancellation). g0 stands as a symbol while solving and is put back afterwards.
+    """
+    g, W = sp.Symbol("g0", positive=True), sp.Symbol("W", positive=True)
+    pressure = c.pressure_collisional(c.nu, W, c.e_n, c.nu_c, c.k_n).subs(c.g0(c.nu, c.nu_c), g)
+    assert not pressure.has(sp.Piecewise), "g0 must enter (2.3) only through G = nu g0"
+    roots = sp.solve(sp.Eq(pressure, P), W)
+    sample = {g: 3, c.nu: sp.Rational(1, 2), c.e_n: sp.Rational(4, 5), c.k_n: 10**6, P: 7}
+    positive = [r_ for r_ in roots if r_.subs(sample).evalf() > 0]
+    assert len(roots) == 2 and len(positive) == 1, roots
+    return positive[0].subs(g, c.g0(c.nu, c.nu_c))
+
+
+def bed_nu_of_pressure():
+    """nu with p_bed(nu, w) = P_bed (2.12): linear in nu."""
+    (root,) = sp.solve(sp.Eq(c.pressure_bed(nu_s, c.w, c.e_n, c.nu_c, c.k_n), P_bed), nu_s)
+    return root
+
+
+def bed_surface_pressure():
+    """p_bed(nu_c, w) (2.12): the bed pressure at its surface, where the rate-independent part vanishes."""
+    return c.pressure_bed(c.nu_c, c.w, c.e_n, c.nu_c, c.k_n)

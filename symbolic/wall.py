@@ -14,8 +14,6 @@ import sympy as sp
 from . import closures as c
 from . import regions as r
 
-WALL_GROUP_NAME = "2(1 - cos theta)/sin^2 theta"
-
 
 def wall_group(theta=c.theta):
     """The geometric group 2(1 - cos theta) / sin^2 theta of (4.2) and (4.4)."""

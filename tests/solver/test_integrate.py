@@ -44,7 +44,6 @@ def test_collisional_event_nu_reaches_nu_c():
     assert 0.0 < r.y[-1] < R
     # the event fires where nu_c - nu = eps_i / 2
     assert r.end[0] == pytest.approx(math.log(PRM.eps_i / 2), abs=1e-6)
-    assert "nu_reaches_nu_c" in REGIONS[COLLISIONAL].event_names
 
 
 def test_bed_event_bed_surface():

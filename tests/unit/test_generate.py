@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 import sys
@@ -13,9 +14,17 @@ ROOT = Path(__file__).resolve().parents[2]
 GENERATED = ROOT / "ektdae" / "_generated"
 
 
-def run_generate(*args):
+def run_generate(*args, hash_seed=None):
+    env = None
+    if hash_seed is not None:
+        env = {**os.environ, "PYTHONHASHSEED": str(hash_seed)}
     return subprocess.run(
-        [sys.executable, "-m", "symbolic.generate", *args], cwd=ROOT, capture_output=True, text=True, timeout=600
+        [sys.executable, "-m", "symbolic.generate", *args],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=600,
+        env=env,
     )
 
 
@@ -59,12 +68,14 @@ def test_check_reports_missing_and_unexpected_files(generated_copy, tmp_path):
     assert str(out / "stray.py") in res.stderr
 
 
-def test_generation_is_deterministic():
-    from symbolic import generate
-
-    first = generate.build()
-    second = generate.build()
-    assert first == second
-    assert set(first) == {p.name for p in GENERATED.glob("*.py")}
-    for text in first.values():
-        assert "Model hash: " + generate.model_hash() in text
+def test_generation_is_deterministic(tmp_path):
+    """Two generator processes with different hash seeds (set and dict orders differ) write the same text."""
+    texts = []
+    for seed in (0, 12345):
+        out = tmp_path / f"seed{seed}"
+        res = run_generate("--out", str(out), hash_seed=seed)
+        assert res.returncode == 0, res.stderr
+        texts.append({str(f.relative_to(out)): f.read_text() for f in sorted(out.rglob("*.py"))})
+    assert texts[0] == texts[1]
+    committed = {str(f.relative_to(GENERATED)): f.read_text() for f in sorted(GENERATED.rglob("*.py"))}
+    assert texts[0] == committed

@@ -1,4 +1,7 @@
-"""Bumpy-wall conditions (4.1)-(4.4) evaluated on a collisional end state."""
+"""Wall conditions on a collisional end state: Richman's bumpy wall (4.1)-(4.4) or the model variant's wall.
+
+The kernels are the model's (``params.kernels.wall``) with its trailing arguments ``params.wall_args``.
+"""
 
 from __future__ import annotations
 
@@ -6,29 +9,33 @@ import math
 
 import numpy as np
 
-from ._generated import wall as _wall
 from .params import Params
 
 
 def wall_residuals(Y: np.ndarray, params: Params) -> tuple[float, float]:
-    """(slip (4.1), energy (4.3)) residuals at the wall state Y = (x, s, u, z, lw, I)."""
-    return _wall.residuals(*Y[:5].tolist(), *params.kernel_args, params.theta)
+    """(slip, energy) residuals at the wall state Y = (x, s, u, z, lw, I): (4.1), (4.3) for Richman's wall."""
+    return params.kernels.wall.residuals(*Y[:5].tolist(), *params.wall_args)
 
 
 def wall_jacobian(Y: np.ndarray, params: Params) -> np.ndarray:
     """d(slip, energy)/dY, a (2, 6) matrix (I does not enter)."""
     J = np.zeros((2, 6))
-    J[:, :5] = np.asarray(_wall.jac(*Y[:5].tolist(), *params.kernel_args, params.theta)).reshape(2, 5)
+    J[:, :5] = np.asarray(params.kernels.wall.jac(*Y[:5].tolist(), *params.wall_args)).reshape(2, 5)
     return J
 
 
 def wall_quantities(Y: np.ndarray, params: Params) -> dict[str, float]:
-    """f (4.2), D (4.4), L_b and u'_b at the wall."""
-    return dict(zip(_wall.EXTRAS, _wall.extras(*Y[:5].tolist(), *params.kernel_args, params.theta), strict=True))
+    """The wall's derived quantities: D (the wall dissipation) and u'_b for every wall, and f (4.2) and L_b for
+    Richman's, the friction |s_b| / u_b for Johnson & Jackson's."""
+    wall = params.kernels.wall
+    return dict(zip(wall.EXTRAS, wall.extras(*Y[:5].tolist(), *params.wall_args), strict=True))
 
 
 def slip_velocity(Y: np.ndarray, params: Params) -> float:
-    """The u_b that satisfies (4.1) for the rest of the wall state (the slip residual is linear in u)."""
+    """The u_b that satisfies the slip condition for the rest of the wall state.
+
+    Every wall's slip residual is u / w plus terms free of u (symbolic/wall.py, symbolic/variants.py).
+    """
     Y0 = np.array(Y[:6], dtype=float)
     Y0[2] = 0.0
     slip0, _ = wall_residuals(Y0, params)

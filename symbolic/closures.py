@@ -10,6 +10,9 @@ Mech. (open access); ERRATA n refers to the decisions listed in docs/model.md, "
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping
+from contextvars import ContextVar
+
 import sympy as sp
 
 R_ = sp.Rational
@@ -26,6 +29,17 @@ k_n = sp.Symbol("k_n", positive=True)  # dimensionless contact stiffness
 nu_c = sp.Symbol("nu_c", positive=True)  # critical volume fraction
 eps = sp.Symbol("eps", positive=True)  # effective restitution (2.10), passed as a number
 theta = sp.Symbol("theta", positive=True)  # wall bumpiness
+
+#: The closures a model variant puts in place of the paper's, by slot ("g0", "correlation_length", "wall"):
+#: set only while symbolic/variants.py generates that variant's kernels; None means the paper's model.
+_VARIANT_CLOSURES: ContextVar[Mapping[str, Callable] | None] = ContextVar("variant_closures", default=None)
+
+
+def variant_closure(slot: str) -> Callable | None:
+    """The closure the active model variant puts in `slot`, or None for the paper's (symbolic/variants.py)."""
+    table = _VARIANT_CLOSURES.get()
+    return None if table is None else table.get(slot)
+
 
 FREEZING = R_(49, 100)  # 0.49, freezing point in (2.11), (2.16)
 RANDOM_CLOSE = R_(16, 25)  # 0.64, random close packing in (2.11), (2.16)
@@ -49,6 +63,12 @@ def g0_carnahan_starling(nu=nu):
 
 
 def g0(nu=nu, nu_c=nu_c):
+    """The radial distribution function: the paper's (2.5)-(2.6), or the active variant's."""
+    replacement = variant_closure("g0")
+    return g0_vescovi(nu, nu_c) if replacement is None else replacement(nu, nu_c)
+
+
+def g0_vescovi(nu=nu, nu_c=nu_c):
     """(2.5)-(2.6): radial distribution function of Vescovi et al. (2014), singular at nu_c."""
     a2 = ((nu - G0_SWITCH) / (nu_c - G0_SWITCH)) ** 2
     dense = (1 - a2) * g0_carnahan_starling(nu) + a2 * 2 / (nu_c - nu)
@@ -165,9 +185,22 @@ def correlation_ratio(nu=nu, w=w, du=du, e_n=e_n, eps=eps, nu_c=nu_c):
 
 
 def correlation_length(nu=nu, w=w, du=du, e_n=e_n, eps=eps, nu_c=nu_c):
-    """(2.9): L = max(1, f0 |u'| / T^(1/2)), written as a Piecewise so it differentiates cleanly."""
+    """(2.9): L = max(1, f0 |u'| / T^(1/2)), written as a Piecewise so it differentiates cleanly.
+
+    A variant may replace it (classical kinetic theory: L = 1); see also `correlation_length_in_regions`.
+    """
+    replacement = variant_closure("correlation_length")
+    if replacement is not None:
+        return replacement(nu, w, du, e_n, eps, nu_c)
     ell = f0(nu, e_n, eps, nu_c) * abs_real(du) / w
     return sp.Piecewise((1, ell <= 1), (ell, True))
+
+
+def correlation_length_in_regions(nu=nu, w=w, du=du, e_n=e_n, eps=eps, nu_c=nu_c):
+    """L as the region equations take it: the symbol L_symbol for (2.9), whose max the generated code
+    applies, or the active variant's closed form (e.g. 1)."""
+    replacement = variant_closure("correlation_length")
+    return L_symbol if replacement is None else replacement(nu, w, du, e_n, eps, nu_c)
 
 
 def chain_length(e_n=e_n, eps=eps, nu_c=nu_c):

@@ -74,7 +74,7 @@ def collisional_rates(q):
     denominator = pn * f4 * w - pT * f5 * w**3  # (3.11), vanishes on the singular line
     dnu = pT * chi * q / denominator  # (3.11)
     du = chi * s / (f2 * w)  # (3.14)
-    L = c.L_symbol  # (2.9), L = max(1, ell); the max is applied by the generated code
+    L = c.correlation_length_in_regions(nu, w, du)  # (2.9): L_symbol, whose max the generated code applies
     dq = s * du - c.f3(nu, c.eps, c.nu_c) / L * w**3 / chi  # (3.15)
     dw = -q * chi / (2 * f4 * w**2) - f5 / (2 * f4) * w * dnu  # (3.16)
     return {

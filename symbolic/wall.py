@@ -37,7 +37,16 @@ def wall_dissipation(p, w=c.w, L=1, eps=c.eps, theta=c.theta):
 
 
 def wall_residuals():
-    """(slip, energy) residuals in the collisional state (x, s, u, z, lw) and the wall quantities."""
+    """(slip, energy) residuals in the collisional state (x, s, u, z, lw) and the wall quantities.
+
+    Richman's bumpy wall (4.1)-(4.4), or the active variant's wall (symbolic/variants.py).
+    """
+    replacement = c.variant_closure("wall")
+    return richman_residuals() if replacement is None else replacement()
+
+
+def richman_residuals():
+    """(slip (4.1), energy (4.3)) residuals of Richman's bumpy wall and the wall quantities f, D, L_b, u'_b."""
     reg = r.collisional_region()
     ex = reg.extras
     nu, w, p = ex["nu"], ex["w"], ex["p"]

@@ -29,20 +29,20 @@ def run_generate(*args, hash_seed=None):
 
 
 def test_committed_kernels_are_up_to_date():
+    """--check covers the paper's model and every closure variant (symbolic/variants.py)."""
     res = run_generate("--check")
     assert res.returncode == 0, res.stderr
-    assert "up to date" in res.stdout
+    assert "up to date (40 files, 8 models)" in res.stdout
 
 
 @pytest.fixture(scope="module")
 def generated_copy(tmp_path_factory):
-    out = tmp_path_factory.mktemp("generated")
-    for f in GENERATED.glob("*.py"):
-        shutil.copy(f, out / f.name)
+    out = tmp_path_factory.mktemp("generated") / "gen"
+    shutil.copytree(GENERATED, out, ignore=shutil.ignore_patterns("__pycache__"))
     return out
 
 
-@pytest.mark.parametrize("edited", ["bed.py", "closures.py"])
+@pytest.mark.parametrize("edited", ["bed.py", "closures.py", "torquato/bed.py"])
 def test_check_detects_and_names_an_edited_kernel(generated_copy, tmp_path, edited):
     out = tmp_path / "gen"
     shutil.copytree(generated_copy, out)
@@ -53,7 +53,7 @@ def test_check_detects_and_names_an_edited_kernel(generated_copy, tmp_path, edit
     res = run_generate("--check", "--out", str(out))
     assert res.returncode != 0
     assert str(path) in res.stderr
-    untouched = [f for f in out.glob("*.py") if f.name != edited]
+    untouched = [f for f in out.rglob("*.py") if f != path]
     assert untouched and not any(str(f) in res.stderr for f in untouched)
 
 
@@ -61,11 +61,13 @@ def test_check_reports_missing_and_unexpected_files(generated_copy, tmp_path):
     out = tmp_path / "gen"
     shutil.copytree(generated_copy, out)
     (out / "wall.py").unlink()
+    (out / "kt" / "wall.py").unlink()
     (out / "stray.py").write_text("x = 1\n")
+    (out / "kt" / "stray.py").write_text("x = 1\n")
     res = run_generate("--check", "--out", str(out))
     assert res.returncode != 0
-    assert str(out / "wall.py") in res.stderr
-    assert str(out / "stray.py") in res.stderr
+    for name in ("wall.py", "kt/wall.py", "stray.py", "kt/stray.py"):
+        assert str(out / name) in res.stderr
 
 
 def test_generation_is_deterministic(tmp_path):

@@ -1,8 +1,8 @@
 """Every generated closure against an independent plain-numpy transcription of the paper.
 
-The functions prefixed ``paper_`` below are typed from the paper (000_4bb16ff33219c578.txt, section 2,
-table 1 and eq. 4.2/4.4) with the decisions of shared/spec/ERRATA.md; they do not use symbolic/. Other test
-modules import them (``import test_closures as paper``).
+The functions prefixed ``paper_`` below are typed from the paper (Islam, Jenkins & Das 2022, J. Fluid Mech.,
+section 2, table 1 and eq. 4.2/4.4) with the decisions listed in docs/model.md ("Errata decisions"); they do
+not use symbolic/. Other test modules import them (``import test_closures as paper``).
 
 Tolerance: rtol = 1e-12. Where a closure is a difference of terms that can vanish (the brace of N, hence
 f5, and dp/dnu of 3.13) the absolute part of the tolerance is 1e-12 times the sum of the magnitudes of the

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+from pathlib import Path
 from unittest import mock
 
 import numpy as np
@@ -294,3 +295,25 @@ def test_walls_use_the_models_kernels_and_slip_velocity_zeroes_its_slip(model):
     assert set(wall_quantities(Y, prm)) == set(prm.kernels.wall.EXTRAS) >= {"D", "du"}
     if "johnson-jackson" in parts(model):  # the slip condition is |s_b| = F u_b
         assert wall_quantities(Y, prm)["friction"] * Y[2] == pytest.approx(-s, rel=1e-12)
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_every_model_has_the_same_region_layout(model):
+    """The integrator indexes states and extras by position (e.g. singular_ratio for an event): the same in all."""
+    k = Params(model=model).kernels
+    for region in ("collisional", "bed"):
+        mine, ekt = getattr(k, region), getattr(EKT, region)
+        assert (mine.STATES, mine.ALGEBRAIC_INDEX, mine.EXTRAS) == (ekt.STATES, ekt.ALGEBRAIC_INDEX, ekt.EXTRAS)
+        for name in ("rhs", "jac", "jac_p", "extras"):
+            assert callable(getattr(mine, name))
+    assert callable(k.collisional.w_of_pressure) and callable(k.bed.nu_of_pressure)
+    assert {"D", "du"} <= set(k.wall.EXTRAS)
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_the_bed_is_the_papers_in_every_model(model):
+    """No variant touches (2.12)-(2.16): the bed kernels are ekt's, line for line below their header."""
+    def body(module):
+        return Path(module.__file__).read_text().splitlines()[3:]
+
+    assert body(Params(model=model).kernels.bed) == body(EKT.bed)

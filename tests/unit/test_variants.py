@@ -313,6 +313,7 @@ def test_every_model_has_the_same_region_layout(model):
 @pytest.mark.parametrize("model", MODELS)
 def test_the_bed_is_the_papers_in_every_model(model):
     """No variant touches (2.12)-(2.16): the bed kernels are ekt's, line for line below their header."""
+
     def body(module):
         return Path(module.__file__).read_text().splitlines()[3:]
 

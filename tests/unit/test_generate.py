@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 import sys
@@ -13,27 +14,35 @@ ROOT = Path(__file__).resolve().parents[2]
 GENERATED = ROOT / "ektdae" / "_generated"
 
 
-def run_generate(*args):
+def run_generate(*args, hash_seed=None):
+    env = None
+    if hash_seed is not None:
+        env = {**os.environ, "PYTHONHASHSEED": str(hash_seed)}
     return subprocess.run(
-        [sys.executable, "-m", "symbolic.generate", *args], cwd=ROOT, capture_output=True, text=True, timeout=600
+        [sys.executable, "-m", "symbolic.generate", *args],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=600,
+        env=env,
     )
 
 
 def test_committed_kernels_are_up_to_date():
+    """--check covers the paper's model and every closure variant (symbolic/variants.py)."""
     res = run_generate("--check")
     assert res.returncode == 0, res.stderr
-    assert "up to date" in res.stdout
+    assert "up to date (40 files, 8 models)" in res.stdout
 
 
 @pytest.fixture(scope="module")
 def generated_copy(tmp_path_factory):
-    out = tmp_path_factory.mktemp("generated")
-    for f in GENERATED.glob("*.py"):
-        shutil.copy(f, out / f.name)
+    out = tmp_path_factory.mktemp("generated") / "gen"
+    shutil.copytree(GENERATED, out, ignore=shutil.ignore_patterns("__pycache__"))
     return out
 
 
-@pytest.mark.parametrize("edited", ["bed.py", "closures.py"])
+@pytest.mark.parametrize("edited", ["bed.py", "closures.py", "torquato/bed.py"])
 def test_check_detects_and_names_an_edited_kernel(generated_copy, tmp_path, edited):
     out = tmp_path / "gen"
     shutil.copytree(generated_copy, out)
@@ -44,7 +53,7 @@ def test_check_detects_and_names_an_edited_kernel(generated_copy, tmp_path, edit
     res = run_generate("--check", "--out", str(out))
     assert res.returncode != 0
     assert str(path) in res.stderr
-    untouched = [f for f in out.glob("*.py") if f.name != edited]
+    untouched = [f for f in out.rglob("*.py") if f != path]
     assert untouched and not any(str(f) in res.stderr for f in untouched)
 
 
@@ -52,19 +61,23 @@ def test_check_reports_missing_and_unexpected_files(generated_copy, tmp_path):
     out = tmp_path / "gen"
     shutil.copytree(generated_copy, out)
     (out / "wall.py").unlink()
+    (out / "kt" / "wall.py").unlink()
     (out / "stray.py").write_text("x = 1\n")
+    (out / "kt" / "stray.py").write_text("x = 1\n")
     res = run_generate("--check", "--out", str(out))
     assert res.returncode != 0
-    assert str(out / "wall.py") in res.stderr
-    assert str(out / "stray.py") in res.stderr
+    for name in ("wall.py", "kt/wall.py", "stray.py", "kt/stray.py"):
+        assert str(out / name) in res.stderr
 
 
-def test_generation_is_deterministic():
-    from symbolic import generate
-
-    first = generate.build()
-    second = generate.build()
-    assert first == second
-    assert set(first) == {p.name for p in GENERATED.glob("*.py")}
-    for text in first.values():
-        assert "Model hash: " + generate.model_hash() in text
+def test_generation_is_deterministic(tmp_path):
+    """Two generator processes with different hash seeds (set and dict orders differ) write the same text."""
+    texts = []
+    for seed in (0, 12345):
+        out = tmp_path / f"seed{seed}"
+        res = run_generate("--out", str(out), hash_seed=seed)
+        assert res.returncode == 0, res.stderr
+        texts.append({str(f.relative_to(out)): f.read_text() for f in sorted(out.rglob("*.py"))})
+    assert texts[0] == texts[1]
+    committed = {str(f.relative_to(GENERATED)): f.read_text() for f in sorted(GENERATED.rglob("*.py"))}
+    assert texts[0] == committed

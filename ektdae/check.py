@@ -19,9 +19,8 @@ import math
 import numpy as np
 import xarray as xr
 
-from ._generated import closures as _cl
+from .dataset import params_of
 from .errors import SolveError
-from .params import Params
 from .shooting import Condition, ShootingSystem, problem
 from .state import N_STATE, State
 from .tolerances import Tolerances
@@ -33,10 +32,6 @@ QUADRATURE_RTOL = 1e-6
 WALL_TOL = 1e-7
 
 _NAN_ALLOWED = {"p_bed", "u_bar_bed", "dlnQ_dlnp", "singular_ratio"}
-
-
-def _params(ds: xr.Dataset) -> Params:
-    return Params(**json.loads(ds.attrs["params"]))
 
 
 def check(ds: xr.Dataset, *, reintegrate: bool = True) -> None:
@@ -62,7 +57,7 @@ def _check(ds: xr.Dataset, failures: list[str], reintegrate: bool) -> None:
     a = ds.attrs
     if a.get("ektdae_kind") != "solve":
         raise ValueError(f"not a solve result (ektdae_kind = {a.get('ektdae_kind')!r})")
-    prm = _params(ds)
+    prm = params_of(ds)
     R = float(a["R"])
     has_bed = bool(int(ds["has_bed"]))
     # 3. finiteness and ranges
@@ -115,6 +110,7 @@ def _check(ds: xr.Dataset, failures: list[str], reintegrate: bool) -> None:
     if not (abs(slip) < WALL_TOL and abs(energy) < WALL_TOL):
         failures.append(f"wall conditions not met by the stored wall state (slip {slip:.3g}, energy {energy:.3g})")
     p = float(ds["p"])
+    _cl = prm.kernels.closures
     p_wall = float(_cl.pressure_collisional(nu[-1], w[-1], prm.e_n, prm.nu_c, prm.k_n))
     if not math.isclose(p_wall, p, rel_tol=1e-8):
         failures.append(f"the collisional pressure at the wall {p_wall:.10g} != p = {p:.10g}")

@@ -182,20 +182,35 @@ def profiles_on_r(ds: xr.Dataset, r: np.ndarray | None = None) -> dict[str, np.n
     return out
 
 
-def param_attrs(params: Params) -> dict[str, float]:
-    """The parameters of a result as attrs: param_<field> for every Params field (the one stored form)."""
-    return {f"param_{k}": float(v) for k, v in asdict(params).items()}
+#: Params fields that every result records; the others (variant-only) only where the model uses them.
+_ALWAYS = ("e_n", "mu", "k_n", "theta", "nu_c", "eps_i", "model")
+
+
+def param_attrs(params: Params) -> dict[str, float | str]:
+    """The parameters of a result as attrs (the one stored form): param_<field> for every Params field the
+    model uses (numbers as floats, the model name as a string), and the model's kernel hash."""
+    out: dict[str, float | str] = {}
+    for k, v in asdict(params).items():
+        if v is not None:
+            out[f"param_{k}"] = v if isinstance(v, str) else float(v)
+    out["model_hash"] = params.kernels.model_hash
+    return out
 
 
 def params_of(ds: xr.Dataset) -> Params:
     """The Params that made a result, from its param_<field> attrs (or the `params` JSON of older files)."""
     a = ds.attrs
-    names = [f.name for f in fields(Params)]
-    if all(f"param_{k}" in a for k in names):
-        return Params(**{k: float(a[f"param_{k}"]) for k in names})
+    if all(f"param_{k}" in a for k in _ALWAYS if k != "model"):
+        kw: dict[str, Any] = {}
+        for f in fields(Params):
+            key = f"param_{f.name}"
+            if key in a:
+                v = a[key]
+                kw[f.name] = str(v) if f.name == "model" else float(v)
+        return Params(**kw)
     if "params" in a:
         return Params(**json.loads(a["params"]))
-    missing = [f"param_{k}" for k in names if f"param_{k}" not in a]
+    missing = [f"param_{k}" for k in _ALWAYS if f"param_{k}" not in a]
     raise ValueError(f"the result records no parameters (missing attrs {', '.join(missing)})")
 
 

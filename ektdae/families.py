@@ -9,18 +9,17 @@ tangent dX/dlnp from the shooting Jacobian, corrects it by Newton, and adapts th
 
 from __future__ import annotations
 
-import json
 import math
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 import xarray as xr
 from scipy import optimize
 
-from .dataset import KIND_TRACE, SCALARS, VARIABLES, annotate, base_attrs, clean_attrs
+from .dataset import KIND_TRACE, SCALARS, VARIABLES, annotate, base_attrs, clean_attrs, param_attrs
 from .errors import SolveError
 from .guess import initial_unknowns, single_shoot_given_p, state_scales
 from .newton import NewtonResult, newton_chord, newton_exact
@@ -390,11 +389,10 @@ def _trace_dataset(tr: _Tracer, points: list[Point], fold, onset, stop_reason: s
         ds[f"{k}_profile"].attrs.update(units=u, long_name=f"{ln} on the common y/R grid")
     ds["region_profile"].attrs.update(units="1", long_name="flow region on the common y/R grid")
     attrs = base_attrs(KIND_TRACE)
-    attrs.update({f"param_{k}": v for k, v in tr.params.as_dict().items()})
+    attrs.update(param_attrs(tr.params))
     attrs.update(
         {
             "R": tr.R,
-            "eps_i": tr.params.eps_i,
             "segments": list(map(int, (tr.m_bed, tr.m_coll))),
             "ida_rtol": tr.tol.rtol,
             "root_tol": tr.tol.root_tol,
@@ -404,5 +402,4 @@ def _trace_dataset(tr: _Tracer, points: list[Point], fold, onset, stop_reason: s
         }
     )
     ds.attrs = clean_attrs(attrs)
-    ds.attrs["params"] = json.dumps(asdict(tr.params))
     return annotate(ds)

@@ -50,24 +50,28 @@ SINGULAR_RATIO_MIN = 1e-6  # relative denominator of (3.11) -> 0
 
 @dataclass(frozen=True)
 class RegionSpec:
+    """The structure of a region's DAE, the same in every closure variant (its kernels: `region_kernels`)."""
+
     name: str
-    kernels: object
     algebraic: int
     differential: tuple[int, ...]
     event_names: tuple[str, ...]
 
 
+def region_kernels(region: str, params: Params) -> ModuleType:
+    """The generated kernel module of a region for the closure variant of params (Params.kernels)."""
+    return getattr(params.kernels, region)
+
+
 REGIONS = {
     COLLISIONAL: RegionSpec(
         COLLISIONAL,
-        _coll,
         _coll.ALGEBRAIC_INDEX,
         tuple(i for i in range(N_STATE) if i != _coll.ALGEBRAIC_INDEX),
         ("w_vanishes", "nu_vanishes", "nu_reaches_nu_c", "singular_line"),
     ),
     BED: RegionSpec(
         BED,
-        _bed,
         _bed.ALGEBRAIC_INDEX,
         tuple(i for i in range(N_STATE) if i != _bed.ALGEBRAIC_INDEX),
         ("bed_surface",),
@@ -163,7 +167,7 @@ def captured_stdout() -> Iterator[list[str]]:
 
 def collisional_w(nu: float, P: float, params: Params) -> float:
     """w with p_collisional(nu, w) = P (2.3), in closed form (generated: symbolic/regions.py)."""
-    return _coll.w_of_pressure(nu, P, *params.kernel_args)
+    return params.kernels.collisional.w_of_pressure(nu, P, *params.kernel_args)
 
 
 def collisional_w_from_x(x: float, P: float, params: Params) -> float:
@@ -174,12 +178,12 @@ def collisional_w_from_x(x: float, P: float, params: Params) -> float:
 
 def bed_nu(w: float, P_bed: float, params: Params) -> float:
     """nu with p_bed(nu, w) = P_bed (2.12): linear in nu (generated: symbolic/regions.py)."""
-    return _bed.nu_of_pressure(w, P_bed, *params.kernel_args)
+    return params.kernels.bed.nu_of_pressure(w, P_bed, *params.kernel_args)
 
 
 def bed_pressure_at_surface(w_i: float, params: Params) -> float:
     """P_bed = p_bed(nu_c, w_i) (2.12) (generated: symbolic/regions.py)."""
-    return _bed.surface_pressure(w_i, *params.kernel_args)
+    return params.kernels.bed.surface_pressure(w_i, *params.kernel_args)
 
 
 def consistent_start(region: str, diff_state: np.ndarray, pressure: float, params: Params) -> np.ndarray:
@@ -199,7 +203,7 @@ def consistent_start(region: str, diff_state: np.ndarray, pressure: float, param
 
 def derivative(region: str, Y: np.ndarray, pressure: float, params: Params) -> np.ndarray:
     """Consistent y' (the algebraic component from its closed-form rate)."""
-    k = REGIONS[region].kernels
+    k = region_kernels(region, params)
     args = (*Y.tolist(), pressure, *params.kernel_args)
     F = np.array(k.rhs(*args), dtype=float)
     ex = dict(zip(k.EXTRAS, k.extras(*args), strict=True))
@@ -510,8 +514,9 @@ def _start_with_sensitivities(
     if not sensitivities:
         return Y0, Yp0
     args = (*Y0.tolist(), pressure, *params.kernel_args)
-    A = np.asarray(spec.kernels.jac(*args)).reshape(N_STATE, N_STATE)
-    bp = np.asarray(spec.kernels.jac_p(*args))
+    kernels = region_kernels(region, params)
+    A = np.asarray(kernels.jac(*args)).reshape(N_STATE, N_STATE)
+    bp = np.asarray(kernels.jac_p(*args))
     eye = np.eye(N_STATE)
     cols = [eye[i] for i in spec.differential]
     forcing = [np.zeros(N_STATE) for _ in cols]
@@ -563,7 +568,7 @@ def _integrate_blocks(
     lengths = np.array([t.y_b - t.y_a for t in tasks]) if stacked else np.ones(1)
     y0 = np.concatenate([y for y, _ in starts])
     yp0 = np.concatenate([yp * ell for (_, yp), ell in zip(starts, lengths, strict=True)])  # d/dt = L d/dy
-    cb = compile_region(spec.kernels, region)
+    cb = compile_region(region_kernels(region, params), region)
     userdata = _userdata(region, [t.pressure for t in tasks], params, pressure_column, lengths)
     alg = [spec.algebraic + N_STATE * j for j in range(m * (1 + n_sens))]
     # IDA's error test is a root mean square over all components: over m blocks one block's error could be

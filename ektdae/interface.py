@@ -8,8 +8,6 @@ from __future__ import annotations
 
 import math
 
-from ._generated import closures as _cl
-from ._generated import collisional as _coll_kernels
 from .integrate import bed_pressure_at_surface, collisional_w
 from .params import Params
 from .state import State
@@ -19,8 +17,9 @@ def interface_pressures(lw_i: float, params: Params) -> tuple[float, float, floa
     """(ln P, d lnP / d lw_i, P_bed) at the bed surface for w_i = exp(lw_i)."""
     w = math.exp(lw_i)
     nu = params.nu_c - params.eps_i
-    p = float(_cl.pressure_collisional(nu, w, params.e_n, params.nu_c, params.k_n))
-    dpdT = float(_cl.dp_dT(nu, w, params.e_n, params.nu_c, params.k_n))
+    cl = params.kernels.closures
+    p = float(cl.pressure_collisional(nu, w, params.e_n, params.nu_c, params.k_n))
+    dpdT = float(cl.dp_dT(nu, w, params.e_n, params.nu_c, params.k_n))
     return math.log(p), dpdT * 2.0 * w * w / p, bed_pressure_at_surface(w, params)
 
 
@@ -34,5 +33,6 @@ def interface_singular_ratio(lw_i: float, params: Params) -> float:
     lnP, _, _ = interface_pressures(lw_i, params)
     state = [0.0] * len(State)
     state[State.V], state[State.LW] = math.log(params.eps_i), lw_i
-    ex = dict(zip(_coll_kernels.EXTRAS, _coll_kernels.extras(*state, lnP, *params.kernel_args), strict=True))
+    coll = params.kernels.collisional
+    ex = dict(zip(coll.EXTRAS, coll.extras(*state, lnP, *params.kernel_args), strict=True))
     return float(ex["singular_ratio"])

@@ -4,16 +4,12 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict
 
 import numpy as np
 import xarray as xr
 from scipy import integrate as spi
 
-from ._generated import bed as _bed
-from ._generated import closures as _cl
-from ._generated import collisional as _coll
-from .dataset import KIND_SOLVE, annotate, base_attrs, clean_attrs
+from .dataset import KIND_SOLVE, annotate, base_attrs, clean_attrs, param_attrs
 from .errors import SolveError
 from .integrate import BED, COLLISIONAL, SegmentResult
 from .newton import NewtonResult
@@ -32,6 +28,7 @@ PROFILE_NAMES = ("nu", "s", "u", "q", "w", "I", "gamma", "L", "singular_ratio")
 def _segment_profile(sg: SegmentResult, params: Params) -> dict[str, np.ndarray]:
     """Physical profiles (nu, s, u, q, w, I, gamma, L, singular_ratio, du) along one segment."""
     e_n, eps, k_n, nu_c = params.kernel_args
+    _coll, _bed, _cl = params.kernels.collisional, params.kernels.bed, params.kernels.closures
     rows = []
     for Y in sg.Y:
         if sg.region == COLLISIONAL:
@@ -135,7 +132,7 @@ def build_dataset(
     data["has_bed"] = ((), np.int8(lay.has_bed))
     ds = xr.Dataset(data, coords={"y": y, "r": ("y", y / R)})
     attrs = base_attrs(KIND_SOLVE)
-    attrs.update({f"param_{k}": v for k, v in params.as_dict().items()})
+    attrs.update(param_attrs(params))
     attrs.update(
         {
             "R": R,
@@ -143,7 +140,6 @@ def build_dataset(
             "given": prob.condition.kind,
             "given_value": prob.condition.value,
             "has_bed": int(lay.has_bed),
-            "eps_i": params.eps_i,
             "segments": json.dumps([lay.m_bed, lay.m_coll]),
             "ida_rtol": tol.rtol,
             "ida_atol": tol.atol,
@@ -162,10 +158,4 @@ def build_dataset(
         }
     )
     ds.attrs = clean_attrs(attrs)
-    ds.attrs["params"] = json.dumps(asdict(params))
     return annotate(ds)
-
-
-def params_of(ds: xr.Dataset) -> Params:
-    """The Params that made a Dataset."""
-    return Params(**json.loads(ds.attrs["params"]))

@@ -201,7 +201,7 @@ def test_dataset_contents(case):
         assert case[name].dims == (), name
     np.testing.assert_allclose(case["T"].values, case["w"].values ** 2, rtol=1e-14)
     assert np.all(np.diff(case["y"].values) > 0)
-    assert case.attrs["eps_i"] == ektdae.params_of(case).eps_i
+    assert case.attrs["param_eps_i"] == ektdae.params_of(case).eps_i
 
 
 # --- errors ----------------------------------------------------------------------------------------
@@ -245,7 +245,7 @@ def eps_family(solve):
 @pytest.mark.slow
 def test_eps_i_recorded(eps_family):
     for e, ds in eps_family.items():
-        assert ds.attrs["eps_i"] == e
+        assert ds.attrs["param_eps_i"] == e
         assert ds.attrs["param_eps_i"] == e
         assert int(ds["has_bed"]) == 1
         p, p_bed, jump = float(ds["p"]), float(ds["p_bed"]), float(ds["pressure_jump"])

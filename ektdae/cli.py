@@ -1,4 +1,4 @@
-"""`ektdae solve|info|plot|figures|trace|sweep`: the command line.
+"""`ektdae solve|info|check|plot|figures|trace|sweep|compare|export`: the command line.
 
 Every error is one line on stderr with exit code 2 (bad input, unreadable or unwritable files, a busy
 store) or 3 (no solution); outputs are checked to be writable before any work and written atomically.
@@ -25,6 +25,14 @@ def _params_args(ap: argparse.ArgumentParser) -> None:
     g.add_argument("--theta", type=float, default=math.pi / 5, help="bumpiness in radians (default pi/5)")
     g.add_argument("--nu-c", type=float, default=None, help="critical volume fraction (default from mu)")
     g.add_argument("--eps-i", type=float, default=None, help="interface offset (default 1e-5)")
+    g.add_argument(
+        "--model",
+        default="ekt",
+        help="closure variant: ekt (the paper's, default), kt, torquato, johnson-jackson, or a composition "
+        "such as kt+torquato (docs/model.md)",
+    )
+    g.add_argument("--specularity", type=float, default=None, help="johnson-jackson wall: specularity phi'")
+    g.add_argument("--wall-restitution", type=float, default=None, help="johnson-jackson wall: restitution e_w")
 
 
 def _params(a):
@@ -37,6 +45,9 @@ def _params(a):
         theta=a.theta,
         nu_c=a.nu_c,
         eps_i=DEFAULT_EPS_I if a.eps_i is None else a.eps_i,
+        model=a.model,
+        specularity=a.specularity,
+        wall_restitution=a.wall_restitution,
     )
 
 
@@ -118,6 +129,20 @@ def _cmd_info(a) -> int:
         from .sweep import sweep_summary
 
         print(sweep_summary(ds))
+    return 0
+
+
+def _cmd_check(a) -> int:
+    from .check import check
+    from .dataset import open_dataset
+
+    ds = open_dataset(a.file)
+    kind = ds.attrs["ektdae_kind"]
+    if kind != "solve":
+        raise ValueError(f"{a.file} is a {kind} result: ektdae check verifies solve results")
+    check(ds, reintegrate=not a.no_integrate)  # SolveError (exit 3) naming what failed
+    what = "re-integrated shooting residuals, " if not a.no_integrate else ""
+    print(f"{a.file}: verified ({what}wall conditions, I(R) = Q, s(R) = -R nu_bar, interface, ranges)")
     return 0
 
 
@@ -238,6 +263,12 @@ def _cmd_sweep(a) -> int:
 
     grid: dict[str, list[float]] = {}
     fixed: dict[str, float] = {}
+    if a.model is not None:
+        models = [m.strip() for m in a.model.split(",") if m.strip()]
+        if len(models) > 1:
+            grid["model"] = models  # type: ignore[assignment]
+        elif models:
+            fixed["model"] = models[0]  # type: ignore[assignment]
     for attr, key in _SWEEP_LISTS:
         text = getattr(a, attr)
         if text is None:
@@ -366,6 +397,11 @@ def build_parser() -> argparse.ArgumentParser:
     i.add_argument("file")
     i.set_defaults(func=_cmd_info)
 
+    c = sub.add_parser("check", help="verify a solve result from what it holds (exit 3 naming what fails)")
+    c.add_argument("file")
+    c.add_argument("--no-integrate", action="store_true", help="skip re-integrating the shooting equations")
+    c.set_defaults(func=_cmd_check)
+
     p = sub.add_parser("plot", help="draw a result file")
     p.add_argument("file")
     p.add_argument("-o", "--output", help="PNG to write (default: beside the file)")
@@ -403,6 +439,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--theta", help="bumpiness in radians (default pi/5)")
     g.add_argument("--nu-c", help="critical volume fractions (default from mu)")
     g.add_argument("--eps-i", help="interface offsets (default 1e-5)")
+    g.add_argument("--model", help="closure variants, comma-separated (default ekt; e.g. ekt,kt)")
     w.add_argument("--kind", choices=("trace", "solve"), help="default: solve if --Q or --p is given, else trace")
     w.add_argument("--branch", choices=("high", "low"), default="high", help="solution branch for given Q")
     w.add_argument("--p-start", type=float, help="traces: wall pressure of the first point (default 0.1 R)")

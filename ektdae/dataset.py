@@ -82,6 +82,9 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "theta": ("rad", "wall bumpiness"),
     "nu_c": ("1", "critical volume fraction"),
     "eps_i": ("1", "interface offset at the bed surface"),
+    "model": ("1", "closure variant (ekt: the paper's; kt, torquato, johnson-jackson and their compositions)"),
+    "specularity": ("1", "specularity coefficient phi' of the Johnson & Jackson wall"),
+    "wall_restitution": ("1", "particle-wall coefficient of restitution e_w of the Johnson & Jackson wall"),
     # sweeps (ektdae.sweep) and runs (ektdae.runner)
     "failed": ("1", "1 if the point failed (no solution), 0 if it converged"),
     "failure_reason": ("1", "why the point failed: reason code and message ('' if it converged)"),

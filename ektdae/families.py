@@ -22,11 +22,11 @@ from scipy import optimize
 from .dataset import KIND_TRACE, SCALARS, VARIABLES, annotate, base_attrs, clean_attrs, param_attrs
 from .errors import SolveError
 from .guess import initial_unknowns, single_shoot_given_p, state_scales
+from .inputs import check_R, check_segments
 from .newton import NewtonResult, newton_chord, newton_exact
 from .params import Params
 from .shooting import Condition, Evaluation, ShootingProblem, pressure_tangent, problem
 from .solution import build_dataset
-from .solver import check_chute, check_segments
 from .tolerances import GUESS_TOL, Tolerances
 
 N_R = 101  # common grid of y/R for the profiles of a trace
@@ -211,7 +211,7 @@ def trace(
     fills the chute. step: the largest step in ln p (or ln Q). Returns a Dataset along `point`.
     """
     params = Params() if params is None else params
-    R = check_chute(R)
+    R = check_R(R)
     tol = Tolerances() if tol is None else tol
     segments = check_segments(segments)
     if not isinstance(params, Params):

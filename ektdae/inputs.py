@@ -11,6 +11,7 @@ import numbers
 from typing import Any
 
 BRANCHES = ("high", "low")
+DEFAULT_SEGMENTS = (3, 4)  # (m_bed, m_coll): shooting segments in the bed and in the collisional flow
 
 
 def real(name: str, value: Any) -> float:
@@ -57,3 +58,16 @@ def check_solve_inputs(R: Any, Q: Any, p: Any, branch: Any) -> tuple[float, str,
     R = check_R(R)
     given, target = check_given(Q, p)
     return R, given, target, check_branch(branch)
+
+
+def check_segments(segments: Any) -> tuple[int, int]:
+    """(m_bed, m_coll), the shooting segments of the bed and of the collisional flow (None: the defaults)."""
+    if segments is None:
+        return DEFAULT_SEGMENTS
+    ok = isinstance(segments, tuple | list) and len(segments) == 2
+    ok = ok and all(isinstance(m, numbers.Integral) and not isinstance(m, bool) and m >= 1 for m in segments)
+    if not ok:
+        raise ValueError(
+            f"segments = {segments!r} must be a pair (m_bed, m_coll) of integers >= 1, e.g. {DEFAULT_SEGMENTS}"
+        )
+    return int(segments[0]), int(segments[1])

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import json
 import math
-import numbers
 import time
 
 import numpy as np
@@ -18,54 +17,19 @@ import xarray as xr
 from .check import check
 from .errors import REASONS, SolveError
 from .guess import initial_unknowns, single_shoot_given_p, single_shot_for_Q, state_scales
+from .inputs import BRANCHES, check_segments, check_solve_inputs
 from .newton import NewtonResult, newton, newton_exact
 from .params import Params
 from .shooting import Condition, ShootingProblem, pressure_tangent, problem
 from .solution import build_dataset
 from .tolerances import GUESS_TOL, Tolerances
 
-DEFAULT_SEGMENTS = (3, 4)  # (m_bed, m_coll): shooting segments in the bed and in the collisional flow
-BRANCHES = ("high", "low")
 P_GIVEN = "n/a (p given)"
 
 
-def real_number(name: str, value: object, *, positive: bool = True) -> float:
-    """value as a float if it is a finite real number (numpy scalars included, bool refused)."""
-    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
-        raise ValueError(f"{name} = {value!r} must be a real number, not {type(value).__name__}")
-    v = float(value)
-    if not math.isfinite(v) or (positive and v <= 0):
-        raise ValueError(f"{name} = {value!r} must be a positive finite number")
-    return v
-
-
-def check_chute(R: object) -> float:
-    """The half width R as a float, or ValueError."""
-    if isinstance(R, bool | np.bool_) or not isinstance(R, numbers.Real):
-        raise ValueError(f"R = {R!r} must be a real number (the half width in particle diameters)")
-    if not math.isfinite(float(R)) or R <= 0:
-        raise ValueError(f"R = {R!r} must be a positive finite half width (in particle diameters)")
-    return float(R)
-
-
-def check_segments(segments: object) -> tuple[int, int]:
-    """(m_bed, m_coll) from the user's segments argument (None: the defaults)."""
-    if segments is None:
-        return DEFAULT_SEGMENTS
-    ok = isinstance(segments, tuple | list) and len(segments) == 2
-    ok = ok and all(isinstance(m, numbers.Integral) and not isinstance(m, bool) and m >= 1 for m in segments)
-    if not ok:
-        raise ValueError(
-            f"segments = {segments!r} must be a pair (m_bed, m_coll) of integers >= 1, e.g. {DEFAULT_SEGMENTS}"
-        )
-    return int(segments[0]), int(segments[1])
-
-
-def _check_inputs(params, branch, guess, tol) -> None:
+def _check_inputs(params, guess, tol) -> None:
     if not isinstance(params, Params):
         raise ValueError(f"params must be an ektdae.Params, got {type(params).__name__} (use ektdae.Params(**...))")
-    if branch not in BRANCHES:
-        raise ValueError(f"branch = {branch!r} must be 'high' or 'low'")
     if guess is not None and not isinstance(guess, xr.Dataset):
         raise ValueError(f"guess must be an ektdae solve Dataset (a previous result), got {type(guess).__name__}")
     if not isinstance(tol, Tolerances):
@@ -91,12 +55,10 @@ def solve(
     """
     params = Params() if params is None else params
     tol = Tolerances() if tol is None else tol
-    R = check_chute(R)
-    if (Q is None) == (p is None):
-        raise ValueError("give exactly one of Q (total flow rate) or p (wall pressure)")
-    condition = Condition("Q", real_number("Q", Q)) if Q is not None else Condition("p", real_number("p", p))
-    _check_inputs(params, branch, guess, tol)
-    m = check_segments(segments)
+    R, given, value, branch = check_solve_inputs(R, Q, p, branch)
+    condition = Condition(given, value)
+    _check_inputs(params, guess, tol)
+    m = check_segments(segments)  # (m_bed, m_coll)
     t0 = time.perf_counter()
     try:
         return _solve(R, condition, params, branch, guess, m, tol, t0)

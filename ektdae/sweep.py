@@ -40,7 +40,7 @@ from .dataset import (
     param_attrs,
     profiles_on_r,
 )
-from .params import Params
+from .params import Params, canonical_model
 from .progress import logger
 from .runner import Job, Outcome, scheduler_name
 from .runner import run as run_jobs
@@ -81,6 +81,13 @@ def _normalize_grid(grid: dict[str, Any]) -> dict[str, list[float]]:
     for name, values in grid.items():
         if name not in GRID_KEYS:
             raise ValueError(f"cannot sweep {name!r}: grid keys must be among {', '.join(GRID_KEYS)}")
+        if name == "model":  # closure variants: names, not numbers
+            names = [values] if isinstance(values, str) else list(values)
+            models = [canonical_model(v) for v in names]
+            if not models or len(set(models)) != len(models):
+                raise ValueError(f"grid['model'] = {values!r} must be distinct model names")
+            out[name] = models
+            continue
         if isinstance(values, int | float | np.integer | np.floating):
             values = [values]
         try:
@@ -116,6 +123,10 @@ def _specs(
         changes = {k: v for k, v in at.items() if k in PARAM_KEYS}
         if "mu" in changes and "nu_c" not in changes:
             pd["nu_c"] = None  # nu_c follows mu (as Params.replace does)
+        if "model" in changes:  # the wall parameters follow the model (as Params.replace does)
+            for k in ("specularity", "wall_restitution"):
+                if k not in changes:
+                    pd[k] = None
         pd.update(changes)
         spec: dict[str, Any] = {"kind": kind, "R": at["R"] if "R" in at else None, "params": pd}
         if kind == "solve":
@@ -169,7 +180,7 @@ def _job(spec: dict[str, Any]) -> Job:
 
 
 def _describe(at: dict[str, float]) -> str:
-    return ", ".join(f"{k}={v:g}" for k, v in at.items())
+    return ", ".join(f"{k}={v}" if isinstance(v, str) else f"{k}={v:g}" for k, v in at.items())
 
 
 # --- combining ------------------------------------------------------------------------------------
@@ -443,7 +454,7 @@ def _combine(grid: dict[str, list[float]], kind: str, results: Iterable, shape: 
     """One Dataset over the grid from the (index, Outcome) of every point."""
     results = list(results)
     parts = _combine_solve(grid, results, shape) if kind == "solve" else _combine_trace(grid, results, shape)
-    coords = {k: (k, np.asarray(v, dtype=float)) for k, v in grid.items()}
+    coords = {k: (k, np.asarray(v, dtype=str if k == "model" else float)) for k, v in grid.items()}
     coords.update(parts["coords"])
     return xr.Dataset(parts["data"], coords=coords)
 

@@ -12,8 +12,9 @@ PKG = Path(__file__).resolve().parents[2] / "ektdae"
 #: Layer of every module, lowest first. A module may import only modules of a lower or equal layer
 #: (equal: siblings that do not import each other, checked below). Keep docs/architecture.md in step.
 LAYERS: list[tuple[str, ...]] = [
-    ("_version", "_generated", "models", "state", "errors", "tolerances", "progress"),
-    ("params", "dataset"),
+    ("_version", "_generated", "state", "errors", "tolerances", "progress", "inputs"),
+    ("params",),
+    ("dataset",),
     ("integrate",),
     ("walls", "interface"),
     ("shooting",),
@@ -60,8 +61,8 @@ def _imports(path: Path, own: str) -> set[str]:
                 continue  # an import within the same subpackage
             if node.module:
                 found.add(node.module.split(".")[0])
-            else:
-                found.update(a.name for a in node.names)
+            else:  # `from . import x`: a module, or a name from the package's __init__
+                found.update(a.name if a.name in _modules() else "__init__" for a in node.names)
         elif isinstance(node, ast.Import):
             for a in node.names:
                 parts = a.name.split(".")
@@ -96,7 +97,7 @@ def test_the_checker_sees_upward_imports(tmp_path, monkeypatch):
     fake = tmp_path / "ektdae"
     (fake / "paper").mkdir(parents=True)
     (fake / "integrate.py").write_text("from .solver import solve\ndef f():\n    import ektdae.families\n")
-    (fake / "paper" / "report.py").write_text("from ..cli import main\nfrom . import figures\n")
+    (fake / "paper" / "report.py").write_text("from ..cli import main\nfrom . import figures\nfrom .. import solve\n")
     monkeypatch.setattr(__import__("sys").modules[__name__], "PKG", fake)
     assert _imports(fake / "integrate.py", "integrate") == {"solver", "families"}
-    assert _imports(fake / "paper" / "report.py", "paper") == {"cli"}
+    assert _imports(fake / "paper" / "report.py", "paper") == {"cli", "__init__"}

@@ -102,3 +102,25 @@ def test_flow_rate_above_the_maximum_exits_with_one_line():
     assert proc.returncode == 3
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "maximum" in lines[0]
+
+
+def test_check_command_verifies_and_fires(tmp_path, capsys):
+    """`ektdae check FILE`: exit 0 for a verified solve, 3 with one line naming what failed otherwise."""
+    import xarray as xr
+
+    from ektdae.cli import main
+
+    good = tmp_path / "good.nc"
+    assert main(["solve", "--R", "5", "--p", "2", "-o", str(good)]) == 0
+    capsys.readouterr()
+    assert main(["check", str(good)]) == 0
+    assert "verified" in capsys.readouterr().out
+    with xr.open_dataset(good) as ds:
+        bad = ds.load()
+    bad["u"].values[-1] *= 1.01
+    bad_path = tmp_path / "bad.nc"
+    bad.to_netcdf(bad_path)
+    assert main(["check", str(bad_path)]) == 3
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "wall conditions" in err[0] and "Traceback" not in err[0]
+    assert main(["check", str(tmp_path / "missing.nc")]) == 2

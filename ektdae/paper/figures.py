@@ -10,7 +10,18 @@ import numpy as np
 import xarray as xr
 
 from ..plotting import draw_family, plot_families, plot_profiles, pyplot
-from .runs import E_N_CASES, K_N_CASES, MAT_51, MU_CASES, R_FAMILY, SECTION_51, Run, solve_run, trace_run
+from .runs import (
+    E_N_CASES,
+    K_N_CASES,
+    MAT_51,
+    MU_CASES,
+    R_FAMILY,
+    SECTION_51,
+    VARIANTS,
+    Run,
+    solve_run,
+    trace_run,
+)
 
 
 class RunFailed(RuntimeError):
@@ -95,6 +106,45 @@ def _fig04(results: Results):
     trs = [results.need(r) for r in FAMILY]
     panels = (("nu_bar_coll", r"$\bar\nu_{coll}$"), ("u_bar_coll", r"$\bar u_{coll}$"))
     return plot_families(trs, [f"R = {R:g}" for R in R_FAMILY], panels, "Figure 4: with (thick) and without a bed")
+
+
+#: the closure variants on the section 5.1 case (R = 20, Q = 105) and their families at R = 14 (defaults)
+VARIANT_51 = tuple(
+    solve_run(20, 105, **MAT_51) if m == "ekt" else solve_run(20, 105, **MAT_51, model=m) for m in VARIANTS
+)
+VARIANT_FAMILIES = tuple(trace_run(14.0) if m == "ekt" else trace_run(14.0, model=m) for m in VARIANTS)
+
+
+def _variant_profiles(results: Results):
+    """u, nu and w across the chute for each closure variant, section 5.1 case."""
+    got = [(m, results.get(r)) for m, r in zip(VARIANTS, VARIANT_51, strict=True)]
+    got = [(m, d) for m, d in got if d is not None]
+    if not got:
+        raise RunFailed("no solution for the variant comparison")
+    fig, axes = pyplot().subplots(1, 3, figsize=(13, 4), constrained_layout=True)
+    colors = _colors()
+    for i, (m, ds) in enumerate(got):
+        bed = ds["region"].values == "bed"
+        label = f"{m}: p = {float(ds.p):.3g}, h2 = {float(ds.h2):.3g}, nu_bar = {float(ds.nu_bar):.4f}"
+        for ax, name in zip(axes, ("u", "nu", "w"), strict=True):
+            v = ds[name].values
+            ax.plot(ds["r"].values, v, color=colors[i % len(colors)], lw=1.2, label=label)
+            if bed.any():
+                ax.plot(ds["r"].values[bed], v[bed], color=colors[i % len(colors)], lw=3)
+    for ax, lab in zip(axes, (r"$u$", r"$\nu$", r"$w = T^{1/2}$"), strict=True):
+        ax.set(xlabel=r"$y/R$", ylabel=lab)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7)
+    fig.suptitle("Closure variants: R = 20, Q = 105, mu = 0.5, e_n = 0.7, k_n = 1.2e6 (thick: the bed)")
+    return fig
+
+
+def _variant_families(results: Results):
+    pairs = [(m, results.get(r)) for m, r in zip(VARIANTS, VARIANT_FAMILIES, strict=True) if m in ("ekt", "kt")]
+    got = [(m, d) for m, d in pairs if d is not None]
+    if not got:
+        raise RunFailed("no family for the variant comparison")
+    return pressure_curves([d for _, d in got], [m for m, _ in got], "ekt and kt: wall pressure against Q, R = 14")
 
 
 def pressure_curves(trs: list[xr.Dataset], labels: list[str], title: str):
@@ -251,8 +301,13 @@ FIGURES: dict[str, Figure] = {
     "14": Figure("profiles for three mu", FIG14, _fig14),
     "15": Figure("shear stress, p/R and h1 for three mu", FIG15, _fig15),
 }
+FIGURES["variants"] = Figure("closure variants: u, nu, w at section 5.1's Q = 105", VARIANT_51, _variant_profiles)
+FIGURES["variant-families"] = Figure(
+    "closure variants: p(Q) families at R = 14 (ekt, kt)", VARIANT_FAMILIES, _variant_families
+)
 MAIN_JOB = ("2", "5", "10")  # figure 2 profiles, figure 5 pressure curves with the fold, section 5.1
 
 
 def png_name(number: str) -> str:
-    return f"fig{int(number):02d}.png"
+    """figNN.png for the paper's figures, fig_<name>.png for ours (the variant comparison)."""
+    return f"fig{int(number):02d}.png" if number.isdigit() else f"fig_{number}.png"

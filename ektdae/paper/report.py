@@ -10,8 +10,8 @@ import xarray as xr
 
 from ..dataset import params_of, write_text
 from ..params import Params
-from .figures import FAMILY, FIG02, FIG08, FIG09, FIG10, Results
-from .runs import E_N_CASES, MAT_51, MU_CASES, R_FAMILY, SECTION_51, solve_run
+from .figures import FAMILY, FIG02, FIG08, FIG09, FIG10, VARIANT_51, VARIANT_FAMILIES, Results
+from .runs import E_N_CASES, MAT_51, MU_CASES, R_FAMILY, SECTION_51, VARIANTS, solve_run
 
 
 def _row(cells) -> str:
@@ -218,6 +218,22 @@ def report_text(results: Results, failures: dict[str, str]) -> str:
     f9 = [results.get(r) for r in FIG09]
     if all(d is not None for d in f9):
         checks.append(_figure9_check(f9))
+    v51 = [results.get(r) for r in VARIANT_51]
+    vfam = [results.get(r) for r in VARIANT_FAMILIES]
+    if any(d is not None for d in v51 + vfam):
+        L += [
+            "",
+            "## Closure variants (docs/model.md): section 5.1 case R = 20, Q = 105; Q_max of the R = 14 family",
+            "",
+            _row(["model", "model hash", "nu_bar", "h2", "p", "Q_max (R = 14, defaults)"]),
+            "|---|---|---|---|---|---|",
+        ]
+        for m, d, tr in zip(VARIANTS, v51, vfam, strict=True):
+            cells = ["failed"] * 3
+            if d is not None:
+                cells = [f"{float(d.nu_bar):.4f}", f"{float(d.h2):.3f}", f"{float(d.p):.4f}"]
+            qmax = f"{float(tr.Q_max):.2f}" if tr is not None else "failed"
+            L.append(_row([m, Params(model=m).kernels.model_hash, *cells, qmax]))
     if checks:
         L += ["", "## Qualitative statements", "", _row(["statement", "measured", "holds"]), "|---|---|---|"]
         L += [_row(c) for c in checks]

@@ -12,6 +12,7 @@ MAT_51 = {"mu": 0.5, "e_n": 0.7, "k_n": 1.2e6}  # section 5.1
 E_N_CASES = (0.75, 0.85, 0.95)  # figure 9 (the paper does not list its three values)
 K_N_CASES = (3e6, 3e8, 3e12)  # figures 12-13
 R_FAMILY = (10.0, 12.0, 14.0, 16.0)  # figures 3-5
+VARIANTS = ("ekt", "kt", "torquato", "johnson-jackson")  # closure variants compared (docs/model.md)
 
 #: a quick trace (--quick): coarser steps, stopped earlier on the dense branch
 QUICK_TRACE = {"step": 0.3, "Q_end_fraction": 0.35, "max_points": 40}
@@ -31,7 +32,7 @@ class Run:
     @property
     def name(self) -> str:
         """The run's file name stem in <out>/data/ (and its key in the store)."""
-        pp = "_".join(f"{k}{v:g}" for k, v in self.params)
+        pp = "_".join(f"{k}{v}" if isinstance(v, str) else f"{k}{v:g}" for k, v in self.params)
         q = f"_Q{self.Q:g}_{self.branch}" if self.kind == "solve" else ""
         return f"{self.kind}_R{self.R:g}{q}{'_' + pp if pp else ''}{'_quick' if self.quick else ''}"
 
@@ -40,11 +41,11 @@ class Run:
         return replace(self, quick=quick) if self.kind == "trace" else self
 
 
-def solve_run(R: float, Q: float, branch: str = "high", **params: float) -> Run:
+def solve_run(R: float, Q: float, branch: str = "high", **params: float | str) -> Run:
     return Run("solve", float(R), tuple(sorted(params.items())), float(Q), branch)
 
 
-def trace_run(R: float, **params: float) -> Run:
+def trace_run(R: float, **params: float | str) -> Run:
     return Run("trace", float(R), tuple(sorted(params.items())))
 
 

@@ -14,7 +14,6 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from ._version import __version__
-from .progress import is_terminal
 
 
 def _params_args(ap: argparse.ArgumentParser) -> None:
@@ -222,8 +221,8 @@ def _cmd_trace(a) -> int:
         kw["max_points"] = a.max_points
     params = _params(a)
     _writable(a.output)
-    # trace's progress lines only on a terminal (until trace takes ektdae.progress.bar)
-    ds = trace(a.R, params, progress=not a.quiet and is_terminal(sys.stderr), **kw)
+    # a progress bar when stderr is a terminal (ektdae.progress.bar), diagnostics with -v
+    ds = trace(a.R, params, progress=not a.quiet, **kw)
     print(trace_summary(ds))
     _write(ds, a.output)
     return 0

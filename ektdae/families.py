@@ -10,7 +10,6 @@ tangent dX/dlnp from the shooting Jacobian, corrects it by Newton, and adapts th
 from __future__ import annotations
 
 import math
-import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -19,17 +18,29 @@ import numpy as np
 import xarray as xr
 from scipy import optimize
 
-from .dataset import KIND_TRACE, SCALARS, VARIABLES, annotate, base_attrs, clean_attrs, param_attrs
+from .dataset import (
+    KIND_TRACE,
+    PROFILES,
+    SCALARS,
+    VARIABLES,
+    annotate,
+    base_attrs,
+    clean_attrs,
+    common_r,
+    param_attrs,
+    profiles_on_r,
+)
 from .errors import SolveError
 from .guess import initial_unknowns, single_shoot_given_p, state_scales
 from .inputs import check_R, check_segments
 from .newton import NewtonResult, newton_chord, newton_exact
 from .params import Params
+from .progress import bar, logger
 from .shooting import Condition, Evaluation, ShootingProblem, pressure_tangent, problem
 from .solution import build_dataset
 from .tolerances import GUESS_TOL, Tolerances
 
-N_R = 101  # common grid of y/R for the profiles of a trace
+_log = logger(__name__)
 
 
 @dataclass
@@ -218,11 +229,19 @@ def trace(
         raise ValueError(f"params must be an ektdae.Params, got {type(params).__name__}")
     t0 = time.perf_counter()
 
-    def log(msg: str) -> None:
-        if progress:
-            print(msg, file=sys.stderr, flush=True)
+    with bar(total=max_points, desc=f"trace R={R:g}", unit="point", enabled=progress) as pb:
 
-    tr = _Tracer(float(R), params, tol, segments, log)
+        def log(msg: str) -> None:
+            _log.info("trace R=%g:%s", R, msg)
+
+        tr = _Tracer(float(R), params, tol, segments, log)
+        points, fold, onset, stop_reason = _follow(tr, params, p_start, Q_end_fraction, step, max_points, pb)
+    return _trace_dataset(tr, points, fold, onset, stop_reason, time.perf_counter() - t0)
+
+
+def _follow(tr: _Tracer, params: Params, p_start, Q_end_fraction: float, step: float, max_points: int, pb):
+    """The continuation loop of `trace`: points in family order, the fold, the onset, why it stopped."""
+    R, log = tr.R, tr.log
     p0 = p_start or 0.1 * R
     first = tr.cold(p0)
     points: list[Point] = [first]
@@ -342,27 +361,29 @@ def trace(
             f"  point {len(points)}: p = {math.exp(nxt.lnP):.6g}, Q = {nxt.Q:.6g}, bed = {nxt.has_bed}, "
             f"corrector evaluations {effort}, next step {h:.3g}"
         )
+        pb.update(len(points) - pb.n)
+        pb.set_postfix_str(f"p={math.exp(nxt.lnP):.4g} Q={nxt.Q:.4g}")
         if fold is not None and nxt.Q < Q_end_fraction * fold.Q:
             stop_reason = "dense end (Q below the end fraction of Q_max)"
             break
-    return _trace_dataset(tr, points, fold, onset, stop_reason, time.perf_counter() - t0)
+    return points, fold, onset, stop_reason
 
 
 def _trace_dataset(tr: _Tracer, points: list[Point], fold, onset, stop_reason: str, wall: float) -> xr.Dataset:
     # continuation order: along the family from the dilute end (neither p nor Q need be monotone)
     allpts = list({id(p): p for p in points}.values())
     p_fold = math.exp(fold.lnP) if fold is not None else math.nan
-    r = np.linspace(0.0, 1.0, N_R)
+    r = common_r()
     rows = []
-    profiles = {k: [] for k in ("nu", "s", "u", "w", "q", "I")}
+    profiles: dict[str, list] = {k: [] for k in PROFILES}
     regions = []
     for pt in allpts:
         ds = build_dataset(pt.nr, tr.params, tr.tol, "n/a (trace point)", 0.0, slope=pt.dlnQ_dlnP)
         rows.append({k: float(ds[k]) for k in SCALARS})
+        on_r = profiles_on_r(ds, r)
         for k in profiles:
-            profiles[k].append(np.interp(r, ds["r"].values, ds[k].values))
-        bed_r = float(ds.h2) / tr.R
-        regions.append(np.where(r <= bed_r, "bed", "collisional") if pt.has_bed else np.full(N_R, "collisional"))
+            profiles[k].append(on_r[k])
+        regions.append(on_r["region"])
     data = {k: ("point", np.array([row[k] for row in rows])) for k in SCALARS}
     data["has_bed"] = ("point", np.array([int(pt.has_bed) for pt in allpts], dtype=np.int8))
     if fold is not None:

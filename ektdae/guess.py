@@ -345,9 +345,9 @@ def single_shot_for_Q(Q: float, R: float, params: Params, tol: Tolerances, branc
     hint_step = 0.05
     while True:
         P_next = P_from * math.exp(step)
-        if len(samples) >= 2 and samples[-1].has_bed == samples[-2].has_bed:
+        s0, s1 = (samples[-2], samples[-1]) if len(samples) >= 2 else (None, None)
+        if s0 is not None and s1.has_bed == s0.has_bed and abs(math.log(s1.P / s0.P)) > 1e-9:
             # extrapolate the 1-d unknown along ln p from the last two samples: a tight bracket
-            s0, s1 = samples[-2], samples[-1]
             slope = (s1.shooting_unknown - s0.shooting_unknown) / math.log(s1.P / s0.P)
             hint = (s1.has_bed, s1.shooting_unknown + slope * math.log(P_next / s1.P))
             hint_step = 0.01

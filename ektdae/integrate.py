@@ -42,6 +42,10 @@ COLLISIONAL = "collisional"
 BED = "bed"
 
 
+#: IDA steps allowed per output interval (SUNDIALS' default 500): stiff materials (k_n ~ 1e10) at the
+#: default rtol 1e-11 need tens of thousands across one segment; the work is bounded by the segment itself.
+MAX_NUM_STEPS = 100_000
+
 #: Loss-of-physical-state thresholds for the collisional flow.
 LW_MIN = math.log(1e-12)  # w -> 0
 NU_MIN = 1e-6  # nu -> 0
@@ -490,7 +494,7 @@ def integrate_segment(
     atol: float = 1e-12,
     n_out: int | None = None,
     events: bool = True,
-    max_num_steps: int = 20000,
+    max_num_steps: int = MAX_NUM_STEPS,
     sens_atol: float = 1e-6,
 ) -> SegmentResult:
     """Integrate one region from y_a to y_b starting from the consistent state Y0.
@@ -713,7 +717,7 @@ def integrate_segments(
             break
         group = [tasks[k] for k in ids]
         out = _integrate_blocks(
-            group, ids, params, sensitivities, True, rtol, atol, n_out, 20000, sens_atol, len(ids) > 1
+            group, ids, params, sensitivities, True, rtol, atol, n_out, MAX_NUM_STEPS, sens_atol, len(ids) > 1
         )
         if len(ids) > 1 and not any(r.stopped_by_event for r in out) and not all(r.success for r in out):
             out = [

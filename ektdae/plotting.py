@@ -76,16 +76,18 @@ FAMILY_PANELS = (
 
 def draw_family(ax, tr: xr.Dataset, y: str, color, label: str | None = None, x: str = "Q", mark_fold: bool = True):
     """One quantity of a trace against Q: thin without a bed, thick with one, the fold marked."""
-    order = np.argsort(tr["p"].values)
+    # along the family (continuation order, its arclength); neither p nor Q need be monotone on a branch
+    order = np.argsort(tr["arclength"].values, kind="stable") if "arclength" in tr else np.argsort(tr["p"].values)
     xs, ys = tr[x].values[order], tr[y].values[order]
     bed = tr["has_bed"].values[order].astype(bool)
-    # thin: fully collisional part; thick: with a bed (join the pieces at the onset)
-    nb = ~bed
-    if nb.any():
-        ax.plot(xs[nb], ys[nb], color=color, lw=1.2, label=label)
-    if bed.any():
-        start = max(int(np.flatnonzero(bed)[0]) - 1, 0)  # include the onset point: the curves meet
-        ax.plot(xs[start:], ys[start:], color=color, lw=3.0, label=None if nb.any() else label)
+    # thin: fully collisional pieces; thick: pieces with a bed (each joined to its neighbour at an onset)
+    labelled = False
+    edges = np.flatnonzero(np.diff(bed.astype(int))) + 1
+    for piece in np.split(np.arange(len(xs)), edges):
+        with_bed = bool(bed[piece[0]])
+        idx = np.concatenate([[piece[0] - 1], piece]) if with_bed and piece[0] > 0 else piece
+        ax.plot(xs[idx], ys[idx], color=color, lw=3.0 if with_bed else 1.2, label=None if labelled else label)
+        labelled = True
     if mark_fold and "is_fold" in tr and tr["is_fold"].values.any():
         i = int(np.flatnonzero(tr["is_fold"].values)[0])
         ax.plot(tr[x].values[i], tr[y].values[i], marker="*", color=color, ms=10, ls="none")

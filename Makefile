@@ -33,8 +33,11 @@ check: $(STAMP)
 lint: $(STAMP)
 	$(PY) -m ruff check .
 
+# make bench [BENCH_ARGS=--quick]: every benchmarks/bench_*.py, then benchmarks/results.json and RESULTS.md
+BENCH_ARGS ?=
 bench: $(STAMP)
-	for f in benchmarks/bench_*.py; do $(PY) $$f || exit 1; done
+	for f in benchmarks/bench_*.py; do $(PY) $$f $(BENCH_ARGS) || exit 1; done
+	$(PY) benchmarks/report.py
 
 docs: $(STAMP)
 	$(PY) -m sphinx -W --keep-going -b html docs docs/_build/html

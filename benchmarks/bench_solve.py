@@ -1,36 +1,268 @@
-"""Time one solve with and without a bed, cold and warm-started (not a test).
+"""Solves, warm starts, traces and start-up of ektdae against issue 9's figures and solve_bvp (not a test).
 
-.venv/bin/python benchmarks/bench_solve.py
+    PYTHONPATH=. .venv/bin/python benchmarks/bench_solve.py [--quick]
+
+Writes benchmarks/results_solve.json (merged into results.json and RESULTS.md by report.py). Every case is
+run once in this process after the compiled callbacks are loaded (the load is measured with the fresh
+processes), timed by wall and process time: the machine is shared, so the process time is the figure to
+compare and the floor ratio uses it. Counts (common.Counter): integrations = IDA runs, their callbacks,
+and the shooting evaluations (Newton's residual and Jacobian evaluations, every driver included); the
+solve Datasets' own attrs (integrations, ida_residual_calls, jacobian_evaluations, residual_evaluations:
+the multiple shooting only) are kept beside them.
+
+The solve_bvp trace follows the wall pressures of `ektdae.trace(R=12)` (collocation.py), each point from
+the previous point's mesh and solution, and compares p, Q and nu_bar per point with the trace.
+--quick: the cold and warm solves given p only, and the first points of the collocation trace.
 """
 
 from __future__ import annotations
 
+import math
+import os
+import shutil
+import subprocess
+import sys
 import time
 
+import numpy as np
+from common import ROOT, Counter, floor_per_call, machine, timed, write_section
+
 import ektdae
+from ektdae import integrate as ig
+from ektdae.params import Params
+
+#: issue 9's "today" column (2026-12-14, before the engine and shooting work), quoted
+TODAY = {
+    "cold p": "6.6 s, 92 integrations",
+    "cold Q high (bed)": "10-18 s (CLI)",
+    "cold Q low": "10-18 s (CLI, high branch)",
+    "warm p": "37-56 s",
+    "warm Q high (bed)": "37-56 s (warm p)",
+    "warm Q low": "37-56 s (warm p)",
+    "trace R=12": "171 s",
+    "trace R=20": "256 s",
+    "import ektdae": "2.3-2.9 s",
+    "ektdae --help": "2.3-2.9 s",
+    "ektdae solve --R 14 --Q 150": "10-18 s",
+}
+ATTRS = ("integrations", "ida_residual_calls", "jacobian_evaluations", "residual_evaluations")
 
 
-def run(label: str, **kw) -> ektdae.solve:
-    t0 = time.perf_counter()
-    ds = ektdae.solve(**kw)
-    dt = time.perf_counter() - t0
-    a = ds.attrs
-    print(
-        f"{label:32s} {dt:7.2f} s  integrations {a['integrations']:5d}  IDA residual calls {a['ida_residual_calls']:8d}"
-        f"  Newton Jacobians {a['jacobian_evaluations']:3d}  residual evals {a['residual_evaluations']:3d}"
-    )
-    return ds
-
-
-def main() -> None:
-    cases = {
-        "with a bed (R=14, Q=150 high)": dict(R=14, Q=150.0, branch="high"),
-        "fully collisional (R=14, Q=150 low)": dict(R=14, Q=150.0, branch="low"),
+def case_row(name: str, args: dict, fn, floor_us: float) -> tuple[dict, object]:
+    """Run fn() once under the counters: time, counts, floor ratio."""
+    with Counter() as c:
+        out, wall, proc = timed(fn)
+    floor = c.callbacks * floor_us * 1e-6
+    row = {
+        "case": name,
+        "args": args,
+        "wall_s": wall,
+        "process_s": proc,
+        **c.as_dict(),
+        "floor_s": floor,
+        "floor_ratio": proc / floor if floor else math.nan,
+        "today": TODAY.get(name, ""),
     }
-    for label, kw in cases.items():
-        ds = run("cold: " + label, **kw)
-        run("warm (Q*1.01): " + label, **{**kw, "Q": kw["Q"] * 1.01}, guess=ds)
+    attrs = getattr(out, "attrs", {})
+    for k in ATTRS:
+        if k in attrs:
+            row[f"attr_{k}"] = int(attrs[k])
+    if "corrections" in attrs:
+        row["trace_points"] = int(out.sizes["point"])
+        row["trace_corrections"] = int(attrs["corrections"])
+        row["stop_reason"] = str(attrs["stop_reason"])
+        row["p_fold"], row["Q_max"] = float(out["p_fold"]), float(out["Q_max"])
+        row["p_onset"] = float(out["p_onset"])
+        row["process_s_per_point"] = proc / int(out.sizes["point"])
+    elif hasattr(out, "data_vars"):
+        row["p"], row["Q"], row["nu_bar"] = float(out["p"]), float(out["Q"]), float(out["nu_bar"])
+        row["has_bed"] = bool(int(out["has_bed"])) if "has_bed" in out else bool(int(attrs.get("has_bed", 0)))
+        row["branch"] = str(attrs.get("branch", ""))
+    print(
+        f"{name:28s} wall {wall:7.2f} s  process {proc:7.2f} s  IDA runs {c.integrations:5d}  callbacks "
+        f"{c.callbacks:8d}  shooting F/J {c.shoot_res}/{c.shoot_jac}  floor ratio {row['floor_ratio']:.2f}",
+        flush=True,
+    )
+    return row, out
+
+
+def fresh_process(name: str, argv: list[str], repeats: int) -> dict:
+    """Best wall and process (children's user + system) time of a command in a fresh process."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    walls, procs = [], []
+    for _ in range(repeats):
+        before = os.times()
+        w0 = time.perf_counter()
+        run = subprocess.run(argv, capture_output=True, text=True, cwd=ROOT, env=env)
+        walls.append(time.perf_counter() - w0)
+        after = os.times()
+        procs.append((after.children_user - before.children_user) + (after.children_system - before.children_system))
+        if run.returncode != 0:
+            raise RuntimeError(f"{argv} failed: {run.stderr[-2000:]}")
+    row = {"case": name, "argv": argv, "wall_s": min(walls), "process_s": min(procs), "today": TODAY.get(name, "")}
+    print(f"{name:28s} wall {row['wall_s']:7.2f} s  process {row['process_s']:7.2f} s (fresh process)", flush=True)
+    return row
+
+
+def import_time(repeats: int) -> dict:
+    """`import ektdae` in a fresh process (inside the process: wall and process time of the import alone),
+    and whether matplotlib, dask or numba were imported with it."""
+    code = (
+        "import time, sys; w = time.perf_counter(); p = time.process_time(); import ektdae; "
+        "print(time.perf_counter() - w, time.process_time() - p, "
+        "*(int(m in sys.modules) for m in ('matplotlib', 'matplotlib.pyplot', 'dask', 'numba', 'xarray')))"
+    )
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    runs = []
+    for _ in range(repeats):
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, env=env)
+        out.check_returncode()
+        runs.append(out.stdout.split())
+    best = min(runs, key=lambda r: float(r[1]))
+    mods = dict(zip(("matplotlib", "matplotlib.pyplot", "dask", "numba", "xarray"), map(int, best[2:]), strict=True))
+    row = {
+        "case": "import ektdae",
+        "wall_s": min(float(r[0]) for r in runs),
+        "process_s": float(best[1]),
+        "imported": mods,
+        "today": TODAY["import ektdae"],
+    }
+    print(f"{'import ektdae':28s} wall {row['wall_s']:7.2f} s  process {row['process_s']:7.2f} s  {mods}", flush=True)
+    return row
+
+
+def first_guess(tr, R: float, prm: Params) -> tuple[np.ndarray, np.ndarray]:
+    """The collocation's start for the first point: the trace's first profiles on 151 nodes."""
+    r = tr["r"].values
+    nu, s, u, q, w, current = (tr[f"{k}_profile"].values[0] for k in ("nu", "s", "u", "q", "w", "I"))
+    rows = np.vstack([np.log(prm.nu_c - nu), s, u, q / w**2, np.log(w), current])
+    t = np.linspace(0.0, 1.0, 151)
+    return t, np.vstack([np.interp(t, r, row) for row in rows])
+
+
+def collocation_trace(tr, R: float, row_ektdae: dict, n_points: int | None, tol: float) -> dict:
+    """solve_bvp along the trace's wall pressures; per-point agreement and time against the trace."""
+    from collocation import follow
+
+    prm = Params()
+    n = tr.sizes["point"] if n_points is None else min(n_points, tr.sizes["point"])
+    w0, p0 = time.perf_counter(), time.process_time()
+    pts = follow(R, tr["p"].values[:n], tr["has_bed"].values[:n].astype(bool), prm, first_guess(tr, R, prm), tol=tol)
+    for pt in pts:
+        pt.sol = None  # the interpolants are not kept
+    wall, proc = time.perf_counter() - w0, time.process_time() - p0
+    per_point = []
+    for i, pt in enumerate(pts):
+        per_point.append(
+            {
+                "point": i,
+                "p": pt.p,
+                "has_bed": pt.has_bed,
+                "status": pt.status,
+                "nodes": pt.nodes,
+                "wall_s": pt.wall_s,
+                "process_s": pt.process_s,
+                "Q_rel": pt.Q / float(tr["Q"][i]) - 1.0,
+                "nu_bar_rel": pt.nu_bar / float(tr["nu_bar"][i]) - 1.0,
+                "h2_abs": pt.h2 - float(tr["h2"][i]),
+                "message": pt.message if pt.status else "",
+            }
+        )
+    ok = [q for q in per_point if q["status"] == 0]
+    worst = max((max(abs(q["Q_rel"]), abs(q["nu_bar_rel"])) for q in ok), default=math.nan)
+    row = {
+        "case": f"solve_bvp trace R={R:g}, tol {tol:g}",
+        "tol": tol,
+        "points_asked": n,
+        "points_converged": len(ok),
+        "wall_s": wall,
+        "process_s": proc,
+        "process_s_per_point": proc / max(len(pts), 1),
+        "ektdae_process_s_per_point": row_ektdae["process_s_per_point"],
+        "speedup_per_point": (proc / max(len(pts), 1)) / row_ektdae["process_s_per_point"],
+        "worst_rel_Q_nu_bar": worst,
+        "worst_rel_Q": max((abs(q["Q_rel"]) for q in ok), default=math.nan),
+        "worst_rel_nu_bar": max((abs(q["nu_bar_rel"]) for q in ok), default=math.nan),
+        "max_nodes": max((q["nodes"] for q in per_point), default=0),
+        "per_point": per_point,
+        "today": "",
+    }
+    print(
+        f"{row['case']:28s} wall {wall:7.2f} s  process {proc:7.2f} s  {len(ok)}/{n} points, "
+        f"{row['process_s_per_point']:.3f} s/point vs ektdae {row_ektdae['process_s_per_point']:.3f} s/point; "
+        f"worst |rel| Q, nu_bar {worst:.2e}",
+        flush=True,
+    )
+    return row
+
+
+def main(quick: bool = False) -> None:
+    for region, spec in ig.REGIONS.items():  # load the compiled callbacks: their load is in the fresh processes
+        ig.compile_region(spec.kernels, region)
+    floor = floor_per_call()
+    fu = floor["per_call_us"]
+    rows: list[dict] = []
+
+    def run(name: str, fn, **args):
+        r, out = case_row(name, args, fn, fu)
+        rows.append(r)
+        return out
+
+    cold_p = run("cold p", lambda: ektdae.solve(R=20, p=10.0), R=20, p=10.0)
+    run("warm p", lambda: ektdae.solve(R=20, p=10.5, guess=cold_p), R=20, p=10.5, guess="cold p")
+    if not quick:
+        high = run(
+            "cold Q high (bed)", lambda: ektdae.solve(R=14, Q=150.0, branch="high"), R=14, Q=150.0, branch="high"
+        )
+        low = run("cold Q low", lambda: ektdae.solve(R=14, Q=150.0, branch="low"), R=14, Q=150.0, branch="low")
+        run(
+            "warm Q high (bed)",
+            lambda: ektdae.solve(R=14, Q=151.5, branch="high", guess=high),
+            R=14, Q=151.5, branch="high", guess="cold Q high (bed)",
+        )  # fmt: skip
+        run(
+            "warm Q low",
+            lambda: ektdae.solve(R=14, Q=151.5, branch="low", guess=low),
+            R=14, Q=151.5, branch="low", guess="cold Q low",
+        )  # fmt: skip
+        # the warm results against cold solves of the same cases (accuracy of the warm start)
+        for name, kw in (
+            ("warm p", dict(R=20, p=10.5)),
+            ("warm Q high (bed)", dict(R=14, Q=151.5, branch="high")),
+            ("warm Q low", dict(R=14, Q=151.5, branch="low")),
+        ):
+            r = next(x for x in rows if x["case"] == name)
+            ds, wall, proc = timed(lambda kw=kw: ektdae.solve(**kw))
+            r["cold_same_case_process_s"] = proc
+            r["rel_diff_vs_cold"] = max(abs(r[k] / float(ds[k]) - 1.0) for k in ("p", "Q", "nu_bar"))
+            print(f"  {name}: vs a cold solve of the same case {r['rel_diff_vs_cold']:.2e}; cold {proc:.2f} s")
+    tr12 = run("trace R=12", lambda: ektdae.trace(R=12), R=12)
+    if not quick:
+        run("trace R=20", lambda: ektdae.trace(R=20), R=20)
+    r12 = next(x for x in rows if x["case"] == "trace R=12")
+    # the tolerance solve_bvp needs: its own (1e-6, the test's), then looser ones on the same points
+    for tol in (1e-6,) if quick else (1e-6, 1e-5, 1e-4):
+        rows.append(collocation_trace(tr12, 12.0, r12, 5 if quick else None, tol))
+    beside = os.path.join(os.path.dirname(sys.executable), "ektdae")  # the console script of this venv
+    script = beside if os.path.exists(beside) else shutil.which("ektdae") or ""
+    repeats = 1 if quick else 3
+    rows.append(import_time(repeats))
+    rows.append(fresh_process("python -m ektdae --help", [sys.executable, "-m", "ektdae", "--help"], repeats))
+    if os.path.exists(script):
+        rows.append(fresh_process("ektdae --help", [script, "--help"], repeats))
+    if not quick:
+        argv = [sys.executable, "-m", "ektdae", "solve", "--R", "14", "--Q", "150"]
+        rows.append(fresh_process("ektdae solve --R 14 --Q 150", argv, 1))
+    result = {
+        "script": "benchmarks/bench_solve.py",
+        "quick": quick,
+        "machine": machine(),
+        "ektdae": ektdae.__file__,
+        "floor": floor,
+        "rows": rows,
+    }
+    print(f"floor {fu:.2f} us per callback; wrote {write_section('solve', result)}")
 
 
 if __name__ == "__main__":
-    main()
+    main(quick="--quick" in sys.argv)

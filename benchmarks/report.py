@@ -1,0 +1,153 @@
+"""Merge the benchmark sections (results_engine.json, results_solve.json) into results.json and RESULTS.md.
+
+    .venv/bin/python benchmarks/report.py
+
+Run by `make bench` after every benchmarks/bench_*.py. A missing section is left out of the table.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+SECTIONS = ("solve", "engine")
+
+
+def fmt(v: object, spec: str = ".2f") -> str:
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return ""
+    return format(v, spec) if isinstance(v, int | float) else str(v)
+
+
+def solve_tables(sec: dict) -> list[str]:
+    rows = sec["rows"]
+    m = sec["machine"]
+    lines = [
+        "## Solves, warm starts, traces (`benchmarks/bench_solve.py`)",
+        "",
+        f"Run {m['date']}{' (--quick)' if sec.get('quick') else ''}: {m['nproc']} cores ({m['cpu']}), load average "
+        f"{m['load_average_1_5_15']} at the end of the run (the machine is shared: compare process times), Python "
+        f"{m['python']}. Callback floor (trivial six-state residual through scikit-sundae, same run): "
+        f"{sec['floor']['per_call_us']:.2f} us per call. Floor ratio = process time / (IDA callbacks x floor). "
+        "Integrations are IDA runs (a stacked run integrates several segments); callbacks are the residual, "
+        "Jacobian and events calls of all of them; shooting F / J are the evaluations of the shooting residuals "
+        "without / with the Jacobian (all Newton drivers, the scans' single shots are integrations only); "
+        "attrs are the solve Dataset's own `jacobian_evaluations` / `residual_evaluations` (the final Newton).",
+        "",
+        "| case | wall (s) | process (s) | integrations | IDA callbacks | shooting F / J (attrs J / F) | floor ratio "
+        "| today (issue 9) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        if "callbacks" not in r:
+            continue
+        newton = f"{r['shooting_residual_evaluations']} / {r['shooting_jacobian_evaluations']}"
+        if "attr_jacobian_evaluations" in r:
+            newton += f" ({r['attr_jacobian_evaluations']} / {r['attr_residual_evaluations']})"
+        name = r["case"]
+        if "trace_points" in r:
+            name += f" ({r['trace_points']} points, {r['process_s_per_point']:.2f} s/point)"
+        if "rel_diff_vs_cold" in r:
+            name += f" (vs cold: {r['rel_diff_vs_cold']:.1e}; cold {r['cold_same_case_process_s']:.2f} s)"
+        lines.append(
+            f"| {name} | {fmt(r['wall_s'])} | {fmt(r['process_s'])} | {r['integrations']} | {r['callbacks']} | "
+            f"{newton} | {fmt(r['floor_ratio'])} | {r['today']} |"
+        )
+    for r in rows:
+        if r["case"].startswith("solve_bvp"):
+            lines += [
+                "",
+                f"### {r['case']}: scipy solve_bvp as a continuation (`benchmarks/collocation.py`)",
+                "",
+                f"At the wall pressures of `trace(R=12)`'s points, each from the previous point's mesh and solution, "
+                f"tol {r['tol']:g}: {r['points_converged']} of {r['points_asked']} points converged; "
+                f"{fmt(r['process_s'])} s process ({fmt(r['wall_s'])} s wall), {r['process_s_per_point']:.3f} s per "
+                f"point against ektdae's {r['ektdae_process_s_per_point']:.3f} s per trace point (ektdae "
+                f"{r['speedup_per_point']:.1f}x faster per point). Worst relative difference from the trace: "
+                f"Q {r['worst_rel_Q']:.1e}, nu_bar {r['worst_rel_nu_bar']:.1e} (p is given); up to {r['max_nodes']} "
+                "nodes.",
+            ]
+            if r["tol"] != 1e-6:
+                continue
+            lines += [
+                "",
+                "| point | p | bed | status | nodes | process (s) | Q rel. diff. | nu_bar rel. diff. |",
+                "|---|---|---|---|---|---|---|---|",
+            ]
+            for q in r["per_point"]:
+                lines.append(
+                    f"| {q['point']} | {q['p']:.6g} | {int(q['has_bed'])} | {q['status']} | {q['nodes']} | "
+                    f"{q['process_s']:.3f} | {q['Q_rel']:.1e} | {q['nu_bar_rel']:.1e} |"
+                )
+    fresh = [r for r in rows if "callbacks" not in r and not r["case"].startswith("solve_bvp")]
+    if fresh:
+        lines += ["", "### Start-up (fresh processes, best of the repeats)", ""]
+        lines += ["| what | wall (s) | process (s) | today |", "|---|---|---|---|"]
+        for r in fresh:
+            extra = f" (imports: {r['imported']})" if "imported" in r else ""
+            lines.append(f"| `{r['case']}`{extra} | {fmt(r['wall_s'])} | {fmt(r['process_s'])} | {r['today']} |")
+    return lines
+
+
+def engine_table(sec: dict) -> list[str]:
+    m = sec["machine"]
+    lines = [
+        "## Engine: one shooting evaluation (`benchmarks/bench_engine.py`)",
+        "",
+        f"Run {m['date']}{' (--quick)' if sec.get('quick') else ''}: {m['nproc']} cores ({m['cpu']}), load "
+        f"{m['load_average_1_5_15']}; process times, best of {sec['repeats']}. Callback floor "
+        f"{sec['floor']['per_call_us']:.2f} us per call (same run).",
+        "",
+        "| case | time (ms) | integrations | residual calls | Jacobian calls | event calls | us/callback "
+        "| floor ratio |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in sec["rows"]:
+        lines.append(
+            f"| {r['case']} | {r['seconds'] * 1e3:.1f} | {r['integrations']} | {r['residual_calls']} | "
+            f"{r['jacobian_calls']} | {r['event_calls']} | {r['us_per_callback']:.1f} | {r['floor_ratio']:.2f} |"
+        )
+    cs = sec["cold_start"]
+    lines += [
+        "",
+        f"Fresh process: `import ektdae.integrate` {cs['import_integrate_s_cached']:.2f} s; the first two integrations "
+        f"(collisional, bed) {cs['first_integrations_s_cached']:.2f} s with numba's cache in place, "
+        f"{cs['first_integrations_s_empty_cache']:.2f} s with an empty cache (compilation).",
+    ]
+    return lines
+
+
+def main() -> None:
+    merged: dict = {}
+    for name in SECTIONS:
+        path = HERE / f"results_{name}.json"
+        if path.exists():
+            merged[name] = json.loads(path.read_text())
+    (HERE / "results.json").write_text(json.dumps(merged, indent=1))
+    lines = [
+        "# Benchmarks (`make bench`)",
+        "",
+        "Written by benchmarks/report.py from results_solve.json and results_engine.json (raw numbers in "
+        "results.json). The \"today\" column quotes issue 9's table (before this session's engine and shooting "
+        "work, same machine).",
+        "",
+    ]
+    if "solve" in merged:
+        lines += solve_tables(merged["solve"]) + [""]
+    if "engine" in merged:
+        lines += engine_table(merged["engine"]) + [""]
+    before = HERE / "RESULTS_before.md"
+    if before.exists():
+        lines += [
+            "## Engine before (bench_engine.py on the tree before the compiled callbacks, commit 0d09643)",
+            "",
+            before.read_text().replace("# Engine", "### Engine", 1),
+        ]
+    (HERE / "RESULTS.md").write_text("\n".join(lines))
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()

@@ -140,14 +140,15 @@ def first_guess(tr, R: float, prm: Params) -> tuple[np.ndarray, np.ndarray]:
     return t, np.vstack([np.interp(t, r, row) for row in rows])
 
 
-def collocation_trace(tr, R: float, row_ektdae: dict, n_points: int | None, tol: float) -> dict:
+def collocation_trace(tr, R: float, row_ektdae: dict, n_points: int | None, tol: float, kernels, label: str) -> dict:
     """solve_bvp along the trace's wall pressures; per-point agreement and time against the trace."""
     from collocation import follow
 
     prm = Params()
     n = tr.sizes["point"] if n_points is None else min(n_points, tr.sizes["point"])
     w0, p0 = time.perf_counter(), time.process_time()
-    pts = follow(R, tr["p"].values[:n], tr["has_bed"].values[:n].astype(bool), prm, first_guess(tr, R, prm), tol=tol)
+    guess = first_guess(tr, R, prm)
+    pts = follow(R, tr["p"].values[:n], tr["has_bed"].values[:n].astype(bool), prm, guess, tol=tol, kernels=kernels)
     for pt in pts:
         pt.sol = None  # the interpolants are not kept
     wall, proc = time.perf_counter() - w0, time.process_time() - p0
@@ -171,8 +172,9 @@ def collocation_trace(tr, R: float, row_ektdae: dict, n_points: int | None, tol:
     ok = [q for q in per_point if q["status"] == 0]
     worst = max((max(abs(q["Q_rel"]), abs(q["nu_bar_rel"])) for q in ok), default=math.nan)
     row = {
-        "case": f"solve_bvp trace R={R:g}, tol {tol:g}",
+        "case": f"solve_bvp trace R={R:g}, {label} kernels, tol {tol:g}",
         "tol": tol,
+        "kernels": kernels.name,
         "points_asked": n,
         "points_converged": len(ok),
         "wall_s": wall,
@@ -240,9 +242,17 @@ def main(quick: bool = False) -> None:
     if not quick:
         run("trace R=20", lambda: ektdae.trace(R=20), R=20)
     r12 = next(x for x in rows if x["case"] == "trace R=12")
-    # the tolerance solve_bvp needs: its own (1e-6, the test's), then looser ones on the same points
-    for tol in (1e-6,) if quick else (1e-6, 1e-5, 1e-4):
-        rows.append(collocation_trace(tr12, 12.0, r12, 5 if quick else None, tol))
+    # the tolerance solve_bvp needs: its own (1e-6, the test's), then looser ones on the same points; the
+    # node loops in Python (the test's formulation) and compiled (numba, the package's compiled kernels)
+    import collocation
+
+    (kernels_c, _), _, compile_s = timed(lambda: (collocation.compiled_kernels(), None))
+    for kernels, label in ((collocation.PYTHON, "Python"), (kernels_c, "numba")):
+        for tol in (1e-6,) if quick else (1e-6, 1e-5, 1e-4):
+            row = collocation_trace(tr12, 12.0, r12, 5 if quick else None, tol, kernels, label)
+            if label == "numba":
+                row["compile_process_s"] = compile_s  # once per process, not in the per-point times
+            rows.append(row)
     beside = os.path.join(os.path.dirname(sys.executable), "ektdae")  # the console script of this venv
     script = beside if os.path.exists(beside) else shutil.which("ektdae") or ""
     repeats = 1 if quick else 3

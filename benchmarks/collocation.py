@@ -15,6 +15,7 @@ collisional one: a bed of width `h2_start` holding the centreline state, the col
 from __future__ import annotations
 
 import math
+import sys
 import time
 from dataclasses import dataclass
 
@@ -87,6 +88,122 @@ def bed_jac(Y: np.ndarray, kargs) -> np.ndarray:
     return out
 
 
+@dataclass(frozen=True)
+class Kernels:
+    """The four node loops the BVP calls: (Y, kargs) -> rates (6, m) or Jacobians (6, 6, m)."""
+
+    name: str
+    coll_rate: object
+    coll_jac: object
+    bed_rate: object
+    bed_jac: object
+
+
+PYTHON = Kernels("Python (the generated math kernels, a loop over the nodes)", coll_rate, coll_jac, bed_rate, bed_jac)
+
+
+def compiled_kernels() -> Kernels:
+    """The same node loops in numba, calling the package's own compiled kernels (ektdae.integrate.compile_region
+    compiles every function of the generated modules): what solve_bvp costs without Python per node."""
+    import numba
+
+    from ektdae import integrate as ig
+
+    ig.compile_region(collk, ig.COLLISIONAL)
+    ig.compile_region(bedk, ig.BED)
+
+    def module(region: str) -> dict:
+        (name,) = (n for n in sys.modules if n.startswith(f"ektdae_jit_{region}_{region}_"))
+        return sys.modules[name].__dict__
+
+    c, b = module(ig.COLLISIONAL), module(ig.BED)
+    assert I_DLW == 4 and len(collk.EXTRAS) == 11 and I_DNU == 3  # the literal indices below
+    c_ell, c_rhs, c_extras, c_state_jac = c["_ell"], c["_rhs"], c["_extras"], c["_state_jac"]
+    c_xjac, c_xdl, c_ellg = c["_extras_jac"], c["_extras_dL"], c["_ell_grad"]
+    b_rhs, b_extras, b_state_jac = b["rhs"], b["extras"], b["_state_jac"]
+
+    @numba.njit(cache=False)
+    def n_coll_rate(Y, e_n, eps, k_n, nu_c):
+        out = np.empty((6, Y.shape[1]))
+        for j in range(Y.shape[1]):
+            x, s_, u, z, lw, cur = Y[0, j], Y[1, j], Y[2, j], Y[3, j], Y[4, j], Y[5, j]
+            ell = c_ell(x, s_, u, z, lw, cur, 0.0, e_n, eps, k_n, nu_c)
+            L = ell if ell > 1.0 else 1.0
+            F = c_rhs(x, s_, u, z, lw, cur, 0.0, e_n, eps, k_n, nu_c, L)
+            E = c_extras(x, s_, u, z, lw, cur, 0.0, e_n, eps, k_n, nu_c, L)
+            out[0, j], out[1, j], out[2, j], out[3, j], out[5, j] = F[0], F[1], F[2], F[3], F[5]
+            out[4, j] = E[4]  # dlw
+        return out
+
+    @numba.njit(cache=False)
+    def n_coll_jac(Y, e_n, eps, k_n, nu_c):
+        out = np.empty((6, 6, Y.shape[1]))
+        p = np.array([0.0, e_n, eps, k_n, nu_c])
+        y = np.empty(6)
+        for j in range(Y.shape[1]):
+            for i in range(6):
+                y[i] = Y[i, j]
+            J = c_state_jac(y, 0, p)
+            for i in range(36):
+                out[i // 6, i % 6, j] = J[i]
+            x, s_, u, z, lw, cur = y[0], y[1], y[2], y[3], y[4], y[5]
+            ell = c_ell(x, s_, u, z, lw, cur, 0.0, e_n, eps, k_n, nu_c)
+            L = ell if ell > 1.0 else 1.0
+            X = c_xjac(x, s_, u, z, lw, cur, 0.0, e_n, eps, k_n, nu_c, L)  # row 4 (dlw): entries 24..29
+            row = (float(X[24]), float(X[25]), float(X[26]), float(X[27]), float(X[28]), float(X[29]))
+            if ell > 1.0:  # the kink of L = max(1, ell) (2.9)
+                d = float(c_xdl(x, s_, u, z, lw, cur, 0.0, e_n, eps, k_n, nu_c, L)[4])
+                g = c_ellg(x, s_, u, z, lw, cur, 0.0, e_n, eps, k_n, nu_c)
+                row = (row[0] + d * g[0], row[1] + d * g[1], row[2] + d * g[2], row[3] + d * g[3],
+                       row[4] + d * g[4], row[5] + d * g[5])  # fmt: skip
+            for k in range(6):
+                out[4, k, j] = row[k]
+        return out
+
+    @numba.njit(cache=False)
+    def n_bed_rate(Y, e_n, eps, k_n, nu_c):
+        out = np.empty((6, Y.shape[1]))
+        for j in range(Y.shape[1]):
+            a = (Y[0, j], Y[1, j], Y[2, j], Y[3, j], Y[4, j], Y[5, j])
+            F = b_rhs(a[0], a[1], a[2], a[3], a[4], a[5], 1.0, e_n, eps, k_n, nu_c)
+            E = b_extras(a[0], a[1], a[2], a[3], a[4], a[5], 1.0, e_n, eps, k_n, nu_c)
+            out[1, j], out[2, j], out[3, j], out[4, j], out[5, j] = F[1], F[2], F[3], F[4], F[5]
+            out[0, j] = E[3]  # dnu
+        return out
+
+    @numba.njit(cache=False)
+    def n_bed_jac(Y, e_n, eps, k_n, nu_c, C, a, b):
+        out = np.empty((6, 6, Y.shape[1]))
+        p = np.array([1.0, e_n, eps, k_n, nu_c])
+        y = np.empty(6)
+        for j in range(Y.shape[1]):
+            for i in range(6):
+                y[i] = Y[i, j]
+            J = b_state_jac(y, 0, p)
+            for i in range(36):
+                out[i // 6, i % 6, j] = J[i]
+            z, w = y[3], math.exp(y[4])
+            out[0, 0, j], out[0, 1, j], out[0, 2, j], out[0, 5, j] = 0.0, 0.0, 0.0, 0.0
+            out[0, 3, j] = C * w / (a * w + b)
+            out[0, 4, j] = C * z * b * w / (a * w + b) ** 2
+        return out
+
+    # compile the loops now (numba compiles on the first call): the compilation is not a point's cost
+    Yc = np.array([[math.log(0.05)], [-0.1], [1.0], [-1.0], [0.0], [0.1]]) * np.ones((6, 3))
+    Yb = Yc.copy()
+    Yb[0] = 0.6
+    kargs = Params().kernel_args
+    n_coll_rate(Yc, *kargs), n_coll_jac(Yc, *kargs), n_bed_rate(Yb, *kargs)
+    n_bed_jac(Yb, *kargs, *bed_dnu_coefficients(kargs))
+    return Kernels(
+        "numba (the package's compiled kernels, a compiled loop over the nodes)",
+        lambda Y, kargs: n_coll_rate(np.ascontiguousarray(Y, dtype=float), *kargs),
+        lambda Y, kargs: n_coll_jac(np.ascontiguousarray(Y, dtype=float), *kargs),
+        lambda Y, kargs: n_bed_rate(np.ascontiguousarray(Y, dtype=float), *kargs),
+        lambda Y, kargs: n_bed_jac(np.ascontiguousarray(Y, dtype=float), *kargs, *bed_dnu_coefficients(kargs)),
+    )
+
+
 def ln_p_coll(x: float, lw: float, prm: Params) -> float:
     """ln of the collisional pressure at x = ln(nu_c - nu), lw = ln w."""
     return math.log(cl.pressure_collisional(prm.nu_c - math.exp(x), math.exp(lw), prm.e_n, prm.nu_c, prm.k_n))
@@ -120,15 +237,15 @@ def _mean(sol, rows: slice, value) -> float:
     return float(np.sum(w * value(sol.sol(t)[rows])))
 
 
-def solve_collisional(R: float, P: float, prm: Params, x: np.ndarray, Y: np.ndarray, tol: float):
+def solve_collisional(R: float, P: float, prm: Params, x: np.ndarray, Y: np.ndarray, tol: float, k: Kernels):
     """A fully collisional flow at wall pressure P from the mesh x and guess Y (6, m)."""
     kargs, lnP = prm.kernel_args, math.log(P)
 
     def fun(t, Y):
-        return R * coll_rate(Y, kargs)
+        return R * k.coll_rate(Y, kargs)
 
     def jac(t, Y):
-        return R * coll_jac(Y, kargs)
+        return R * k.coll_jac(Y, kargs)
 
     def bc(ya, yb):
         slip, energy = wall_residuals(yb, prm)
@@ -137,20 +254,22 @@ def solve_collisional(R: float, P: float, prm: Params, x: np.ndarray, Y: np.ndar
     return solve_bvp(fun, bc, x, Y, fun_jac=jac, tol=tol, bc_tol=BC_TOL, max_nodes=MAX_NODES)
 
 
-def solve_with_bed(R: float, P: float, prm: Params, x: np.ndarray, Y: np.ndarray, h2: float, tol: float):
+def solve_with_bed(
+    R: float, P: float, prm: Params, x: np.ndarray, Y: np.ndarray, h2: float, tol: float, k: Kernels
+):  # fmt: skip
     """A bed [0, h2] under a collisional flow [h2, R] at wall pressure P, from the mesh x and guess Y (12, m)."""
     kargs, lnP = prm.kernel_args, math.log(P)
 
     def fun(t, Y, p):
         h2 = p[0]
-        return np.vstack([h2 * bed_rate(Y[:6], kargs), (R - h2) * coll_rate(Y[6:], kargs)])
+        return np.vstack([h2 * k.bed_rate(Y[:6], kargs), (R - h2) * k.coll_rate(Y[6:], kargs)])
 
     def jac(t, Y, p):
         h2 = p[0]
         dfdy = np.zeros((12, 12, Y.shape[1]))
-        dfdy[:6, :6] = h2 * bed_jac(Y[:6], kargs)
-        dfdy[6:, 6:] = (R - h2) * coll_jac(Y[6:], kargs)
-        dfdp = np.vstack([bed_rate(Y[:6], kargs), -coll_rate(Y[6:], kargs)])[:, None, :]
+        dfdy[:6, :6] = h2 * k.bed_jac(Y[:6], kargs)
+        dfdy[6:, 6:] = (R - h2) * k.coll_jac(Y[6:], kargs)
+        dfdp = np.vstack([k.bed_rate(Y[:6], kargs), -k.coll_rate(Y[6:], kargs)])[:, None, :]
         return dfdy, dfdp
 
     def bc(ya, yb, p):
@@ -207,6 +326,7 @@ def follow(
     *,
     tol: float = BVP_TOL,
     h2_start: float = 0.01,
+    kernels: Kernels = PYTHON,
     max_start_nodes: int | None = 400,
     restart_nodes: int = 201,
     log=None,
@@ -225,9 +345,9 @@ def follow(
             h2 = h2_start
         w0, p0 = time.perf_counter(), time.process_time()
         if bed:
-            sol = solve_with_bed(R, float(P), prm, x, Y, h2, tol)
+            sol = solve_with_bed(R, float(P), prm, x, Y, h2, tol, kernels)
         else:
-            sol = solve_collisional(R, float(P), prm, x, Y, tol)
+            sol = solve_collisional(R, float(P), prm, x, Y, tol, kernels)
         pt = _point(sol, R, float(P), prm, bed, time.perf_counter() - w0, time.process_time() - p0)
         out.append(pt)
         if log is not None:

@@ -62,14 +62,20 @@ def solve_tables(sec: dict) -> list[str]:
                 f"### {r['case']}: scipy solve_bvp as a continuation (`benchmarks/collocation.py`)",
                 "",
                 f"At the wall pressures of `trace(R=12)`'s points, each from the previous point's mesh and solution, "
-                f"tol {r['tol']:g}: {r['points_converged']} of {r['points_asked']} points converged; "
+                f"node loops: {r.get('kernels', 'Python')}"
+                + (
+                    f" (compiled once in {r['compile_process_s']:.1f} s, not counted)"
+                    if "compile_process_s" in r
+                    else ""
+                )
+                + f", tol {r['tol']:g}: {r['points_converged']} of {r['points_asked']} points converged; "
                 f"{fmt(r['process_s'])} s process ({fmt(r['wall_s'])} s wall), {r['process_s_per_point']:.3f} s per "
                 f"point against ektdae's {r['ektdae_process_s_per_point']:.3f} s per trace point (ektdae "
                 f"{r['speedup_per_point']:.1f}x faster per point). Worst relative difference from the trace: "
                 f"Q {r['worst_rel_Q']:.1e}, nu_bar {r['worst_rel_nu_bar']:.1e} (p is given); up to {r['max_nodes']} "
                 "nodes.",
             ]
-            if r["tol"] != 1e-6:
+            if r["tol"] != 1e-6 or "numba" in r["case"]:
                 continue
             lines += [
                 "",

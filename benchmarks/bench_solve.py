@@ -25,6 +25,7 @@ import sys
 import time
 
 import numpy as np
+import xarray as xr
 from common import ROOT, Counter, floor_per_call, machine, timed, write_section
 
 import ektdae
@@ -201,6 +202,9 @@ def collocation_trace(tr, R: float, row_ektdae: dict, n_points: int | None, tol:
 def main(quick: bool = False) -> None:
     for region, spec in ig.REGIONS.items():  # load the compiled callbacks: their load is in the fresh processes
         ig.compile_region(spec.kernels, region)
+    # xarray imports its duck-array modules (dask, ~0.2 s) when the first Dataset is made: once per process,
+    # measured with the fresh processes, not charged to the first case
+    xr.Dataset({"warm_up": ("x", np.zeros(2))})
     floor = floor_per_call()
     fu = floor["per_call_us"]
     rows: list[dict] = []

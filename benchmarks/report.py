@@ -36,7 +36,7 @@ def solve_tables(sec: dict) -> list[str]:
         "without / with the Jacobian (all Newton drivers, the scans' single shots are integrations only); "
         "attrs are the solve Dataset's own `jacobian_evaluations` / `residual_evaluations` (the final Newton).",
         "",
-        "| case | wall (s) | process (s) | integrations | IDA callbacks | shooting F / J (attrs J / F) | floor ratio "
+        "| case | wall (s) | process (s) | IDA runs | IDA callbacks | shooting F / J (attrs J / F) | floor ratio "
         "| today (issue 9) |",
         "|---|---|---|---|---|---|---|---|",
     ]
@@ -70,8 +70,8 @@ def solve_tables(sec: dict) -> list[str]:
                 )
                 + f", tol {r['tol']:g}: {r['points_converged']} of {r['points_asked']} points converged; "
                 f"{fmt(r['process_s'])} s process ({fmt(r['wall_s'])} s wall), {r['process_s_per_point']:.3f} s per "
-                f"point against ektdae's {r['ektdae_process_s_per_point']:.3f} s per trace point (ektdae "
-                f"{r['speedup_per_point']:.1f}x faster per point). Worst relative difference from the trace: "
+                f"point against ektdae's {r['ektdae_process_s_per_point']:.3f} s per trace point (time per point, "
+                f"solve_bvp / ektdae: {r['speedup_per_point']:.2f}). Worst relative difference from the trace: "
                 f"Q {r['worst_rel_Q']:.1e}, nu_bar {r['worst_rel_nu_bar']:.1e} (p is given); up to {r['max_nodes']} "
                 "nodes.",
             ]

@@ -89,6 +89,9 @@ def _check(ds: xr.Dataset, failures: list[str], reintegrate: bool) -> None:
         failures.append(f"bed width h2 = {h2:g} inconsistent with has_bed = {has_bed} and R = {R:g}")
     if float(ds["u_slip"]) < 0:
         failures.append("negative slip velocity")
+    residual = float(a.get("residual_max", math.nan))
+    if not residual < float(a["root_tol"]):
+        failures.append(f"recorded shooting residual {residual:.3g} is not below root_tol {float(a['root_tol']):g}")
     # 2. identities of the stored profiles
     Q = float(ds["Q"])
     if not math.isclose(float(ds["I"].values[-1]), Q, rel_tol=1e-12):

@@ -26,26 +26,43 @@ PROFILE_NAMES = ("nu", "s", "u", "q", "w", "I", "gamma", "L", "singular_ratio")
 
 
 def _segment_profile(sg: SegmentResult, params: Params) -> dict[str, np.ndarray]:
-    """Physical profiles (nu, s, u, q, w, I, gamma, L, singular_ratio, du) along one segment."""
+    """Physical profiles (nu, s, u, q, w, I, gamma, L, singular_ratio, du) along one segment.
+
+    The region's scalar `extras` kernel gives nu, w, u', L and the singular ratio at each point; the
+    dissipation (2.7) / (2.14) is one vectorised closure call per segment.
+    """
     e_n, eps, k_n, nu_c = params.kernel_args
-    _coll, _bed, _cl = params.kernels.collisional, params.kernels.bed, params.kernels.closures
-    rows = []
-    for Y in sg.Y:
-        if sg.region == COLLISIONAL:
-            # the pressure argument enters only the algebraic residual, not these physical values
-            ex = dict(zip(_coll.EXTRAS, _coll.extras(*Y.tolist(), 0.0, *params.kernel_args), strict=True))
-            nu, w = ex["nu"], ex["w"]
-            gamma = float(_cl.dissipation_collisional(nu, w, ex["du"], e_n, eps, nu_c, k_n))
-            Lv, sr = ex["L"], ex["singular_ratio"]
-        else:
-            ex = dict(zip(_bed.EXTRAS, _bed.extras(*Y.tolist(), 1.0, *params.kernel_args), strict=True))
-            nu, w = Y[State.V], ex["w"]
-            gamma = float(_cl.dissipation_bed(nu, w, e_n, eps, nu_c, k_n))
-            Lv, sr = float(_cl.chain_length(e_n, eps, nu_c)), math.nan
-        rows.append((nu, Y[State.S], Y[State.U], Y[State.Z] * w * w, w, Y[State.I], gamma, Lv, sr, ex["du"]))
-    arr = np.asarray(rows, dtype=float)
-    names = (*PROFILE_NAMES, "du")
-    out = {k: arr[:, i] for i, k in enumerate(names)}
+    kernels = params.kernels
+    Y = np.asarray(sg.Y, dtype=float)
+    if sg.region == COLLISIONAL:
+        k = kernels.collisional
+        names = ("nu", "w", "du", "L", "singular_ratio")
+        # the pressure argument enters only the algebraic residual, not these physical values
+        idx = [k.EXTRAS.index(n) for n in names]
+        rows = [k.extras(*y.tolist(), 0.0, *params.kernel_args) for y in Y]
+        nu, w, du, Lv, sr = (np.array([r[i] for r in rows]) for i in idx)
+        gamma = np.asarray(kernels.closures.dissipation_collisional(nu, w, du, e_n, eps, nu_c, k_n), dtype=float)
+    else:
+        k = kernels.bed
+        idx = [k.EXTRAS.index(n) for n in ("w", "du")]
+        rows = [k.extras(*y.tolist(), 1.0, *params.kernel_args) for y in Y]
+        w, du = (np.array([r[i] for r in rows]) for i in idx)
+        nu = Y[:, State.V].copy()
+        gamma = np.asarray(kernels.closures.dissipation_bed(nu, w, e_n, eps, nu_c, k_n), dtype=float)
+        Lv = np.full(len(nu), float(kernels.closures.chain_length(e_n, eps, nu_c)))
+        sr = np.full(len(nu), math.nan)
+    out = {
+        "nu": nu,
+        "s": Y[:, State.S].copy(),
+        "u": Y[:, State.U].copy(),
+        "q": Y[:, State.Z] * w * w,
+        "w": w,
+        "I": Y[:, State.I].copy(),
+        "gamma": np.broadcast_to(gamma, nu.shape).astype(float),
+        "L": Lv,
+        "singular_ratio": sr,
+        "du": du,
+    }
     out["y"] = np.asarray(sg.y, dtype=float)
     return out
 

@@ -81,13 +81,16 @@ def _solve(R, condition, params, branch, guess, segments, tol, t0) -> xr.Dataset
     ds = build_dataset(nr, params, tol, label, time.perf_counter() - t0, slope=slope)
     if tangent is not None:
         ds.attrs["shooting_tangent"] = np.asarray(tangent, dtype=float)
-    check(ds)
+    # build_dataset has just re-integrated the solution at X (its residual_max); the rest of the checks
+    # read the Dataset. `ektdae check FILE` re-integrates from scratch.
+    check(ds, reintegrate=False)
     return ds
 
 
-def _slope(nr: NewtonResult):
-    """The Jacobian evaluation at a converged solution and d ln Q / d ln p there."""
-    ev = nr.system.evaluate(nr.X, jac=True)
+def _slope(nr: NewtonResult, ev=None):
+    """The Jacobian evaluation at a converged solution (given, or evaluated) and d ln Q / d ln p there."""
+    if ev is None:
+        ev = nr.system.evaluate(nr.X, jac=True)
     if ev.failure is not None:
         return None, math.nan
     try:
@@ -187,10 +190,10 @@ def _warm_start(guess: xr.Dataset, R, condition: Condition, params, tol, segment
             d = (math.log(condition.value) - g_lnQ) / g_slope if g_slope != 0 else 0.0
         if abs(d) < 0.5:  # predict along the family only for a neighbour
             X = X + d * tangent
-    nr, _ = newton_exact(prob, X, params, tol, scales, max_iter=8, fallback=False)
-    if not nr.success:
+    nr, ev = newton_exact(prob, X, params, tol, scales, max_iter=8, fallback=False)
+    if not nr.success or ev is None:
         return None
-    ev, slope = _slope(nr)
+    ev, slope = _slope(nr, ev)
     if condition.kind == "p":
         return nr, ev, slope, P_GIVEN
     # the same branch as the guess: the slope keeps its sign between neighbours; the low branch rises

@@ -38,6 +38,7 @@ def _tampered(ds, fn):
         ("nu below nu_c in the bed", lambda d: d["nu"].values.__setitem__(0, 0.5)),
         ("w <= 0", lambda d: d["w"].values.__setitem__(3, -1.0)),
         ("not finite", lambda d: d["p"].__setitem__((), math.nan)),
+        ("recorded shooting residual", lambda d: d.attrs.update(residual_max=1e-3)),
     ],
 )
 def test_check_fires(high_14_150, what, tamper):
@@ -45,6 +46,23 @@ def test_check_fires(high_14_150, what, tamper):
         ektdae.check(_tampered(high_14_150, tamper))
     assert info.value.reason == "check_failed"
     assert what in str(info.value)
+
+
+def test_solve_runs_the_check_before_returning(monkeypatch):
+    """A Dataset that does not hold what was solved never leaves solve: the check fires inside it."""
+    import ektdae.solver as solver
+
+    real = solver.build_dataset
+
+    def corrupted(*a, **k):
+        ds = real(*a, **k)
+        ds["u"].values[-1] *= 1.01  # the stored wall state no longer meets (4.1)
+        return ds
+
+    monkeypatch.setattr(solver, "build_dataset", corrupted)
+    with pytest.raises(SolveError, match="wall conditions") as info:
+        ektdae.solve(5, p=2)
+    assert info.value.reason == "check_failed"
 
 
 def test_check_refuses_what_is_not_a_solve_result(high_14_150):

@@ -154,6 +154,9 @@ def _local_bracket(fun, center: float, lo: float, hi: float, step: float) -> tup
     return None
 
 
+#: The largest factor between two pressures of the scan of Q(p) (where no solution is found, the step shrinks).
+SCAN_FACTOR = 1.25
+
 #: Accuracy of the 1-d shooting unknown (x0 or ln w0): single shots only seed the multiple shooting.
 POLISH_XTOL = 1e-7
 
@@ -335,7 +338,7 @@ def single_shot_for_Q(Q: float, R: float, params: Params, tol: Tolerances, branc
         raise SolveError(f"no dilute solution with Q below {Q:g} found for R = {R:g}", reason="no_solution")
     samples.append(shot)
     hint = hint_of(shot)
-    max_step = math.log(1.25)  # the largest step of the scan in ln p
+    max_step = math.log(SCAN_FACTOR)  # the largest step of the scan in ln p
     step = max_step
     fold_passed = False
     failures = 0

@@ -56,8 +56,12 @@ def test_profiles_on_r_marks_the_bed():
 def test_parameters_are_stored_once_and_read_back(solved, tmp_path):
     pp = Params(e_n=0.7, mu=0.32, k_n=3e8)
     attrs = param_attrs(pp)
-    assert set(attrs) == {f"param_{f.name}" for f in fields(Params)}
+    # every field the model uses (the Johnson & Jackson wall's only with that wall), and the kernels' hash
+    unused = {"specularity", "wall_restitution"}
+    assert set(attrs) == {f"param_{f.name}" for f in fields(Params) if f.name not in unused} | {"model_hash"}
     assert params_of(xr.Dataset(attrs=attrs)) == pp
+    jj = Params(model="johnson-jackson", specularity=0.3, wall_restitution=0.8)
+    assert params_of(xr.Dataset(attrs=param_attrs(jj))) == jj
     back = ektdae.open_dataset(write_netcdf(solved, tmp_path / "s.nc"))
     assert params_of(back) == Params() == ektdae.params_of(back)
     with pytest.raises(ValueError, match="records no parameters"):

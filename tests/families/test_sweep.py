@@ -222,8 +222,10 @@ def test_cli_sweep_of_traces(tmp_path):
 
 # --- killed, corrupted and concurrent sweeps (issue 12, item 7) ------------------------------------
 
-KILL_ARGS = ("sweep", "--R", "5,6", "--p", "2,3,4,5", "--jobs", "2", "--quiet")
-KILL_GRID = {"R": [5.0, 6.0], "p": [2.0, 3.0, 4.0, 5.0]}
+# enough points that the sweep is still running when it is killed (a solve here takes ~0.3 s)
+KILL_ARGS = ("sweep", "--R", "5,6,7,8", "--p", "2,3,4,5,6,7", "--jobs", "2", "--quiet")
+KILL_GRID = {"R": [5.0, 6.0, 7.0, 8.0], "p": [2.0, 3.0, 4.0, 5.0, 6.0, 7.0]}
+N_KILL = 24
 ENV = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[2])}
 
 
@@ -283,14 +285,14 @@ def test_a_sigkilled_sweep_leaves_no_worker_and_resumes_to_the_same_result(kill_
         time.sleep(0.1)
     assert not [w for w in workers if _alive(w)], "workers outlived their killed parent"
     finished = sorted(parts.glob("*.nc"))
-    assert 1 <= len(finished) < 8
+    assert 1 <= len(finished) < N_KILL
     for f in finished:  # every point on disk is complete
         ektdae.open_dataset(f)
     resumed = run_cli(*KILL_ARGS, "-o", str(out), "--resume", env=ENV)
     assert resumed.returncode == 0, resumed.stderr
     ds = ektdae.open_dataset(out)
     assert ds.attrs["reused_points"] == len(finished)
-    assert ds.attrs["computed_points"] == 8 - len(finished)
+    assert ds.attrs["computed_points"] == N_KILL - len(finished)
     assert_same_data(kill_reference, ds)
 
 

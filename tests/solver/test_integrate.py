@@ -22,6 +22,7 @@ from ektdae.integrate import (
     integrate_segment,
     integrate_segments,
     kernel_cache_dir,
+    region_kernels,
 )
 from ektdae.interface import interface_pressures, interface_w
 
@@ -169,7 +170,7 @@ def test_sensitivities_match_finite_differences(region, y_b):
 
 def _python_residual(region, y, yp, pressure, pressure_column=True):
     """The residual of the state and its sensitivity rows straight from the Python kernels."""
-    k = REGIONS[region].kernels
+    k = region_kernels(region, PRM)
     args = (*y[:6], pressure, *PRM.kernel_args)
     F = np.array(k.rhs(*args), dtype=float)
     A = np.array(k.jac(*args), dtype=float).reshape(6, 6)
@@ -204,7 +205,7 @@ def test_compiled_callbacks_equal_the_python_kernels(region):
     else:
         Y0, pressure = dense_collisional_start()  # runs up into nu_c, where ell > 1
         Ys = _states_along(region, Y0, pressure, R)
-    k = REGIONS[region].kernels
+    k = region_kernels(region, PRM)
     if region == COLLISIONAL:  # both sides of the kink of L = max(1, ell) (2.9) are visited
         ells = [k._ell(*Y, pressure, *PRM.kernel_args) for Y in Ys]
         assert min(ells) < 1.0 < max(ells)

@@ -43,6 +43,24 @@ def check(ds: xr.Dataset, *, reintegrate: bool = True) -> None:
         A result of `ektdae.solve` (or `ektdae.open_dataset` of one).
     reintegrate : bool
         Also re-integrate the shooting equations at the stored unknowns (a few integrations).
+
+    Raises
+    ------
+    SolveError
+        With ``reason="check_failed"`` and every failed check in its message.
+
+    Examples
+    --------
+    >>> import ektdae
+    >>> ds = ektdae.solve(5.0, p=2.0)
+    >>> ektdae.check(ds)  # passes silently
+    >>> bad = ds.copy(deep=True)
+    >>> bad["Q"] = bad["Q"] * 1.01
+    >>> try:
+    ...     ektdae.check(bad)
+    ... except ektdae.SolveError as exc:
+    ...     print(exc.reason, "I(R) != Q" in str(exc))
+    check_failed True
     """
     failures: list[str] = []
     try:

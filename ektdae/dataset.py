@@ -201,7 +201,24 @@ def param_attrs(params: Params) -> dict[str, float | str]:
 
 
 def params_of(ds: xr.Dataset) -> Params:
-    """The Params that made a result, from its param_<field> attrs (or the `params` JSON of older files)."""
+    """The Params that made a result, from its ``param_<field>`` attrs (or the ``params`` JSON of older files).
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A solve, trace or sweep result.
+
+    Returns
+    -------
+    Params
+
+    Examples
+    --------
+    >>> import ektdae
+    >>> ds = ektdae.solve(5.0, p=2.0, params=ektdae.Params(e_n=0.9))
+    >>> ektdae.params_of(ds).e_n
+    0.9
+    """
     a = ds.attrs
     if all(f"param_{k}" in a for k in _ALWAYS if k != "model"):
         kw: dict[str, Any] = {}
@@ -325,8 +342,30 @@ def check_writable(path: str | os.PathLike) -> Path:
 def open_dataset(path: str | Path) -> xr.Dataset:
     """Open an ektdae result (any netCDF file written by ektdae); loads it fully and closes the file.
 
-    Raises FileNotFoundError if there is no file, ValueError if it is not a readable ektdae result or
-    lacks what its kind requires (REQUIRED).
+    Parameters
+    ----------
+    path : str or path-like
+        The netCDF file.
+
+    Returns
+    -------
+    xarray.Dataset
+
+    Raises
+    ------
+    FileNotFoundError
+        No such file.
+    ValueError
+        Not a readable ektdae result, or lacking what its kind requires (``REQUIRED``).
+
+    Examples
+    --------
+    >>> import ektdae, tempfile, pathlib
+    >>> ds = ektdae.solve(5.0, p=2.0)
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "x.nc"
+    >>> ds.to_netcdf(path)
+    >>> ektdae.open_dataset(path).attrs["ektdae_kind"]
+    'solve'
     """
     path = Path(path)
     if not path.exists():

@@ -27,6 +27,15 @@ class SolveError(RuntimeError):
         One of the keys of `ektdae.errors.REASONS`.
     residual : float, optional
         The best max scaled residual of the shooting equations, where Newton ran.
+
+    Examples
+    --------
+    >>> import ektdae
+    >>> try:
+    ...     ektdae.solve(5.0, Q=1000.0)
+    ... except ektdae.SolveError as exc:
+    ...     print(exc.reason)
+    above_max_flow_rate
     """
 
     def __init__(self, message: str, *, reason: str = "no_convergence", residual: float | None = None):

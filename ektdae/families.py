@@ -18,6 +18,7 @@ import numpy as np
 import xarray as xr
 from scipy import optimize
 
+from .check import check
 from .dataset import (
     KIND_TRACE,
     PROFILES,
@@ -215,11 +216,44 @@ def trace(
     tol: Tolerances | None = None,
     progress: bool = False,
 ) -> xr.Dataset:
-    """Follow the family of steady solutions of a chute of half width R from the dilute end.
+    """Follow the family of steady solutions of a chute of half width R from its dilute end.
 
-    p_start: the wall pressure of the first point (default 0.1 R, a dilute flow); the trace goes
-    through the fold and down the dense branch until Q falls below Q_end_fraction * Q_max or the bed
-    fills the chute. step: the largest step in ln p (or ln Q). Returns a Dataset along `point`.
+    The wall pressure parametrises the family; the trace steps in ln p (in ln Q where Q(p) turns steep),
+    locates the fold (the maximum flow rate Q_max, where the dilute and dense branches meet) and the bed
+    onset, and goes down the dense branch. The points are in the order of the family (``arclength``).
+
+    Parameters
+    ----------
+    R : float
+        Half width of the chute, in particle diameters.
+    params : Params, optional
+        Material and model (default ``Params()``).
+    p_start : float, optional
+        Wall pressure of the first point (default 0.1 R, a dilute flow).
+    Q_end_fraction : float
+        Stop on the dense branch when Q falls below this fraction of Q_max.
+    step : float
+        The largest step in ln p (or ln Q).
+    max_points : int
+        The largest number of points.
+    segments, tol
+        As for `solve`.
+    progress : bool
+        A progress bar on stderr when it is a terminal.
+
+    Returns
+    -------
+    xarray.Dataset
+        Along ``point``: every scalar of `solve`, ``branch`` (low, fold, high), ``has_bed``,
+        ``dlnQ_dlnp``, ``arclength``, profiles on a common y/R grid; 0-d ``Q_max``, ``p_fold``,
+        ``p_onset``, ``Q_onset``.
+
+    Examples
+    --------
+    >>> import ektdae
+    >>> tr = ektdae.trace(5.0, max_points=3)
+    >>> tr.sizes["point"], bool((tr.arclength.diff("point") > 0).all())
+    (3, True)
     """
     params = Params() if params is None else params
     R = check_R(R)
@@ -379,6 +413,7 @@ def _trace_dataset(tr: _Tracer, points: list[Point], fold, onset, stop_reason: s
     regions = []
     for pt in allpts:
         ds = build_dataset(pt.nr, tr.params, tr.tol, "n/a (trace point)", 0.0, slope=pt.dlnQ_dlnP)
+        check(ds, reintegrate=False)  # every point is verified like a solve (build_dataset re-integrated it)
         rows.append({k: float(ds[k]) for k in SCALARS})
         on_r = profiles_on_r(ds, r)
         for k in profiles:

@@ -135,6 +135,20 @@ class Params:
     model: closure variant, "ekt" (the paper's) or e.g. "kt", "torquato", "johnson-jackson", "kt+torquato".
     specularity: phi' of the Johnson & Jackson wall, in (0, 1]; only for models with "johnson-jackson".
     wall_restitution: e_w of the Johnson & Jackson wall, in (0, 1]; only for models with "johnson-jackson".
+
+    Examples
+    --------
+    >>> import ektdae
+    >>> p = ektdae.Params(mu=0.5, e_n=0.7, k_n=1.2e6)
+    >>> round(p.nu_c, 4), p.model
+    (0.5929, 'ekt')
+    >>> ektdae.Params(model="kt+torquato").model
+    'kt+torquato'
+    >>> try:
+    ...     ektdae.Params(e_n=1.5)
+    ... except ValueError as exc:
+    ...     print("e_n" in str(exc))
+    True
     """
 
     e_n: float = 0.85

@@ -54,7 +54,26 @@ def plot_profiles(datasets: list[xr.Dataset], labels: list[str] | None = None, t
 
 
 def plot(ds: xr.Dataset):
-    """Draw what an ektdae Dataset holds; returns the matplotlib Figure."""
+    """Draw what an ektdae Dataset holds (profiles, a family, or a sweep).
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A solve, trace or sweep result.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Examples
+    --------
+    >>> import matplotlib
+    >>> matplotlib.use("Agg")
+    >>> import ektdae
+    >>> fig = ektdae.plot(ektdae.solve(5.0, p=2.0))
+    >>> print(*[ax.get_xlabel() for ax in fig.axes])
+    $y/R$ $y/R$ $y/R$ $y/R$
+    """
     kind = ds.attrs.get("ektdae_kind")
     if kind == "solve":
         label = f"R = {ds.attrs['R']:g}, Q = {float(ds.Q):.4g}, p = {float(ds.p):.4g}"

@@ -47,11 +47,50 @@ def solve(
     segments: tuple[int, int] | None = None,
     tol: Tolerances | None = None,
 ) -> xr.Dataset:
-    """Steady chute flow of half width R for a total flow rate Q or a wall pressure p.
+    """Steady, fully developed chute flow of half width R for a flow rate Q or a wall pressure p.
 
-    branch picks the dense high-pressure or the dilute low-pressure solution when Q is given (with p
-    given the solution is unique). segments = (m_bed, m_coll) sets the shooting segments. guess is a
-    previous result to warm-start from. Raises SolveError when no verified steady solution is found.
+    Parameters
+    ----------
+    R : float
+        Half width of the chute (centreline to wall), in particle diameters.
+    Q, p : float, optional
+        Exactly one: the total volume flow rate over the half width, or the wall pressure.
+    params : Params, optional
+        Material, wall, interface offset and closure variant (default: the paper's, ``Params()``).
+    branch : {"high", "low"}
+        For a given Q, the dense high-pressure or the dilute low-pressure solution (with p given the
+        solution is unique). The returned ``attrs["branch"]`` is the branch the solution was verified to
+        be on.
+    guess : xarray.Dataset, optional
+        A previous result to warm-start from (predicted along its tangent); used only if it converges on
+        the branch asked for, else the solve starts cold.
+    segments : (int, int), optional
+        Shooting segments (m_bed, m_coll); default (3, 4).
+    tol : Tolerances, optional
+        Integration and convergence tolerances.
+
+    Returns
+    -------
+    xarray.Dataset
+        Profiles on ``y`` (nu, s, u, q, w, T, I, region, ...), the scalars (p, Q, h1, h2, nu_bar, ...),
+        units and long names, parameters and diagnostics in attrs. It has passed `ektdae.check`.
+
+    Raises
+    ------
+    SolveError
+        No verified steady solution (``reason`` is one of ``ektdae.errors.REASONS``).
+    ValueError
+        Bad input, naming the argument and what was expected.
+
+    Examples
+    --------
+    >>> import ektdae
+    >>> ds = ektdae.solve(5.0, p=2.0)
+    >>> round(float(ds.p), 9), int(ds.has_bed), ds.attrs["branch"]
+    (2.0, 0, 'n/a (p given)')
+    >>> ds2 = ektdae.solve(5.0, Q=float(ds.Q), branch="low", guess=ds)
+    >>> abs(float(ds2.p) / 2.0 - 1) < 1e-7
+    True
     """
     params = Params() if params is None else params
     tol = Tolerances() if tol is None else tol

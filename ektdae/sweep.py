@@ -333,6 +333,13 @@ def sweep(
     sweep (sweep_kind, swept_dims, grid, the base material as param_<name>; a swept parameter is a
     coordinate instead) and the counts (n_points, n_failed, computed_points, reused_points,
     reused_failures).
+
+    Examples
+    --------
+    >>> import ektdae
+    >>> sw = ektdae.sweep({"R": [5.0, 6.0]}, kind="solve", p=2.0, jobs=1, progress=False)
+    >>> sw["Q"].dims, int(sw.attrs["n_failed"])
+    (('R',), 0)
     """
     if kind not in KINDS:
         raise ValueError(f"kind = {kind!r} must be 'solve' or 'trace'")

@@ -24,6 +24,14 @@ class Tolerances:
         IDA's absolute tolerance on the variational (sensitivity) columns that give the exact shooting
         Jacobian. Tight values (1e-10) put their round-off into the error test and multiply the steps;
         the tangent of a family (d ln Q / d ln p at the fold) needs them to ~1e-8 (docs/performance.md).
+
+    Examples
+    --------
+    >>> import ektdae
+    >>> tight = ektdae.Tolerances(rtol=1e-12, atol=1e-15)
+    >>> ds = ektdae.solve(5.0, p=2.0, tol=tight)
+    >>> ds.attrs["ida_rtol"]
+    1e-12
     """
 
     rtol: float = 1e-11

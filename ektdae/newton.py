@@ -149,21 +149,26 @@ def newton_chord(
     scales: np.ndarray,
     max_iter: int = 10,
 ) -> tuple[NewtonResult, Evaluation | None]:
-    """Chord iterations with a given Jacobian (a neighbour's), then the exact Jacobian at the solution.
+    """Quasi-Newton iterations from a given Jacobian (a neighbour's), then the exact Jacobian at the solution.
 
-    Each iteration costs one residual evaluation without sensitivities; continuation predictors are
-    close enough for this to converge in a few steps. Falls back to `newton_exact`.
+    Each iteration costs one residual evaluation without sensitivities. The neighbour's inverse Jacobian
+    is corrected by Broyden's ("good") rank-one update after every step, so that the iteration speeds
+    up from the linear rate of a plain chord (a factor ~20 per step along a family) instead of keeping
+    it. Falls back to `newton_exact` when it does not contract.
     """
     system = ShootingSystem(prob, params, tol, scales)
     X = np.array(X0, dtype=float)
     if not np.all(np.isfinite(J0)):
         return newton_exact(prob, X0, params, tol, scales)
     try:
-        lu = lu_factor(J0)
+        H = lu_solve(lu_factor(J0), np.eye(len(J0)))  # the inverse of the neighbour's Jacobian
     except (np.linalg.LinAlgError, ValueError):
+        return newton_exact(prob, X0, params, tol, scales)
+    if not np.all(np.isfinite(H)):
         return newton_exact(prob, X0, params, tol, scales)
     norm_prev = math.inf
     n_fun = 0
+    F_prev = dX = None
     for _ in range(max_iter):
         ev = system.evaluate(X, jac=False)
         n_fun += 1
@@ -173,10 +178,17 @@ def newton_chord(
         if norm < tol.root_tol:
             evj = system.evaluate(X, jac=True)
             if evj.failure is None:
-                return NewtonResult(X, norm, 1, n_fun + 1, _accepted("chord", norm, tol), True, system), evj
+                return NewtonResult(X, norm, 1, n_fun + 1, _accepted("Broyden", norm, tol), True, system), evj
             break
         if norm > 0.7 * norm_prev:  # too slow or diverging: use the exact Jacobian
             break
-        norm_prev = norm
-        X = X - lu_solve(lu, ev.F)
+        if F_prev is not None:  # Broyden's good update of the inverse: H dF = dX afterwards
+            dF = ev.F - F_prev
+            HdF = H @ dF
+            denom = float(dX @ HdF)
+            if abs(denom) > 1e-300:
+                H = H + np.outer(dX - HdF, dX @ H) / denom
+        norm_prev, F_prev = norm, ev.F
+        dX = -(H @ ev.F)
+        X = X + dX
     return newton_exact(prob, X0, params, tol, scales)

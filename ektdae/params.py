@@ -7,6 +7,7 @@ import importlib
 import math
 import numbers
 from dataclasses import asdict, dataclass, field, replace
+from functools import cached_property
 from types import ModuleType
 from typing import Any
 
@@ -202,7 +203,7 @@ class Params:
                 f"negative at small nu; allowed range is eps > {MIN_EFFECTIVE_RESTITUTION:.6f} (ERRATA 7)"
             )
 
-    @property
+    @cached_property  # evaluated once: the inner loops read it at every callback set-up
     def eps(self) -> float:
         """Effective coefficient of restitution (2.10)."""
         return float(_k.effective_restitution(self.e_n, self.mu))
@@ -212,7 +213,7 @@ class Params:
         """The generated kernels of this model: .collisional, .bed, .wall, .closures and .model_hash."""
         return kernels_of(self.model)
 
-    @property
+    @cached_property
     def kernel_args(self) -> tuple[float, float, float, float]:
         """(e_n, eps, k_n, nu_c): the parameter arguments of every generated region kernel, for every model."""
         return (self.e_n, self.eps, self.k_n, float(self.nu_c))  # type: ignore[arg-type]

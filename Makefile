@@ -14,10 +14,10 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 run: $(STAMP)
-	$(PY) -m ektdae figures --main --out outputs
-
-figures: $(STAMP)
 	$(PY) -m ektdae figures --out outputs
+
+main: $(STAMP)
+	$(PY) -m ektdae figures --main --out outputs
 
 test: $(STAMP)
 	$(PY) -m symbolic.generate --check

@@ -98,8 +98,8 @@ def main(quick: bool = False) -> None:
     floor = floor_per_call()
     fu = floor["per_call_us"]
     rows: list[dict] = []
-    for region, spec in ig.REGIONS.items():  # load the compiled callbacks first: the cold start is measured apart
-        ig.compile_region(spec.kernels, region)
+    for region in ig.REGIONS:  # load the compiled callbacks first: the cold start is measured apart
+        ig.compile_region(ig.region_kernels(region, Params()), region)
     tol = Tolerances()
     cases = dict(list(CASES.items())[:1]) if quick else CASES
     for label, case in cases.items():

@@ -200,8 +200,8 @@ def collocation_trace(tr, R: float, row_ektdae: dict, n_points: int | None, tol:
 
 
 def main(quick: bool = False) -> None:
-    for region, spec in ig.REGIONS.items():  # load the compiled callbacks: their load is in the fresh processes
-        ig.compile_region(spec.kernels, region)
+    for region in ig.REGIONS:  # load the compiled callbacks: their load is in the fresh processes
+        ig.compile_region(ig.region_kernels(region, Params()), region)
     # xarray imports its duck-array modules (dask, ~0.2 s) when the first Dataset is made: once per process,
     # measured with the fresh processes, not charged to the first case
     xr.Dataset({"warm_up": ("x", np.zeros(2))})

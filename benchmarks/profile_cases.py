@@ -20,6 +20,7 @@ from common import machine
 import ektdae
 from ektdae import families, guess, solution, solver
 from ektdae import integrate as ig
+from ektdae.params import Params
 
 CASES = {
     "solve(R=14, Q=150, branch='high')": lambda: ektdae.solve(R=14, Q=150.0, branch="high"),
@@ -69,8 +70,8 @@ def stage_times(fn) -> tuple[float, dict[str, float]]:
 
 
 def main(n: int = 25) -> None:
-    for region, spec in ig.REGIONS.items():  # the compiled callbacks' load is not part of the profile
-        ig.compile_region(spec.kernels, region)
+    for region in ig.REGIONS:  # the compiled callbacks' load is not part of the profile
+        ig.compile_region(ig.region_kernels(region, Params()), region)
     print(machine())
     ektdae.solve(R=20, p=10.0)  # the first Dataset imports xarray's duck-array modules (dask): not measured
     warm_from = ektdae.solve(R=20, p=10.0)

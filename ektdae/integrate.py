@@ -45,6 +45,8 @@ BED = "bed"
 #: IDA steps allowed per output interval (SUNDIALS' default 500): stiff materials (k_n ~ 1e10) at the
 #: default rtol 1e-11 need tens of thousands across one segment; the work is bounded by the segment itself.
 MAX_NUM_STEPS = 100_000
+#: ... and with the variational columns (torquato's dense flows: 200 000 calls lost per failed Jacobian).
+MAX_SENS_STEPS = 20_000
 
 #: Loss-of-physical-state thresholds for the collisional flow.
 LW_MIN = math.log(1e-12)  # w -> 0
@@ -595,7 +597,9 @@ def _integrate_blocks(
         rtol=rtol,  # SUNDIALS default 1e-5 is far too loose for shooting (Tolerances in shooting.py)
         atol=np.tile(atol_blk, m),  # per component, see above
         jacfn=cb.jacobian,  # exact Newton matrix from the generated d rhs / d state, not difference quotients
-        max_num_steps=max_num_steps,  # SUNDIALS default 500 is per output interval; long regions need more
+        # SUNDIALS default 500 is per output interval; long regions need more. With the variational
+        # columns the budget is smaller: where they need more, difference quotients are cheaper
+        max_num_steps=min(max_num_steps, MAX_SENS_STEPS) if sensitivities else max_num_steps,
     )
     if m > 1:
         # the Newton matrix is block diagonal (6 x 6 blocks): a band LU with half-bandwidths 5 is exact for

@@ -85,12 +85,6 @@ def test_trace_points_equal_independent_solves(tr12, which):
         assert abs(a - b) <= 1e-6 * max(abs(b), 1.0), (name, a, b)
 
 
-def test_lower_restitution_lowers_the_pressure_at_fixed_Q():
-    a = ektdae.solve(14.0, Q=150.0, branch="high")
-    b = ektdae.solve(14.0, Q=150.0, branch="high", params=ektdae.Params(e_n=0.75))
-    assert float(b.p) < float(a.p)
-
-
 def test_trace_round_trips_through_netcdf(tr12, tmp_path):
     path = tmp_path / "trace.nc"
     tr12.to_netcdf(path)

@@ -61,3 +61,10 @@ def test_section_51_trends(section_51):
     assert nu[0] < nu[1] < nu[2]
     assert p[0] < p[1] < p[2]
     assert h2[0] < h2[1] < h2[2]
+
+
+def test_lower_restitution_lowers_the_dense_pressure_at_fixed_Q():
+    """Figure 9's trend at one flow rate (REPORT.md measures it on the three traces of figure 9)."""
+    a = ektdae.solve(14.0, Q=150.0, branch="high")
+    b = ektdae.solve(14.0, Q=150.0, branch="high", params=ektdae.Params(e_n=0.75))
+    assert float(b.p) < float(a.p)

@@ -115,8 +115,7 @@ def _solve(R, condition, params, branch, guess, segments, tol, t0) -> xr.Dataset
         found = _warm_start(guess, R, condition, params, tol, segments, asked)
     if found is None:
         found = _cold_start(R, condition, params, tol, segments, branch)
-    nr, ev, slope, label = found
-    tangent = pressure_tangent(ev)[0] if ev is not None else None
+    nr, tangent, slope, label = found
     ds = build_dataset(nr, params, tol, label, time.perf_counter() - t0, slope=slope)
     if tangent is not None:
         ds.attrs["shooting_tangent"] = np.asarray(tangent, dtype=float)
@@ -127,15 +126,16 @@ def _solve(R, condition, params, branch, guess, segments, tol, t0) -> xr.Dataset
 
 
 def _slope(nr: NewtonResult, ev=None):
-    """The Jacobian evaluation at a converged solution (given, or evaluated) and d ln Q / d ln p there."""
+    """The tangent dX/dlnp at a converged solution and d ln Q / d ln p there (None, NaN where the
+    Jacobian, given or evaluated here, cannot be had)."""
     if ev is None:
         ev = nr.system.evaluate(nr.X, jac=True)
     if ev.failure is not None:
         return None, math.nan
     try:
-        return ev, pressure_tangent(ev)[1]
+        return pressure_tangent(ev)
     except np.linalg.LinAlgError:
-        return ev, math.nan
+        return None, math.nan
 
 
 def _branch_of(slope: float, scanned: str | None) -> str:
@@ -182,7 +182,7 @@ def _cold_start(R, condition: Condition, params, tol, segments, branch):
             reason="no_convergence",
             residual=nr.residual,
         )
-    ev, slope = _slope(nr)
+    tangent, slope = _slope(nr)
     label = P_GIVEN if condition.kind == "p" else _branch_of(slope, scanned)
     if condition.kind == "Q" and label != branch:
         raise SolveError(
@@ -190,7 +190,7 @@ def _cold_start(R, condition: Condition, params, tol, segments, branch):
             f"found one on the {label} branch only",
             reason="wrong_branch",
         )
-    return nr, ev, slope, label
+    return nr, tangent, slope, label
 
 
 def _newton_from(shot, R, condition: Condition, params, tol, segments) -> NewtonResult:
@@ -232,13 +232,13 @@ def _warm_start(guess: xr.Dataset, R, condition: Condition, params, tol, segment
     nr, ev = newton_exact(prob, X, params, tol, scales, max_iter=8, fallback=False)
     if not nr.success or ev is None:
         return None
-    ev, slope = _slope(nr, ev)
+    tangent, slope = _slope(nr, ev)
     if condition.kind == "p":
-        return nr, ev, slope, P_GIVEN
+        return nr, tangent, slope, P_GIVEN
     # the same branch as the guess: the slope keeps its sign between neighbours; the low branch rises
     same_side = math.isfinite(g_slope) and math.isfinite(slope) and (g_slope > 0) == (slope > 0)
     if asked == "low" and not slope > 0:
         return None
     if not same_side and not (g_branch == P_GIVEN and (slope > 0) == (asked == "low")):
         return None
-    return nr, ev, slope, asked
+    return nr, tangent, slope, asked

@@ -7,7 +7,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import optimize
-from scipy.linalg import lu_factor, lu_solve
 
 from .params import Params
 from .shooting import Evaluation, ShootingProblem, ShootingSystem
@@ -161,7 +160,10 @@ def newton_chord(
     if not np.all(np.isfinite(J0)):
         return newton_exact(prob, X0, params, tol, scales)
     try:
-        H = lu_solve(lu_factor(J0), np.eye(len(J0)))  # the inverse of the neighbour's Jacobian
+        # the inverse of the neighbour's Jacobian. numpy's inv, not scipy's lu_solve against the identity:
+        # that multi-column solve woke scipy's OpenBLAS threads, which then spin and took a second core
+        # (trace R=12: 10.1 s of process time for 7.1 s of wall time)
+        H = np.linalg.inv(J0)
     except (np.linalg.LinAlgError, ValueError):
         return newton_exact(prob, X0, params, tol, scales)
     if not np.all(np.isfinite(H)):

@@ -8,7 +8,7 @@ with a bed by bracketing it in ln w(0), the bed integrated outward until nu reac
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -462,7 +462,12 @@ def _refine_Q(a: SingleShot, b: SingleShot, Q: float, R: float, params: Params, 
 
 def state_scales(s: SingleShot) -> np.ndarray:
     """Scales of the six state components for the continuity residuals, from a guess profile."""
-    Y = np.vstack([sg.Y for sg in s.segments])
+    return profile_scales(s.segments)
+
+
+def profile_scales(segments: Sequence[SegmentResult]) -> np.ndarray:
+    """Scales of the six state components for the continuity residuals: their magnitudes along segments."""
+    Y = np.vstack([sg.Y for sg in segments])
     sc = np.maximum(1.0, np.max(np.abs(Y), axis=0))
     sc[State.V] = 1.0  # x or nu: order one
     sc[State.LW] = 1.0  # lw: a logarithm

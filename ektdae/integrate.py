@@ -228,7 +228,7 @@ def derivative(region: str, Y: np.ndarray, pressure: float, params: Params) -> n
 # and the wrappers below go into one generated file named by a hash of both (so a changed kernel never
 # meets a stale cache), compiled with numba's cache=True beside it.
 
-_CALLBACKS = ("residual", "jacobian", "events")
+_CALLBACKS = ("residual", "jacobian", "events", "extras_rows")
 
 
 def _signatures() -> dict:
@@ -237,29 +237,32 @@ def _signatures() -> dict:
 
     ro = t.Array(t.float64, 1, "C", readonly=True)
     rw = t.Array(t.float64, 1, "C")
-    ud = t.Tuple((t.Array(t.float64, 2, "C"), t.Array(t.int64, 1, "C")))  # (parameters per block, counters)
+    # (parameters per block, call counters, watched guard minima: empty unless the events are watched)
+    ud = t.Tuple((t.Array(t.float64, 2, "C"), t.Array(t.int64, 1, "C"), t.Array(t.float64, 1, "C")))
     return {
         "residual": t.void(t.float64, ro, ro, rw, ud),
         "jacobian": t.void(t.float64, ro, ro, ro, t.float64, t.Array(t.float64, 2, "C"), ud),
         "events": t.void(t.float64, ro, ro, rw, ud),
+        "extras_rows": t.Array(t.float64, 2, "C")(t.Array(t.float64, 2, "C"), rw),
     }
 
 
 #: counters[k] of the userdata: residual, Jacobian and events calls
 _N_RES, _N_JAC, _N_EV = 0, 1, 2
 
-_EVENT_SOURCE = {
+_GUARD_SOURCE = {
     # x = ln(nu_c - nu), lw = ln w; the singular ratio is the relative denominator of (3.11)
     COLLISIONAL: """
-        e = {N_EV} * k
-        ev[e] = y[b + {LW}] - {LW_MIN!r}
-        ev[e + 1] = (p[{NUC}] - math.exp(y[b + {X}])) - {NU_MIN!r}
-        ev[e + 2] = y[b + {X}] - p[{LEH}]
-        E = extras({ARGS})
-        ev[e + 3] = E[{SR}] - {SR_MIN!r}
+    E = extras({ARGS})
+    return (
+        y[b + {LW}] - {LW_MIN!r},
+        (p[{NUC}] - math.exp(y[b + {X}])) - {NU_MIN!r},
+        y[b + {X}] - p[{LEH}],
+        E[{SR}] - {SR_MIN!r},
+    )
 """,
     BED: """
-        ev[k] = y[b + {NU}] - p[{NUC}]
+    return (y[b + {NU}] - p[{NUC}],)
 """,
 }
 
@@ -304,7 +307,7 @@ def _wrapper_source(kernels: ModuleType, region: str) -> str:
     unpack_b = "\n".join(f"            b{i} = scale * B[{i}]" for i in range(N_STATE))
     forcing = "\n".join(f"                    res[o + {i}] -= b{i}" for i in range(N_STATE))
     n_ev = 4 if region == COLLISIONAL else 1
-    events = _EVENT_SOURCE[region].format(
+    guards = _GUARD_SOURCE[region].format(
         ARGS=args,
         N_EV=n_ev,
         X=State.X,
@@ -317,9 +320,13 @@ def _wrapper_source(kernels: ModuleType, region: str) -> str:
         NU_MIN=NU_MIN,
         SR_MIN=SINGULAR_RATIO_MIN,
     )
+    n_x = len(kernels.EXTRAS)
+    extras_cols = "\n".join(f"        out[r, {i}] = E[{i}]" for i in range(n_x))
     return f"""
 
 # --- compiled wrappers (ektdae.integrate._wrapper_source, region {region}) ---
+import numpy as np
+
 _MASS = {mass!r}
 _PCOL = {n_par + _P_PRESSURE_COLUMN}
 _LEN = {n_par + _P_LENGTH}
@@ -331,6 +338,7 @@ def _state_jac(y, b, p):
 def residual(t, y, yp, res, ud):
     \"\"\"Per block: M Y' - L F(Y), then M S' - L (A S + b) for each sensitivity column.\"\"\"
     P = ud[0]
+    G = ud[2]
     ud[1][{_N_RES}] += 1
     m = P.shape[0]
     n = y.shape[0] // m
@@ -344,6 +352,11 @@ def residual(t, y, yp, res, ud):
         if not math.isfinite({finite}):
             raise FloatingPointError("non-finite residual")
 {res_state}
+        if G.shape[0] > 0:  # watched events: the smallest value of each guard IDA has evaluated
+            g = _guards(y, b, p)
+            for i in range({n_ev}):
+                if g[i] < G[{n_ev} * k + i]:
+                    G[{n_ev} * k + i] = g[i]
         if nc > 0:
             A = _state_jac(y, b, p)
             B = jac_p({args})
@@ -380,6 +393,9 @@ def jacobian(t, y, yp, rr, cj, JJ, ud):
                 JJ[o + i, o + i] += cj * _MASS[i]
 
 
+def _guards(y, b, p):
+    \"\"\"The failure-event quantities of the block at b ({n_ev}), positive while the state is physical.\"\"\"{guards}
+
 def events(t, y, yp, ev, ud):
     \"\"\"The terminal failure events of the region per block ({n_ev} each), decreasing through zero.\"\"\"
     P = ud[0]
@@ -387,8 +403,20 @@ def events(t, y, yp, ev, ud):
     m = P.shape[0]
     n = y.shape[0] // m
     for k in range(m):
-        p = P[k]
-        b = n * k{events}
+        g = _guards(y, n * k, P[k])
+        for i in range({n_ev}):
+            ev[{n_ev} * k + i] = g[i]
+
+
+def extras_rows(Y, p):
+    \"\"\"The kernels' extras (EXTRAS, {n_x}) at each row of Y (n, 6), p = (pressure, kernel parameters...).\"\"\"
+    out = np.empty((Y.shape[0], {n_x}))
+    b = 0
+    for r in range(Y.shape[0]):
+        y = Y[r]
+        E = extras({args})
+{extras_cols}
+    return out
 """
 
 
@@ -403,6 +431,7 @@ class CompiledRegion:
     residual: Callable
     jacobian: Callable
     events: Callable
+    extras_rows: Callable  # (Y (n, 6), (pressure, kernel parameters...)) -> extras (n, len(EXTRAS))
     n_par: int  # pressure + material parameters of the kernels
 
 
@@ -459,15 +488,24 @@ def compile_region(kernels: ModuleType, region: str) -> CompiledRegion:
         sigs = _signatures()
         compiled = {fname: numba.njit(sigs[fname], cache=True)(ns[fname]) for fname in _CALLBACKS}
         n_par = len(inspect.signature(kernels.rhs).parameters) - N_STATE
-        got = CompiledRegion(compiled["residual"], compiled["jacobian"], compiled["events"], n_par)
+        got = CompiledRegion(*(compiled[f] for f in _CALLBACKS), n_par)
         _COMPILED[key] = got
         return got
 
 
 def _userdata(
-    region: str, pressure: float | Sequence[float], params: Params, pressure_column: bool, lengths=(1.0,)
-) -> tuple[np.ndarray, np.ndarray]:
-    """(parameters, one row per block; call counters) handed to the compiled callbacks."""
+    region: str,
+    pressure: float | Sequence[float],
+    params: Params,
+    pressure_column: bool,
+    lengths=(1.0,),
+    watch: bool = False,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(parameters, one row per block; call counters; guard minima) handed to the compiled callbacks.
+
+    With watch, the residual keeps the smallest value of each block's failure events it has seen
+    (initially +inf); without, the array is empty and the residual skips them.
+    """
     lengths = np.asarray(lengths, dtype=float)
     pressures = np.broadcast_to(np.asarray(pressure, dtype=float), lengths.shape)
     kargs = np.asarray(params.kernel_args, dtype=float)
@@ -479,7 +517,8 @@ def _userdata(
     rows[:, n_par + _P_NU_C] = params.nu_c
     rows[:, n_par + _P_LOG_EPS_HALF] = math.log(params.eps_i / 2.0)
     rows[:, n_par + _P_LENGTH] = lengths
-    return rows, np.zeros(3, dtype=np.int64)
+    n_guards = len(REGIONS[region].event_names) * lengths.size if watch else 0
+    return rows, np.zeros(3, dtype=np.int64), np.full(n_guards, math.inf)
 
 
 def integrate_segment(
@@ -554,13 +593,22 @@ def _integrate_blocks(
     max_num_steps: int,
     sens_atol: float,
     stacked: bool,
+    watch: bool = False,
 ) -> list[SegmentResult]:
     """One IDA run over tasks of one region and one events setting (one task unless stacked).
 
     Stacked, each task is a block integrated over t in [0, 1] scaled by its length, so that one callback
     advances them all; the calls of the whole run are reported on the first task's result.
+
+    watch (for tasks with events): instead of IDA's root finding, the residual keeps the smallest value of
+    each event quantity at the states IDA evaluates, and the outputs are checked too. If none reached
+    zero and the run succeeded, no event can have fired, and the result is that of a run with root
+    finding (root finding does not change IDA's steps). Else the run is repeated with root finding, to
+    stop at the event as before. Root finding called the events function after every step, ~0.8 calls
+    per residual call at the floor cost of a callback (docs/performance.md).
     """
     region, events = tasks[0].region, tasks[0].events
+    watch = watch and events
     spec = REGIONS[region]
     m = len(tasks)
     starts = []
@@ -575,12 +623,13 @@ def _integrate_blocks(
     y0 = np.concatenate([y for y, _ in starts])
     yp0 = np.concatenate([yp * ell for (_, yp), ell in zip(starts, lengths, strict=True)])  # d/dt = L d/dy
     cb = compile_region(region_kernels(region, params), region)
-    userdata = _userdata(region, [t.pressure for t in tasks], params, pressure_column, lengths)
+    userdata = _userdata(region, [t.pressure for t in tasks], params, pressure_column, lengths, watch)
     alg = [spec.algebraic + N_STATE * j for j in range(m * (1 + n_sens))]
     # IDA's error test is a root mean square over all components: over m blocks one block's error could be
     # sqrt(m) times that of its own integration; tightening both tolerances by sqrt(m) keeps each
     # block's error test as strict as alone
     tighten = math.sqrt(m) if stacked else 1.0
+    asked = rtol, atol
     rtol, atol = rtol / tighten, atol / tighten
     atol_blk = np.full(n_blk, atol)
     # x = ln(nu_c - nu) and lw = ln w are logarithms: an absolute error rtol in them is a relative error
@@ -606,7 +655,7 @@ def _integrate_blocks(
         # it and linear in the number of blocks (dense LU is cubic)
         options.update(linsolver="band", lband=N_STATE - 1, uband=N_STATE - 1)
     n_ev = len(spec.event_names)
-    if events:
+    if events and not watch:
         # a fresh partial per integration: scikit-sundae reads the event settings from attributes of the
         # events function and keeps its event records there; the partial adds no Python frame per call
         eventsfn = functools.partial(cb.events)
@@ -628,6 +677,15 @@ def _integrate_blocks(
             sol = None
             message = f"failure: {type(exc).__name__}: {exc}"
     captured = "".join(printed)
+    if watch and (sol is None or not sol.success or _guard_reached(cb, sol, userdata)):
+        # a guard reached zero (or the run failed): again with root finding, to stop where the event fires
+        out = _integrate_blocks(
+            tasks, task_ids, params, sensitivities, pressure_column, *asked,
+            n_out, max_num_steps, sens_atol, stacked, watch=False,
+        )  # fmt: skip
+        out[0].nfev += int(counts[_N_RES])  # both runs' calls
+        out[0].njev += int(counts[_N_JAC])
+        return out
     if sol is None:
         out = [_failed(t.region, t.y_a, np.asarray(t.Y0, float), message) for t in tasks]
     else:
@@ -635,6 +693,22 @@ def _integrate_blocks(
     out[0].nfev, out[0].njev, out[0].nevents = (int(c) for c in counts)
     out[0].captured = captured
     return out
+
+
+def _guard_reached(cb: CompiledRegion, sol, userdata) -> bool:
+    """Whether a watched run came to an event: a guard minimum or an output state's guard at or below zero."""
+    minima = userdata[2]
+    if not np.all(minima > 0.0):  # also NaN
+        return True
+    scratch = (userdata[0], np.zeros(3, dtype=np.int64), np.empty(0))
+    ev = np.empty_like(minima)
+    for t, y, yp in zip(np.atleast_1d(sol.t), np.atleast_2d(sol.y), np.atleast_2d(sol.yp), strict=True):
+        y, yp = np.ascontiguousarray(y), np.ascontiguousarray(yp)
+        y.flags.writeable = yp.flags.writeable = False  # the compiled signature takes IDA's read-only arrays
+        cb.events(float(t), y, yp, ev, scratch)
+        if not np.all(ev > 0.0):
+            return True
+    return False
 
 
 def _block_results(tasks, task_ids, sol, lengths, stacked, n_blk, n_sens) -> list[SegmentResult]:
@@ -696,6 +770,7 @@ def integrate_segments(
     n_out: int | None = None,
     stacked: bool = True,
     sens_atol: float = 1e-6,
+    watch_events: bool = False,
 ) -> list[SegmentResult]:
     """Integrate several independent segments; results in task order.
 
@@ -704,7 +779,9 @@ def integrate_segments(
     stacked: the segments of one region (and events setting) form one IDA system, one callback for all,
     in the order the groups first appear in tasks; the calls of a stack are reported on its first
     segment. A stack that fails (not an event) is integrated again segment by segment, to tell which
-    one failed. stacked=False integrates them one after the other.
+    one failed. stacked=False integrates them one after the other. watch_events: the events of the
+    tasks that have them are watched by the residual instead of root-found by IDA, and root-found
+    only in a run where one fires (`_integrate_blocks`); the results are the same.
     """
     n = len(tasks)
     results: list[SegmentResult | None] = [None] * n
@@ -721,8 +798,9 @@ def integrate_segments(
             break
         group = [tasks[k] for k in ids]
         out = _integrate_blocks(
-            group, ids, params, sensitivities, True, rtol, atol, n_out, MAX_NUM_STEPS, sens_atol, len(ids) > 1
-        )
+            group, ids, params, sensitivities, True, rtol, atol, n_out, MAX_NUM_STEPS, sens_atol, len(ids) > 1,
+            watch=watch_events,
+        )  # fmt: skip
         if len(ids) > 1 and not any(r.stopped_by_event for r in out) and not all(r.success for r in out):
             out = [
                 integrate_segment(
@@ -771,4 +849,3 @@ def _failed(region: str, y_a: float, Y0: np.ndarray, reason: str) -> SegmentResu
         nfev=0,
         njev=0,
     )
-

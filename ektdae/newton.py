@@ -169,7 +169,7 @@ def newton_chord(
     if not np.all(np.isfinite(H)):
         return newton_exact(prob, X0, params, tol, scales)
     norm_prev = math.inf
-    n_fun = 0
+    n_fun = floor_steps = 0
     F_prev = dX = None
     for _ in range(max_iter):
         ev = system.evaluate(X, jac=False)
@@ -182,8 +182,16 @@ def newton_chord(
             if evj.failure is None:
                 return NewtonResult(X, norm, 1, n_fun + 1, _accepted("Broyden", norm, tol), True, system), evj
             break
-        if norm > 0.7 * norm_prev:  # too slow or diverging: use the exact Jacobian
-            break
+        if norm > 0.7 * norm_prev:
+            if norm < 10.0 * tol.root_tol and floor_steps < 2:
+                # at the integration noise (~1e-9 in the dense flows of wide chutes): the residual no
+                # longer contracts but is close. A chord step on the current H samples it again at a
+                # fraction of the exact Newton's cost; no Broyden update from noise
+                floor_steps += 1
+                F_prev = None
+                X = X - H @ ev.F
+                continue
+            break  # too slow or diverging: use the exact Jacobian
         if F_prev is not None:  # Broyden's good update of the inverse: H dF = dX afterwards
             dF = ev.F - F_prev
             HdF = H @ dF

@@ -124,6 +124,20 @@ class UnknownLayout:
     def n(self) -> int:
         return self.joins[-1].unknowns.stop if self.joins else len(self.head)
 
+    def residual_divisors(self, scales: np.ndarray) -> np.ndarray:
+        """What each shooting residual is divided by: the state scale of a continuity row, else 1.
+
+        In the order of `ShootingSystem.evaluate`'s F: per join the bed-surface row (unscaled) and the
+        component rows, then the two wall rows and the condition row.
+        """
+        d: list[float] = []
+        for join in self.joins:
+            if join.surface:
+                d.append(1.0)
+            d.extend(float(scales[c]) for c in join.components)
+        d.extend([1.0, 1.0, 1.0])
+        return np.asarray(d)
+
 
 @dataclass(frozen=True)
 class ShootingProblem:
@@ -271,6 +285,9 @@ class ShootingSystem:
             atol=self.tol.atol,
             n_out=n_out,
             sens_atol=self.tol.sens_atol,
+            # a failure event ends the evaluation as a failure: watched by the residual, root-found only
+            # in the rare run where one fires (the same results at ~40 % fewer callbacks)
+            watch_events=True,
         )
         self.n_integrations += len(tasks)
         self.nfev += sum(r.nfev for r in results)

@@ -11,7 +11,7 @@ from scipy import integrate as spi
 
 from .dataset import KIND_SOLVE, annotate, base_attrs, clean_attrs, param_attrs
 from .errors import SolveError
-from .integrate import BED, COLLISIONAL, SegmentResult
+from .integrate import BED, COLLISIONAL, SegmentResult, compile_region, region_kernels
 from .newton import NewtonResult
 from .params import Params
 from .shooting import Evaluation
@@ -33,20 +33,17 @@ def _segment_profile(sg: SegmentResult, params: Params) -> dict[str, np.ndarray]
     """
     e_n, eps, k_n, nu_c = params.kernel_args
     kernels = params.kernels
-    Y = np.asarray(sg.Y, dtype=float)
+    Y = np.ascontiguousarray(sg.Y, dtype=float)
+    k = region_kernels(sg.region, params)
+    # the pressure argument enters only the algebraic residual, not these physical values
+    pressure = 0.0 if sg.region == COLLISIONAL else 1.0
+    rows = compile_region(k, sg.region).extras_rows(Y, np.array([pressure, *params.kernel_args], dtype=float))
     if sg.region == COLLISIONAL:
-        k = kernels.collisional
         names = ("nu", "w", "du", "L", "singular_ratio")
-        # the pressure argument enters only the algebraic residual, not these physical values
-        idx = [k.EXTRAS.index(n) for n in names]
-        rows = [k.extras(*y.tolist(), 0.0, *params.kernel_args) for y in Y]
-        nu, w, du, Lv, sr = (np.array([r[i] for r in rows]) for i in idx)
+        nu, w, du, Lv, sr = (rows[:, k.EXTRAS.index(n)] for n in names)
         gamma = np.asarray(kernels.closures.dissipation_collisional(nu, w, du, e_n, eps, nu_c, k_n), dtype=float)
     else:
-        k = kernels.bed
-        idx = [k.EXTRAS.index(n) for n in ("w", "du")]
-        rows = [k.extras(*y.tolist(), 1.0, *params.kernel_args) for y in Y]
-        w, du = (np.array([r[i] for r in rows]) for i in idx)
+        w, du = (rows[:, k.EXTRAS.index(n)] for n in ("w", "du"))
         nu = Y[:, State.V].copy()
         gamma = np.asarray(kernels.closures.dissipation_bed(nu, w, e_n, eps, nu_c, k_n), dtype=float)
         Lv = np.full(len(nu), float(kernels.closures.chain_length(e_n, eps, nu_c)))

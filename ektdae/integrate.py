@@ -545,8 +545,9 @@ def integrate_segment(
     tolerance of the sensitivity components in IDA's error test.
     """
     task = SegmentTask(region, np.asarray(Y0, dtype=float), float(y_a), float(y_b), float(pressure), events)
+    steps = min(max_num_steps, MAX_SENS_STEPS) if sensitivities else max_num_steps
     return _integrate_blocks(
-        [task], [0], params, sensitivities, pressure_column, rtol, atol, n_out, max_num_steps, sens_atol, False
+        [task], [0], params, sensitivities, pressure_column, rtol, atol, n_out, steps, sens_atol, False
     )[0]
 
 
@@ -648,7 +649,7 @@ def _integrate_blocks(
         jacfn=cb.jacobian,  # exact Newton matrix from the generated d rhs / d state, not difference quotients
         # SUNDIALS default 500 is per output interval; long regions need more. With the variational
         # columns the budget is smaller: where they need more, difference quotients are cheaper
-        max_num_steps=min(max_num_steps, MAX_SENS_STEPS) if sensitivities else max_num_steps,
+        max_num_steps=max_num_steps,  # callers bound it (MAX_SENS_STEPS with the variational columns)
     )
     if m > 1:
         # the Newton matrix is block diagonal (6 x 6 blocks): a band LU with half-bandwidths 5 is exact for
@@ -771,6 +772,7 @@ def integrate_segments(
     stacked: bool = True,
     sens_atol: float = 1e-6,
     watch_events: bool = False,
+    sens_max_steps: int = MAX_SENS_STEPS,
 ) -> list[SegmentResult]:
     """Integrate several independent segments; results in task order.
 
@@ -781,8 +783,10 @@ def integrate_segments(
     segment. A stack that fails (not an event) is integrated again segment by segment, to tell which
     one failed. stacked=False integrates them one after the other. watch_events: the events of the
     tasks that have them are watched by the residual instead of root-found by IDA, and root-found
-    only in a run where one fires (`_integrate_blocks`); the results are the same.
+    only in a run where one fires (`_integrate_blocks`); the results are the same. sens_max_steps: IDA's
+    step budget per output interval with sensitivities (at most MAX_SENS_STEPS).
     """
+    steps = min(sens_max_steps, MAX_SENS_STEPS) if sensitivities else MAX_NUM_STEPS
     n = len(tasks)
     results: list[SegmentResult | None] = [None] * n
     if stacked:
@@ -798,7 +802,7 @@ def integrate_segments(
             break
         group = [tasks[k] for k in ids]
         out = _integrate_blocks(
-            group, ids, params, sensitivities, True, rtol, atol, n_out, MAX_NUM_STEPS, sens_atol, len(ids) > 1,
+            group, ids, params, sensitivities, True, rtol, atol, n_out, steps, sens_atol, len(ids) > 1,
             watch=watch_events,
         )  # fmt: skip
         if len(ids) > 1 and not any(r.stopped_by_event for r in out) and not all(r.success for r in out):
@@ -815,6 +819,7 @@ def integrate_segments(
                     atol=atol,
                     n_out=n_out,
                     events=t.events,
+                    max_num_steps=steps,
                     sens_atol=sens_atol,
                 )
                 for t in group

@@ -31,6 +31,8 @@ import numpy as np
 from .integrate import (
     BED,
     COLLISIONAL,
+    MAX_NUM_STEPS,
+    MAX_SENS_STEPS,
     REGIONS,
     SegmentResult,
     SegmentTask,
@@ -208,6 +210,19 @@ class ShootingSystem:
         self.n = problem.n
         self.n_integrations = 0
         self.nfev = 0
+        self._plain_calls: int | None = None  # residual calls of the costliest run of the last plain evaluation
+
+    def _sens_budget(self) -> int:
+        """IDA's step budget per output interval for the integrations with the variational equations.
+
+        They take ~1.2x the residual calls of the state alone where they succeed. Where they stall (at a
+        kink of the closures: Torquato's g0 at nu = 0.49, a derivative jump the variational equations
+        see as a jump), the full budget cost ~40 000 calls twice per Jacobian; three times the calls of
+        the plain run bounds that waste, and `_pieces` then integrates across the kink.
+        """
+        if self._plain_calls is None:
+            return MAX_SENS_STEPS
+        return int(min(MAX_SENS_STEPS, max(2000, 3 * self._plain_calls)))
 
     @property
     def unknowns(self) -> UnknownLayout:
@@ -277,6 +292,7 @@ class ShootingSystem:
         return SegmentTask(sg.region, Y0, sg.y_a, sg.y_b, sg.pressure, ev)
 
     def _integrate(self, tasks: list[SegmentTask], sensitivities: bool, n_out: int | None) -> list[SegmentResult]:
+        budget = self._sens_budget() if sensitivities else MAX_SENS_STEPS
         results = integrate_segments(
             tasks,
             self.params,
@@ -288,38 +304,90 @@ class ShootingSystem:
             # a failure event ends the evaluation as a failure: watched by the residual, root-found only
             # in the rare run where one fires (the same results at ~40 % fewer callbacks)
             watch_events=True,
+            sens_max_steps=budget,
         )
         self.n_integrations += len(tasks)
         self.nfev += sum(r.nfev for r in results)
+        if not sensitivities and all(r.success for r in results):
+            self._plain_calls = max(r.nfev for r in results)
         return results
 
     def _difference_quotients(self, sg: Segment) -> tuple[SegmentResult, np.ndarray | None]:
         """The segment without sensitivities and d(end)/d(start, pressure) by forward differences."""
-        prm = self.params
+        return self._quotients(sg.region, sg.start, sg.pressure, sg.y_a, sg.y_b)
 
-        def run(start: np.ndarray, pressure: float) -> SegmentResult:
-            Y0 = consistent_start(sg.region, start, pressure, prm)
-            r = integrate_segment(
-                sg.region, Y0, sg.y_a, sg.y_b, pressure, prm,
-                rtol=self.tol.rtol, atol=self.tol.atol, events=sg.region == COLLISIONAL,
-            )  # fmt: skip
-            self.n_integrations += 1
-            self.nfev += r.nfev
-            return r
+    def _run(self, region: str, start: np.ndarray, pressure: float, y_a: float, y_b: float, sens: bool = False):
+        """One integration of a region from its differential start components (counted)."""
+        Y0 = consistent_start(region, start, pressure, self.params)
+        r = integrate_segment(
+            region, Y0, y_a, y_b, pressure, self.params, rtol=self.tol.rtol, atol=self.tol.atol,
+            events=region == COLLISIONAL, sensitivities=sens, sens_atol=self.tol.sens_atol,
+            max_num_steps=self._sens_budget() if sens else MAX_NUM_STEPS,
+        )  # fmt: skip
+        self.n_integrations += 1
+        self.nfev += r.nfev
+        return r
 
-        base = run(sg.start, sg.pressure)
+    def _pieces(self, sg: Segment, stalled: SegmentResult) -> np.ndarray | None:
+        """d(end)/d(start, pressure) of a segment whose variational integration stalled, by pieces.
+
+        Up to just before the stall with the variational equations, across it (a piece of 2e-3 of the
+        segment) by difference quotients, on from there with them again; the pieces' sensitivities are
+        chained. None when a piece fails (difference quotients of the whole segment then).
+        """
+        diff = list(REGIONS[sg.region].differential)
+        start, y0 = sg.start, sg.y_a
+        across = 1e-3 * (sg.y_b - sg.y_a)
+        S: np.ndarray | None = None  # d Y(y0) / d(start components, pressure) of the segment's start
+
+        def chain(S_prev: np.ndarray | None, S_piece: np.ndarray) -> np.ndarray:
+            if S_prev is None:
+                return S_piece
+            out = S_piece[:, :-1] @ S_prev[diff]  # through the piece's differential start components
+            out[:, -1] += S_piece[:, -1]  # and its direct dependence on the pressure
+            return out
+
+        for _ in range(4):  # at most a few kinks in one segment
+            y_f = float(stalled.y[-1])  # where it stalled: the kink lies just ahead
+            if not y_f - across > y0 + across:
+                return None
+            a = self._run(sg.region, start, sg.pressure, y0, y_f - across, sens=True)
+            if not a.success or a.stopped_by_event or a.sens is None:
+                return None
+            S = chain(S, a.sens)
+            y_c = min(y_f + across, sg.y_b)
+            b, S_b = self._quotients(sg.region, a.end[diff], sg.pressure, y_f - across, y_c)
+            if S_b is None:
+                return None
+            S = chain(S, S_b)
+            if y_c >= sg.y_b:
+                return S
+            start, y0 = b.end[diff], y_c
+            c = self._run(sg.region, start, sg.pressure, y0, sg.y_b, sens=True)
+            if c.success and not c.stopped_by_event and c.sens is not None:
+                return chain(S, c.sens)
+            if c.stopped_by_event or len(c.y) < 2:
+                return None
+            stalled = c
+        return None
+
+    def _quotients(
+        self, region: str, start0: np.ndarray, pressure0: float, y_a: float, y_b: float
+    ) -> tuple[SegmentResult, np.ndarray | None]:
+        """An integration from start0 and d(end)/d(start0, pressure0) by forward differences."""
+        base = self._run(region, start0, pressure0, y_a, y_b)
         if not base.success or base.stopped_by_event:
             return base, None
-        S = np.zeros((N_STATE, len(sg.start) + 1))
+        S = np.zeros((N_STATE, len(start0) + 1))
         for j in range(S.shape[1]):
-            start, pressure = sg.start.copy(), sg.pressure
+            start, pressure = start0.copy(), pressure0
             if j < len(start):
                 h = 1e-6 * max(1.0, abs(start[j]))
                 start[j] += h
             else:
                 h = 1e-6 * max(1.0, abs(pressure))
                 pressure += h
-            r = run(start, pressure)
+            r = self._run(region, start, pressure, y_a, y_b)
             if not r.success or r.stopped_by_event:
                 return r, None
             S[:, j] = (r.end - base.end) / h
@@ -346,10 +414,14 @@ class ShootingSystem:
         for i, (sg, r) in enumerate(zip(segs, results, strict=True)):
             S = r.sens
             if jac and not r.success:
-                # the variational equations can make IDA's error test fail where the state alone
-                # integrates (e.g. at the kink of L = max(1, ...)): difference quotients instead
-                r, S = self._difference_quotients(sg)
-                results[i] = r
+                # the variational equations can stall where the state alone integrates (at a kink of
+                # the closures): the state alone, and its sensitivities by pieces across the stall or,
+                # failing that, by difference quotients of the whole segment
+                plain = self._run(sg.region, sg.start, sg.pressure, sg.y_a, sg.y_b)
+                S = self._pieces(sg, r) if plain.success and not plain.stopped_by_event and len(r.y) > 1 else None
+                if S is None:
+                    plain, S = self._difference_quotients(sg)
+                r = results[i] = plain
             if not r.success or r.stopped_by_event:
                 return Evaluation(np.full(n, np.nan), None, results[: i + 1], f"{sg.region}: {r.reason}")
             ends.append(r.end)

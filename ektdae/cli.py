@@ -219,6 +219,10 @@ def _cmd_trace(a) -> int:
         if a.max_points < 1:
             raise ValueError(f"--max-points {a.max_points} must be at least 1")
         kw["max_points"] = a.max_points
+    if a.step is not None:
+        if not (isinstance(a.step, float) and 0.0 < a.step <= 1.0):
+            raise ValueError(f"--step {a.step} must be in (0, 1]")
+        kw["step"] = a.step
     params = _params(a)
     _writable(a.output)
     # a progress bar when stderr is a terminal (ektdae.progress.bar), diagnostics with -v
@@ -417,7 +421,8 @@ def build_parser() -> argparse.ArgumentParser:
     t = sub.add_parser("trace", help="follow the whole family of solutions of one chute (fold, bed onset)")
     t.add_argument("--R", type=float, required=True, help="half width of the chute, in particle diameters")
     t.add_argument("--p-start", type=float, help="wall pressure of the first (dilute) point (default 0.1 R)")
-    t.add_argument("--max-points", type=int, help="largest number of points along the family (default 120)")
+    t.add_argument("--max-points", type=int, help="largest number of points along the family (default 400)")
+    t.add_argument("--step", type=float, help="largest continuation step in ln p or ln Q (default 0.045)")
     t.add_argument("-o", "--output", help="write the Dataset to this netCDF file")
     _params_args(t)
     t.set_defaults(func=_cmd_trace)
@@ -442,7 +447,7 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--kind", choices=("trace", "solve"), help="default: solve if --Q or --p is given, else trace")
     w.add_argument("--branch", choices=("high", "low"), default="high", help="solution branch for given Q")
     w.add_argument("--p-start", type=float, help="traces: wall pressure of the first point (default 0.1 R)")
-    w.add_argument("--max-points", type=int, help="traces: largest number of points (default 120)")
+    w.add_argument("--max-points", type=int, help="traces: largest number of points (default 400)")
     w.add_argument("--jobs", type=int, help="local worker processes (default: the core count)")
     w.add_argument("--scheduler", help="address of a dask.distributed scheduler (tcp://...) instead of local processes")
     w.add_argument("--resume", action="store_true", help="reuse the finished points in OUTPUT.parts/")

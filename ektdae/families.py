@@ -263,8 +263,8 @@ def trace(
     *,
     p_start: float | None = None,
     Q_end_fraction: float = 0.1,
-    step: float = 0.12,
-    max_points: int = 120,
+    step: float = 0.045,
+    max_points: int = 400,
     segments: tuple[int, int] | None = None,
     tol: Tolerances | None = None,
     progress: bool = False,
@@ -286,7 +286,8 @@ def trace(
     Q_end_fraction : float
         Stop on the dense branch when Q falls below this fraction of Q_max.
     step : float
-        The largest step in ln p (or ln Q).
+        The largest step in ln p (or ln Q). The default gives ~100 points along the families of
+        section 5 (0.12 gives ~45 in about half the time).
     max_points : int
         The largest number of points.
     segments, tol
@@ -314,6 +315,12 @@ def trace(
     segments = check_segments(segments)
     if not isinstance(params, Params):
         raise ValueError(f"params must be an ektdae.Params, got {type(params).__name__}")
+    if isinstance(step, bool) or not isinstance(step, int | float) or not 0.0 < step <= 1.0:
+        raise ValueError(f"step = {step!r} must be a number in (0, 1]")
+    if isinstance(max_points, bool) or not isinstance(max_points, int) or max_points < 1:
+        raise ValueError(f"max_points = {max_points!r} must be an integer >= 1")
+    if isinstance(Q_end_fraction, bool) or not isinstance(Q_end_fraction, int | float) or not 0 < Q_end_fraction < 1:
+        raise ValueError(f"Q_end_fraction = {Q_end_fraction!r} must be a number in (0, 1)")
     t0 = time.perf_counter()
 
     with bar(total=max_points, desc=f"trace R={R:g}", unit="point", enabled=progress) as pb:

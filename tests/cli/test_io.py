@@ -190,3 +190,11 @@ def test_an_unknown_kind_is_refused(tmp_path):
     path = tmp_path / "x.nc"
     xr.Dataset({"a": ("x", [1.0])}, attrs={"ektdae_kind": "banana"}).to_netcdf(path)
     assert "unknown ektdae_kind" in one_error_line(run("info", str(path)))
+
+
+def test_cli_trace_takes_its_step_and_refuses_a_bad_one(tmp_path):
+    out = tmp_path / "t.nc"
+    proc = run("trace", "--R", "5", "--max-points", "3", "--step", "0.1", "-o", str(out), "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    assert ektdae.open_dataset(out).sizes["point"] == 3
+    assert "--step 0.0 must be in (0, 1]" in one_error_line(run("trace", "--R", "5", "--step", "0"), 2)

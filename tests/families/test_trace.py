@@ -105,3 +105,20 @@ def test_trace_is_ordered_along_the_family(tr12):
     step = np.hypot(np.diff(np.log(tr12["p"].values)), np.diff(np.log(tr12["Q"].values)))
     assert step.max() < 0.6, step.max()
     np.testing.assert_allclose(np.cumsum(step), s[1:], rtol=1e-12)
+
+
+def test_default_trace_has_at_least_100_points_on_both_branches(tr12):
+    """Issue 9: trace(R) with defaults gives >= 100 points, on both sides of the fold."""
+    assert tr12.sizes["point"] >= 100
+    br = list(tr12["branch"].values)
+    assert br.count("low") >= 20 and br.count("high") >= 20
+    assert tr12.attrs["stop_reason"].startswith("dense end")
+
+
+@pytest.mark.parametrize(
+    "kw",
+    [{"step": 0.0}, {"step": -0.1}, {"step": 2.0}, {"max_points": 0}, {"max_points": 2.5}, {"Q_end_fraction": 1.5}],
+)
+def test_trace_refuses_bad_continuation_settings(kw):
+    with pytest.raises(ValueError, match=next(iter(kw))):
+        trace(5.0, **kw)

@@ -84,11 +84,18 @@ def test_sweep_dataset_is_annotated_and_round_trips(fresh, tmp_path):
     assert "points: 4, failed: 0" in text and "R=6, p=4" in text
 
 
-def test_resume_after_interruption_recomputes_nothing_finished(fresh, tmp_path):
+#: the interrupted sweep: enough points (~0.1-0.3 s each) that SIGINT after the first finished one lands
+#: while the others are still to compute (on 4 points the sweep could finish before the signal arrived)
+INTERRUPTED = {"R": [5.0, 6.0], "p": [2.0, 2.5, 3.0, 3.5, 4.0, 4.5, 5.0, 5.5]}
+
+
+def test_resume_after_interruption_recomputes_nothing_finished(tmp_path):
     """Kill `ektdae sweep` midway (SIGINT after the first finished point), then --resume."""
     out = tmp_path / "s.nc"
     parts = tmp_path / "s.nc.parts"
-    args = ["sweep", "--R", "5,6", "--p", "2,4", "--jobs", "1", "--quiet", "-o", str(out)]
+    n = len(INTERRUPTED["R"]) * len(INTERRUPTED["p"])
+    grid = [",".join(f"{v:g}" for v in INTERRUPTED[k]) for k in ("R", "p")]
+    args = ["sweep", "--R", grid[0], "--p", grid[1], "--jobs", "1", "--quiet", "-o", str(out)]
     proc = subprocess.Popen([sys.executable, "-m", "ektdae", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     t0 = time.time()
     while time.time() - t0 < 300 and proc.poll() is None:
@@ -101,7 +108,7 @@ def test_resume_after_interruption_recomputes_nothing_finished(fresh, tmp_path):
     assert proc.returncode == 130, err
     assert "--resume" in err.decode()
     finished = {f.name: f.stat().st_mtime_ns for f in parts.glob("*.nc")}
-    assert 1 <= len(finished) < 4
+    assert 1 <= len(finished) < n
     assert not out.exists()
     assert not list(parts.glob(".*.tmp"))
     # without --resume the store is refused
@@ -112,11 +119,11 @@ def test_resume_after_interruption_recomputes_nothing_finished(fresh, tmp_path):
     assert f"reused: {len(finished)} " in resumed.stdout
     for name, mtime in finished.items():
         assert (parts / name).stat().st_mtime_ns == mtime, "a finished point was recomputed"
-    assert len(list(parts.glob("*.nc"))) == 4
+    assert len(list(parts.glob("*.nc"))) == n
     ds = ektdae.open_dataset(out)
     assert ds.attrs["reused_points"] == len(finished)
-    assert ds.attrs["computed_points"] == 4 - len(finished)
-    assert_same_data(fresh, ds)
+    assert ds.attrs["computed_points"] == n - len(finished)
+    assert_same_data(ektdae.sweep(INTERRUPTED, "solve", jobs=1, progress=False), ds)
 
 
 def test_trace_sweep_resumes_from_a_partial_store(tmp_path):

@@ -317,8 +317,14 @@ def trace(
         raise ValueError(f"params must be an ektdae.Params, got {type(params).__name__}")
     if isinstance(step, bool) or not isinstance(step, int | float) or not 0.0 < step <= 1.0:
         raise ValueError(f"step = {step!r} must be a number in (0, 1]")
-    if isinstance(max_points, bool) or not isinstance(max_points, int) or max_points < 1:
+    if (
+        isinstance(max_points, bool)
+        or not isinstance(max_points, int | float)
+        or not float(max_points).is_integer()  # 3.0 from a sweep's numeric grid is 3
+        or max_points < 1
+    ):
         raise ValueError(f"max_points = {max_points!r} must be an integer >= 1")
+    max_points = int(max_points)
     if isinstance(Q_end_fraction, bool) or not isinstance(Q_end_fraction, int | float) or not 0 < Q_end_fraction < 1:
         raise ValueError(f"Q_end_fraction = {Q_end_fraction!r} must be a number in (0, 1)")
     t0 = time.perf_counter()

@@ -85,8 +85,8 @@ def test_sweep_dataset_is_annotated_and_round_trips(fresh, tmp_path):
 
 
 #: the interrupted sweep: enough points (~0.1-0.3 s each) that SIGINT after the first finished one lands
-#: while the others are still to compute (on 4 points the sweep could finish before the signal arrived)
-INTERRUPTED = {"R": [5.0, 6.0], "p": [2.0, 2.5, 3.0, 3.5, 4.0, 4.5, 5.0, 5.5]}
+#: while others are still to compute, even on a loaded machine (4 points, then 16, could all finish first)
+INTERRUPTED = {"R": [5.0, 6.0, 7.0, 8.0], "p": [2.0, 2.5, 3.0, 3.5, 4.0, 4.5, 5.0, 5.5]}
 
 
 def test_resume_after_interruption_recomputes_nothing_finished(tmp_path):

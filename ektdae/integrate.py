@@ -65,7 +65,11 @@ class RegionSpec:
 
 
 def region_kernels(region: str, params: Params) -> ModuleType:
-    """The generated kernel module of a region for the closure variant of params (Params.kernels)."""
+    """The generated kernel module of a region for the closure variant of params (Params.kernels).
+
+    Models with the same closures in the slots the region depends on share one module (the bed: every model),
+    so `compile_region` compiles it once for all of them and numba caches it once.
+    """
     return getattr(params.kernels, region)
 
 

@@ -67,7 +67,7 @@ _USED_BY = {"specularity": "johnson-jackson", "wall_restitution": "johnson-jacks
 
 @dataclass(frozen=True)
 class Kernels:
-    """The generated kernel modules of one model (ektdae/_generated/ or one of its variant subpackages)."""
+    """The generated kernel modules of one model and its hash; models with the same closures share modules."""
 
     model: str
     collisional: ModuleType
@@ -79,10 +79,11 @@ class Kernels:
 
 @functools.cache
 def kernels_of(model: str) -> Kernels:
-    """The kernels of a canonical model name (see canonical_model), imported on first use."""
+    """The kernels of a canonical model name (see canonical_model): the modules the generated registry names for
+    it, imported on first use."""
     entry = _generated.MODELS[model]
-    pkg = importlib.import_module(f"{_generated.__name__}.{entry['package']}") if entry["package"] else _generated
-    return Kernels(model, pkg.collisional, pkg.bed, pkg.wall, pkg.closures, pkg.MODEL_HASH)
+    mods = {kind: importlib.import_module(f"{_generated.__name__}.{name}") for kind, name in entry["modules"].items()}
+    return Kernels(model, mods["collisional"], mods["bed"], mods["wall"], mods["closures"], entry["model_hash"])
 
 
 def canonical_model(name: object) -> str:

@@ -184,10 +184,13 @@ COMPONENTS: dict[str, Component] = {
     )
 }
 
+#: The slots that components replace, in the order of COMPONENTS.
+SLOTS: tuple[str, ...] = tuple(dict.fromkeys(comp.slot for comp in COMPONENTS.values()))
+
 
 @dataclass(frozen=True)
 class Variant:
-    """The paper's model with some components in place: its name, kernel package and wall."""
+    """The paper's model with some components in place: its name, the closure in each slot and its wall."""
 
     components: tuple[Component, ...]  # in COMPONENTS order
 
@@ -195,10 +198,10 @@ class Variant:
     def name(self) -> str:
         return "+".join(comp.name for comp in self.components) or BASE
 
-    @property
-    def package(self) -> str:
-        """The subpackage of ektdae/_generated/ that holds its kernels ('' for the paper's model)."""
-        return "_".join(comp.name.replace("-", "_") for comp in self.components)
+    def closure_names(self) -> dict[str, str]:
+        """slot -> the closure in it: a component's name, or BASE for the paper's; every slot, in SLOTS order."""
+        mine = {comp.slot: comp.name for comp in self.components}
+        return {slot: mine.get(slot, BASE) for slot in SLOTS}
 
     @property
     def wall(self) -> Wall:

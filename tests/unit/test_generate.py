@@ -1,4 +1,5 @@
-"""The generated kernels are up to date, drift is detected and named, and generation is deterministic."""
+"""The generated kernels are up to date, drift is detected and named, generation is deterministic, and a module
+the models share is written once."""
 
 from __future__ import annotations
 
@@ -29,10 +30,11 @@ def run_generate(*args, hash_seed=None):
 
 
 def test_committed_kernels_are_up_to_date():
-    """--check covers the paper's model and every closure variant (symbolic/variants.py)."""
+    """--check covers the paper's model and every closure variant (symbolic/variants.py): the registry, then
+    1 bed, 4 collisional (johnson-jackson changes only the wall), 6 wall and 8 closures modules."""
     res = run_generate("--check")
     assert res.returncode == 0, res.stderr
-    assert "up to date (40 files, 8 models)" in res.stdout
+    assert "up to date (20 files, 19 kernel modules for 8 models)" in res.stdout
 
 
 @pytest.fixture(scope="module")
@@ -42,7 +44,7 @@ def generated_copy(tmp_path_factory):
     return out
 
 
-@pytest.mark.parametrize("edited", ["bed.py", "closures.py", "torquato/bed.py"])
+@pytest.mark.parametrize("edited", ["bed.py", "closures.py", "closures_torquato.py"])
 def test_check_detects_and_names_an_edited_kernel(generated_copy, tmp_path, edited):
     out = tmp_path / "gen"
     shutil.copytree(generated_copy, out)
@@ -57,17 +59,47 @@ def test_check_detects_and_names_an_edited_kernel(generated_copy, tmp_path, edit
     assert untouched and not any(str(f) in res.stderr for f in untouched)
 
 
+def test_check_detects_an_edited_registry(generated_copy, tmp_path):
+    """Pointing a model at another model's module is a hand edit of the registry like any other."""
+    out = tmp_path / "gen"
+    shutil.copytree(generated_copy, out)
+    path = out / "__init__.py"
+    text = path.read_text()
+    assert "'collisional': 'collisional_kt'" in text
+    path.write_text(text.replace("'collisional': 'collisional_kt'", "'collisional': 'collisional'", 1))
+    res = run_generate("--check", "--out", str(out))
+    assert res.returncode != 0
+    assert str(path) in res.stderr
+    assert not any(str(f) in res.stderr for f in out.rglob("*.py") if f != path)
+
+
 def test_check_reports_missing_and_unexpected_files(generated_copy, tmp_path):
+    """Including a model subpackage of the old layout (one copy of every module per model)."""
     out = tmp_path / "gen"
     shutil.copytree(generated_copy, out)
     (out / "wall.py").unlink()
-    (out / "kt" / "wall.py").unlink()
+    (out / "wall_kt.py").unlink()
     (out / "stray.py").write_text("x = 1\n")
-    (out / "kt" / "stray.py").write_text("x = 1\n")
+    (out / "kt").mkdir()
+    shutil.copy(out / "bed.py", out / "kt" / "bed.py")
     res = run_generate("--check", "--out", str(out))
     assert res.returncode != 0
-    for name in ("wall.py", "kt/wall.py", "stray.py", "kt/stray.py"):
+    for name in ("wall.py", "wall_kt.py", "stray.py", "kt/bed.py"):
         assert str(out / name) in res.stderr
+
+
+def test_regenerating_removes_generated_files_of_an_older_layout(tmp_path):
+    """Files with the generated header that build() no longer writes go, with their folders; others stay."""
+    from symbolic.generate import MARK, _remove_stale
+
+    (tmp_path / "kt" / "__pycache__").mkdir(parents=True)
+    for name in ("kt/bed.py", "kt/__init__.py", "old.py", "kept.py"):
+        (tmp_path / name).write_text(MARK + "x = 1\n")
+    (tmp_path / "kt" / "__pycache__" / "bed.cpython-311.pyc").write_bytes(b"")
+    (tmp_path / "mine.py").write_text("x = 1\n")  # not generated: --check reports it, regenerating keeps it
+    removed = _remove_stale(tmp_path, {"kept.py": "x = 1\n"})
+    assert sorted(p.relative_to(tmp_path).as_posix() for p in removed) == ["kt/__init__.py", "kt/bed.py", "old.py"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["kept.py", "mine.py"]
 
 
 def test_generation_is_deterministic(tmp_path):

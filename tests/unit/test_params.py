@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 from decimal import Decimal
 from fractions import Fraction
@@ -20,6 +21,7 @@ from ektdae.params import (
     MIN_EFFECTIVE_RESTITUTION,
     Params,
 )
+from symbolic import variants as vr
 
 
 def test_defaults_are_the_papers():
@@ -245,21 +247,47 @@ def test_default_model_is_the_papers():
     assert p.wall_args == (*p.kernel_args, p.theta)
 
 
+KINDS = ("collisional", "bed", "wall", "closures")
+
+
 @pytest.mark.parametrize("model", sorted(generated.MODELS))
 def test_every_generated_model_has_its_kernels_and_hash(model):
+    """Each of the model's modules was generated from the model's own closures (symbolic/variants.py) in every
+    slot it records, and lists the model among its users; the hash is the model's."""
     p = Params(model=model)
     k = p.kernels
     assert k.model == model
-    assert k.model_hash == generated.MODELS[model]["model_hash"]
-    for module in (k.collisional, k.bed, k.wall, k.closures):
-        assert f"Model {model}, model hash {k.model_hash}" in Path(module.__file__).read_text()
+    assert k.model_hash == generated.MODELS[model]["model_hash"] == p.as_dict()["model_hash"]
+    closures = vr.variant(model).closure_names()  # slot -> closure, e.g. {"g0": "torquato", ...}
+    for kind in KINDS:
+        module = getattr(k, kind)
+        assert module.__name__ == f"{generated.__name__}.{generated.MODELS[model]['modules'][kind]}"
+        assert module.CLOSURES.items() <= closures.items()
+        assert model in module.USED_BY
+        header = "".join(Path(module.__file__).read_text().splitlines(keepends=True)[:3])
+        assert f"Used by the models {', '.join(module.USED_BY)} " in header
+        assert all(f"{slot} {closure}" in header for slot, closure in module.CLOSURES.items())
     assert p.kernel_args == (p.e_n, p.eps, p.k_n, p.nu_c)
     assert len(p.wall_args) == 4 + len(k.wall.PARAMS)
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_models_with_the_same_closures_share_one_module(kind):
+    """Two models share their module of a kind exactly when they agree on the closures it was generated from;
+    a module lists as its users exactly the models that resolve to it."""
+    modules = {m: getattr(Params(model=m).kernels, kind) for m in generated.MODELS}
+    for a, b in itertools.product(modules, repeat=2):
+        agree = all(vr.variant(b).closure_names()[slot] == c for slot, c in modules[a].CLOSURES.items())
+        assert (modules[a] is modules[b]) == agree, (kind, a, b)
+    for module in modules.values():
+        assert module.USED_BY == tuple(m for m in generated.MODELS if modules[m] is module)
 
 
 def test_model_hashes_differ_between_models():
     hashes = [entry["model_hash"] for entry in generated.MODELS.values()]
     assert len(set(hashes)) == len(hashes) == 8
+    assert {Params(model=m).kernels.model_hash for m in generated.MODELS} == set(hashes)
+    assert {Params(model=m).as_dict()["model_hash"] for m in generated.MODELS} == set(hashes)
 
 
 @pytest.mark.parametrize(

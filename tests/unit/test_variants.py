@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import contextlib
 import math
-from pathlib import Path
 from unittest import mock
 
 import numpy as np
@@ -312,9 +311,18 @@ def test_every_model_has_the_same_region_layout(model):
 
 @pytest.mark.parametrize("model", MODELS)
 def test_the_bed_is_the_papers_in_every_model(model):
-    """No variant touches (2.12)-(2.16): the bed kernels are ekt's, line for line below their header."""
+    """No variant touches (2.12)-(2.16): every model's bed kernels are ekt's module, generated from no slot."""
+    assert Params(model=model).kernels.bed is EKT.bed
+    assert EKT.bed.CLOSURES == {} and EKT.bed.USED_BY == tuple(generated.MODELS)
 
-    def body(module):
-        return Path(module.__file__).read_text().splitlines()[3:]
 
-    assert body(Params(model=model).kernels.bed) == body(EKT.bed)
+@pytest.mark.parametrize("model", [m for m in MODELS if "johnson-jackson" not in parts(m)])
+def test_johnson_jackson_changes_only_the_wall(model):
+    """The Johnson & Jackson wall leaves the region equations alone: with it the model keeps its collisional
+    and bed kernels (one module each) and gets another wall and another closures table."""
+    mine = Params(model=model).kernels
+    jj = Params(model=f"{model}+johnson-jackson" if model != "ekt" else "johnson-jackson").kernels
+    assert jj.collisional is mine.collisional and jj.bed is mine.bed
+    assert "wall" not in mine.collisional.CLOSURES
+    assert jj.wall is not mine.wall and jj.closures is not mine.closures
+    assert (mine.wall.CLOSURES["wall"], jj.wall.CLOSURES["wall"]) == ("ekt", "johnson-jackson")

@@ -1,4 +1,4 @@
-"""Closure variants: small named sets of closures put in place of the paper's, each generated into its own kernels.
+"""Closure variants: small named sets of closures put in place of the paper's, each generated into kernels.
 
 The paper's model is ``ekt``. A variant replaces the closures of one or more *slots*; components that touch
 different slots compose (``kt+torquato``), and every composition is generated:
@@ -9,8 +9,9 @@ different slots compose (``kt+torquato``), and every composition is generated:
 
 The closures (symbolic/closures.py), the regions (symbolic/regions.py) and the wall (symbolic/wall.py) read the
 active variant's slots through ``closures.variant_closure``; ``Variant.active()`` sets them while its kernels
-are generated. The equations and sources are in docs/model.md, "Closure variants"; how to add a variant is in
-docs/adding-a-closure.md.
+are generated, and ``Variant.closure_names()`` says which closure is in each slot: models that agree on the
+slots a kernel module reads share that module (symbolic/generate.py). The equations and sources are in
+docs/model.md, "Closure variants"; how to add a variant is in docs/adding-a-closure.md.
 """
 
 from __future__ import annotations

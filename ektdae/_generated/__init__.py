@@ -8,7 +8,7 @@ from . import bed, closures, collisional, wall
 
 __all__ = ['bed', 'closures', 'collisional', 'wall']
 MODEL = 'ekt'
-MODEL_HASH = '74664b52a7824398'
+MODEL_HASH = 'b84b8eca6b7bea8a'
 
 #: The components a model name may join with '+', in canonical order; 'ekt' alone is the paper's model.
 COMPONENTS = ('kt', 'torquato', 'johnson-jackson')
@@ -16,12 +16,12 @@ COMPONENTS = ('kt', 'torquato', 'johnson-jackson')
 #: region parameters (e_n, eps, k_n, nu_c), and the module of ektdae/_generated/ of each kind (models with
 #: the same closures where a kind depends on them share its module).
 MODELS = {
-    'ekt': {'model_hash': '74664b52a7824398', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional', 'bed': 'bed', 'wall': 'wall', 'closures': 'closures'}},
-    'kt': {'model_hash': '93d661bcb147f4ce', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_kt', 'bed': 'bed', 'wall': 'wall_kt', 'closures': 'closures_kt'}},
-    'torquato': {'model_hash': '2039d91d3eec504e', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_torquato', 'bed': 'bed', 'wall': 'wall_torquato', 'closures': 'closures_torquato'}},
-    'johnson-jackson': {'model_hash': '27933bdbc24877cb', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional', 'bed': 'bed', 'wall': 'wall_johnson_jackson', 'closures': 'closures_johnson_jackson'}},
-    'kt+torquato': {'model_hash': '1c80d62be8a8d059', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_kt_torquato', 'bed': 'bed', 'wall': 'wall_kt_torquato', 'closures': 'closures_kt_torquato'}},
-    'kt+johnson-jackson': {'model_hash': 'c746d2f0f52f0bea', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_kt', 'bed': 'bed', 'wall': 'wall_johnson_jackson', 'closures': 'closures_kt_johnson_jackson'}},
-    'torquato+johnson-jackson': {'model_hash': '962ef7b3ce970c4d', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_torquato', 'bed': 'bed', 'wall': 'wall_torquato_johnson_jackson', 'closures': 'closures_torquato_johnson_jackson'}},
-    'kt+torquato+johnson-jackson': {'model_hash': 'e8c6f78d93a7dddd', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_kt_torquato', 'bed': 'bed', 'wall': 'wall_torquato_johnson_jackson', 'closures': 'closures_kt_torquato_johnson_jackson'}},
+    'ekt': {'model_hash': 'b84b8eca6b7bea8a', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional', 'bed': 'bed', 'wall': 'wall', 'closures': 'closures'}},
+    'kt': {'model_hash': 'e0aa7dcca13559dc', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_kt', 'bed': 'bed', 'wall': 'wall_kt', 'closures': 'closures_kt'}},
+    'torquato': {'model_hash': 'd292827e366a1bde', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_torquato', 'bed': 'bed', 'wall': 'wall_torquato', 'closures': 'closures_torquato'}},
+    'johnson-jackson': {'model_hash': 'ec1ef2d1fd535933', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional', 'bed': 'bed', 'wall': 'wall_johnson_jackson', 'closures': 'closures_johnson_jackson'}},
+    'kt+torquato': {'model_hash': 'cdbebd200ee74246', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_kt_torquato', 'bed': 'bed', 'wall': 'wall_kt_torquato', 'closures': 'closures_kt_torquato'}},
+    'kt+johnson-jackson': {'model_hash': 'ac44e8da141e9980', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_kt', 'bed': 'bed', 'wall': 'wall_johnson_jackson', 'closures': 'closures_kt_johnson_jackson'}},
+    'torquato+johnson-jackson': {'model_hash': '55311e0510ef364a', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_torquato', 'bed': 'bed', 'wall': 'wall_torquato_johnson_jackson', 'closures': 'closures_torquato_johnson_jackson'}},
+    'kt+torquato+johnson-jackson': {'model_hash': 'c16ae30fcefa3cf3', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_kt_torquato', 'bed': 'bed', 'wall': 'wall_torquato_johnson_jackson', 'closures': 'closures_kt_torquato_johnson_jackson'}},
 }

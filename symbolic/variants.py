@@ -1,4 +1,4 @@
-"""Closure variants: small named sets of closures put in place of the paper's, each generated into its own kernels.
+"""Closure variants: small named sets of closures put in place of the paper's, each generated into kernels.
 
 The paper's model is ``ekt``. A variant replaces the closures of one or more *slots*; components that touch
 different slots compose (``kt+torquato``), and every composition is generated:
@@ -9,8 +9,9 @@ different slots compose (``kt+torquato``), and every composition is generated:
 
 The closures (symbolic/closures.py), the regions (symbolic/regions.py) and the wall (symbolic/wall.py) read the
 active variant's slots through ``closures.variant_closure``; ``Variant.active()`` sets them while its kernels
-are generated. The equations and sources are in docs/model.md, "Closure variants"; how to add a variant is in
-docs/adding-a-closure.md.
+are generated, and ``Variant.closure_names()`` says which closure is in each slot: models that agree on the
+slots a kernel module reads share that module (symbolic/generate.py). The equations and sources are in
+docs/model.md, "Closure variants"; how to add a variant is in docs/adding-a-closure.md.
 """
 
 from __future__ import annotations
@@ -184,10 +185,13 @@ COMPONENTS: dict[str, Component] = {
     )
 }
 
+#: The slots that components replace, in the order of COMPONENTS.
+SLOTS: tuple[str, ...] = tuple(dict.fromkeys(comp.slot for comp in COMPONENTS.values()))
+
 
 @dataclass(frozen=True)
 class Variant:
-    """The paper's model with some components in place: its name, kernel package and wall."""
+    """The paper's model with some components in place: its name, the closure in each slot and its wall."""
 
     components: tuple[Component, ...]  # in COMPONENTS order
 
@@ -195,10 +199,10 @@ class Variant:
     def name(self) -> str:
         return "+".join(comp.name for comp in self.components) or BASE
 
-    @property
-    def package(self) -> str:
-        """The subpackage of ektdae/_generated/ that holds its kernels ('' for the paper's model)."""
-        return "_".join(comp.name.replace("-", "_") for comp in self.components)
+    def closure_names(self) -> dict[str, str]:
+        """slot -> the closure in it: a component's name, or BASE for the paper's; every slot, in SLOTS order."""
+        mine = {comp.slot: comp.name for comp in self.components}
+        return {slot: mine.get(slot, BASE) for slot in SLOTS}
 
     @property
     def wall(self) -> Wall:

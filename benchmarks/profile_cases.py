@@ -18,7 +18,7 @@ import time
 from common import machine
 
 import ektdae
-from ektdae import families, guess, solution, solver
+from ektdae import families, guess, solution, solver, walk
 from ektdae import integrate as ig
 from ektdae.params import Params
 
@@ -32,7 +32,10 @@ STAGES = [
     (solver, "_warm_start"),
     (guess, "single_shot_for_Q"),
     (guess, "single_shoot_given_p"),
-    (solver, "_newton_from"),
+    (solver, "newton_from_shot"),
+    (solver, "reach_flow_rate"),
+    (walk, "solve_given_p"),
+    (walk, "step"),
     (solver, "_slope"),
     (solver, "build_dataset"),
     (solver, "check"),

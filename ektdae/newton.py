@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy import optimize
@@ -24,10 +24,34 @@ class NewtonResult:
     message: str  # why it was accepted, or why not
     success: bool
     system: ShootingSystem
+    #: the plain evaluation at X with dense output, where the driver made it (`newton_warm`'s n_out)
+    evaluation: Evaluation | None = None
+
+
+#: A converged iterate whose residual is above root_tol / POLISH gets one more step (kept if it is better):
+#: a result accepted at 4.5e-9 (just below root_tol 5e-9) was measured 7.7e-9 off in the bed width h2
+#: (R = 14, Q = 250), one that Newton had taken to the integration noise (~1e-10 .. 1e-9) 5e-10. Below
+#: root_tol / POLISH the extra step would mostly reshuffle the noise.
+POLISH = 2.0
+
+#: `newton_warm` integrates at LOOSE x the tolerances while the residual is above FAR (1000x the noise of
+#: such an integration, ~1e-7 at rtol 1e-9, docs/performance.md); the steps and their Broyden updates do
+#: not need more, and convergence is judged at the full tolerances.
+LOOSE = 100.0
+FAR = 1e-4
+
+#: ... and makes its plain evaluations with dense output (for the Dataset) from residuals below NEAR, from
+#: where its steps converged in one more (they contract by 1e-2 .. 1e-3 there); a dense output costs
+#: ~0.2x an evaluation, a re-integration for the Dataset one.
+NEAR = 1e-6
 
 
 def _accepted(driver: str, residual: float, tol: Tolerances) -> str:
     return f"converged ({driver}): max scaled residual {residual:.3g} < root_tol {tol.root_tol:g}"
+
+
+class _Converged(Exception):
+    """Raised from inside MINPACK's callbacks once an evaluation meets root_tol: stop there."""
 
 
 def newton(prob: ShootingProblem, X0: np.ndarray, params: Params, tol: Tolerances, scales: np.ndarray) -> NewtonResult:
@@ -35,46 +59,73 @@ def newton(prob: ShootingProblem, X0: np.ndarray, params: Params, tol: Tolerance
 
     The residual is evaluated without sensitivities (cheap); the Jacobian, from the variational
     equations, only when MINPACK asks for it. Plain Newton steps from the best point follow where
-    hybrj stalls on its Broyden-updated Jacobian.
+    hybrj stalls on its Broyden-updated Jacobian. The iteration stops at the first evaluation below
+    root_tol: MINPACK's own tests (xtol) never pass at the integration noise, so it went on for ~15
+    more evaluations that only reshuffled the noise.
     """
     system = ShootingSystem(prob, params, tol, scales)
     count = {"n": 0, "nj": 0, "best": math.inf, "bestX": np.array(X0, dtype=float)}
     big = 1e3  # residual returned for a failed evaluation: MINPACK then shortens its step
+    # scipy checks fun and jac at X0 before MINPACK evaluates both there again: answer repeats from here
+    last: dict[bool, tuple[bytes, np.ndarray]] = {}
 
     def fun(X: np.ndarray) -> np.ndarray:
+        key = X.tobytes()
+        if False in last and last[False][0] == key:
+            return last[False][1].copy()
         count["n"] += 1
         ev = system.evaluate(X, jac=False)
-        if ev.failure is not None:
-            return np.full(system.n, big)
-        norm = ev.max_residual
-        if norm < count["best"]:
-            count["best"], count["bestX"] = norm, X.copy()
-        return ev.F
+        F = np.full(system.n, big) if ev.failure is not None else ev.F
+        last[False] = (key, F)
+        if ev.failure is None:
+            norm = ev.max_residual
+            if norm < count["best"]:
+                count["best"], count["bestX"] = norm, X.copy()
+            if norm < tol.root_tol:
+                raise _Converged
+        return F.copy()
 
     def jac(X: np.ndarray) -> np.ndarray:
+        key = X.tobytes()
+        if True in last and last[True][0] == key:
+            return last[True][1].copy()
         count["nj"] += 1
         ev = system.evaluate(X, jac=True)
-        if ev.failure is not None:
-            return np.eye(system.n)
-        return ev.J
+        J = np.eye(system.n) if ev.failure is not None else ev.J
+        last[True] = (key, J)
+        return J.copy()
 
-    # xtol far below the residual tolerance: convergence is judged by the residual, not by MINPACK
-    sol = optimize.root(fun, X0, jac=jac, method="hybr", options={"xtol": 1e-14, "maxfev": 100})
     driver = "hybrj"
-    X, res = count["bestX"], count["best"]
-    if res >= tol.root_tol:
-        driver = "hybrj + Newton"
-        for _ in range(6):
-            J = jac(X)
+    message = ""
+    try:
+        # xtol far below the residual tolerance: convergence is judged by the residual, not by MINPACK
+        sol = optimize.root(fun, X0, jac=jac, method="hybr", options={"xtol": 1e-14, "maxfev": 100})
+        message = str(sol.message).strip()
+        if count["best"] >= tol.root_tol:
+            driver = "hybrj + Newton"
+            X = count["bestX"]
+            for _ in range(6):
+                J = jac(X)
+                try:
+                    X = X + np.linalg.solve(J, -fun(X))
+                except np.linalg.LinAlgError:
+                    break
+    except _Converged:
+        if count["best"] > tol.root_tol / POLISH and True in last:
+            # one more step, with the last Jacobian MINPACK asked for (an iterate nearby)
             try:
-                X = X + np.linalg.solve(J, -fun(X))
+                dX = np.linalg.solve(last[True][1], -last[False][1])
             except np.linalg.LinAlgError:
-                break
-            if count["best"] < tol.root_tol:
-                break
-        X, res = count["bestX"], count["best"]
+                dX = None
+            if dX is not None:
+                Xn = count["bestX"] + dX
+                count["n"] += 1
+                ev = system.evaluate(Xn, jac=False)
+                if ev.failure is None and ev.max_residual < count["best"]:
+                    count["best"], count["bestX"] = ev.max_residual, Xn
+    X, res = count["bestX"], count["best"]
     ok = res < tol.root_tol
-    msg = _accepted(driver, res, tol) if ok else f"not converged ({driver}): {str(sol.message).strip()}"
+    msg = _accepted(driver, res, tol) if ok else f"not converged ({driver}): {message}"
     return NewtonResult(X, res, count["nj"], count["n"], msg, ok, system)
 
 
@@ -202,3 +253,120 @@ def newton_chord(
         dX = -(H @ ev.F)
         X = X + dX
     return newton_exact(prob, X0, params, tol, scales)
+
+
+def newton_warm(
+    prob: ShootingProblem,
+    X0: np.ndarray,
+    params: Params,
+    tol: Tolerances,
+    scales: np.ndarray,
+    max_iter: int = 10,
+    n_out: int | None = None,
+) -> tuple[NewtonResult, Evaluation | None]:
+    """Newton from a predictor (a neighbour's solution moved along its tangent): the exact Jacobian at
+    the predictor, Broyden's ("good") updates of its inverse after every step, a fresh exact Jacobian
+    where they stop contracting, and the exact Jacobian at the solution (for the tangent there). No
+    fallback: an unconverged result means "start cold". max_iter bounds the plain evaluations.
+
+    A step is steered by the residual of the Jacobian's own integration where one was just made (the
+    state integrated with its variational equations, ~1e-9 off the plain one, far below a predictor's
+    residual); convergence is judged on plain integrations only. Against `newton_exact` this saves most
+    Jacobian evaluations after the first (each costs ~1.5 plain ones): a predictor 5 % away in p
+    converged with 2 Jacobians and 4 plain evaluations instead of 4 and 4.
+
+    With n_out, a plain evaluation that may well converge (a full step from a residual below NEAR) is made
+    with n_out output points and returned as the result's `evaluation`: the Dataset's profiles then
+    need no re-integration (the same integration, whose end states do not depend on the output points).
+    """
+    system = ShootingSystem(prob, params, tol, scales)
+    # far from the solution a residual needs no 1e-9 accuracy: integrate there at LOOSE x rtol and atol
+    # (noise ~1e-7 against residuals above FAR; ~0.65x the time). Convergence is judged at tol.
+    loose = ShootingSystem(prob, params, replace(tol, rtol=tol.rtol * LOOSE, atol=tol.atol * LOOSE), scales)
+    X = np.array(X0, dtype=float)
+    n_jac = n_fun = 0
+    norm = math.inf
+    dense: Evaluation | None = None  # the plain evaluation at X, if it was made with n_out
+
+    def result(ok: bool, message: str) -> NewtonResult:
+        system.n_integrations += loose.n_integrations  # the work of both, on the one system reported
+        system.nfev += loose.nfev
+        loose.n_integrations = loose.nfev = 0
+        return NewtonResult(X, norm, n_jac, n_fun, message, ok, system, dense if ok else None)
+
+    def plain(Xn: np.ndarray, full_step: bool) -> Evaluation:
+        nonlocal n_fun
+        n_fun += 1
+        if norm > FAR:
+            return loose.evaluate(Xn, jac=False)
+        return system.evaluate(Xn, jac=False, n_out=n_out if full_step and norm < NEAR else None)
+
+    def made_dense(ev: Evaluation) -> Evaluation | None:
+        return ev if n_out and ev.failure is None and len(ev.segments[-1].y) == n_out else None
+
+    def converged() -> tuple[NewtonResult, Evaluation | None]:
+        nonlocal n_jac
+        evj = system.evaluate(X, jac=True)
+        n_jac += 1
+        if evj.failure is not None:
+            return result(False, f"not converged (Broyden): the Jacobian at the solution: {evj.failure}"), None
+        return result(True, _accepted("Broyden", norm, tol)), evj
+
+    F: np.ndarray | None = None  # the plain residual at X, once known
+    H: np.ndarray | None = None  # the inverse Jacobian (exact, or updated since)
+    ratio = 1.0  # the last contraction of the residual
+    while n_fun < max_iter:
+        if H is None:  # an exact Jacobian at X
+            ev = system.evaluate(X, jac=True)  # at LOOSE it took nearly as long (the variational columns)
+            n_jac += 1
+            if ev.failure is not None:
+                return result(False, f"not converged (Broyden): {ev.failure}"), None
+            try:
+                H = np.linalg.inv(ev.J)  # numpy's inv, not scipy's multi-column solve: see newton_chord
+            except np.linalg.LinAlgError:
+                H = None
+            if H is None or not np.all(np.isfinite(H)):
+                return result(False, "not converged (Broyden): singular Jacobian"), None
+            if F is None:
+                norm = ev.max_residual
+                if norm < 100 * tol.root_tol:  # near the integration noise: judge on a plain integration
+                    first = plain(X, True)
+                    if first.failure is not None:
+                        return result(False, f"not converged (Broyden): {first.failure}"), None
+                    F, norm = first.F, first.max_residual
+                    dense = made_dense(first)
+                    if norm < tol.root_tol:
+                        return result(True, _accepted("Broyden", norm, tol)), ev
+                else:
+                    F = ev.F
+        dX = -(H @ F)
+        lam = 1.0
+        while True:  # backtrack on the plain residual: a far predictor can overshoot with a full step
+            Xn = X + lam * dX
+            evn = plain(Xn, lam == 1.0)
+            if evn.failure is None and evn.max_residual < norm:
+                break
+            if lam < 0.2 or n_fun >= max_iter:
+                return result(False, "not converged (Broyden): no decrease of the residual"), None
+            lam *= 0.5
+        step, dF = Xn - X, evn.F - F
+        ratio = evn.max_residual / norm
+        X, F, norm = Xn, evn.F, evn.max_residual
+        dense = made_dense(evn)
+        if norm < tol.root_tol and (norm <= tol.root_tol / POLISH or ratio > 0.25):
+            return converged()
+        if ratio > 0.25:
+            H = None  # Broyden's updates stopped contracting: a fresh Jacobian here
+            continue
+        HdF = H @ dF
+        denom = float(step @ HdF)
+        if abs(denom) > 1e-300:  # Broyden's good update: H dF = step afterwards
+            H = H + np.outer(step - HdF, step @ H) / denom
+        if norm < tol.root_tol:  # converged, but not to the noise: one more step (POLISH), kept if better
+            Xn = X - H @ F
+            evn = plain(Xn, True)
+            if evn.failure is None and evn.max_residual < norm:
+                X, norm = Xn, evn.max_residual
+                dense = made_dense(evn)
+            return converged()
+    return result(False, f"not converged (Broyden): {n_fun} residual evaluations"), None

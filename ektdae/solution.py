@@ -89,7 +89,11 @@ def build_dataset(
     """
     system = nr.system
     prob, lay = system.problem, system.unknowns
-    ev: Evaluation = system.evaluate(nr.X, jac=False, n_out=N_OUT)
+    ev: Evaluation | None = nr.evaluation
+    if ev is None or ev.failure is not None or len(ev.segments[-1].y) != N_OUT:
+        # re-integrate at X with dense output (a Newton driver that made the evaluation which judged
+        # convergence with N_OUT points hands it over: the same integration)
+        ev = system.evaluate(nr.X, jac=False, n_out=N_OUT)
     if ev.failure is not None:
         raise SolveError(f"re-integration of the converged solution failed: {ev.failure}", reason="no_convergence")
     final_residual = ev.max_residual

@@ -16,13 +16,14 @@ import xarray as xr
 
 from .check import check
 from .errors import REASONS, SolveError
-from .guess import initial_unknowns, single_shoot_given_p, single_shot_for_Q, state_scales
+from .guess import single_shoot_given_p, single_shot_for_Q
 from .inputs import BRANCHES, check_segments, check_solve_inputs
-from .newton import NewtonResult, newton, newton_exact
+from .newton import NewtonResult, newton_warm
 from .params import Params
 from .shooting import Condition, ShootingProblem, pressure_tangent, problem
-from .solution import build_dataset
+from .solution import N_OUT, build_dataset
 from .tolerances import GUESS_TOL, Tolerances
+from .walk import newton_from_shot, past_onset, reach_flow_rate
 
 P_GIVEN = "n/a (p given)"
 
@@ -115,10 +116,11 @@ def _solve(R, condition, params, branch, guess, segments, tol, t0) -> xr.Dataset
         found = _warm_start(guess, R, condition, params, tol, segments, asked)
     if found is None:
         found = _cold_start(R, condition, params, tol, segments, branch)
-    nr, tangent, slope, label = found
+    nr, tangent, slope, label, start = found
     ds = build_dataset(nr, params, tol, label, time.perf_counter() - t0, slope=slope)
     if tangent is not None:
         ds.attrs["shooting_tangent"] = np.asarray(tangent, dtype=float)
+    ds.attrs["start"] = start
     # build_dataset has just re-integrated the solution at X (its residual_max); the rest of the checks
     # read the Dataset. `ektdae check FILE` re-integrates from scratch.
     check(ds, reintegrate=False)
@@ -138,43 +140,42 @@ def _slope(nr: NewtonResult, ev=None):
         return None, math.nan
 
 
-def _branch_of(slope: float, scanned: str | None) -> str:
-    """The branch label a solution has earned: the scan's finding, confirmed by the local slope."""
-    if scanned == "low" and not slope > 0:
+def _branch_of(slope: float, found: str | None) -> str:
+    """The branch label a solution has earned: where it was found (the scan's side of the fold, or the
+    walk's branch), confirmed by the local slope."""
+    if found == "low" and not slope > 0:
         # before the fold Q rises with p: a non-positive slope is not on the dilute branch
         raise SolveError(
             f"the solution found has d ln Q / d ln p = {slope:.3g} <= 0: it is not on the low branch",
             reason="wrong_branch",
         )
-    return scanned
+    return found
+
+
+#: attrs["start"]: where Newton started
+START_WARM = "warm: the guess, predicted along its tangent"
+START_COLD_P = "cold: single shooting at the wall pressure"
+START_WALK = "cold: a walk along the family from a solve at a wall pressure"
+START_SCAN = "cold: the scan of Q(p) by single shooting"
 
 
 def _cold_start(R, condition: Condition, params, tol, segments, branch):
-    """Single shooting (given p) or the scan of Q(p) (given Q), then multiple shooting."""
+    """Single shooting (given p); given Q, the walk along the family from a solve given p, else the scan of
+    Q(p); then multiple shooting."""
     if condition.kind == "p":
         shot = single_shoot_given_p(condition.value, R, params, GUESS_TOL)
-        nr = _newton_from(shot, R, condition, params, tol, segments)
-        scanned = None
+        nr = newton_from_shot(shot, R, condition, params, tol, segments)
+        scanned, start = None, START_COLD_P
     else:
         try:
-            start = single_shot_for_Q(condition.value, R, params, GUESS_TOL, branch)
-        except SolveError as exc:
-            if exc.reason == "above_max_flow_rate":
-                raise
-            why = {"singular_line": "the bed surface reached the singular line of (3.11) on the way"}
-            raise SolveError(
-                f"no steady solution with Q = {condition.value:g} found on the {branch} branch for R = {R:g} "
-                f"({why.get(exc.reason, REASONS.get(exc.reason, exc.reason))})",
-                reason=exc.reason,
-                residual=exc.residual,
-            ) from exc
-        scanned = start.branch
-        nr = _newton_from(start.interpolated(), R, condition, params, tol, segments)
-        lo, hi = start.p_range
-        if not (nr.success and lo / 1.05 < math.exp(nr.system.wall_pressure(nr.X)[0]) < hi * 1.05):
-            # from the interpolated pressure Newton failed or left the bracket (perhaps for the other
-            # branch): start again from the pressure where Q(p) = Q, found by single shooting
-            nr = _newton_from(start.refined(), R, condition, params, tol, segments)
+            walked = reach_flow_rate(condition.value, R, params, tol, segments, branch, n_out=N_OUT)
+        except (SolveError, ArithmeticError, ValueError, np.linalg.LinAlgError):
+            walked = None  # the walk is a shortcut: whatever stops it, the scan below decides
+        if walked is not None and walked.nr is not None:
+            # the walk returns only a solution for this Q with the slope sign of the branch asked for
+            return walked.nr, walked.tangent, walked.slope, _branch_of(walked.slope, branch), START_WALK
+        nr, scanned = _scan_start(R, condition, params, tol, segments, branch)
+        start = START_SCAN
     if not nr.success:
         raise SolveError(
             f"the shooting equations did not converge for R = {R:g}, {condition.kind} = {condition.value:g} "
@@ -190,14 +191,30 @@ def _cold_start(R, condition: Condition, params, tol, segments, branch):
             f"found one on the {label} branch only",
             reason="wrong_branch",
         )
-    return nr, tangent, slope, label
+    return nr, tangent, slope, label, start
 
 
-def _newton_from(shot, R, condition: Condition, params, tol, segments) -> NewtonResult:
-    """Multiple shooting started from a single shot."""
-    prob = problem(R, shot.has_bed, condition, segments)
-    X0 = initial_unknowns(prob, shot, params, tol)
-    return newton(prob, X0, params, tol, state_scales(shot))
+def _scan_start(R, condition: Condition, params, tol, segments, branch) -> tuple[NewtonResult, str]:
+    """Multiple shooting from the scan of Q(p); the branch the scan found it on."""
+    try:
+        start = single_shot_for_Q(condition.value, R, params, GUESS_TOL, branch)
+    except SolveError as exc:
+        if exc.reason == "above_max_flow_rate":
+            raise
+        why = {"singular_line": "the bed surface reached the singular line of (3.11) on the way"}
+        raise SolveError(
+            f"no steady solution with Q = {condition.value:g} found on the {branch} branch for R = {R:g} "
+            f"({why.get(exc.reason, REASONS.get(exc.reason, exc.reason))})",
+            reason=exc.reason,
+            residual=exc.residual,
+        ) from exc
+    nr = newton_from_shot(start.interpolated(), R, condition, params, tol, segments)
+    lo, hi = start.p_range
+    if not (nr.success and lo / 1.05 < math.exp(nr.system.wall_pressure(nr.X)[0]) < hi * 1.05):
+        # from the interpolated pressure Newton failed or left the bracket (perhaps for the other
+        # branch): start again from the pressure where Q(p) = Q, found by single shooting
+        nr = newton_from_shot(start.refined(), R, condition, params, tol, segments)
+    return nr, start.branch
 
 
 def _warm_start(guess: xr.Dataset, R, condition: Condition, params, tol, segments, asked: str):
@@ -229,16 +246,16 @@ def _warm_start(guess: xr.Dataset, R, condition: Condition, params, tol, segment
             d = (math.log(condition.value) - g_lnQ) / g_slope if g_slope != 0 else 0.0
         if abs(d) < 0.5:  # predict along the family only for a neighbour
             X = X + d * tangent
-    nr, ev = newton_exact(prob, X, params, tol, scales, max_iter=8, fallback=False)
-    if not nr.success or ev is None:
-        return None
+    nr, ev = newton_warm(prob, X, params, tol, scales, n_out=N_OUT)
+    if not nr.success or ev is None or past_onset(prob, nr.X, params):
+        return None  # past the onset a cold start finds the solution with a bed
     tangent, slope = _slope(nr, ev)
     if condition.kind == "p":
-        return nr, tangent, slope, P_GIVEN
+        return nr, tangent, slope, P_GIVEN, START_WARM
     # the same branch as the guess: the slope keeps its sign between neighbours; the low branch rises
     same_side = math.isfinite(g_slope) and math.isfinite(slope) and (g_slope > 0) == (slope > 0)
     if asked == "low" and not slope > 0:
         return None
     if not same_side and not (g_branch == P_GIVEN and (slope > 0) == (asked == "low")):
         return None
-    return nr, tangent, slope, asked
+    return nr, tangent, slope, asked, START_WARM

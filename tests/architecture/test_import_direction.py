@@ -19,6 +19,7 @@ LAYERS: list[tuple[str, ...]] = [
     ("walls", "interface"),
     ("shooting",),
     ("guess", "newton"),
+    ("walk",),
     ("solution", "check"),
     ("solver",),
     ("families",),

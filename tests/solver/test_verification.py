@@ -86,11 +86,28 @@ def test_warm_start_from_the_other_branch_lands_on_the_branch_asked_for(high_14_
     assert float(ds.p) == pytest.approx(float(low_14_150.p), rel=1e-7)
 
 
-def test_warm_start_is_predicted_along_the_tangent(bed_14_p20):
+def test_warm_start_is_predicted_along_the_tangent(bed_14_p20, monkeypatch):
+    import ektdae.integrate as integrate
+    import ektdae.solver as solver
+
+    calls: list[int] = []
+    blocks = integrate._integrate_blocks
+
+    def counted(*args, **kwargs):
+        out = blocks(*args, **kwargs)
+        calls[-1] += sum(r.nfev for r in out)
+        return out
+
+    monkeypatch.setattr(integrate, "_integrate_blocks", counted)
+    calls.append(0)
     warm = ektdae.solve(14, p=20.4, guess=bed_14_p20)
+    calls.append(0)
     cold = ektdae.solve(14, p=20.4)
-    assert warm.attrs["root_message"].startswith("converged (Newton)")  # the warm path, not a cold fallback
-    assert warm.attrs["integrations"] < cold.attrs["integrations"]
+    assert warm.attrs["start"] == solver.START_WARM  # the warm path, not a cold fallback
+    assert warm.attrs["root_message"].startswith("converged (Broyden)")
+    # every IDA residual call, single shooting included: a cold start given p now spends most of its
+    # work there (multiple shooting converges in one Newton step from the single shot)
+    assert calls[0] < calls[1]
     for k in ("Q", "h2", "nu_bar"):
         assert float(warm[k]) == pytest.approx(float(cold[k]), rel=1e-7), k
 

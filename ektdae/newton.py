@@ -34,16 +34,16 @@ class NewtonResult:
 #: root_tol / POLISH the extra step would mostly reshuffle the noise.
 POLISH = 2.0
 
-#: `newton_warm` integrates at LOOSE x the tolerances while the residual is above FAR (1000x the noise of
-#: such an integration, ~1e-7 at rtol 1e-9, docs/performance.md); the steps and their Broyden updates do
-#: not need more, and convergence is judged at the full tolerances.
+#: `newton_warm` integrates at LOOSE x the tolerances while the residual is above FAR x rtol (1e-4 at the
+#: default rtol 1e-11: 1000x the noise of such an integration, ~1e-7 at rtol 1e-9, docs/numerics.md); the
+#: steps and their Broyden updates do not need more, and convergence is judged at the full tolerances.
 LOOSE = 100.0
-FAR = 1e-4
+FAR = 1e7
 
-#: ... and makes its plain evaluations with dense output (for the Dataset) from residuals below NEAR, from
-#: where its steps converged in one more (they contract by 1e-2 .. 1e-3 there); a dense output costs
-#: ~0.2x an evaluation, a re-integration for the Dataset one.
-NEAR = 1e-6
+#: ... and makes its plain evaluations with dense output (for the Dataset) from residuals below NEAR x
+#: root_tol (1e-6 at the default 5e-9), from where its steps converged in one more (they contract by 1e-2
+#: .. 1e-3 there); a dense output costs ~0.2x an evaluation, a re-integration for the Dataset one.
+NEAR = 200.0
 
 
 def _accepted(driver: str, residual: float, tol: Tolerances) -> str:
@@ -275,13 +275,14 @@ def newton_warm(
     Jacobian evaluations after the first (each costs ~1.5 plain ones): a predictor 5 % away in p
     converged with 2 Jacobians and 4 plain evaluations instead of 4 and 4.
 
-    With n_out, a plain evaluation that may well converge (a full step from a residual below NEAR) is made
-    with n_out output points and returned as the result's `evaluation`: the Dataset's profiles then
-    need no re-integration (the same integration, whose end states do not depend on the output points).
+    With n_out, a plain evaluation that may well converge (a full step from a residual below NEAR x
+    root_tol) is made with n_out output points and returned as the result's `evaluation`: the Dataset's
+    profiles then need no re-integration (the same integration, whose end states do not depend on the
+    output points).
     """
     system = ShootingSystem(prob, params, tol, scales)
     # far from the solution a residual needs no 1e-9 accuracy: integrate there at LOOSE x rtol and atol
-    # (noise ~1e-7 against residuals above FAR; ~0.65x the time). Convergence is judged at tol.
+    # (noise ~1e-7 against residuals above 1e-4; ~0.65x the time). Convergence is judged at tol.
     loose = ShootingSystem(prob, params, replace(tol, rtol=tol.rtol * LOOSE, atol=tol.atol * LOOSE), scales)
     X = np.array(X0, dtype=float)
     n_jac = n_fun = 0
@@ -297,9 +298,9 @@ def newton_warm(
     def plain(Xn: np.ndarray, full_step: bool) -> Evaluation:
         nonlocal n_fun
         n_fun += 1
-        if norm > FAR:
+        if norm > FAR * tol.rtol:
             return loose.evaluate(Xn, jac=False)
-        return system.evaluate(Xn, jac=False, n_out=n_out if full_step and norm < NEAR else None)
+        return system.evaluate(Xn, jac=False, n_out=n_out if full_step and norm < NEAR * tol.root_tol else None)
 
     def made_dense(ev: Evaluation) -> Evaluation | None:
         return ev if n_out and ev.failure is None and len(ev.segments[-1].y) == n_out else None

@@ -75,7 +75,10 @@ def bar(total: int | None, desc: str = "", unit: str = "it", enabled: bool = Tru
         from tqdm.auto import tqdm
     except ImportError:  # pragma: no cover - tqdm is a dependency
         return _NoBar()
-    return tqdm(total=total, desc=desc, unit=unit, file=stream, leave=False, dynamic_ncols=True)
+    # mininterval 0: every update is drawn. With tqdm's default 0.1 s a job finishing sooner after the
+    # previous one was not, and the bar (leave=False) was cleared before it showed the last count (a sweep
+    # of two solves given p, ~0.06 s each, ended at 1/2 on the terminal)
+    return tqdm(total=total, desc=desc, unit=unit, file=stream, leave=False, dynamic_ncols=True, mininterval=0)
 
 
 class _OneLine(logging.Formatter):

@@ -175,7 +175,7 @@ def reach_flow_rate(
 
     point = cold(math.log(start_pressure(R, params, branch)))
     on_branch = False
-    for _ in range(MAX_WALK_STEPS):
+    for taken in range(MAX_WALK_STEPS):
         if point is None or not math.isfinite(point.slope) or point.slope == 0.0:
             return None
         s = point.slope
@@ -192,6 +192,11 @@ def reach_flow_rate(
         else:
             dlnQ = target - point.lnQ
             dlnp = dlnQ / s
+            needed = abs(dlnQ) / MAX_STEP_LNQ if abs(s) > STEEP else abs(dlnp) / MAX_STEP_LNP
+            if needed > MAX_WALK_STEPS - taken:
+                # too far for the steps left (e.g. a Q far down the dense branch, where p saturates):
+                # do not spend them, the scan decides
+                return None
             fold = FOLD_MARGIN * abs(s) / (2.0 * CURVATURE)
             # where a step fails, a cold solve at the pressure predicted for Q (no further than a step)
             lnP = point.lnP + math.copysign(min(abs(dlnp), MAX_STEP_LNP), dlnp)

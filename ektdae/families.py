@@ -38,7 +38,7 @@ from .newton import NewtonResult, newton_chord, newton_exact
 from .params import Params
 from .progress import bar, logger
 from .shooting import Condition, Evaluation, ShootingProblem, pressure_tangent, problem
-from .solution import build_dataset
+from .solution import N_OUT, build_dataset
 from .tolerances import GUESS_TOL, Tolerances
 
 _log = logger(__name__)
@@ -117,7 +117,7 @@ class _Tracer:
                 J0[-1] = dQ / prob.condition.value
             else:
                 J0[-1] = np.eye(len(J0))[prob.unknowns.index("x0")]
-            nr, ev = newton_chord(prob, X0, J0, self.params, self.tol, scales)
+            nr, ev = newton_chord(prob, X0, J0, self.params, self.tol, scales, n_out=N_OUT)
         else:
             nr, ev = newton_exact(prob, X0, self.params, self.tol, scales)
         self.corrections += 1

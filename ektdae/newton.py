@@ -198,13 +198,16 @@ def newton_chord(
     tol: Tolerances,
     scales: np.ndarray,
     max_iter: int = 10,
+    n_out: int | None = None,
 ) -> tuple[NewtonResult, Evaluation | None]:
     """Quasi-Newton iterations from a given Jacobian (a neighbour's), then the exact Jacobian at the solution.
 
     Each iteration costs one residual evaluation without sensitivities. The neighbour's inverse Jacobian
     is corrected by Broyden's ("good") rank-one update after every step, so that the iteration speeds
     up from the linear rate of a plain chord (a factor ~20 per step along a family) instead of keeping
-    it. Falls back to `newton_exact` when it does not contract.
+    it. Falls back to `newton_exact` when it does not contract. With n_out, an evaluation after a step
+    from a residual below NEAR x root_tol is made with n_out output points, and is the result's
+    `evaluation` if it converges (as in `newton_warm`: the Dataset then needs no re-integration).
     """
     system = ShootingSystem(prob, params, tol, scales)
     X = np.array(X0, dtype=float)
@@ -223,7 +226,8 @@ def newton_chord(
     n_fun = floor_steps = 0
     F_prev = dX = None
     for _ in range(max_iter):
-        ev = system.evaluate(X, jac=False)
+        dense = n_out is not None and norm_prev < NEAR * tol.root_tol  # likely the converging evaluation
+        ev = system.evaluate(X, jac=False, n_out=n_out if dense else None)
         n_fun += 1
         if ev.failure is not None:
             break
@@ -231,7 +235,8 @@ def newton_chord(
         if norm < tol.root_tol:
             evj = system.evaluate(X, jac=True)
             if evj.failure is None:
-                return NewtonResult(X, norm, 1, n_fun + 1, _accepted("Broyden", norm, tol), True, system), evj
+                done = _accepted("Broyden", norm, tol)
+                return NewtonResult(X, norm, 1, n_fun + 1, done, True, system, ev if dense else None), evj
             break
         if norm > 0.7 * norm_prev:
             if norm < 10.0 * tol.root_tol and floor_steps < 2:

@@ -13,6 +13,8 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import signal
+import threading
 from collections.abc import Iterator
 from dataclasses import asdict, fields
 from pathlib import Path
@@ -292,15 +294,39 @@ def atomic_output(path: str | os.PathLike) -> Iterator[Path]:
             tmp.unlink()
 
 
+@contextlib.contextmanager
+def interrupts_deferred() -> Iterator[None]:
+    """Ctrl-C (SIGINT) during the block takes effect when it ends, not inside it.
+
+    A KeyboardInterrupt raised inside xarray's netCDF write left its file lock held, and the write's own
+    cleanup then waited for that lock forever (an interrupted `ektdae sweep` hung while saving a point).
+    In the main thread only (signal handlers can be set nowhere else); elsewhere the block runs as is.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list[int] = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if caught:
+        if callable(previous):
+            previous(signal.SIGINT, None)  # Python's default handler raises KeyboardInterrupt here
+        elif previous == signal.SIG_DFL:
+            raise KeyboardInterrupt
+
+
 def write_netcdf(ds: xr.Dataset, path: str | os.PathLike) -> Path:
     """Write a result to netCDF atomically (temporary file in the same folder, then renamed).
 
     A failed write (full disk, file size limit: the netCDF library's RuntimeError) raises OSError and
-    leaves path as it was.
+    leaves path as it was. Ctrl-C during the write is acted on once the file is complete.
     """
     path = Path(path)
     try:
-        with atomic_output(path) as tmp:
+        with interrupts_deferred(), atomic_output(path) as tmp:
             ds.to_netcdf(tmp)
     except (OSError, RuntimeError) as exc:
         state = "the old file is unchanged" if path.exists() else "nothing was written"

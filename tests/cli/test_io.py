@@ -198,3 +198,23 @@ def test_cli_trace_takes_its_step_and_refuses_a_bad_one(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert ektdae.open_dataset(out).sizes["point"] == 3
     assert "--step 0.0 must be in (0, 1]" in one_error_line(run("trace", "--R", "5", "--step", "0"), 2)
+
+
+def test_ctrl_c_during_a_write_takes_effect_once_the_file_is_complete(solved, tmp_path, monkeypatch):
+    """SIGINT inside xarray's netCDF write once left its file lock held and hung `ektdae sweep`."""
+    import signal
+
+    real = xr.Dataset.to_netcdf
+
+    def interrupted(self, *a, **kw):
+        os.kill(os.getpid(), signal.SIGINT)  # Ctrl-C arrives mid-write ...
+        return real(self, *a, **kw)  # ... and the write goes on
+
+    monkeypatch.setattr(xr.Dataset, "to_netcdf", interrupted)
+    out = tmp_path / "s.nc"
+    with pytest.raises(KeyboardInterrupt):
+        write_netcdf(solved, out)
+    monkeypatch.setattr(xr.Dataset, "to_netcdf", real)
+    back = ektdae.open_dataset(out)  # complete and valid
+    assert float(back["p"]) == float(solved["p"])
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # the handler is restored

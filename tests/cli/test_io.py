@@ -212,9 +212,14 @@ def test_ctrl_c_during_a_write_takes_effect_once_the_file_is_complete(solved, tm
 
     monkeypatch.setattr(xr.Dataset, "to_netcdf", interrupted)
     out = tmp_path / "s.nc"
-    with pytest.raises(KeyboardInterrupt):
-        write_netcdf(solved, out)
+    # Python's own Ctrl-C handler, as at a terminal (a suite run as a background job inherits SIGINT ignored)
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            write_netcdf(solved, out)
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # the handler is restored
+    finally:
+        signal.signal(signal.SIGINT, previous)
     monkeypatch.setattr(xr.Dataset, "to_netcdf", real)
     back = ektdae.open_dataset(out)  # complete and valid
     assert float(back["p"]) == float(solved["p"])
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # the handler is restored

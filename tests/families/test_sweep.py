@@ -85,7 +85,7 @@ def test_sweep_dataset_is_annotated_and_round_trips(fresh, tmp_path):
 
 
 #: the interrupted sweep: enough points (~0.1-0.3 s each) that SIGINT after the first finished one lands
-#: while others are still to compute, even on a loaded machine (4 points, then 16, could all finish first)
+#: while others are still to compute, even on a loaded machine
 INTERRUPTED = {"R": [5.0, 6.0, 7.0, 8.0], "p": [2.0, 2.5, 3.0, 3.5, 4.0, 4.5, 5.0, 5.5]}
 
 
@@ -96,26 +96,23 @@ def test_resume_after_interruption_recomputes_nothing_finished(tmp_path):
     n = len(INTERRUPTED["R"]) * len(INTERRUPTED["p"])
     grid = [",".join(f"{v:g}" for v in INTERRUPTED[k]) for k in ("R", "p")]
     args = ["sweep", "--R", grid[0], "--p", grid[1], "--jobs", "1", "--quiet", "-o", str(out)]
-    disposition = signal.getsignal(signal.SIGINT)
-    proc = subprocess.Popen([sys.executable, "-m", "ektdae", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    # Ctrl-C acts as at a terminal even where this suite runs in the background: a shell starts background
+    # jobs with SIGINT ignored, the child would inherit that, and the sweep ran to its end
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "ektdae", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     t0 = time.time()
     while time.time() - t0 < 300 and proc.poll() is None:
         if parts.is_dir() and any(parts.glob("*.nc")):
             break
         time.sleep(0.1)
     assert proc.poll() is None, "the sweep finished before it could be interrupted"
-    # Ctrl-C, again every 3 s until it stops (as a user would): in the full suite on a loaded
-    # machine a single SIGINT was occasionally not acted on (the sweep ran to its end); cause not found
-    for _ in range(20):
-        proc.send_signal(signal.SIGINT)
-        try:
-            _, err = proc.communicate(timeout=3.0)
-            break
-        except subprocess.TimeoutExpired:
-            continue
-    else:
-        _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 130, (err, disposition)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
     assert "--resume" in err.decode()
     finished = {f.name: f.stat().st_mtime_ns for f in parts.glob("*.nc")}
     assert 1 <= len(finished) < n

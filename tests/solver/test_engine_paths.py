@@ -85,8 +85,8 @@ def test_compiled_extras_rows_equal_the_python_kernels(region):
     np.testing.assert_allclose(got, ref, rtol=1e-13, atol=1e-300)
 
 
-def _torquato_solution():
-    """The converged shooting system and unknowns of torquato's dense flow at R = 14, Q = 150."""
+def _converged(R: float, **solve_kwargs):
+    """The shooting system and unknowns of a converged `ektdae.solve` (what its Dataset is built from)."""
     got = {}
     build = solver.build_dataset
 
@@ -96,14 +96,14 @@ def _torquato_solution():
 
     solver.build_dataset = capture
     try:
-        ektdae.solve(14.0, Q=150.0, params=Params(model="torquato"))
+        ektdae.solve(R, **solve_kwargs)
     finally:
         solver.build_dataset = build
     return got["nr"].system, got["nr"].X
 
 
 def test_sensitivities_by_pieces_across_a_stall_agree_with_difference_quotients(monkeypatch):
-    system, X = _torquato_solution()
+    system, X = _converged(14.0, Q=150.0, params=Params(model="torquato"))  # torquato's dense flow
     pieces = []
     original = shooting.ShootingSystem._pieces
 
@@ -136,19 +136,7 @@ def test_sensitivities_by_pieces_across_a_stall_agree_with_difference_quotients(
 
 
 def test_residual_divisors_rescale_a_jacobian_to_other_scales():
-    got = {}
-    build = solver.build_dataset
-
-    def capture(nr, *a, **k):
-        got["nr"] = nr
-        return build(nr, *a, **k)
-
-    solver.build_dataset = capture
-    try:
-        ektdae.solve(14.0, p=20.0)  # with a bed: surface, bed and collisional rows
-    finally:
-        solver.build_dataset = build
-    system, X = got["nr"].system, got["nr"].X
+    system, X = _converged(14.0, p=20.0)  # with a bed: surface, bed and collisional rows
     lay = system.unknowns
     other = system.scales * np.array([1.0, 3.0, 0.5, 7.0, 1.0, 2.0])
     J_a = system.evaluate(X, jac=True).J

@@ -13,6 +13,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import xarray as xr
@@ -62,7 +63,7 @@ class Point:
     def has_bed(self) -> bool:
         return self.problem.has_bed
 
-    @property
+    @cached_property
     def own_scales(self) -> np.ndarray:
         """Residual scales from this point's own states, for the next points of the family.
 

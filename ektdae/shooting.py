@@ -372,10 +372,19 @@ class ShootingSystem:
         return None
 
     def _quotients(
-        self, region: str, start0: np.ndarray, pressure0: float, y_a: float, y_b: float
+        self,
+        region: str,
+        start0: np.ndarray,
+        pressure0: float,
+        y_a: float,
+        y_b: float,
+        base: SegmentResult | None = None,
     ) -> tuple[SegmentResult, np.ndarray | None]:
-        """An integration from start0 and d(end)/d(start0, pressure0) by forward differences."""
-        base = self._run(region, start0, pressure0, y_a, y_b)
+        """An integration from start0 and d(end)/d(start0, pressure0) by forward differences.
+
+        base: that integration, where the caller has just made it.
+        """
+        base = self._run(region, start0, pressure0, y_a, y_b) if base is None else base
         if not base.success or base.stopped_by_event:
             return base, None
         S = np.zeros((N_STATE, len(start0) + 1))
@@ -419,8 +428,8 @@ class ShootingSystem:
                 # failing that, by difference quotients of the whole segment
                 plain = self._run(sg.region, sg.start, sg.pressure, sg.y_a, sg.y_b)
                 S = self._pieces(sg, r) if plain.success and not plain.stopped_by_event and len(r.y) > 1 else None
-                if S is None:
-                    plain, S = self._difference_quotients(sg)
+                if S is None:  # from the plain run just made, not a second one
+                    plain, S = self._quotients(sg.region, sg.start, sg.pressure, sg.y_a, sg.y_b, base=plain)
                 r = results[i] = plain
             if not r.success or r.stopped_by_event:
                 return Evaluation(np.full(n, np.nan), None, results[: i + 1], f"{sg.region}: {r.reason}")

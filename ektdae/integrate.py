@@ -607,10 +607,11 @@ def _integrate_blocks(
 
     watch (for tasks with events): instead of IDA's root finding, the residual keeps the smallest value of
     each event quantity at the states IDA evaluates, and the outputs are checked too. If none reached
-    zero and the run succeeded, no event can have fired, and the result is that of a run with root
-    finding (root finding does not change IDA's steps). Else the run is repeated with root finding, to
-    stop at the event as before. Root finding called the events function after every step, ~0.8 calls
-    per residual call at the floor cost of a callback (docs/performance.md).
+    zero, no event can have fired, and the result (an end, or a failure such as a step budget) is that
+    of a run with root finding (root finding does not change IDA's steps). Else, or when a callback
+    raised, the run is repeated with root finding, to stop at the event as before. Root finding called
+    the events function after every step, ~0.8 calls per residual call at the floor cost of a callback
+    (docs/performance.md).
     """
     region, events = tasks[0].region, tasks[0].events
     watch = watch and events
@@ -682,8 +683,11 @@ def _integrate_blocks(
             sol = None
             message = f"failure: {type(exc).__name__}: {exc}"
     captured = "".join(printed)
-    if watch and (sol is None or not sol.success or _guard_reached(cb, sol, userdata)):
-        # a guard reached zero (or the run failed): again with root finding, to stop where the event fires
+    if watch and (sol is None or _guard_reached(cb, sol, userdata)):
+        # a guard reached zero (or a callback raised): again with root finding, to stop where the event
+        # fires. A run that failed otherwise (a step budget) with every guard positive is the failure the
+        # run with root finding would have had, step for step (its last state equal to rounding): it is
+        # not repeated
         out = _integrate_blocks(
             tasks, task_ids, params, sensitivities, pressure_column, *asked,
             n_out, max_num_steps, sens_atol, stacked, watch=False,

@@ -48,6 +48,21 @@ def test_watched_events_give_the_root_found_results_bit_for_bit(sensitivities):
     assert integrate_segments(tasks[1:2], PRM, watch_events=True)[0].reason == "event: nu_reaches_nu_c"
 
 
+def test_a_watched_run_that_fails_fails_as_with_root_finding():
+    """A failure with every guard positive (a step budget) is the root-found run's failure, not repeated."""
+    task = _collisional_task(5.0, 0.3, 14.0)
+    kw = dict(sensitivities=True, sens_max_steps=5, rtol=1e-11, atol=1e-14)
+    found = integrate_segments([task], PRM, watch_events=False, **kw)[0]
+    watched = integrate_segments([task], PRM, watch_events=True, **kw)[0]
+    assert not found.success and "max_num_steps" in found.reason
+    assert watched.reason == found.reason and not watched.success
+    # the states up to the failure: those of the root-found run, to the last bit but for rounding in the
+    # state IDA reports at the failure (1e-16 relative)
+    np.testing.assert_array_equal(watched.y, found.y)
+    np.testing.assert_allclose(watched.Y, found.Y, rtol=1e-15, atol=0.0)
+    assert watched.nfev == found.nfev  # one run, the calls of the root-found one
+
+
 def test_watched_run_keeps_the_guard_minima_and_skips_root_finding():
     task = _collisional_task(5.0, 0.3, 14.0)
     watched = integrate_segments([task], PRM, watch_events=True)[0]

@@ -90,8 +90,30 @@ def collisional_rates(q):
     }
 
 
-def collisional_region() -> Region:
-    """The collisional flow, 0 < nu < nu_c: (3.8), (3.9), (3.11), (3.14)-(3.17)."""
+#: The geometries whose collisional region is generated: the paper's vertical chute, and steady plane shear
+#: between two walls without gravity (Vescovi et al. 2014; docs/validation.md).
+CHUTE = "chute"
+PLANE_SHEAR = "plane-shear"
+
+
+def momentum_and_integral(geometry: str):
+    """The rows of s and I of the collisional flow in a geometry: (s', I').
+
+    chute: s' = -nu (3.9), the weight of the grains in units of rho_s g d, and I' = nu u (3.17), the partial
+    flow rate. plane shear: no gravity, so s' = 0 (the shear stress is uniform, like the pressure), and
+    I' = nu, the partial solid content, whose value at the wall gives the mean volume fraction.
+    """
+    if geometry == CHUTE:
+        return -c.nu, c.nu * u  # (3.9), (3.17)
+    if geometry == PLANE_SHEAR:
+        return sp.Integer(0), c.nu  # uniform shear stress; d/dy of the integral of nu
+    raise ValueError(f"geometry {geometry!r} must be {CHUTE!r} or {PLANE_SHEAR!r}")
+
+
+def collisional_region(geometry: str = CHUTE) -> Region:
+    """The collisional flow, 0 < nu < nu_c: (3.8), (3.9), (3.11), (3.14)-(3.17); in plane shear without gravity
+    (momentum_and_integral) the same closures and the same state, with s' = 0 and I' = nu."""
+    ds, dI = momentum_and_integral(geometry)
     nu_of_x = c.nu_c - sp.exp(x)
     w_of_lw = sp.exp(lw)
     q = z * c.w**2
@@ -101,11 +123,11 @@ def collisional_region() -> Region:
     pressure = c.pressure_collisional(c.nu, c.w, c.e_n, c.nu_c, c.k_n)
     local = (
         dx,
-        -c.nu,  # (3.9)
+        ds,  # (3.9) in the chute
         rates["du"],  # (3.14)
         dz,  # (3.15) with (3.16)
         sp.log(pressure) - lnP,  # (3.8): p(nu, w) = P, algebraic in lw
-        c.nu * u,  # (3.17)
+        dI,  # (3.17) in the chute
     )
     # nu_c - nu must become exp(x) exactly (not nu_c - (nu_c - exp(x))), so substitute it first.
     sub = {c.nu_c - c.nu: sp.exp(x), c.nu - c.nu_c: -sp.exp(x)}
@@ -120,7 +142,7 @@ def collisional_region() -> Region:
     extras["w"] = w_of_lw
     extras["p"] = convert(pressure)
     return Region(
-        "collisional",
+        "collisional" if geometry == CHUTE else "plane-shear collisional",
         (x, s, u, z, lw, I),
         tuple(convert(e) for e in local),
         4,

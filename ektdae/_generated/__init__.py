@@ -4,11 +4,11 @@
 # ruff: noqa
 """Generated numeric kernels of the EKT chute model (see symbolic/): the paper's modules and MODELS."""
 
-from . import bed, closures, collisional, wall
+from . import bed, closures, collisional, plane_shear, wall
 
-__all__ = ['bed', 'closures', 'collisional', 'wall']
+__all__ = ['bed', 'closures', 'collisional', 'plane_shear', 'wall']
 MODEL = 'ekt'
-MODEL_HASH = 'b84b8eca6b7bea8a'
+MODEL_HASH = 'cb62c5588c7b1776'
 
 #: The components a model name may join with '+', in canonical order; 'ekt' alone is the paper's model.
 COMPONENTS = ('kt', 'torquato', 'johnson-jackson')
@@ -16,12 +16,12 @@ COMPONENTS = ('kt', 'torquato', 'johnson-jackson')
 #: region parameters (e_n, eps, k_n, nu_c), and the module of ektdae/_generated/ of each kind (models with
 #: the same closures where a kind depends on them share its module).
 MODELS = {
-    'ekt': {'model_hash': 'b84b8eca6b7bea8a', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional', 'bed': 'bed', 'wall': 'wall', 'closures': 'closures'}},
-    'kt': {'model_hash': 'e0aa7dcca13559dc', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_kt', 'bed': 'bed', 'wall': 'wall_kt', 'closures': 'closures_kt'}},
-    'torquato': {'model_hash': 'd292827e366a1bde', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_torquato', 'bed': 'bed', 'wall': 'wall_torquato', 'closures': 'closures_torquato'}},
-    'johnson-jackson': {'model_hash': 'ec1ef2d1fd535933', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional', 'bed': 'bed', 'wall': 'wall_johnson_jackson', 'closures': 'closures_johnson_jackson'}},
-    'kt+torquato': {'model_hash': 'cdbebd200ee74246', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_kt_torquato', 'bed': 'bed', 'wall': 'wall_kt_torquato', 'closures': 'closures_kt_torquato'}},
-    'kt+johnson-jackson': {'model_hash': 'ac44e8da141e9980', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_kt', 'bed': 'bed', 'wall': 'wall_johnson_jackson', 'closures': 'closures_kt_johnson_jackson'}},
-    'torquato+johnson-jackson': {'model_hash': '55311e0510ef364a', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_torquato', 'bed': 'bed', 'wall': 'wall_torquato_johnson_jackson', 'closures': 'closures_torquato_johnson_jackson'}},
-    'kt+torquato+johnson-jackson': {'model_hash': 'c16ae30fcefa3cf3', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_kt_torquato', 'bed': 'bed', 'wall': 'wall_torquato_johnson_jackson', 'closures': 'closures_kt_torquato_johnson_jackson'}},
+    'ekt': {'model_hash': 'cb62c5588c7b1776', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional', 'bed': 'bed', 'wall': 'wall', 'closures': 'closures', 'plane_shear': 'plane_shear'}},
+    'kt': {'model_hash': '8adbc62c23ab2eb3', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_kt', 'bed': 'bed', 'wall': 'wall_kt', 'closures': 'closures_kt', 'plane_shear': 'plane_shear_kt'}},
+    'torquato': {'model_hash': '1a1d7a66aa872a60', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_torquato', 'bed': 'bed', 'wall': 'wall_torquato', 'closures': 'closures_torquato', 'plane_shear': 'plane_shear_torquato'}},
+    'johnson-jackson': {'model_hash': 'f1b92b0890c4596b', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional', 'bed': 'bed', 'wall': 'wall_johnson_jackson', 'closures': 'closures_johnson_jackson', 'plane_shear': 'plane_shear'}},
+    'kt+torquato': {'model_hash': 'f26e47235c3998e7', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_kt_torquato', 'bed': 'bed', 'wall': 'wall_kt_torquato', 'closures': 'closures_kt_torquato', 'plane_shear': 'plane_shear_kt_torquato'}},
+    'kt+johnson-jackson': {'model_hash': '03e06df92a4efe4f', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_kt', 'bed': 'bed', 'wall': 'wall_johnson_jackson', 'closures': 'closures_kt_johnson_jackson', 'plane_shear': 'plane_shear_kt'}},
+    'torquato+johnson-jackson': {'model_hash': '22c61af6e6688aa3', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_torquato', 'bed': 'bed', 'wall': 'wall_torquato_johnson_jackson', 'closures': 'closures_torquato_johnson_jackson', 'plane_shear': 'plane_shear_torquato'}},
+    'kt+torquato+johnson-jackson': {'model_hash': '86ecf5be233d763f', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_kt_torquato', 'bed': 'bed', 'wall': 'wall_torquato_johnson_jackson', 'closures': 'closures_kt_torquato_johnson_jackson', 'plane_shear': 'plane_shear_kt_torquato'}},
 }

@@ -145,6 +145,13 @@ def _cmd_check(a) -> int:
     return 0
 
 
+def _cmd_validate(a) -> int:
+    _use_agg()
+    from .paper.validation import command
+
+    return command(a.case, Path(a.out))
+
+
 def _use_agg() -> None:
     """The CLI writes image files and opens no window: the Agg backend, chosen before pyplot is imported."""
     import matplotlib
@@ -386,6 +393,10 @@ def build_parser() -> argparse.ArgumentParser:
     common.add_argument("-v", "--verbose", action="count", default=0, help="diagnostics on stderr (-vv: more)")
     common.add_argument("--quiet", action="store_true", help="no progress bar, warnings and errors only")
     sub = ap.add_subparsers(dest="command", required=True, parser_class=_subparser(common))
+    v = sub.add_parser("validate", help="compare ektdae with public DEM data (vescovi2014: plane shear)")
+    v.add_argument("case", choices=("vescovi2014",), help="vescovi2014: plane shear, Vescovi et al. (2014)")
+    v.add_argument("--out", default="outputs", help="folder for the figure, the netCDF files and the table")
+    v.set_defaults(func=_cmd_validate)  # ektdae/paper/validation.py
 
     s = sub.add_parser("solve", help="one steady solution for a flow rate Q or wall pressure p")
     s.add_argument("--R", type=float, required=True, help="half width of the chute, in particle diameters")

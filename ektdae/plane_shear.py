@@ -168,7 +168,9 @@ def solve_plane_shear(
     try:
         X, residual, iterations, start = _solve_shooting(case)
     except (ArithmeticError, ValueError) as exc:
-        raise SolveError(f"numeric failure in plane shear: {type(exc).__name__}: {exc}", reason="numeric_failure") from exc
+        raise SolveError(
+            f"numeric failure in plane shear: {type(exc).__name__}: {exc}", reason="numeric_failure"
+        ) from exc
     ds = _dataset(case, X, residual, iterations, time.perf_counter() - t0)
     ds.attrs["start"] = start
     check_plane_shear(ds)
@@ -333,7 +335,9 @@ def _newton(case: _Case, X: np.ndarray) -> tuple[np.ndarray, float, int]:
                     reason="no_convergence",
                     residual=norm,
                 )
-    raise SolveError(f"plane-shear Newton did not converge: max |F| = {norm:.3g}", reason="no_convergence", residual=norm)
+    raise SolveError(
+        f"plane-shear Newton did not converge: max |F| = {norm:.3g}", reason="no_convergence", residual=norm
+    )
 
 
 # --- the Dataset ---------------------------------------------------------------------------------------------

@@ -20,6 +20,8 @@ from .guess import single_shoot_given_p, single_shot_for_Q
 from .inputs import BRANCHES, check_segments, check_solve_inputs
 from .newton import NewtonResult, newton_warm
 from .params import Params
+from .plane_shear import GEOMETRY as PLANE_SHEAR
+from .plane_shear import solve_plane_shear
 from .shooting import Condition, ShootingProblem, pressure_tangent, problem
 from .solution import N_OUT, build_dataset
 from .tolerances import GUESS_TOL, Tolerances
@@ -38,17 +40,23 @@ def _check_inputs(params, guess, tol) -> None:
 
 
 def solve(
-    R: float,
+    R: float | None = None,
     Q: float | None = None,
     p: float | None = None,
     params: Params | None = None,
     branch: str = "high",
     *,
     guess: xr.Dataset | None = None,
-    segments: tuple[int, int] | None = None,
+    segments: tuple[int, int] | int | None = None,
     tol: Tolerances | None = None,
+    geometry: str = "chute",
+    **geometry_args,
 ) -> xr.Dataset:
     """Steady, fully developed chute flow of half width R for a flow rate Q or a wall pressure p.
+
+    With ``geometry="plane-shear"``, steady plane shear without gravity instead:
+    ``solve(geometry="plane-shear", H=..., nu_mean=..., params=..., wall=..., segments=..., tol=...)``,
+    see `ektdae.plane_shear.solve_plane_shear` (R, Q, p, branch and guess belong to the chute).
 
     Parameters
     ----------
@@ -93,6 +101,9 @@ def solve(
     >>> abs(float(ds2.p) / 2.0 - 1) < 1e-7
     True
     """
+    if geometry != "chute" or geometry_args:
+        chute_args = {"R": R, "Q": Q, "p": p, "guess": guess, "branch": None if branch == "high" else branch}
+        return _other_geometry(geometry, params, segments, tol, geometry_args, chute_args)
     params = Params() if params is None else params
     tol = Tolerances() if tol is None else tol
     R, given, value, branch = check_solve_inputs(R, Q, p, branch)
@@ -107,6 +118,21 @@ def solve(
             f"numeric failure for R = {R:g}, {condition.kind} = {condition.value:g}: {type(exc).__name__}: {exc}",
             reason="numeric_failure",
         ) from exc
+
+
+def _other_geometry(geometry, params, segments, tol, geometry_args, chute_args) -> xr.Dataset:
+    """ektdae.solve for a geometry other than the chute: plane shear (ektdae.plane_shear)."""
+    if geometry != PLANE_SHEAR:
+        extra = f" (the arguments {', '.join(geometry_args)} belong to plane shear)" if geometry == "chute" else ""
+        raise ValueError(f"geometry = {geometry!r} must be 'chute' or {PLANE_SHEAR!r}{extra}")
+    given = [k for k, v in chute_args.items() if v is not None]
+    if given:
+        raise ValueError(f"{', '.join(given)}: arguments of the chute, not of geometry={PLANE_SHEAR!r}")
+    unknown = sorted(set(geometry_args) - {"H", "nu_mean", "wall"})
+    if unknown or not {"H", "nu_mean"} <= set(geometry_args):
+        raise ValueError(f"geometry={PLANE_SHEAR!r} takes H, nu_mean and optionally wall; got {sorted(geometry_args)}")
+    more = {} if segments is None else {"segments": segments}
+    return solve_plane_shear(params=params, tol=tol, **geometry_args, **more)
 
 
 def _solve(R, condition, params, branch, guess, segments, tol, t0) -> xr.Dataset:

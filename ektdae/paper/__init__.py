@@ -19,6 +19,7 @@ from ..runner import run as run_jobs
 from .figures import FIGURES, MAIN_JOB, Figure, Results, RunFailed, png_name
 from .report import write_report
 from .runs import Run, compute
+from .validation import run_validation
 
 log = logger(__name__)
 
@@ -67,6 +68,8 @@ def run_figures(
         pyplot().close(fig)
         drawn[n] = fig
         log.info("figure %s: %s -> %s (%.1f s)", n, FIGURES[n].title, png_name(n), time.perf_counter() - t0)
+    if only is None:  # every figure: also the plane-shear comparison with DEM data (its figure, table, data)
+        run_validation(out)
     report = write_report(out, results, failures)
     log.info("wrote %s", report)
     return drawn

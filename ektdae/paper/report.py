@@ -12,6 +12,7 @@ from ..dataset import params_of, write_text
 from ..params import Params
 from .figures import FAMILY, FIG02, FIG08, FIG09, FIG10, VARIANT_51, VARIANT_FAMILIES, Results
 from .runs import E_N_CASES, MAT_51, MU_CASES, R_FAMILY, SECTION_51, VARIANTS, solve_run
+from .validation import report_section as validation_section
 
 
 def _row(cells) -> str:
@@ -71,7 +72,7 @@ def _figure9_check(traces: list[xr.Dataset]) -> tuple[str, str, str]:
 
 def write_report(out: Path, results: Results, failures: dict[str, str]) -> Path:
     """Write <out>/REPORT.md atomically; returns its path."""
-    return write_text(Path(out) / "REPORT.md", report_text(results, failures))
+    return write_text(Path(out) / "REPORT.md", report_text(results, failures) + validation_section(out))
 
 
 def report_text(results: Results, failures: dict[str, str]) -> str:

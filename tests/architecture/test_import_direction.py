@@ -21,6 +21,7 @@ LAYERS: list[tuple[str, ...]] = [
     ("guess", "newton"),
     ("walk",),
     ("solution", "check"),
+    ("plane_shear",),
     ("solver",),
     ("families",),
     ("runner",),

@@ -1,0 +1,74 @@
+"""`ektdae validate vescovi2014`: the DEM data shipped with the package, SedFoam's RMS measure, and the
+comparison on the imposed-value case (the bulk closures judged apart from the wall model)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from ektdae.cli import build_parser
+from ektdae.paper import validation as v
+from ektdae.plane_shear import full_gap
+
+
+@pytest.fixture(scope="module")
+def data():
+    return v.load_data()
+
+
+@pytest.fixture(scope="module")
+def imposed_08():
+    return v.solve_case(0.8, "imposed")
+
+
+def test_the_dem_data_ship_with_the_package(data):
+    sizes = {name: len(y) for name, (y, _) in data.items()}
+    assert sizes == {"nu": 19, "u": 18, "T": 19}
+    for y, value in data.values():
+        assert np.all(np.diff(y) > 0) and 0 < y[0] and y[-1] < 1 and np.all(value > 0)
+    y, nu = data["nu"]
+    mean = np.trapezoid(np.r_[nu[0], nu, nu[-1]], np.r_[0.0, y, 1.0])  # constant to the walls, as np.interp
+    assert mean == pytest.approx(v.NU_MEAN, abs=0.002)  # the README's mean over the gap
+
+
+def test_rms_is_sedfoams_measure(imposed_08, data):
+    """Data equal to the solution give 0; a constant offset of the data gives that offset (T: relative to the
+    mean measured T), with the data interpolated at the solution's points."""
+    sol = full_gap(imposed_08)
+    same = {
+        "nu": (sol["y_over_H"], sol["nu"]),
+        "u": (sol["y_over_H"], sol["u_over_U"]),
+        "T": (sol["y_over_H"], sol["T"]),
+    }
+    assert v.rms_differences(imposed_08, same) == pytest.approx({"nu": 0, "u": 0, "T": 0}, abs=1e-15)
+    shifted = {k: (y, val + 0.01) for k, (y, val) in same.items()}
+    got = v.rms_differences(imposed_08, shifted)
+    assert got["nu"] == pytest.approx(0.01) and got["u"] == pytest.approx(0.01)
+    assert got["T"] == pytest.approx(0.01 / np.mean(sol["T"] + 0.01))
+
+
+def test_imposed_wall_case_meets_sedfoams_thresholds(imposed_08, data):
+    """With the DEM's wall values imposed (as in SedFoam's test), EKT at e_n = 0.8 is within SedFoam's
+    acceptance thresholds for all three profiles (docs/validation.md gives the numbers of every case)."""
+    row = v.compare(imposed_08, data)
+    assert row.wall == "imposed" and row.e_n == 0.8
+    assert all(row.within(k) for k in ("nu", "u", "T")), row.rms
+    assert row.u_wall == pytest.approx(0.83, abs=1e-8)
+
+
+def test_report_section_reads_the_computed_table(tmp_path, imposed_08, data):
+    assert "Not computed" in v.report_section(tmp_path)
+    row = v.compare(imposed_08, data)
+    (tmp_path / "data").mkdir()
+    (tmp_path / "data" / "vescovi2014.json").write_text(json.dumps([row.__dict__]))
+    text = v.report_section(tmp_path)
+    assert f"{row.rms['nu']:.4f}" in text and "SedFoam 0.025" in text and v.FIGURE in text
+
+
+def test_validate_subcommand_is_wired():
+    a = build_parser().parse_args(["validate", "vescovi2014", "--out", "somewhere"])
+    assert a.case == "vescovi2014" and a.out == "somewhere" and callable(a.func)
+    with pytest.raises(SystemExit):
+        build_parser().parse_args(["validate", "unknown-case"])

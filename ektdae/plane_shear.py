@@ -8,10 +8,9 @@ Units (docs/validation.md): lengths in particle diameters d, densities in rho_s 
 relative speed of the walls; so T is in U^2, stresses in rho_s U^2, and the contact stiffness is
 k_n = k / (rho_s d U^2). The chute's units scale with gravity, which is absent here.
 
-The flow is symmetric about the centre plane (nu, T even; u odd), so the half gap 0 <= y <= H/2 is solved,
-integrated from the centre plane (u = 0, q = 0, the volume fraction, the shear stress and the pressure
-unknown) to the wall y = H/2 with the generated plane-shear kernels (symbolic/regions.py: the collisional
-region with s' = 0 and I' = nu), IDA (`ektdae.integrate`) and multiple shooting. At the wall either
+The flow is symmetric about the centre plane (nu, T even; u odd): the half gap is integrated from the centre
+plane (u = 0, q = 0; nu, s and p unknown) to the wall y = H/2 with the generated plane-shear kernels
+(symbolic/regions.py: s' = 0, I' = nu), IDA (`ektdae.integrate`) and multiple shooting. At the wall either
 
 * ``wall="bumpy"``: the model's wall conditions, Richman's bumpy wall (4.1)-(4.4) with the bump angle
   ``params.theta`` (or the Johnson & Jackson wall of that variant), on the state seen from the wall,
@@ -32,7 +31,7 @@ import numpy as np
 import xarray as xr
 
 from . import _generated
-from .dataset import base_attrs, clean_attrs, param_attrs
+from .dataset import base_attrs, clean_attrs, param_attrs, params_of
 from .errors import SolveError
 from .inputs import positive, real
 from .integrate import COLLISIONAL, SegmentTask, consistent_start, integrate_segments
@@ -410,6 +409,13 @@ def _dataset(case: _Case, X: np.ndarray, residual: float, iterations: int, secon
     for k in ds.variables:
         units, long_name = names[k]
         ds[k].attrs.update(units=units, long_name=long_name)
+    ds.attrs.update(clean_attrs(_attrs(case, X, residual, iterations, seconds, wall)))
+    return ds
+
+
+def _attrs(case: _Case, X: np.ndarray, residual: float, iterations: int, seconds: float, wall: np.ndarray) -> dict:
+    """The attrs of a result: the case, the units, the parameters, the unknowns and the diagnostics."""
+    sp, tol = case.params, case.tol
     wall_kind = BUMPY if case.wall == BUMPY else "imposed"
     attrs = {
         **base_attrs(GEOMETRY),
@@ -434,8 +440,7 @@ def _dataset(case: _Case, X: np.ndarray, residual: float, iterations: int, secon
     else:
         W, _ = seen_from_wall(wall)
         attrs.update({f"wall_{k}": float(v) for k, v in wall_quantities(W, sp).items()})
-    ds.attrs.update(clean_attrs(attrs))
-    return ds
+    return attrs
 
 
 # --- verification --------------------------------------------------------------------------------------------
@@ -452,8 +457,7 @@ def identity_errors(ds: xr.Dataset) -> dict[str, float]:
     """The identities of a plane-shear result, from the Dataset alone: the spread of p(nu, T) (2.3) and of s
     relative to their values, the error of the mean volume fraction, and the wall residuals."""
     a = ds.attrs
-    params = as_plane_shear(Params(**{k: a[f"param_{k}"] for k in ("e_n", "mu", "k_n", "theta", "nu_c", "eps_i")},
-                                   model=a["param_model"], **_variant_params(a)))  # fmt: skip
+    params = as_plane_shear(params_of(ds))
     p = float(ds.p)
     Y = np.zeros(N_STATE)
     Y[State.X] = math.log(params.nu_c - float(ds.nu[-1]))
@@ -470,10 +474,6 @@ def identity_errors(ds: xr.Dataset) -> dict[str, float]:
         "centre_velocity": abs(float(ds.u[0])),
         "centre_energy_flux": abs(float(ds.q[0])),
     }
-
-
-def _variant_params(a: dict) -> dict[str, float]:
-    return {k: float(a[f"param_{k}"]) for k in ("specularity", "wall_restitution") if f"param_{k}" in a}
 
 
 def check_plane_shear(ds: xr.Dataset, tol: float = IDENTITY_TOL) -> None:

@@ -55,8 +55,6 @@ WALL_SPEED = 0.5
 #: speed, in turn until one converges. Only where Newton starts: the solution does not depend on them.
 GUESS_WALL_VELOCITY = (0.7, 0.5, 0.3, 0.9)
 
-#: The differential components of the collisional state, in the order of the sensitivity columns.
-_DIFF = (State.X, State.S, State.U, State.Z, State.I)
 #: The components a join between two segments holds (s is uniform: it is one unknown for all segments).
 _JOIN = (State.X, State.U, State.Z, State.I)
 
@@ -291,7 +289,7 @@ def _evaluate(case: _Case, X: np.ndarray, jacobian: bool = True) -> tuple[np.nda
             F[rows] = [*Fw, E[State.I] / case.half_gap - case.nu_mean]
         if not jacobian:
             continue
-        S = r.sens  # d E / d(x, s, u, z, I at the start, ln P)
+        S = r.sens  # d E / d(x, s, u, z, I at the start, ln P): the differential components, then the pressure
         dE = np.vstack([S[list(_JOIN)]]) if k < case.m - 1 else np.vstack([Jw @ S, S[State.I] / case.half_gap])
         J[rows, 1] += dE[:, 1]  # s0
         J[rows, 2] += dE[:, 5]  # ln P

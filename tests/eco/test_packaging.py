@@ -59,6 +59,8 @@ def test_the_wheel_holds_the_kernels_py_typed_and_the_license(wheel):
     for name in kernels:
         assert f"ektdae/_generated/{name}" in names
     assert "ektdae/py.typed" in names
+    for name in ("phi_y.dat", "u_y.dat", "T_y.dat", "README.md"):  # the DEM data of `ektdae validate vescovi2014`
+        assert f"ektdae/data/vescovi2014/{name}" in names
     licenses = [n for n in names if n.endswith("/licenses/LICENSE")]
     assert licenses, names
     text = zipfile.ZipFile(whl).read(licenses[0]).decode()

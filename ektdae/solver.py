@@ -122,9 +122,13 @@ def solve(
 
 def _other_geometry(geometry, params, segments, tol, geometry_args, chute_args) -> xr.Dataset:
     """ektdae.solve for a geometry other than the chute: plane shear (ektdae.plane_shear)."""
+    if geometry == "chute":
+        raise ValueError(
+            f"{', '.join(geometry_args)}: not arguments of the chute (H, nu_mean and wall are those of "
+            f"geometry={PLANE_SHEAR!r})"
+        )
     if geometry != PLANE_SHEAR:
-        extra = f" (the arguments {', '.join(geometry_args)} belong to plane shear)" if geometry == "chute" else ""
-        raise ValueError(f"geometry = {geometry!r} must be 'chute' or {PLANE_SHEAR!r}{extra}")
+        raise ValueError(f"geometry = {geometry!r} must be 'chute' or {PLANE_SHEAR!r}")
     given = [k for k, v in chute_args.items() if v is not None]
     if given:
         raise ValueError(f"{', '.join(given)}: arguments of the chute, not of geometry={PLANE_SHEAR!r}")

@@ -171,3 +171,5 @@ def test_imposed_wall_values_are_checked():
         ImposedWall(u=0.3, T=-1.0)
     with pytest.raises(ValueError, match="geometry"):
         ektdae.solve(5.0, p=2.0, geometry="annulus")
+    with pytest.raises(ValueError, match="nu_mean: not arguments of the chute"):
+        ektdae.solve(5.0, p=2.0, nu_mean=0.4)

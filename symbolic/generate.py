@@ -210,8 +210,33 @@ def _l_wrapped(name: str, args: Sequence[sp.Symbol], exprs: Sequence[sp.Expr], s
     return fns
 
 
+_REGION_BODIES: dict[tuple, Body] = {}
+
+
 def region_module(region: r.Region, extras_order: Sequence[str], inversions: Sequence[str] = ()) -> Body:
-    """rhs, Jacobian and extras of one region, and the named inversions, as scalar math kernels."""
+    """rhs, Jacobian and extras of one region, and the named inversions, as scalar math kernels.
+
+    The body is a function of the region's expressions alone: models whose region comes out the same (e.g. two
+    that differ only in the wall) reuse the text made for the first, instead of eliminating its common
+    subexpressions again.
+    """
+    table = inversion_table() if inversions else {}
+    key = (
+        region.name,
+        region.states,
+        region.rhs,
+        region.algebraic_index,
+        region.pressure_symbol,
+        tuple(extras_order),
+        tuple(sp.sympify(region.extras[k]) for k in extras_order),
+        tuple((name, table[name][1]) for name in inversions),
+    )
+    if key not in _REGION_BODIES:
+        _REGION_BODIES[key] = _region_module(region, extras_order, inversions, table)
+    return _REGION_BODIES[key]
+
+
+def _region_module(region: r.Region, extras_order: Sequence[str], inversions: Sequence[str], table: dict) -> Body:
     p = _MathPrinter()
     args = [*region.states, region.pressure_symbol, *PARAMS]
     extras = [region.extras[k] for k in extras_order]
@@ -237,7 +262,6 @@ def region_module(region: r.Region, extras_order: Sequence[str], inversions: Seq
             _function("jac_p", args, jac_p, jac_p_doc, p),
             _function("extras", args, extras, "Derived quantities: " + ", ".join(extras_order) + ".", p),
         ]
-    table = inversion_table() if inversions else {}
     for name in inversions:
         inv_args, expr, doc = table[name]
         fns.append(_function(name, inv_args, [expr], doc, p, returns_tuple=False))

@@ -8,7 +8,7 @@ from . import bed, closures, collisional, plane_shear, wall
 
 __all__ = ['bed', 'closures', 'collisional', 'plane_shear', 'wall']
 MODEL = 'ekt'
-MODEL_HASH = 'cb62c5588c7b1776'
+MODEL_HASH = '24edb368c148f79d'
 
 #: The components a model name may join with '+', in canonical order; 'ekt' alone is the paper's model.
 COMPONENTS = ('kt', 'torquato', 'johnson-jackson')
@@ -16,12 +16,12 @@ COMPONENTS = ('kt', 'torquato', 'johnson-jackson')
 #: region parameters (e_n, eps, k_n, nu_c), and the module of ektdae/_generated/ of each kind (models with
 #: the same closures where a kind depends on them share its module).
 MODELS = {
-    'ekt': {'model_hash': 'cb62c5588c7b1776', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional', 'bed': 'bed', 'wall': 'wall', 'closures': 'closures', 'plane_shear': 'plane_shear'}},
-    'kt': {'model_hash': '8adbc62c23ab2eb3', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_kt', 'bed': 'bed', 'wall': 'wall_kt', 'closures': 'closures_kt', 'plane_shear': 'plane_shear_kt'}},
-    'torquato': {'model_hash': '1a1d7a66aa872a60', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_torquato', 'bed': 'bed', 'wall': 'wall_torquato', 'closures': 'closures_torquato', 'plane_shear': 'plane_shear_torquato'}},
-    'johnson-jackson': {'model_hash': 'f1b92b0890c4596b', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional', 'bed': 'bed', 'wall': 'wall_johnson_jackson', 'closures': 'closures_johnson_jackson', 'plane_shear': 'plane_shear'}},
-    'kt+torquato': {'model_hash': 'f26e47235c3998e7', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_kt_torquato', 'bed': 'bed', 'wall': 'wall_kt_torquato', 'closures': 'closures_kt_torquato', 'plane_shear': 'plane_shear_kt_torquato'}},
-    'kt+johnson-jackson': {'model_hash': '03e06df92a4efe4f', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_kt', 'bed': 'bed', 'wall': 'wall_johnson_jackson', 'closures': 'closures_kt_johnson_jackson', 'plane_shear': 'plane_shear_kt'}},
-    'torquato+johnson-jackson': {'model_hash': '22c61af6e6688aa3', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_torquato', 'bed': 'bed', 'wall': 'wall_torquato_johnson_jackson', 'closures': 'closures_torquato_johnson_jackson', 'plane_shear': 'plane_shear_torquato'}},
-    'kt+torquato+johnson-jackson': {'model_hash': '86ecf5be233d763f', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_kt_torquato', 'bed': 'bed', 'wall': 'wall_torquato_johnson_jackson', 'closures': 'closures_kt_torquato_johnson_jackson', 'plane_shear': 'plane_shear_kt_torquato'}},
+    'ekt': {'model_hash': '24edb368c148f79d', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional', 'bed': 'bed', 'wall': 'wall', 'closures': 'closures', 'plane_shear': 'plane_shear'}},
+    'kt': {'model_hash': '311f3ecc23928127', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_kt', 'bed': 'bed', 'wall': 'wall_kt', 'closures': 'closures_kt', 'plane_shear': 'plane_shear_kt'}},
+    'torquato': {'model_hash': 'f99548275088dd13', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_torquato', 'bed': 'bed', 'wall': 'wall_torquato', 'closures': 'closures_torquato', 'plane_shear': 'plane_shear_torquato'}},
+    'johnson-jackson': {'model_hash': '57e7e2bf2f23ee5d', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional', 'bed': 'bed', 'wall': 'wall_johnson_jackson', 'closures': 'closures_johnson_jackson', 'plane_shear': 'plane_shear'}},
+    'kt+torquato': {'model_hash': '6da672973c20acca', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_kt_torquato', 'bed': 'bed', 'wall': 'wall_kt_torquato', 'closures': 'closures_kt_torquato', 'plane_shear': 'plane_shear_kt_torquato'}},
+    'kt+johnson-jackson': {'model_hash': '9a08434ae230ec90', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_kt', 'bed': 'bed', 'wall': 'wall_johnson_jackson', 'closures': 'closures_kt_johnson_jackson', 'plane_shear': 'plane_shear_kt'}},
+    'torquato+johnson-jackson': {'model_hash': 'fdff7e0c34452462', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_torquato', 'bed': 'bed', 'wall': 'wall_torquato_johnson_jackson', 'closures': 'closures_torquato_johnson_jackson', 'plane_shear': 'plane_shear_torquato'}},
+    'kt+torquato+johnson-jackson': {'model_hash': 'c091678258d2efff', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_kt_torquato', 'bed': 'bed', 'wall': 'wall_torquato_johnson_jackson', 'closures': 'closures_kt_torquato_johnson_jackson', 'plane_shear': 'plane_shear_kt_torquato'}},
 }

@@ -29,6 +29,7 @@ from .params import Params
 KIND_SOLVE = "solve"
 KIND_TRACE = "trace"
 KIND_SWEEP = "sweep"
+KIND_PLANE_SHEAR = "plane-shear"  # a solution of the plane-shear geometry (ektdae.plane_shear)
 
 #: name -> (units, long_name). Units are those of the scaling by d, rho_s and g (docs/model.md).
 VARIABLES: dict[str, tuple[str, str]] = {
@@ -143,6 +144,7 @@ REQUIRED: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     ),
     KIND_TRACE: (("p", "Q", "has_bed", "Q_max", "p_fold", "p_onset", "Q_onset"), ("R",)),
     KIND_SWEEP: (("failed", "failure_reason"), ("sweep_kind", "swept_dims")),
+    KIND_PLANE_SHEAR: (("nu", "u", "T", "q", "s", "p", "nu_mean_solution"), ("geometry", "H", "nu_mean", "wall")),
 }
 
 

@@ -31,7 +31,7 @@ import numpy as np
 import xarray as xr
 
 from . import _generated
-from .dataset import base_attrs, clean_attrs, param_attrs, params_of
+from .dataset import KIND_PLANE_SHEAR, base_attrs, clean_attrs, param_attrs, params_of
 from .errors import SolveError
 from .inputs import positive, real
 from .integrate import COLLISIONAL, SegmentTask, consistent_start, integrate_segments
@@ -416,7 +416,7 @@ def _attrs(case: _Case, X: np.ndarray, residual: float, iterations: int, seconds
     sp, tol = case.params, case.tol
     wall_kind = BUMPY if case.wall == BUMPY else "imposed"
     attrs = {
-        **base_attrs(GEOMETRY),
+        **base_attrs(KIND_PLANE_SHEAR),
         "title": "ektdae plane shear: extended kinetic theory of plane shear between two walls, no gravity",
         "geometry": GEOMETRY,
         "H": 2.0 * case.half_gap,

@@ -13,6 +13,7 @@ from scipy.optimize import brentq
 import ektdae
 from ektdae import Params, SolveError
 from ektdae import _generated as generated
+from ektdae.dataset import write_netcdf
 from ektdae.params import kernels_of
 from ektdae.plane_shear import (
     IDENTITY_TOL,
@@ -136,13 +137,17 @@ def test_the_check_fires_on_a_broken_result():
         check_plane_shear(ds)
 
 
-def test_solve_dispatches_on_geometry_and_mirrors_the_gap():
+def test_solve_dispatches_on_geometry_and_mirrors_the_gap(tmp_path):
     p = Params(e_n=0.8, **FRICTIONLESS)
     ds = ektdae.solve(geometry="plane-shear", H=18.0, nu_mean=0.447, params=p, wall=IMPOSED)
     ref = solved(0.8, IMPOSED)
     np.testing.assert_allclose(ds.nu.values, ref.nu.values, rtol=0, atol=1e-12)
     assert ds.attrs["geometry"] == "plane-shear" and ds.attrs["wall"] == "imposed"
     assert all("units" in ds[v].attrs and "long_name" in ds[v].attrs for v in ds.variables)
+    path = write_netcdf(ds, tmp_path / "shear.nc")
+    back = ektdae.open_dataset(path)  # the schema of its kind (dataset.REQUIRED)
+    check_plane_shear(back)
+    assert back.attrs["ektdae_kind"] == "plane-shear" and float(back.p) == float(ds.p)
     g = full_gap(ds)
     assert g["y_over_H"][0] == 0.0 and g["y_over_H"][-1] == 1.0 and np.all(np.diff(g["y_over_H"]) > 0)
     np.testing.assert_allclose(g["u_over_U"] + g["u_over_U"][::-1], 1.0, atol=1e-14)

@@ -72,3 +72,15 @@ def test_validate_subcommand_is_wired():
     assert a.case == "vescovi2014" and a.out == "somewhere" and callable(a.func)
     with pytest.raises(SystemExit):
         build_parser().parse_args(["validate", "unknown-case"])
+
+
+def test_the_example_of_docs_validation_runs_as_written(capsys):
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[2] / "docs" / "validation.md").read_text()
+    blocks = [b.split("```", 1)[0] for b in text.split("```python\n")[1:]]
+    assert blocks
+    for block in blocks:
+        exec(compile(block, "docs/validation.md", "exec"), {})
+    nu_centre, slip, ratio = map(float, capsys.readouterr().out.split())
+    assert 0.5 < nu_centre < 0.636 and 0 < slip < 0.5 and 0 < ratio < 1

@@ -166,7 +166,7 @@ class Store:
             yield self
 
     def status(self, key: str, retry_failed: bool = False) -> str | None:
-        """"ok", "failed" or None (still to compute)."""
+        """ "ok", "failed" or None (still to compute)."""
         if self.nc(key).exists():
             return "ok"
         if self.failed(key).exists() and not retry_failed:

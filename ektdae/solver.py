@@ -14,16 +14,17 @@ import time
 import numpy as np
 import xarray as xr
 
+from .branches import side_of_fold
 from .check import check
 from .errors import REASONS, SolveError
 from .guess import single_shoot_given_p, single_shot_for_Q
 from .inputs import BRANCHES, check_segments, check_solve_inputs
 from .newton import NewtonResult, newton_warm
 from .params import Params
-from .shooting import Condition, ShootingProblem, pressure_tangent, problem
+from .shooting import Condition, Evaluation, ShootingProblem, problem
 from .solution import N_OUT, build_dataset
 from .tolerances import GUESS_TOL, Tolerances
-from .walk import newton_from_shot, past_onset, reach_flow_rate
+from .walk import FamilyPoint, newton_from_shot, past_onset, point_of, reach_flow_rate, step
 
 P_GIVEN = "n/a (p given)"
 
@@ -127,29 +128,38 @@ def _solve(R, condition, params, branch, guess, segments, tol, t0) -> xr.Dataset
     return ds
 
 
-def _slope(nr: NewtonResult, ev=None):
-    """The tangent dX/dlnp at a converged solution and d ln Q / d ln p there (None, NaN where the
-    Jacobian, given or evaluated here, cannot be had)."""
-    if ev is None:
+def _point(nr: NewtonResult, ev: Evaluation | None = None) -> FamilyPoint:
+    """A converged solution with its tangent dX/dlnp (from ev, the Jacobian at nr.X, else evaluated here)."""
+    if ev is None or ev.J is None:
         ev = nr.system.evaluate(nr.X, jac=True)
     if ev.failure is not None:
-        return None, math.nan
-    try:
-        return pressure_tangent(ev)
-    except np.linalg.LinAlgError:
-        return None, math.nan
+        raise SolveError(f"the Jacobian at the solution failed: {ev.failure}", reason="no_convergence")
+    return point_of(nr, ev)
 
 
-def _branch_of(slope: float, found: str | None) -> str:
-    """The branch label a solution has earned: where it was found (the scan's side of the fold, or the
-    walk's branch), confirmed by the local slope."""
-    if found == "low" and not slope > 0:
-        # before the fold Q rises with p: a non-positive slope is not on the dilute branch
+def _labelled(point: FamilyPoint, condition: Condition, params, tol, asked: str):
+    """(nr, tangent, slope, label) for a converged solution (point.nr): the label its side of the fold on the family
+    earned (`branches.side_of_fold`), or P_GIVEN. Where the asked-for high solution lies just past the fold
+    from the low one found, it is reached from the walk's first point past the fold.
+
+    Raises SolveError(reason="wrong_branch") where the solution is not on the branch asked for.
+    """
+    nr = point.nr
+    if condition.kind == "p":
+        return nr, point.tangent, point.slope, P_GIVEN
+    side = side_of_fold(point, params)
+    if side.branch != asked and asked == "high" and side.crossed is not None:
+        # the walk crossed the fold with p increasing: the high solution for Q is near its first point past it
+        high = step(side.crossed, condition, params, tol, n_out=N_OUT)
+        if high is not None and high.slope < 0:
+            return high.nr, high.tangent, high.slope, "high"
+    if side.branch != asked:
         raise SolveError(
-            f"the solution found has d ln Q / d ln p = {slope:.3g} <= 0: it is not on the low branch",
+            f"the solution found for Q = {condition.value:g} (p = {math.exp(point.lnP):.6g}, d ln Q / d ln p = "
+            f"{point.slope:.3g}) lies on the {side.branch} branch of its family, not the {asked} one asked for",
             reason="wrong_branch",
         )
-    return found
+    return nr, point.tangent, point.slope, side.branch
 
 
 #: attrs["start"]: where Newton started
@@ -165,16 +175,19 @@ def _cold_start(R, condition: Condition, params, tol, segments, branch):
     if condition.kind == "p":
         shot = single_shoot_given_p(condition.value, R, params, GUESS_TOL)
         nr = newton_from_shot(shot, R, condition, params, tol, segments)
-        scanned, start = None, START_COLD_P
+        start = START_COLD_P
     else:
         try:
             walked = reach_flow_rate(condition.value, R, params, tol, segments, branch, n_out=N_OUT)
         except (SolveError, ArithmeticError, ValueError, np.linalg.LinAlgError):
             walked = None  # the walk is a shortcut: whatever stops it, the scan below decides
         if walked is not None and walked.nr is not None:
-            # the walk returns only a solution for this Q with the slope sign of the branch asked for
-            return walked.nr, walked.tangent, walked.slope, _branch_of(walked.slope, branch), START_WALK
-        nr, scanned = _scan_start(R, condition, params, tol, segments, branch)
+            try:
+                return (*_labelled(walked, condition, params, tol, branch), START_WALK)
+            except SolveError as exc:
+                if exc.reason != "wrong_branch":
+                    raise
+        nr, _ = _scan_start(R, condition, params, tol, segments, branch)
         start = START_SCAN
     if not nr.success:
         raise SolveError(
@@ -183,15 +196,7 @@ def _cold_start(R, condition: Condition, params, tol, segments, branch):
             reason="no_convergence",
             residual=nr.residual,
         )
-    tangent, slope = _slope(nr)
-    label = P_GIVEN if condition.kind == "p" else _branch_of(slope, scanned)
-    if condition.kind == "Q" and label != branch:
-        raise SolveError(
-            f"no solution with Q = {condition.value:g} on the {branch} branch for R = {R:g}: the scan of Q(p) "
-            f"found one on the {label} branch only",
-            reason="wrong_branch",
-        )
-    return nr, tangent, slope, label, start
+    return (*_labelled(_point(nr), condition, params, tol, branch), start)
 
 
 def _scan_start(R, condition: Condition, params, tol, segments, branch) -> tuple[NewtonResult, str]:
@@ -249,13 +254,10 @@ def _warm_start(guess: xr.Dataset, R, condition: Condition, params, tol, segment
     nr, ev = newton_warm(prob, X, params, tol, scales, n_out=N_OUT)
     if not nr.success or ev is None or past_onset(prob, nr.X, params):
         return None  # past the onset a cold start finds the solution with a bed
-    tangent, slope = _slope(nr, ev)
-    if condition.kind == "p":
-        return nr, tangent, slope, P_GIVEN, START_WARM
-    # the same branch as the guess: the slope keeps its sign between neighbours; the low branch rises
-    same_side = math.isfinite(g_slope) and math.isfinite(slope) and (g_slope > 0) == (slope > 0)
-    if asked == "low" and not slope > 0:
-        return None
-    if not same_side and not (g_branch == P_GIVEN and (slope > 0) == (asked == "low")):
-        return None
-    return nr, tangent, slope, asked, START_WARM
+    try:
+        # whatever the guess's label, the solution's own side of the fold decides
+        return (*_labelled(_point(nr, ev), condition, params, tol, asked), START_WARM)
+    except SolveError as exc:
+        if exc.reason == "wrong_branch":
+            return None  # on the other branch: never a start for this one
+        raise

@@ -240,5 +240,3 @@ def report_text(results: Results, failures: dict[str, str]) -> str:
     if failures:
         L += ["", "## Runs that did not converge", ""] + [f"- {name}: {why}" for name, why in sorted(failures.items())]
     return "\n".join(L) + "\n"
-
-

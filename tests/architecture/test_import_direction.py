@@ -20,6 +20,7 @@ LAYERS: list[tuple[str, ...]] = [
     ("shooting",),
     ("guess", "newton"),
     ("walk",),
+    ("branches",),
     ("solution", "check"),
     ("solver",),
     ("families",),

@@ -1,0 +1,127 @@
+"""Which branch a solution is on: its side of the fold, found by a short walk along its family.
+
+A family of one chute (fixed R and material) runs from the dilute end, where Q and p rise together
+(d ln Q / d ln p > 0), to the fold Q_max; everything past the fold is the dense ("high") branch, on
+which neither p nor Q need be monotone (with k_n = 3e12 at R = 20, p rises past the fold to a maximum
+and falls again, so d ln Q / d ln p changes sign through infinity there). The labels are defined that
+way (docs/numerics.md, "Branch labels"):
+
+- "low": the part of the family between the dilute end and the first maximum of Q, on which Q and p
+  rise together;
+- "high": the rest of the family, past the fold.
+
+So a solution with d ln Q / d ln p < 0 is on the high branch. One with d ln Q / d ln p > 0 is low, or
+high past a maximum of p; the two are told apart by walking from it in the direction of increasing Q
+until the slope first changes sign:
+
+- where |d ln Q / d ln p| <= STEEP the walk steps in ln p (p increases along the step): a sign change
+  there is a maximum of Q crossed with p increasing, the fold approached from the low side;
+- where it is steeper the walk steps in ln Q (Q increases along the step): a sign change there is a
+  maximum of p crossed with Q increasing, which the low branch does not have: the high side.
+
+Both parametrisations are regular where they are used (p is a good parameter at the fold of Q, Q at a
+maximum of p), so each step's Newton converges through the turning point it crosses.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .errors import SolveError
+from .params import Params
+from .shooting import Condition
+from .tolerances import Tolerances
+from .walk import STEEP, FamilyPoint, solve_given_p, step
+
+#: The largest step of the walk: in ln p (where the slope is at most STEEP) or in ln Q (where steeper).
+MAX_STEP_LNP = 0.3
+MAX_STEP_LNQ = 0.3
+#: Near a turning point the step is a multiple of the distance to it that the local slope predicts
+#: (|s| / (2 c) to the fold with curvature c ~ 2, (1/|s|) / (2 c) to a maximum of p), so that one step
+#: crosses it; never below MIN_STEP.
+CROSSING_FACTOR = 2.0
+CURVATURE = 2.0
+MIN_STEP = 0.01
+#: Halvings of a step that does not converge, and steps of the walk, before the label is "unverified".
+MAX_HALVINGS = 4
+MAX_STEPS = 30
+#: A cold solve given p that replaces a failed step (the bed appearing on the way) must continue the
+#: family: |ln Q - predicted ln Q| below this fraction of the step's predicted change (plus an offset).
+CONTINUITY = 0.5
+CONTINUITY_OFFSET = 1e-3
+#: The walk needs only the sign of the slope at each point: integrations 1000x looser than a solve's
+#: (the slope moves by ~1e-6 between the two; past a turning point it is of order 0.01 or more).
+WALK_TOL = Tolerances(rtol=1e-8, atol=1e-11, root_tol=1e-6)
+
+
+@dataclass(frozen=True)
+class Side:
+    """The branch of a solution and the first point of the walk past the turning point (None where the
+    slope alone decided)."""
+
+    branch: str
+    crossed: FamilyPoint | None
+    steps: int
+
+
+def _step_size(slope: float, kind: str) -> float:
+    if kind == "p":
+        h = min(MAX_STEP_LNP, CROSSING_FACTOR * abs(slope) / (2 * CURVATURE))
+    else:
+        h = min(MAX_STEP_LNQ, CROSSING_FACTOR / (abs(slope) * 2 * CURVATURE))
+    return max(h, MIN_STEP)
+
+
+def _next(point: FamilyPoint, kind: str, h: float, params: Params, tol: Tolerances) -> FamilyPoint | None:
+    """The neighbour h further along in ln p (kind "p") or ln Q (kind "Q"); None where it cannot be had."""
+    value = math.exp((point.lnP if kind == "p" else point.lnQ) + h)
+    nxt = step(point, Condition(kind, value), params, tol)
+    if nxt is not None or kind != "p":
+        return nxt
+    # most often the bed appears (or vanishes) on the way: a cold solve at that p picks the layout; it
+    # must continue the family (the same Q to first order), not be another solution with that p
+    try:
+        cold = solve_given_p(
+            value, point.problem.R, params, tol, (point.problem.unknowns.m_bed, point.problem.unknowns.m_coll)
+        )
+    except SolveError:
+        return None
+    predicted = point.lnQ + point.slope * h
+    if abs(cold.lnQ - predicted) <= CONTINUITY * abs(point.slope * h) + CONTINUITY_OFFSET:
+        return cold
+    return None
+
+
+def side_of_fold(point: FamilyPoint, params: Params, tol: Tolerances = WALK_TOL) -> Side:
+    """The branch of a converged solution with its tangent (`walk.FamilyPoint`), verified on its family.
+
+    Raises SolveError(reason="wrong_branch") where the side cannot be established (a singular slope,
+    or a walk that does not get to a turning point).
+    """
+    s = point.slope
+    if not math.isfinite(s) or s == 0.0:
+        raise SolveError(
+            f"the branch cannot be verified: d ln Q / d ln p = {s!r} at the solution", reason="wrong_branch"
+        )
+    if s < 0:
+        return Side("high", None, 0)
+    for taken in range(1, MAX_STEPS + 1):
+        kind = "p" if abs(point.slope) <= STEEP else "Q"
+        h = _step_size(point.slope, kind)
+        nxt = None
+        for _ in range(MAX_HALVINGS + 1):
+            nxt = _next(point, kind, h, params, tol)
+            if nxt is not None and math.isfinite(nxt.slope):
+                break
+            nxt, h = None, h / 2
+        if nxt is None:
+            break
+        if nxt.slope <= 0:
+            return Side("low" if kind == "p" else "high", nxt, taken)
+        point = nxt
+    raise SolveError(
+        f"the branch cannot be verified: the walk towards higher Q from p = {math.exp(point.lnP):.6g} "
+        f"found no turning point of the family",
+        reason="wrong_branch",
+    )

@@ -290,11 +290,13 @@ def _cmd_sweep(a) -> int:
     elif a.p_start is not None or a.max_points is not None:
         raise ValueError("--p-start and --max-points are for --kind trace")
     jobs = a.jobs if a.jobs is not None else (os.cpu_count() or 1)
-    store = a.store or f"{a.output}.parts"
-    _writable(a.output)
-    out = Path(a.output)
-    # the output is locked (a second sweep writing it says it is busy); the runner locks the store
-    with lock(out.with_name(f".{out.name}.lock"), f"output {out}"):
+    from .dataset import check_writable
+
+    out = check_writable(a.output)  # where the write goes (a symlink's target), before any work
+    store = a.store or f"{out}.parts"
+    # the output is locked (a second sweep writing it says it is busy; the lock file goes with the sweep);
+    # the runner locks the store
+    with lock(out.with_name(f".{out.name}.lock"), f"output {out}", remove=True):
         try:
             ds = sweep(
                 grid,
@@ -327,13 +329,13 @@ def _cmd_compare(a) -> int:
     from .compare import format_comparison, load_cases, parse_selection, plot_overlay
 
     select = parse_selection(a.select or [])
+    _writable(a.output)
     cases = [case for spec in a.files for case in load_cases(spec, select)]
     if len(cases) < 2:
         raise ValueError(f"nothing to compare: {' '.join(a.files)} gives one case; give two or more")
     print(format_comparison(cases))
     if a.output:
-        plot_overlay(cases, a.output)
-        print(f"wrote {a.output}")
+        print(f"wrote {plot_overlay(cases, a.output)}")
     return 0
 
 
@@ -356,7 +358,11 @@ def _add_compare(sub) -> None:
 def _cmd_export(a) -> int:
     from .compare import export_csv
 
-    print(f"wrote {export_csv(a.file, a.output, scalars_only=a.scalars)}")
+    if a.output and a.output != "-":
+        _writable(a.output)
+    path = export_csv(a.file, a.output, scalars_only=a.scalars)
+    if path is not None:  # "-": the CSV went to standard output, alone
+        print(f"wrote {path}")
     return 0
 
 
@@ -372,7 +378,9 @@ def _add_export(sub) -> None:
     e.add_argument("file", metavar="FILE[:SEL]")
     e.add_argument("--csv", action="store_true", required=True, help="write CSV (the one format for now)")
     e.add_argument("--scalars", action="store_true", help="one row per member: parameters and scalars only")
-    e.add_argument("-o", "--output", help="CSV to write (default: FILE.csv, or FILE.scalars.csv, beside FILE)")
+    e.add_argument(
+        "-o", "--output", help="CSV to write, - for standard output (default: FILE.csv or FILE.scalars.csv, by FILE)"
+    )
     e.set_defaults(func=_cmd_export)
 
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import sys
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -26,7 +27,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from .dataset import SCALARS, open_dataset
+from .dataset import SCALARS, open_dataset, write_text
 
 #: profiles every kind of result holds (solves on y, traces and sweeps as `<name>_profile` on r)
 PROFILES = ("nu", "u", "w", "s", "q", "I")
@@ -444,10 +445,12 @@ def plot_overlay(cases: Sequence[Case], path: str | Path) -> Path:
     for ax in list(axes.flat)[len(names) :]:
         ax.set_visible(False)
     axes.flat[0].legend(fontsize=7)
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    from .plotting import save_figure
+
+    try:
+        return save_figure(fig, path)  # exactly path (a PNG unless its suffix names another format)
+    finally:
+        plt.close(fig)
 
 
 def to_table(ds: xr.Dataset, scalars_only: bool = False) -> pd.DataFrame:
@@ -502,8 +505,9 @@ def to_table(ds: xr.Dataset, scalars_only: bool = False) -> pd.DataFrame:
     return table[[c for c in first if c in table.columns] + rest]
 
 
-def export_csv(spec: str, out: str | Path | None = None, scalars_only: bool = False) -> Path:
-    """Write a result (or the members a spec selects) as CSV; returns the path written.
+def export_csv(spec: str, out: str | Path | None = None, scalars_only: bool = False) -> Path | None:
+    """Write a result (or the members a spec selects) as CSV; returns the path written (None for out="-":
+    standard output).
 
     Parameters
     ----------
@@ -527,6 +531,9 @@ def export_csv(spec: str, out: str | Path | None = None, scalars_only: bool = Fa
     ds = _select(read_result(path), own, path)
     if out is None:
         out = path.with_suffix(".scalars.csv" if scalars_only else ".csv")
-    out = Path(out)
-    to_table(ds, scalars_only=scalars_only).to_csv(out, index=False)
-    return out
+    text = to_table(ds, scalars_only=scalars_only).to_csv(index=False)
+    if str(out) == "-":  # standard output, as for other command-line tools
+        sys.stdout.write(text)
+        sys.stdout.flush()
+        return None
+    return write_text(out, text)

@@ -11,9 +11,11 @@ the final name; `open_dataset` checks the schema of what it reads.
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
 import os
 import signal
+import stat
 import threading
 from collections.abc import Iterator
 from dataclasses import asdict, fields
@@ -271,8 +273,44 @@ def base_attrs(kind: str) -> dict[str, Any]:
 # --- writing: temporary file in the same folder, then renamed into place ---------------------------
 
 
+#: The longest file name most file systems take (bytes); a temporary name is kept within it.
+NAME_MAX = 255
+
+
 def _tmp_name(path: Path) -> Path:
-    return path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    name = f".{path.name}.{os.getpid()}.tmp"
+    if len(os.fsencode(name)) > NAME_MAX:  # a long target name: a short temporary one in the same folder
+        digest = hashlib.sha1(os.fsencode(path.name)).hexdigest()[:16]
+        name = f".ektdae-{digest}.{os.getpid()}.tmp"
+    return path.with_name(name)
+
+
+def _kind_of(path: Path) -> str:
+    mode = path.stat().st_mode
+    for test, kind in (
+        (stat.S_ISDIR, "folder"),
+        (stat.S_ISCHR, "character device"),
+        (stat.S_ISBLK, "block device"),
+        (stat.S_ISFIFO, "named pipe"),
+        (stat.S_ISSOCK, "socket"),
+    ):
+        if test(mode):
+            return kind
+    return "special file"
+
+
+def output_path(path: str | os.PathLike) -> Path:
+    """Where a write to path goes, never destroying what path is: path itself if it is new or a regular
+    file; the final target of a symlink (the link stays, its target is replaced); anything else (a folder,
+    a device, a named pipe) is refused with OSError, one line, before any work."""
+    given = Path(path)
+    target = Path(os.path.realpath(given)) if given.is_symlink() else given
+    if target.exists() and not target.is_file():
+        kind = _kind_of(target)
+        err = IsADirectoryError if kind == "folder" else OSError
+        via = f" (the target of the link {given})" if target != given else ""
+        raise err(f"cannot write {target}{via}: it is a {kind}, not a regular file")
+    return target
 
 
 @contextlib.contextmanager
@@ -280,9 +318,10 @@ def atomic_output(path: str | os.PathLike) -> Iterator[Path]:
     """Yield a temporary path beside `path`; when the block succeeds it is renamed to `path`.
 
     If the block raises (a full disk, a file size limit, an interrupt), the temporary file is removed
-    and `path` is left as it was: the old file intact, or no file at all.
+    and `path` is left as it was: the old file intact, or no file at all. A symlink is followed (its
+    target is replaced); a path that is neither new nor a regular file is refused (`output_path`).
     """
-    path = Path(path)
+    path = output_path(path)
     tmp = _tmp_name(path)
     try:
         yield tmp
@@ -324,7 +363,7 @@ def write_netcdf(ds: xr.Dataset, path: str | os.PathLike) -> Path:
     A failed write (full disk, file size limit: the netCDF library's RuntimeError) raises OSError and
     leaves path as it was. Ctrl-C during the write is acted on once the file is complete.
     """
-    path = Path(path)
+    path = output_path(path)
     try:
         with interrupts_deferred(), atomic_output(path) as tmp:
             ds.to_netcdf(tmp)
@@ -345,21 +384,20 @@ def write_text(path: str | os.PathLike, text: str) -> Path:
 def check_writable(path: str | os.PathLike) -> Path:
     """Raise OSError (with a one-line message) unless a file can be written at path; before any work.
 
-    The folder must exist and take a new file; path must not be a folder. Nothing is left behind.
+    The folder must exist and take a new file; path must be new, a regular file or a symlink to one
+    (`output_path`). Nothing is left behind. Returns where the write will go (a symlink's target).
     """
-    path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    if path.is_dir():
-        raise IsADirectoryError(f"cannot write {path}: it is a folder, not a file")
+    target = output_path(path)
+    folder = target.parent if str(target.parent) else Path(".")
     if not folder.is_dir():
         raise FileNotFoundError(f"cannot write {path}: no such folder {folder}")
-    probe = _tmp_name(path)
+    probe = _tmp_name(target)
     try:
         probe.open("x").close()
     except OSError as exc:
         raise type(exc)(f"cannot write {path}: {exc.strerror or exc}") from None
     probe.unlink()
-    return path
+    return target
 
 
 # --- reading --------------------------------------------------------------------------------------

@@ -46,6 +46,8 @@ log = logger(__name__)
 
 STORE_VERSION = 1
 LOCK_NAME = ".lock"
+#: Times a lock file that its holder removed meanwhile is opened again
+LOCK_ATTEMPTS = 5
 
 
 class Busy(RuntimeError):
@@ -233,10 +235,12 @@ def _one_line(exc: BaseException) -> str:
 
 
 @contextlib.contextmanager
-def lock(path: str | os.PathLike, what: str) -> Iterator[None]:
+def lock(path: str | os.PathLike, what: str, *, remove: bool = False) -> Iterator[None]:
     """Hold an exclusive lock on the file path (fcntl.flock) while the block runs; Busy if another process has it.
 
-    The lock goes with the process: a killed run leaves no stale lock. On platforms without fcntl, no lock.
+    The lock goes with the process: a killed run leaves no stale lock. remove: delete the lock file when the
+    block ends (while still holding it; a process that opened the file before then finds on locking that
+    it is no longer the one at path, and takes the new one). On platforms without fcntl, no lock.
     """
     try:
         import fcntl
@@ -244,22 +248,36 @@ def lock(path: str | os.PathLike, what: str) -> Iterator[None]:
         yield
         return
     path = Path(path)
-    fh = open(path, "a+")  # noqa: SIM115 - held for the duration of the block
-    try:
+    for _ in range(LOCK_ATTEMPTS):
+        fh = open(path, "a+")  # noqa: SIM115 - held for the duration of the block
         try:
             fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError as exc:
-            if exc.errno not in (errno.EAGAIN, errno.EACCES, errno.EWOULDBLOCK):
-                raise
             fh.seek(0)
             holder = fh.read().strip() or "?"
+            fh.close()
+            if exc.errno not in (errno.EAGAIN, errno.EACCES, errno.EWOULDBLOCK):
+                raise
             raise Busy(f"{what} is busy: another ektdae process (pid {holder}) is using it") from None
+        try:
+            same = os.fstat(fh.fileno()).st_ino == os.stat(path).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        fh.close()  # removed (or replaced) by its last holder since we opened it: lock the one at path
+    else:  # pragma: no cover - a lock file replaced LOCK_ATTEMPTS times in a row
+        raise Busy(f"{what} is busy: its lock file keeps changing")
+    try:
         fh.seek(0)
         fh.truncate()
         fh.write(str(os.getpid()))
         fh.flush()
         yield
     finally:
+        if remove:
+            with contextlib.suppress(FileNotFoundError):
+                path.unlink()
         fh.close()
 
 

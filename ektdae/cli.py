@@ -55,7 +55,7 @@ def _params_line(ds) -> str:
 
     pp = params_of(ds)
     return (
-        f"  params: e_n = {pp.e_n:g}, mu = {pp.mu:g}, k_n = {pp.k_n:g}, "
+        f"  params: model = {pp.model}, e_n = {pp.e_n:g}, mu = {pp.mu:g}, k_n = {pp.k_n:g}, "
         f"theta = {pp.theta:.4f}, nu_c = {pp.nu_c:.4f}, eps_i = {pp.eps_i:g}"
     )
 

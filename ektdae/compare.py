@@ -27,7 +27,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from .dataset import SCALARS, open_dataset, write_text
+from .dataset import SCALARS, open_dataset, value_text, write_text
 
 #: profiles every kind of result holds (solves on y, traces and sweeps as `<name>_profile` on r)
 PROFILES = ("nu", "u", "w", "s", "q", "I")
@@ -156,14 +156,17 @@ def _select(ds: xr.Dataset, selection: Mapping[str, str], path: Path) -> xr.Data
         if name not in ds.dims or name in PROFILE_DIMS:
             dims = ", ".join(_member_dims(ds)) or "none"
             raise ValueError(f"{path}: no dimension {name!r} to select (its dimensions: {dims})")
-        try:
-            value = float(text)
-        except ValueError:
-            raise ValueError(f"{path}: {name}={text!r} is not a number") from None
-        values = ds[name].values.astype(float)
-        hit = np.flatnonzero(np.isclose(values, value, rtol=1e-9, atol=1e-12))
+        values = ds[name].values
+        if values.dtype.kind in "OSU":  # a string coordinate (model): by name
+            hit = np.flatnonzero(values.astype(str) == text.strip())
+        else:
+            try:
+                value = float(text)
+            except ValueError:
+                raise ValueError(f"{path}: {name}={text!r} is not a number") from None
+            hit = np.flatnonzero(np.isclose(values.astype(float), value, rtol=1e-9, atol=1e-12))
         if hit.size == 0:
-            shown = ", ".join(f"{v:g}" for v in values[:20]) + (", ..." if values.size > 20 else "")
+            shown = ", ".join(value_text(v) for v in values[:20]) + (", ..." if values.size > 20 else "")
             raise ValueError(f"{path}: {name}={text} is not in the file ({name}: {shown})")
         ds = ds.isel({name: int(hit[0])})
     for which in named.values():

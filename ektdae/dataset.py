@@ -171,6 +171,21 @@ def annotate(ds: xr.Dataset, swept: tuple[str, ...] | list[str] = ()) -> xr.Data
     return ds
 
 
+def value_text(value: Any) -> str:
+    """A coordinate value as text: a number with :g, a string (a model name) as it is."""
+    if hasattr(value, "values"):
+        value = value.values
+    if isinstance(value, np.ndarray):
+        value = value.item()
+    if isinstance(value, bytes):
+        value = value.decode()
+    if isinstance(value, str):
+        return value
+    if isinstance(value, int | np.integer):
+        return str(int(value))
+    return f"{float(value):g}"
+
+
 def common_r() -> np.ndarray:
     """The common grid of r = y/R (N_R points from the centreline to the wall)."""
     return np.linspace(0.0, 1.0, N_R)

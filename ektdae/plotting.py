@@ -7,6 +7,8 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
+from .dataset import value_text
+
 
 def pyplot():
     """matplotlib.pyplot, imported when something is drawn (never at `import ektdae`); the backend is the user's."""
@@ -157,7 +159,7 @@ def plot_sweep(sw: xr.Dataset):
                 continue
             tr = tr.isel(point=np.flatnonzero(ok))
             traces.append(tr)
-            labels.append(", ".join(f"{d} = {tr[d].values.item():g}" for d in dims))
+            labels.append(", ".join(f"{d} = {value_text(tr[d])}" for d in dims))
         if not traces:
             raise ValueError("the sweep holds no successful trace to plot")
         return plot_families(traces, labels)
@@ -170,7 +172,7 @@ def plot_sweep(sw: xr.Dataset):
     stacked = sw.stack(case=others) if others else sw.expand_dims(case=[0])
     for i in range(stacked.sizes["case"]):
         cs = stacked.isel(case=i)
-        lab = ", ".join(f"{d} = {cs[d].values.item():g}" for d in others) or None
+        lab = ", ".join(f"{d} = {value_text(cs[d])}" for d in others) or None
         for ax, name in zip(axes.flat, ("p", "Q", "nu_bar", "h2"), strict=True):
             var = f"{name}_solution" if f"{name}_solution" in cs else name  # a swept p or Q is a coordinate
             ax.plot(cs[x].values, cs[var].values, marker="o", label=lab)

@@ -39,6 +39,7 @@ from .dataset import (
     common_r,
     param_attrs,
     profiles_on_r,
+    value_text,
 )
 from .params import Params, canonical_model
 from .progress import logger
@@ -482,7 +483,7 @@ def sweep_summary(ds: xr.Dataset) -> str:
     stacked = ds.stack(case=dims) if dims else ds.expand_dims(case=[0])
     for i in range(stacked.sizes["case"]):
         c = stacked.isel(case=i)
-        at = ", ".join(f"{d}={float(c[d]):g}" for d in dims)
+        at = ", ".join(f"{d}={value_text(c[d])}" for d in dims)
         if int(c["failed"]):
             lines.append(f"  {at}: FAILED: {str(c['failure_reason'].values)}")
         elif kind == "trace":

@@ -86,6 +86,17 @@ def solve_summary(ds) -> str:
     return "\n".join(lines)
 
 
+#: --quiet: the summaries and "wrote ..." lines are not printed (what a command is for, e.g. info's summary,
+#: compare's table or export to standard output, still is)
+_QUIET = {"on": False}
+
+
+def _report(text: str) -> None:
+    """A summary or a 'wrote' line on stdout, unless --quiet."""
+    if not _QUIET["on"]:
+        print(text)
+
+
 def _writable(path: str | None) -> None:
     """Before any work: the output can be written (OSError, one line, exit 2, otherwise)."""
     if path:
@@ -99,7 +110,14 @@ def _write(ds, path: str | None) -> None:
         from .dataset import write_netcdf
 
         write_netcdf(ds, path)
-        print(f"wrote {path}")
+        _report(f"wrote {path}")
+
+
+def _branch(a, p_given: bool) -> str:
+    """--branch (default high); refused where no Q is given (with p the solution is unique)."""
+    if a.branch is not None and p_given:
+        raise ValueError(f"--branch {a.branch} is for a given Q: with a given p (or a trace) there is one solution")
+    return a.branch or "high"
 
 
 def _cmd_solve(a) -> int:
@@ -109,8 +127,8 @@ def _cmd_solve(a) -> int:
         raise ValueError("give exactly one of --Q or --p")
     params = _params(a)
     _writable(a.output)
-    ds = solve(a.R, Q=a.Q, p=a.p, params=params, branch=a.branch)
-    print(solve_summary(ds))
+    ds = solve(a.R, Q=a.Q, p=a.p, params=params, branch=_branch(a, a.p is not None))
+    _report(solve_summary(ds))
     _write(ds, a.output)
     return 0
 
@@ -162,7 +180,7 @@ def _cmd_plot(a) -> int:
     _writable(out)
     fig = plot(ds)
     save_figure(fig, out)
-    print(f"wrote {out}")
+    _report(f"wrote {out}")
     return 0
 
 
@@ -179,7 +197,7 @@ def _cmd_figures(a) -> int:
     if a.jobs is not None and a.jobs < 1:
         raise ValueError(f"--jobs {a.jobs} must be at least 1")
     drawn = run_figures(out, only=only, quick=a.quick, jobs=a.jobs, progress=not a.quiet)
-    print(f"wrote {len(drawn)} figure(s) and {out / 'REPORT.md'}")
+    _report(f"wrote {len(drawn)} figure(s) and {out / 'REPORT.md'}")
     return 0
 
 
@@ -209,12 +227,13 @@ def trace_summary(ds) -> str:
     return "\n".join(lines)
 
 
-def _cmd_trace(a) -> int:
-    from .families import trace
+def _trace_kwargs(a) -> dict[str, float | int]:
+    """--p-start, --max-points, --step of a trace (or a sweep of traces), checked."""
+    from .inputs import check_p_start
 
-    kw = {}
+    kw: dict[str, float | int] = {}
     if a.p_start is not None:
-        kw["p_start"] = a.p_start
+        kw["p_start"] = check_p_start(a.p_start)
     if a.max_points is not None:
         if a.max_points < 1:
             raise ValueError(f"--max-points {a.max_points} must be at least 1")
@@ -223,11 +242,17 @@ def _cmd_trace(a) -> int:
         if not (isinstance(a.step, float) and 0.0 < a.step <= 1.0):
             raise ValueError(f"--step {a.step} must be in (0, 1]")
         kw["step"] = a.step
+    return kw
+
+
+def _cmd_trace(a) -> int:
+    from .families import trace
+    kw = _trace_kwargs(a)
     params = _params(a)
     _writable(a.output)
     # a progress bar when stderr is a terminal (ektdae.progress.bar), diagnostics with -v
     ds = trace(a.R, params, progress=not a.quiet, **kw)
-    print(trace_summary(ds))
+    _report(trace_summary(ds))
     _write(ds, a.output)
     return 0
 
@@ -286,9 +311,11 @@ def _cmd_sweep(a) -> int:
     params = Params(**fixed)
     trace_kwargs = None
     if kind == "trace":
-        trace_kwargs = {"p_start": a.p_start, "max_points": a.max_points}
-    elif a.p_start is not None or a.max_points is not None:
-        raise ValueError("--p-start and --max-points are for --kind trace")
+        trace_kwargs = _trace_kwargs(a)
+    elif a.p_start is not None or a.max_points is not None or a.step is not None:
+        raise ValueError("--p-start, --max-points and --step are for --kind trace")
+    if a.retry_failed and not a.resume:
+        raise ValueError("--retry-failed re-runs the failed points of an earlier sweep: it needs --resume")
     jobs = a.jobs if a.jobs is not None else (os.cpu_count() or 1)
     from .dataset import check_writable
 
@@ -304,7 +331,7 @@ def _cmd_sweep(a) -> int:
                 params=params,
                 Q=Q,
                 p=p,
-                branch=a.branch,
+                branch=_branch(a, kind == "trace" or p is not None or "p" in grid),
                 trace_kwargs=trace_kwargs,
                 jobs=jobs,
                 scheduler=a.scheduler,
@@ -317,8 +344,8 @@ def _cmd_sweep(a) -> int:
             print(f"ektdae: finished points are kept in {store}; rerun with --resume to continue", file=sys.stderr)
             raise
         write_netcdf(ds, a.output)
-    print(sweep_summary(ds))
-    print(f"wrote {a.output} (finished points in {store})")
+    _report(sweep_summary(ds))
+    _report(f"wrote {a.output} (finished points in {store})")
     if int(ds["failed"].sum()) == ds["failed"].size:
         print("ektdae: no solution: every point of the sweep failed", file=sys.stderr)
         return 3
@@ -335,7 +362,7 @@ def _cmd_compare(a) -> int:
         raise ValueError(f"nothing to compare: {' '.join(a.files)} gives one case; give two or more")
     print(format_comparison(cases))
     if a.output:
-        print(f"wrote {plot_overlay(cases, a.output)}")
+        _report(f"wrote {plot_overlay(cases, a.output)}")
     return 0
 
 
@@ -362,7 +389,7 @@ def _cmd_export(a) -> int:
         _writable(a.output)
     path = export_csv(a.file, a.output, scalars_only=a.scalars)
     if path is not None:  # "-": the CSV went to standard output, alone
-        print(f"wrote {path}")
+        _report(f"wrote {path}")
     return 0
 
 
@@ -399,7 +426,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--R", type=float, required=True, help="half width of the chute, in particle diameters")
     s.add_argument("--Q", type=float, help="total volume flow rate over the half width")
     s.add_argument("--p", type=float, help="wall pressure (instead of --Q)")
-    s.add_argument("--branch", choices=("high", "low"), default="high", help="solution branch for given Q")
+    s.add_argument("--branch", choices=("high", "low"), help="solution branch for given Q (default high)")
     s.add_argument("-o", "--output", help="write the Dataset to this netCDF file")
     _params_args(s)
     s.set_defaults(func=_cmd_solve)
@@ -453,9 +480,10 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--eps-i", help="interface offsets (default 1e-5)")
     g.add_argument("--model", help="closure variants, comma-separated (default ekt; e.g. ekt,kt)")
     w.add_argument("--kind", choices=("trace", "solve"), help="default: solve if --Q or --p is given, else trace")
-    w.add_argument("--branch", choices=("high", "low"), default="high", help="solution branch for given Q")
+    w.add_argument("--branch", choices=("high", "low"), help="solution branch for given Q (default high)")
     w.add_argument("--p-start", type=float, help="traces: wall pressure of the first point (default 0.1 R)")
     w.add_argument("--max-points", type=int, help="traces: largest number of points (default 400)")
+    w.add_argument("--step", type=float, help="traces: largest continuation step in ln p or ln Q (default 0.045)")
     w.add_argument("--jobs", type=int, help="local worker processes (default: the core count)")
     w.add_argument("--scheduler", help="address of a dask.distributed scheduler (tcp://...) instead of local processes")
     w.add_argument("--resume", action="store_true", help="reuse the finished points in OUTPUT.parts/")
@@ -491,6 +519,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     from .runner import Busy
 
     configure_logging(a.verbose, a.quiet)
+    _QUIET["on"] = bool(a.quiet)
     try:
         return int(a.func(a) or 0)
     except SolveError as exc:

@@ -71,3 +71,10 @@ def check_segments(segments: Any) -> tuple[int, int]:
             f"segments = {segments!r} must be a pair (m_bed, m_coll) of integers >= 1, e.g. {DEFAULT_SEGMENTS}"
         )
     return int(segments[0]), int(segments[1])
+
+
+def check_p_start(p_start: Any) -> float | None:
+    """The wall pressure where a trace starts: None (the default, 0.1 R) or a positive finite number."""
+    if p_start is None:
+        return None
+    return positive("p_start", p_start, "the wall pressure of the first point of the trace")

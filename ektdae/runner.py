@@ -28,6 +28,7 @@ import errno
 import json
 import math
 import os
+import shutil
 import sys
 import threading
 import time
@@ -309,7 +310,17 @@ def run(
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ValueError(f"workers = {workers!r} must be a positive integer")
     st = Store(store)
+    new = not st.path.exists()
     st.create()
+    try:
+        return _run_in(st, jobs, workers, scheduler, resume, retry_failed, progress, desc, describe)
+    except BaseException:
+        if new and st.is_empty():  # nothing finished (e.g. an unreachable scheduler): leave no store behind
+            shutil.rmtree(st.path, ignore_errors=True)
+        raise
+
+
+def _run_in(st: Store, jobs, workers, scheduler, resume, retry_failed, progress, desc, describe) -> dict[str, Outcome]:
     with st.locked():
         for f in st.remove_stale():
             log.info("removed %s, left by an interrupted write", f)
@@ -375,7 +386,37 @@ def _describe(job: Job, out: Outcome) -> str:
     return "done"
 
 
+@contextlib.contextmanager
+def _main_not_rerun(todo: list[Job]) -> Iterator[None]:
+    """While the workers start: a spawned worker does not re-run the user's script.
+
+    A spawned process imports the parent's __main__ (by path, or by module name under `python -m`) to
+    find what the jobs refer to; a script that calls `ektdae.sweep` at top level, without an
+    `if __name__ == "__main__":` guard, then runs the sweep again in every worker, which dies trying to
+    start its own (BrokenProcessPool). The jobs' functions live in importable modules (Job's rule), so
+    unless one of them is defined in __main__ the workers need nothing from it: __main__'s path and
+    spec are hidden from multiprocessing while the pool runs, and restored after.
+    """
+    main = sys.modules.get("__main__")
+    if main is None or any(getattr(j.func, "__module__", None) == "__main__" for j in todo):
+        yield
+        return
+    saved = {k: main.__dict__[k] for k in ("__file__", "__spec__") if k in main.__dict__}
+    main.__dict__.pop("__file__", None)
+    main.__dict__["__spec__"] = None
+    try:
+        yield
+    finally:
+        main.__dict__.pop("__spec__", None)
+        main.__dict__.update(saved)
+
+
 def _run_pool(todo: list[Job], workers: int, on_done: Callable[[Job, Outcome], None]) -> None:
+    with _main_not_rerun(todo):
+        _run_pool_of(todo, workers, on_done)
+
+
+def _run_pool_of(todo: list[Job], workers: int, on_done: Callable[[Job, Outcome], None]) -> None:
     import multiprocessing
 
     # spawn: a clean interpreter per worker (no forked locks or threads); workers die with this process

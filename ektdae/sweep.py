@@ -384,7 +384,19 @@ def sweep(
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise ValueError(f"jobs = {jobs!r} must be a positive integer")
 
+    if retry_failed and not resume:
+        raise ValueError("retry_failed re-runs the failed points of an earlier sweep: it needs resume")
+    inputs.check_p_start(kwargs.get("p_start"))
+    for name in ("Q", "p"):
+        for value in g.get(name, []):
+            inputs.positive(name, value)
     specs = _specs(g, kind, params, Q, p, branch, kwargs_json)
+    for s in specs:  # the whole grid is valid before any point runs
+        try:
+            Params(**s["params"])
+        except ValueError as exc:
+            at = ", ".join(f"{k}={value_text(v)}" for k, v in s["at"].items())
+            raise ValueError(f"grid point {at}: {exc}") from None
     shape = tuple(len(v) for v in g.values())
     temp = store is None
     path = Path(tempfile.mkdtemp(prefix="ektdae-sweep-")) if temp else Path(store)

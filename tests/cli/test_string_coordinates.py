@@ -51,7 +51,7 @@ def test_info_names_the_models(folder, name):
 
 def test_resume_of_a_model_sweep(folder):
     proc = run("sweep", "--R", "5,6", "--e-n", "0.7,0.8", "--p", "2", "--model", "ekt,kt", "--jobs", "1",
-               "--quiet", "--resume", "-o", "v.nc", cwd=folder)  # fmt: skip
+               "--resume", "-o", "v.nc", cwd=folder)  # fmt: skip
     assert proc.returncode == 0, proc.stderr
     assert "computed now: 0, reused: 8" in proc.stdout
 

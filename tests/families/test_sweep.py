@@ -121,7 +121,7 @@ def test_resume_after_interruption_recomputes_nothing_finished(tmp_path):
     # without --resume the store is refused
     again = run_cli(*args)
     assert again.returncode == 2 and "--resume" in again.stderr and again.stderr.count("\n") == 1
-    resumed = run_cli(*args, "--resume")
+    resumed = run_cli(*(x for x in args if x != "--quiet"), "--resume")  # --quiet would not print the summary
     assert resumed.returncode == 0, resumed.stderr
     assert f"reused: {len(finished)} " in resumed.stdout
     for name, mtime in finished.items():
@@ -206,11 +206,11 @@ def test_bad_grids_are_rejected():
 
 def test_cli_trace_writes_a_file(tmp_path):
     out = tmp_path / "curve.nc"
-    proc = run_cli("trace", "--R", "12", "--max-points", "3", "--quiet", "-o", str(out))
+    proc = run_cli("trace", "--R", "12", "--max-points", "3", "-o", str(out))
     assert proc.returncode == 0, proc.stderr
     for word in ("trace: R = 12, 3 points", "fold:", "bed onset:", "stopped: max_points"):
         assert word in proc.stdout
-    assert proc.stderr == ""
+    assert proc.stderr == ""  # no progress bar where stderr is not a terminal
     ds = ektdae.open_dataset(out)
     assert ds.attrs["ektdae_kind"] == "trace" and ds.sizes["point"] == 3
 

@@ -1,0 +1,65 @@
+"""The smaller items of issue 16 (item 7), from the command line: each refused at once in one line (exit 2)
+or done as asked."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+ENV = {**os.environ, "PYTHONPATH": str(ROOT), "DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT": "2s"}
+
+
+def run(*args: str, cwd: Path) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "ektdae", *args], capture_output=True, text=True, cwd=cwd, env=ENV, timeout=300
+    )
+
+
+def refused(proc: subprocess.CompletedProcess, *words: str) -> str:
+    assert proc.returncode == 2, (proc.returncode, proc.stdout, proc.stderr)
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
+    for w in words:
+        assert w in lines[0], lines[0]
+    return lines[0]
+
+
+@pytest.mark.parametrize("value", ["-1", "0"])
+def test_trace_p_start_must_be_positive(value, tmp_path):
+    refused(run("trace", "--R", "5", "--p-start", value, cwd=tmp_path), "p_start", "must be positive")
+
+
+def test_the_whole_sweep_grid_is_validated_first(tmp_path):
+    t0 = time.perf_counter()
+    line = refused(run("sweep", "--R", "5", "--p", "2", "--e-n", "0.8,1.2", "-o", "s.nc", cwd=tmp_path), "e_n")
+    assert "1.2" in line and time.perf_counter() - t0 < 30
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_retry_failed_needs_resume(tmp_path):
+    refused(run("sweep", "--R", "5,6", "--p", "2", "--retry-failed", "-o", "s.nc", cwd=tmp_path), "--resume")
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("cmd", ["solve", "sweep"])
+def test_branch_with_a_given_p_is_refused(cmd, tmp_path):
+    refused(run(cmd, "--R", "5", "--p", "2", "--branch", "low", "-o", "x.nc", cwd=tmp_path), "--branch")
+
+
+def test_an_unreachable_scheduler_leaves_nothing(tmp_path):
+    proc = run("sweep", "--R", "5,6", "--p", "2", "--scheduler", "tcp://127.0.0.1:1", "-o", "s.nc", cwd=tmp_path)
+    assert proc.returncode == 2, proc.stderr
+    assert list(tmp_path.iterdir()) == []  # no s.nc.parts/, no lock file
+
+
+def test_quiet_prints_nothing_and_info_names_the_model(tmp_path):
+    proc = run("solve", "--R", "5", "--p", "2", "--model", "kt", "--quiet", "-o", "kt.nc", cwd=tmp_path)
+    assert proc.returncode == 0 and proc.stdout == "" and proc.stderr == "", (proc.stdout, proc.stderr)
+    info = run("info", "kt.nc", cwd=tmp_path)
+    assert info.returncode == 0 and "model = kt" in info.stdout, info.stdout

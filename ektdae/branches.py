@@ -125,3 +125,67 @@ def side_of_fold(point: FamilyPoint, params: Params, tol: Tolerances = WALK_TOL)
         f"found no turning point of the family",
         reason="wrong_branch",
     )
+
+
+#: The fold is bracketed in ln p to this width (the bound on Q_max below is then ~1e-5 above the maximum).
+FOLD_XTOL = 1e-3
+MAX_FOLD_ITERATIONS = 8
+
+
+@dataclass(frozen=True)
+class Fold:
+    """The maximum of Q nearest a solution towards higher Q, bracketed in ln p: p and Q at its best point
+    (Q <= Q_max), and Q_upper >= Q_max (where the slope decreases monotonically across the bracket)."""
+
+    p: float
+    Q: float
+    Q_upper: float
+
+
+def _halving_step(point: FamilyPoint, kind: str, h: float, params: Params, tol: Tolerances) -> FamilyPoint:
+    for _ in range(MAX_HALVINGS + 1):
+        nxt = _next(point, kind, h, params, tol)
+        if nxt is not None and math.isfinite(nxt.slope) and nxt.slope != 0.0:
+            return nxt
+        h /= 2
+    raise SolveError(f"the walk along the family stopped at p = {math.exp(point.lnP):.6g}", reason="no_convergence")
+
+
+def nearest_fold(point: FamilyPoint, params: Params, tol: Tolerances = WALK_TOL) -> Fold:
+    """Walk from point towards higher Q to the first maximum of Q (steps in ln p, p moving the way Q rises,
+    where |slope| <= STEEP; in ln Q where steeper, through a maximum of p), then bracket it in ln p.
+
+    Where d ln Q / d ln p decreases monotonically across the final bracket [a, b] of width d (it does near
+    a simple fold), ln Q_max <= ln Q(a) + |s(a)| d and <= ln Q(b) + |s(b)| d: Q_upper is the smaller.
+    Raises SolveError where the walk stops.
+    """
+    for _ in range(MAX_STEPS):
+        s = point.slope
+        kind = "p" if abs(s) <= STEEP else "Q"
+        h = _step_size(s, kind) * (math.copysign(1.0, s) if kind == "p" else 1.0)
+        nxt = _halving_step(point, kind, h, params, tol)
+        if kind == "p" and (nxt.slope > 0) != (s > 0):
+            return _bracketed(point, nxt, params, tol)
+        point = nxt
+    raise SolveError("no maximum of Q found along the family", reason="no_convergence")
+
+
+def _bracketed(a: FamilyPoint, b: FamilyPoint, params: Params, tol: Tolerances) -> Fold:
+    """Regula falsi on the slope in ln p between a and b (slopes of opposite signs), kept off the ends."""
+    for _ in range(MAX_FOLD_ITERATIONS):
+        width = b.lnP - a.lnP
+        if abs(width) <= FOLD_XTOL:
+            break
+        x = a.lnP - a.slope * width / (b.slope - a.slope)
+        x = min(max(x, a.lnP + 0.1 * width if width > 0 else a.lnP + 0.9 * width),
+                a.lnP + 0.9 * width if width > 0 else a.lnP + 0.1 * width)  # fmt: skip
+        near = a if abs(x - a.lnP) <= abs(x - b.lnP) else b
+        m = _halving_step(near, "p", x - near.lnP, params, tol)
+        if (m.slope > 0) == (a.slope > 0):
+            a = m
+        else:
+            b = m
+    d = abs(b.lnP - a.lnP)
+    best = a if a.lnQ >= b.lnQ else b
+    upper = min(a.lnQ + abs(a.slope) * d, b.lnQ + abs(b.slope) * d)
+    return Fold(math.exp(best.lnP), math.exp(best.lnQ), math.exp(max(upper, best.lnQ)))

@@ -62,10 +62,10 @@ REQUIRED_ATTRS = (
     "R", "branch", "given", "given_value", "has_bed", "segments", "ida_rtol", "ida_atol", "root_tol",
     "residual_max", "shooting_unknowns", "state_scales", "model_hash", "param_model",
 )  # fmt: skip
-#: the labels a solve may carry: given Q, the branch verified; given p, none
+#: the labels a solve may carry: given Q, the branch verified; given p, none; a trace point, none
 TRACE_POINT = "n/a (trace point)"
 BRANCH_LABELS = {
-    "Q": ("low", "high"),
+    "Q": ("low", "high", TRACE_POINT),  # a trace steps in ln Q where Q(p) is steep
     "p": ("n/a (p given)", TRACE_POINT),
     "onset": (TRACE_POINT,),
     "x0": (TRACE_POINT,),
@@ -306,7 +306,7 @@ def _check_slope_and_branch(ds, prm: Params, system: ShootingSystem, X, failures
     if not math.isclose(stored, slope, rel_tol=SLOPE_RTOL, abs_tol=1e-6):
         failures.append(f"stored d ln Q / d ln p = {stored:.6g}, the Jacobian gives {slope:.6g}")
     branch = str(ds.attrs["branch"])
-    if not verify or str(ds.attrs["given"]) != "Q":
+    if not verify or branch not in ("low", "high"):
         return
     point = FamilyPoint(system.problem, X, system.scales, tangent, slope, float(ev.lnP), math.log(ev.Q))
     try:

@@ -14,7 +14,7 @@ import time
 import numpy as np
 import xarray as xr
 
-from .branches import side_of_fold
+from .branches import nearest_fold, side_of_fold
 from .check import check
 from .errors import REASONS, SolveError
 from .guess import single_shoot_given_p, single_shot_for_Q
@@ -24,7 +24,16 @@ from .params import Params
 from .shooting import Condition, Evaluation, ShootingProblem, problem
 from .solution import N_OUT, build_dataset
 from .tolerances import GUESS_TOL, Tolerances
-from .walk import FamilyPoint, newton_from_shot, past_onset, point_of, reach_flow_rate, step
+from .walk import (
+    FamilyPoint,
+    newton_from_shot,
+    past_onset,
+    point_of,
+    reach_flow_rate,
+    solve_given_p,
+    start_pressure,
+    step,
+)
 
 P_GIVEN = "n/a (p given)"
 
@@ -187,6 +196,8 @@ def _cold_start(R, condition: Condition, params, tol, segments, branch):
             except SolveError as exc:
                 if exc.reason != "wrong_branch":
                     raise
+        else:
+            _refuse_above_the_fold(R, condition.value, params, tol, segments)
         nr, _ = _scan_start(R, condition, params, tol, segments, branch)
         start = START_SCAN
     if not nr.success:
@@ -197,6 +208,27 @@ def _cold_start(R, condition: Condition, params, tol, segments, branch):
             residual=nr.residual,
         )
     return (*_labelled(_point(nr), condition, params, tol, branch), start)
+
+
+#: A flow rate is refused as above Q_max only this far above the bound on the fold's Q (integration noise
+#: of the walk at WALK_TOL is ~1e-7 relative).
+ABOVE_MAX_RTOL = 1e-5
+
+
+def _refuse_above_the_fold(R, Q, params, tol, segments) -> None:
+    """Before the scan (5-25 s to refuse a Q above Q_max): the fold located from a solve on the low side
+    (`branches.nearest_fold`, ~1-2 s), and SolveError("above_max_flow_rate") where Q is above its bound
+    on Q_max. Whatever stops that walk leaves the decision to the scan."""
+    try:
+        fold = nearest_fold(solve_given_p(start_pressure(R, params, "low"), R, params, tol, segments), params)
+    except (SolveError, ArithmeticError, ValueError, np.linalg.LinAlgError):
+        return
+    if Q > fold.Q_upper * (1 + ABOVE_MAX_RTOL):
+        raise SolveError(
+            f"Q = {Q:g} is above the maximum steady flow rate Q_max = {fold.Q:.6g} (the fold at p = {fold.p:.6g}) "
+            f"for R = {R:g} (e_n = {params.e_n}, mu = {params.mu}, k_n = {params.k_n:g}): no steady solution exists",
+            reason="above_max_flow_rate",
+        )
 
 
 def _scan_start(R, condition: Condition, params, tol, segments, branch) -> tuple[NewtonResult, str]:

@@ -4,14 +4,20 @@ same family locates, and `ektdae.check` verifies their labels."""
 
 from __future__ import annotations
 
+import json
+import math
 import os
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
 
 import ektdae
 from ektdae import Params
+from ektdae.branches import nearest_fold
+from ektdae.shooting import Condition, problem
+from ektdae.walk import FamilyPoint
 
 N_EXAMPLES = int(os.environ.get("EKTDAE_LABEL_EXAMPLES", "2"))  # each costs a coarse trace and two solves
 
@@ -51,6 +57,29 @@ def test_both_labels_near_the_fold_match_the_family(c):
     for ds in (low, high):
         assert float(ds.Q) == pytest.approx(Q, rel=1e-7)
         ektdae.check(ds)  # re-verifies the stored label on the family
+    # the bound that refuses a Q above Q_max before the scan never lies below the trace's Q_max
+    fold = nearest_fold(_point(low), prm)
+    assert fold.Q <= Q_max * (1 + 1e-6) and fold.Q_upper >= Q_max * (1 - 1e-6), (fold, Q_max)
+    assert fold.p == pytest.approx(p_fold, rel=2e-3)
+
+
+def _point(ds):
+    """The solution of a Dataset as a point on its family (its unknowns, tangent and slope)."""
+    a = ds.attrs
+    segments = json.loads(a["segments"])
+    prob = problem(float(a["R"]), bool(int(a["has_bed"])), Condition("Q", float(ds.Q)), tuple(segments))
+    X = np.asarray(a["shooting_unknowns"], dtype=float)
+    tangent = np.asarray(a["shooting_tangent"], dtype=float)
+    scales = np.asarray(a["state_scales"], dtype=float)
+    return FamilyPoint(prob, X, scales, tangent, float(ds.dlnQ_dlnp), math.log(float(ds.p)), math.log(float(ds.Q)))
+
+
+@pytest.mark.slow
+def test_a_flow_rate_above_the_fold_is_refused_from_the_fold():
+    """issue 16 item 7: refused by the fold located on the family (about 2-6 s), not by the scan (5-25 s)."""
+    with pytest.raises(ektdae.SolveError, match=r"Q_max = [0-9.]+ \(the fold at p = ") as err:
+        ektdae.solve(12.0, Q=1e4)
+    assert err.value.reason == "above_max_flow_rate"
 
 
 def test_the_issue16_fold_case_is_labelled_by_its_side():

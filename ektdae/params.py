@@ -48,16 +48,21 @@ ALLOWED = {
     "wall_restitution": "(0, 1]",
 }
 
-_IN_RANGE = {
-    "e_n": lambda v: 0.0 < v <= 1.0,
-    "mu": lambda v: 0.0 <= v <= 10.0,
-    "k_n": lambda v: 1e2 <= v <= 1e16,
-    "theta": lambda v: 0.01 <= v < math.pi / 2,
-    "nu_c": lambda v: 0.49 < v < 0.64,
-    "eps_i": lambda v: 1e-10 <= v < 0.01,
-    "specularity": lambda v: 0.0 < v <= 1.0,
-    "wall_restitution": lambda v: 0.0 < v <= 1.0,
-}
+#: Named bounds an interval of ALLOWED may use.
+_BOUND_NAMES = {"pi/2": math.pi / 2}
+
+
+def _interval(text: str):
+    """The membership test of an interval written "(a, b]": parentheses open, brackets closed."""
+    low_text, high_text = (t.strip() for t in text[1:-1].split(","))
+    low, high = (_BOUND_NAMES.get(t) or float(t) for t in (low_text, high_text))
+    low_ok = (lambda v: v >= low) if text[0] == "[" else (lambda v: v > low)
+    high_ok = (lambda v: v <= high) if text[-1] == "]" else (lambda v: v < high)
+    return lambda v: low_ok(v) and high_ok(v)
+
+
+#: The test of each range, read from ALLOWED (each range is written once, there)
+_IN_RANGE = {name: _interval(text) for name, text in ALLOWED.items()}
 
 #: Parameters that only some closure variants use (None when the model does not use them).
 _VARIANT_ONLY = {"specularity": DEFAULT_SPECULARITY, "wall_restitution": DEFAULT_WALL_RESTITUTION}
@@ -228,12 +233,7 @@ class Params:
     def replace(self, **changes: Any) -> Params:
         """A copy with some fields changed (validated again). nu_c follows mu unless given; the wall parameters
         of a variant follow the model unless given."""
-        if "mu" in changes and "nu_c" not in changes:
-            changes["nu_c"] = None
-        if "model" in changes:
-            for name in _VARIANT_ONLY:
-                changes.setdefault(name, None)
-        return replace(self, **changes)
+        return replace(self, **with_followers(changes))
 
     def as_dict(self) -> dict[str, float | str]:
         """The parameters (without those the model does not use), eps and the model hash, e.g. for attrs."""
@@ -241,6 +241,18 @@ class Params:
         d["eps"] = self.eps
         d["model_hash"] = self.kernels.model_hash
         return d
+
+
+def with_followers(changes: dict[str, Any]) -> dict[str, Any]:
+    """Field changes with the fields that follow them reset to None (derived again): nu_c follows mu unless
+    given, the wall parameters of a variant follow the model unless given (Params.replace, sweeps)."""
+    out = dict(changes)
+    if "mu" in out and "nu_c" not in out:
+        out["nu_c"] = None
+    if "model" in out:
+        for name in _VARIANT_ONLY:
+            out.setdefault(name, None)
+    return out
 
 
 def _check(ok: bool, name: str, value: object) -> None:

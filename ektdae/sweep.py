@@ -41,7 +41,7 @@ from .dataset import (
     profiles_on_r,
     value_text,
 )
-from .params import Params, canonical_model
+from .params import Params, canonical_model, with_followers
 from .progress import logger
 from .runner import Job, Outcome, scheduler_name
 from .runner import run as run_jobs
@@ -121,14 +121,7 @@ def _specs(
     for values in itertools.product(*(grid[n] for n in names)):
         at = dict(zip(names, values, strict=True))
         pd = dict(base)
-        changes = {k: v for k, v in at.items() if k in PARAM_KEYS}
-        if "mu" in changes and "nu_c" not in changes:
-            pd["nu_c"] = None  # nu_c follows mu (as Params.replace does)
-        if "model" in changes:  # the wall parameters follow the model (as Params.replace does)
-            for k in ("specularity", "wall_restitution"):
-                if k not in changes:
-                    pd[k] = None
-        pd.update(changes)
+        pd.update(with_followers({k: v for k, v in at.items() if k in PARAM_KEYS}))  # as Params.replace does
         spec: dict[str, Any] = {"kind": kind, "R": at["R"] if "R" in at else None, "params": pd}
         if kind == "solve":
             spec["Q"] = at.get("Q", Q)

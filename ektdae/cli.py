@@ -15,39 +15,47 @@ from pathlib import Path
 
 from ._version import __version__
 
+#: the command-line names of the Params fields (the defaults are Params', shown in the help)
+_PARAM_HELP = {
+    "e_n": "normal coefficient of restitution",
+    "mu": "friction coefficient",
+    "k_n": "dimensionless stiffness",
+    "theta": "bumpiness in radians",
+    "nu_c": "critical volume fraction",
+    "eps_i": "interface offset",
+    "model": "closure variant: ekt (the paper's), kt, torquato, johnson-jackson, or a composition such as "
+    "kt+torquato (docs/model.md)",
+    "specularity": "johnson-jackson wall: specularity phi'",
+    "wall_restitution": "johnson-jackson wall: restitution e_w",
+}
+
+
+def _default_text(name: str, default) -> str:
+    if default is None:
+        return {"nu_c": "from mu"}.get(name, "the model's, if it uses it")
+    return default if isinstance(default, str) else f"{default:.6g}"
+
 
 def _params_args(ap: argparse.ArgumentParser) -> None:
+    """One option per Params field; an option not given takes Params' default (not repeated here)."""
+    from dataclasses import fields
+
+    from .params import Params
+
     g = ap.add_argument_group("material and wall parameters (defaults: the paper's)")
-    g.add_argument("--e-n", type=float, default=0.85, help="normal coefficient of restitution (default 0.85)")
-    g.add_argument("--mu", type=float, default=0.15, help="friction coefficient (default 0.15)")
-    g.add_argument("--k-n", type=float, default=3e6, help="dimensionless stiffness (default 3e6)")
-    g.add_argument("--theta", type=float, default=math.pi / 5, help="bumpiness in radians (default pi/5)")
-    g.add_argument("--nu-c", type=float, default=None, help="critical volume fraction (default from mu)")
-    g.add_argument("--eps-i", type=float, default=None, help="interface offset (default 1e-5)")
-    g.add_argument(
-        "--model",
-        default="ekt",
-        help="closure variant: ekt (the paper's, default), kt, torquato, johnson-jackson, or a composition "
-        "such as kt+torquato (docs/model.md)",
-    )
-    g.add_argument("--specularity", type=float, default=None, help="johnson-jackson wall: specularity phi'")
-    g.add_argument("--wall-restitution", type=float, default=None, help="johnson-jackson wall: restitution e_w")
+    for f in fields(Params):
+        kind = str if f.name == "model" else float
+        help_text = f"{_PARAM_HELP[f.name]} (default {_default_text(f.name, f.default)})"
+        g.add_argument(f"--{f.name.replace('_', '-')}", type=kind, default=None, help=help_text)
 
 
 def _params(a):
-    from .params import DEFAULT_EPS_I, Params
+    from dataclasses import fields
 
-    return Params(
-        e_n=a.e_n,
-        mu=a.mu,
-        k_n=a.k_n,
-        theta=a.theta,
-        nu_c=a.nu_c,
-        eps_i=DEFAULT_EPS_I if a.eps_i is None else a.eps_i,
-        model=a.model,
-        specularity=a.specularity,
-        wall_restitution=a.wall_restitution,
-    )
+    from .params import Params
+
+    given = {f.name: getattr(a, f.name) for f in fields(Params)}
+    return Params(**{k: v for k, v in given.items() if v is not None})
 
 
 def _params_line(ds) -> str:
@@ -507,26 +515,22 @@ def _subparser(common: argparse.ArgumentParser) -> type[argparse.ArgumentParser]
     return Sub
 
 
-def _one_line(exc: BaseException) -> str:
-    return " ".join(str(exc).split())
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     ap = build_parser()
     a = ap.parse_args(argv)
     from .errors import SolveError
     from .progress import configure_logging
-    from .runner import Busy
+    from .runner import Busy, one_line
 
     configure_logging(a.verbose, a.quiet)
     _QUIET["on"] = bool(a.quiet)
     try:
         return int(a.func(a) or 0)
     except SolveError as exc:
-        print(f"ektdae: no solution: {_one_line(exc)}", file=sys.stderr)
+        print(f"ektdae: no solution: {one_line(exc)}", file=sys.stderr)
         return 3
     except (ValueError, OSError, NotImplementedError, Busy) as exc:
-        print(f"ektdae: error: {_one_line(exc)}", file=sys.stderr)
+        print(f"ektdae: error: {one_line(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("ektdae: interrupted", file=sys.stderr)

@@ -19,7 +19,7 @@ import itertools
 import math
 import sys
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -27,16 +27,15 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from .dataset import SCALARS, open_dataset, value_text, write_text
+from .dataset import N_R, PROFILES, SCALARS, open_dataset, value_text, write_text
+from .params import Params
 
-#: profiles every kind of result holds (solves on y, traces and sweeps as `<name>_profile` on r)
-PROFILES = ("nu", "u", "w", "s", "q", "I")
-#: parameters shown beside the scalars (R and the Params fields)
-PARAMETERS = ("R", "e_n", "mu", "k_n", "theta", "nu_c", "eps_i")
+#: parameters shown beside the scalars: R and the numeric Params fields (the model, a name, is in the
+#: legend; a variant's own parameters only where a result records them)
+PARAMETERS = ("R", *(f.name for f in fields(Params) if f.name != "model"))
+_VARIANT_ONLY = tuple(name for name in PARAMETERS[1:] if getattr(Params(), name) is None and name != "nu_c")
 #: a file without a selection expands into at most this many cases
 MAX_CASES = 12
-#: the common y/R grid of the profile comparison
-N_R = 101
 #: dimensions along which profiles run (never selected)
 PROFILE_DIMS = ("y", "r")
 #: named points of a trace: point=fold, point=onset
@@ -60,7 +59,9 @@ class Case:
     r : numpy.ndarray
         The grid y/R of the profiles.
     profiles : dict of str to numpy.ndarray
-        nu, u, w, s, q, I on `r`.
+        The `dataset.PROFILES` (nu, s, u, w, q, I) on `r`.
+    model : str
+        The closure variant (``"ekt"``: the paper's).
     """
 
     label: str
@@ -69,6 +70,7 @@ class Case:
     scalars: dict[str, float]
     r: np.ndarray
     profiles: dict[str, np.ndarray] = field(default_factory=dict)
+    model: str = "ekt"
 
     def profile_on(self, r: np.ndarray, name: str) -> np.ndarray:
         """The profile `name` interpolated linearly onto the grid `r` of y/R."""
@@ -195,6 +197,8 @@ def _value(ds: xr.Dataset, name: str) -> float:
 def _params(ds: xr.Dataset) -> dict[str, float]:
     out = {}
     for name in PARAMETERS:
+        if name in _VARIANT_ONLY and name not in ds.coords and f"param_{name}" not in ds.attrs:
+            continue  # a parameter of a variant this result's model does not use
         if name in ds.coords and ds[name].ndim == 0:
             out[name] = float(ds[name])
         else:
@@ -215,7 +219,8 @@ def _case(member: xr.Dataset, label: str) -> Case:
         profiles = {k: member[f"{k}_profile"].values.astype(float) for k in PROFILES if f"{k}_profile" in member}
     else:
         r, profiles = np.zeros(0), {}
-    return Case(label=label, kind=kind, params=_params(member), scalars=scalars, r=r, profiles=profiles)
+    model = str(member["model"].values) if "model" in member.coords else str(member.attrs.get("param_model", "ekt"))
+    return Case(label=label, kind=kind, params=_params(member), scalars=scalars, r=r, profiles=profiles, model=model)
 
 
 def _label(path: Path, at: Mapping[str, Any]) -> str:
@@ -409,7 +414,10 @@ def format_comparison(cases: Sequence[Case]) -> str:
     """
     letters = _letters(len(cases))
     lines = ["cases:"]
-    lines += [f"  {letter} = {c.label} ({c.kind})" for letter, c in zip(letters, cases, strict=True)]
+    lines += [
+        f"  {letter} = {c.label} ({c.kind}{'' if c.model == 'ekt' else ', model ' + c.model})"
+        for letter, c in zip(letters, cases, strict=True)
+    ]
     fmt = {"float_format": lambda v: f"{v:.6g}", "na_rep": "nan"}
     lines += ["", "scalars (differences from A):", scalar_table(cases).to_string(**fmt)]
     prof = profile_differences(cases)

@@ -225,14 +225,20 @@ class Store:
                 found[key] = self.load(key)
             except (ValueError, OSError) as exc:
                 bad = self.nc(key) if st == "ok" else self.failed(key)
-                log.warning("%s is truncated or unreadable (%s); computing it again", bad, _one_line(exc))
+                log.warning("%s is truncated or unreadable (%s); computing it again", bad, one_line(exc, MESSAGE_CHARS))
                 with contextlib.suppress(FileNotFoundError):
                     bad.unlink()
         return found
 
 
-def _one_line(exc: BaseException) -> str:
-    return " ".join(str(exc).split())[:300]
+#: The longest message a log line or a failure record of a job keeps.
+MESSAGE_CHARS = 300
+
+
+def one_line(exc: BaseException, limit: int | None = None) -> str:
+    """An exception's message on one line (its whitespace collapsed), at most limit characters."""
+    text = " ".join(str(exc).split())
+    return text if limit is None else text[:limit]
 
 
 @contextlib.contextmanager
@@ -377,7 +383,7 @@ def _run_in(st: Store, jobs, workers, scheduler, resume, retry_failed, progress,
 
 def _describe(job: Job, out: Outcome) -> str:
     if not out.ok:
-        return f"FAILED ({out.reason}: {_one_line(Exception(out.message))})"
+        return f"FAILED ({out.reason}: {one_line(Exception(out.message), MESSAGE_CHARS)})"
     ds = out.ds
     if ds is not None and "Q_max" in ds and "point" in ds.dims:
         return f"{ds.sizes['point']} points, Q_max = {float(ds['Q_max']):.6g}"

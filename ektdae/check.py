@@ -20,7 +20,6 @@ Three kinds of evidence, each independent of the labels the Dataset carries:
 
 from __future__ import annotations
 
-import json
 import math
 
 import numpy as np
@@ -28,7 +27,7 @@ import xarray as xr
 from scipy import integrate as spi
 
 from .branches import side_of_fold
-from .dataset import VARIABLES, params_of
+from .dataset import VARIABLES, params_of, stored_solution
 from .errors import SolveError
 from .integrate import BED, COLLISIONAL, bed_pressure_at_surface, compile_region, region_kernels
 from .params import Params
@@ -261,21 +260,16 @@ def _check_identities(ds: xr.Dataset, prm: Params, failures: list[str]) -> None:
 
 def _check_reintegrated(ds: xr.Dataset, prm: Params, failures: list[str], verify_branch: bool) -> None:
     """1. The shooting equations re-integrated at the stored unknowns; 6. the slope and the branch."""
-    a = ds.attrs
-    R, Q, p = float(a["R"]), float(ds["Q"]), float(ds["p"])
-    has_bed = bool(int(ds["has_bed"]))
-    given = str(a["given"])
-    target = float(a["given_value"])
-    X = np.asarray(a["shooting_unknowns"], dtype=float)
-    segments = json.loads(a["segments"]) if isinstance(a["segments"], str) else list(a["segments"])
+    st = stored_solution(ds)
+    Q, p, given, target, X = st.Q, st.p, st.given, st.given_value, st.unknowns
     kind = given if given in ("Q", "p") else "p"
     value = target if math.isfinite(target) else (Q if kind == "Q" else p)
-    prob = problem(R, has_bed, Condition(kind, value), (int(segments[0]), int(segments[1])))
+    prob = problem(st.R, st.has_bed, Condition(kind, value), st.segments)
     if len(X) != prob.n:
         failures.append(f"{len(X)} stored shooting unknowns, the layout needs {prob.n}")
         return
-    tol = Tolerances(rtol=float(a["ida_rtol"]), atol=float(a["ida_atol"]), root_tol=float(a["root_tol"]))
-    system = ShootingSystem(prob, prm, tol, np.asarray(a["state_scales"], dtype=float))
+    tol = Tolerances(rtol=st.rtol, atol=st.atol, root_tol=st.root_tol)
+    system = ShootingSystem(prob, prm, tol, st.scales)
     ev = system.evaluate(X, jac=False)
     if ev.failure is not None:
         failures.append(f"re-integration at the stored unknowns failed: {ev.failure}")

@@ -18,7 +18,7 @@ import signal
 import stat
 import threading
 from collections.abc import Iterator
-from dataclasses import asdict, fields
+from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
 
@@ -251,6 +251,52 @@ def params_of(ds: xr.Dataset) -> Params:
         return Params(**json.loads(a["params"]))
     missing = [f"param_{k}" for k in _ALWAYS if f"param_{k}" not in a]
     raise ValueError(f"the result records no parameters (missing attrs {', '.join(missing)})")
+
+
+@dataclass(frozen=True)
+class StoredSolution:
+    """What a solve Dataset records of its shooting solution: the attrs that warm starts and `check` read
+    (written by `solution.build_dataset`), parsed in this one place."""
+
+    R: float
+    has_bed: bool
+    segments: tuple[int, int]
+    unknowns: np.ndarray
+    scales: np.ndarray
+    tangent: np.ndarray | None
+    given: str
+    given_value: float
+    branch: str
+    rtol: float
+    atol: float
+    root_tol: float
+    p: float
+    Q: float
+    slope: float
+
+
+def stored_solution(ds: xr.Dataset) -> StoredSolution:
+    """The shooting solution a solve Dataset records; KeyError naming a missing attribute or variable,
+    ValueError (TypeError) for one that does not parse."""
+    a = ds.attrs
+    segments = json.loads(a["segments"]) if isinstance(a["segments"], str) else list(a["segments"])
+    return StoredSolution(
+        R=float(a["R"]),
+        has_bed=bool(int(a["has_bed"])),
+        segments=(int(segments[0]), int(segments[1])),
+        unknowns=np.asarray(a["shooting_unknowns"], dtype=float),
+        scales=np.asarray(a["state_scales"], dtype=float),
+        tangent=np.asarray(a["shooting_tangent"], dtype=float) if "shooting_tangent" in a else None,
+        given=str(a["given"]),
+        given_value=float(a["given_value"]),
+        branch=str(a["branch"]),
+        rtol=float(a["ida_rtol"]),
+        atol=float(a["ida_atol"]),
+        root_tol=float(a["root_tol"]),
+        p=float(ds["p"]),
+        Q=float(ds["Q"]),
+        slope=float(ds["dlnQ_dlnp"]) if "dlnQ_dlnp" in ds else float("nan"),
+    )
 
 
 def clean_attrs(attrs: dict[str, Any]) -> dict[str, Any]:

@@ -7,7 +7,6 @@ the Dataset (`solution`); verify the Dataset (`check`).
 
 from __future__ import annotations
 
-import json
 import math
 import time
 
@@ -16,6 +15,7 @@ import xarray as xr
 
 from .branches import nearest_fold, side_of_fold
 from .check import check
+from .dataset import stored_solution
 from .errors import REASONS, SolveError
 from .guess import single_shoot_given_p, single_shot_for_Q
 from .inputs import BRANCHES, check_segments, check_solve_inputs
@@ -257,30 +257,23 @@ def _scan_start(R, condition: Condition, params, tol, segments, branch) -> tuple
 def _warm_start(guess: xr.Dataset, R, condition: Condition, params, tol, segments, asked: str):
     """Newton from a previous result, predicted along its tangent; None (start cold) unless it converges
     on the branch asked for."""
-    a = guess.attrs
     try:
-        X = np.asarray(a["shooting_unknowns"], dtype=float)
-        scales = np.asarray(a["state_scales"], dtype=float)
-        has_bed = bool(int(a["has_bed"]))
-        gm = json.loads(a["segments"]) if isinstance(a["segments"], str) else list(a["segments"])
-        g_branch = str(a.get("branch", ""))
-        g_slope = float(guess["dlnQ_dlnp"]) if "dlnQ_dlnp" in guess else math.nan
-        g_lnP, g_lnQ = math.log(float(guess["p"])), math.log(float(guess["Q"]))
-        tangent = np.asarray(a["shooting_tangent"], dtype=float) if "shooting_tangent" in a else None
+        g = stored_solution(guess)
     except (KeyError, TypeError, ValueError):
         return None
-    if float(a.get("R", -1)) != R or tuple(gm) != tuple(segments):
+    if g.R != R or g.segments != tuple(segments):
         return None
-    if asked in BRANCHES and g_branch in BRANCHES and g_branch != asked:
+    if asked in BRANCHES and g.branch in BRANCHES and g.branch != asked:
         return None  # a result on the other branch: never a start for this one
-    prob: ShootingProblem = problem(R, has_bed, condition, segments)
+    prob: ShootingProblem = problem(R, g.has_bed, condition, segments)
+    X, scales, tangent = g.unknowns, g.scales, g.tangent
     if len(X) != prob.n or (tangent is not None and len(tangent) != prob.n):
         return None
-    if tangent is not None and math.isfinite(g_slope):
+    if tangent is not None and math.isfinite(g.slope):
         if condition.kind == "p":
-            d = math.log(condition.value) - g_lnP
+            d = math.log(condition.value) - math.log(g.p)
         else:
-            d = (math.log(condition.value) - g_lnQ) / g_slope if g_slope != 0 else 0.0
+            d = (math.log(condition.value) - math.log(g.Q)) / g.slope if g.slope != 0 else 0.0
         if abs(d) < 0.5:  # predict along the family only for a neighbour
             X = X + d * tangent
     nr, ev = newton_warm(prob, X, params, tol, scales, n_out=N_OUT)

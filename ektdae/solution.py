@@ -87,29 +87,49 @@ def build_dataset(
     branch is what the solution was verified to be ("low", "high", or "n/a (p given)"); slope is
     d ln Q / d ln p at the solution (NaN where it was not computed).
     """
-    system = nr.system
-    prob, lay = system.problem, system.unknowns
-    ev: Evaluation | None = nr.evaluation
-    if ev is None or ev.failure is not None or len(ev.segments[-1].y) != N_OUT:
-        # re-integrate at X with dense output (a Newton driver that made the evaluation which judged
-        # convergence with N_OUT points hands it over: the same integration)
-        ev = system.evaluate(nr.X, jac=False, n_out=N_OUT)
-    if ev.failure is not None:
-        raise SolveError(f"re-integration of the converged solution failed: {ev.failure}", reason="no_convergence")
-    final_residual = ev.max_residual
+    ev = _dense_evaluation(nr)
     profs = [_segment_profile(sg, params) for sg in ev.segments]
     regions = [sg.region for sg in ev.segments]
     for pr in profs:
         pr["shear_work"] = pr["s"] * pr["du"]
-    R = prob.R
+    scalars = _scalars(nr, ev, profs, regions, params)
+    scalars["dlnQ_dlnp"] = float(slope)
+    prof = _one_profile(profs, regions)
+    R = nr.system.problem.R
+    y = prof["y"]
+    data = {k: ("y", prof[k]) for k in PROFILE_NAMES}
+    data["T"] = ("y", prof["w"] ** 2)
+    data["region"] = ("y", prof["region"].astype(str))
+    for k, v in scalars.items():
+        data[k] = ((), v)
+    data["has_bed"] = ((), np.int8(nr.system.unknowns.has_bed))
+    ds = xr.Dataset(data, coords={"y": y, "r": ("y", y / R)})
+    ds.attrs = clean_attrs(_solve_attrs(nr, ev, params, tol, branch, wall_time))
+    return annotate(ds)
+
+
+def _dense_evaluation(nr: NewtonResult) -> Evaluation:
+    """The evaluation at the solution with N_OUT points per segment: the one that judged convergence where
+    the Newton driver made it with N_OUT points (the same integration), else a re-integration at X."""
+    ev: Evaluation | None = nr.evaluation
+    if ev is None or ev.failure is not None or len(ev.segments[-1].y) != N_OUT:
+        ev = nr.system.evaluate(nr.X, jac=False, n_out=N_OUT)
+    if ev.failure is not None:
+        raise SolveError(f"re-integration of the converged solution failed: {ev.failure}", reason="no_convergence")
+    return ev
+
+
+def _scalars(nr: NewtonResult, ev: Evaluation, profs: list[dict], regions: list[str], params: Params) -> dict:
+    """The 0-d quantities of a solution: pressures, widths, means over the regions, wall values, integrals."""
+    system, lay = nr.system, nr.system.unknowns
+    R = system.problem.R
     lnP, _, P_bed = system.wall_pressure(nr.X)
     P = math.exp(lnP)
     h2 = float(nr.X[lay.index("h2")]) if lay.has_bed else 0.0
     h1 = R - h2
-    wall = ev.segments[-1].end
-    wq = wall_quantities(wall, params)
+    wq = wall_quantities(ev.segments[-1].end, params)
     coll_profs = [pr for pr, rg in zip(profs, regions, strict=True) if rg == COLLISIONAL]
-    scalars = {
+    return {
         "p": P,
         "p_bed": P_bed,
         "pressure_jump": (P_bed - P) / P_bed if lay.has_bed else 0.0,
@@ -130,30 +150,31 @@ def build_dataset(
         "dissipation_wall": float(wq["D"]),
         "bed_shear_work": _integral(profs, "shear_work", regions, BED) if lay.has_bed else 0.0,
         "singular_min": float(min(np.min(pr["singular_ratio"]) for pr in coll_profs)),
-        "dlnQ_dlnp": float(slope),
     }
-    # one profile on unique y: at a join keep the end of the earlier segment (at the bed surface,
-    # the bed side nu = nu_c; the collisional side starts eps_i lower)
+
+
+def _one_profile(profs: list[dict], regions: list[str]) -> dict[str, np.ndarray]:
+    """One profile on unique y: at a join keep the end of the earlier segment (at the bed surface, the bed
+    side nu = nu_c; the collisional side starts eps_i lower)."""
     cols: dict[str, list] = {k: [] for k in (*PROFILE_NAMES, "y", "region")}
     for i, (pr, rg) in enumerate(zip(profs, regions, strict=True)):
         sl = slice(0 if i == 0 else 1, None)
         for k in (*PROFILE_NAMES, "y"):
             cols[k].append(pr[k][sl])
         cols["region"].append(np.full(len(pr["y"][sl]), rg))
-    prof = {k: np.concatenate(v) for k, v in cols.items()}
-    y = prof["y"]
-    data = {k: ("y", prof[k]) for k in PROFILE_NAMES}
-    data["T"] = ("y", prof["w"] ** 2)
-    data["region"] = ("y", prof["region"].astype(str))
-    for k, v in scalars.items():
-        data[k] = ((), v)
-    data["has_bed"] = ((), np.int8(lay.has_bed))
-    ds = xr.Dataset(data, coords={"y": y, "r": ("y", y / R)})
+    return {k: np.concatenate(v) for k, v in cols.items()}
+
+
+def _solve_attrs(nr: NewtonResult, ev: Evaluation, params: Params, tol: Tolerances, branch: str, wall_time: float):
+    """What a solve records: parameters, the problem, tolerances, diagnostics and the shooting solution
+    (read back by `dataset.stored_solution`)."""
+    system = nr.system
+    prob, lay = system.problem, system.unknowns
     attrs = base_attrs(KIND_SOLVE)
     attrs.update(param_attrs(params))
     attrs.update(
         {
-            "R": R,
+            "R": prob.R,
             "branch": branch,
             "given": prob.condition.kind,
             "given_value": prob.condition.value,
@@ -162,7 +183,7 @@ def build_dataset(
             "ida_rtol": tol.rtol,
             "ida_atol": tol.atol,
             "root_tol": tol.root_tol,
-            "residual_max": final_residual,
+            "residual_max": ev.max_residual,
             "residual_newton": nr.residual,
             "jacobian_evaluations": nr.jacobian_evaluations,
             "residual_evaluations": nr.residual_evaluations,
@@ -175,5 +196,4 @@ def build_dataset(
             "state_scales": np.asarray(system.scales, dtype=float),
         }
     )
-    ds.attrs = clean_attrs(attrs)
-    return annotate(ds)
+    return attrs

@@ -341,55 +341,15 @@ def sweep(
     if not isinstance(params, Params):
         raise ValueError(f"params must be an ektdae.Params, got {type(params).__name__}")
     g = _normalize_grid(grid)
-    if "R" not in g:
-        raise ValueError("the grid must include R (the half width of the chute)")
-    for R in g["R"]:
-        inputs.check_R(R)
-    inputs.check_branch(branch)
-    if kind == "solve":
-        has_Q = "Q" in g or Q is not None
-        has_p = "p" in g or p is not None
-        if has_Q == has_p:
-            raise ValueError("a solve sweep needs exactly one of Q or p (in the grid or as a keyword)")
-        for name, value in (("Q", Q), ("p", p)):
-            if value is not None:
-                inputs.positive(name, value)
-        if trace_kwargs:
-            raise ValueError("trace_kwargs are for kind='trace'")
-        kwargs = dict(solve_kwargs or {})
-        bad = set(kwargs) - set(_SOLVE_KW)
-        if bad:
-            raise ValueError(f"unknown solve_kwargs {sorted(bad)}; allowed: {', '.join(_SOLVE_KW)}")
-    else:
-        if "Q" in g or "p" in g or Q is not None or p is not None:
-            raise ValueError("a trace sweep covers all Q and p: do not give Q or p (use trace_kwargs p_start)")
-        if solve_kwargs:
-            raise ValueError("solve_kwargs are for kind='solve'")
-        kwargs = dict(trace_kwargs or {})
-        kwargs.pop("progress", None)
-        bad = set(kwargs) - set(_TRACE_KW)
-        if bad:
-            raise ValueError(f"unknown trace_kwargs {sorted(bad)}; allowed: {', '.join(_TRACE_KW)}")
-    kwargs = {k: v for k, v in kwargs.items() if v is not None}
+    kwargs = _point_kwargs(g, kind, Q, p, branch, trace_kwargs, solve_kwargs)
     kwargs_json = _jsonable(kwargs)
     if jobs is None:
         jobs = os.cpu_count() or 1
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise ValueError(f"jobs = {jobs!r} must be a positive integer")
-
     if retry_failed and not resume:
         raise ValueError("retry_failed re-runs the failed points of an earlier sweep: it needs resume")
-    inputs.check_p_start(kwargs.get("p_start"))
-    for name in ("Q", "p"):
-        for value in g.get(name, []):
-            inputs.positive(name, value)
-    specs = _specs(g, kind, params, Q, p, branch, kwargs_json)
-    for s in specs:  # the whole grid is valid before any point runs
-        try:
-            Params(**s["params"])
-        except ValueError as exc:
-            at = ", ".join(f"{k}={value_text(v)}" for k, v in s["at"].items())
-            raise ValueError(f"grid point {at}: {exc}") from None
+    specs = _valid_specs(g, kind, params, Q, p, branch, kwargs_json)
     shape = tuple(len(v) for v in g.values())
     temp = store is None
     path = Path(tempfile.mkdtemp(prefix="ektdae-sweep-")) if temp else Path(store)
@@ -414,44 +374,115 @@ def sweep(
         idx = np.unravel_index(i, shape) if shape else ()
         results.append((tuple(int(x) for x in idx), outcomes[s["key"]]))
     ds = _combine(g, kind, results, shape)
-
+    dims = tuple(g)
+    failed, reason = _failures(results, shape)
+    ds["failed"] = (dims, failed)
+    ds["failure_reason"] = (dims, reason.astype(str))
+    _annotate_sweep(ds, kind, dims)
     unique = {s["key"]: outcomes[s["key"]] for s in specs}
-    reused_ok = sum(1 for o in unique.values() if o.reused and o.ok)
-    reused_failed = sum(1 for o in unique.values() if o.reused and not o.ok)
+    counts = _counts(unique.values(), len(specs), int(failed.sum()))
+    where = {
+        "store": "none (temporary)" if temp else str(path),
+        "wall_time_s": wall,
+        "scheduler": "local processes" if scheduler is None else scheduler_name(scheduler),
+    }
+    ds.attrs = clean_attrs(_sweep_attrs(g, kind, params, Q, p, branch, kwargs_json) | counts | where)
+    return ds
+
+
+def _point_kwargs(g, kind: str, Q, p, branch: str, trace_kwargs, solve_kwargs) -> dict[str, Any]:
+    """The keywords every point's solve or trace takes, after checking what the sweep was given."""
+    if "R" not in g:
+        raise ValueError("the grid must include R (the half width of the chute)")
+    for R in g["R"]:
+        inputs.check_R(R)
+    inputs.check_branch(branch)
+    if kind == "solve":
+        has_Q = "Q" in g or Q is not None
+        has_p = "p" in g or p is not None
+        if has_Q == has_p:
+            raise ValueError("a solve sweep needs exactly one of Q or p (in the grid or as a keyword)")
+        for name, value in (("Q", Q), ("p", p)):
+            if value is not None:
+                inputs.positive(name, value)
+        for name in ("Q", "p"):
+            for value in g.get(name, []):
+                inputs.positive(name, value)
+        if trace_kwargs:
+            raise ValueError("trace_kwargs are for kind='trace'")
+        kwargs = dict(solve_kwargs or {})
+        allowed = _SOLVE_KW
+    else:
+        if "Q" in g or "p" in g or Q is not None or p is not None:
+            raise ValueError("a trace sweep covers all Q and p: do not give Q or p (use trace_kwargs p_start)")
+        if solve_kwargs:
+            raise ValueError("solve_kwargs are for kind='solve'")
+        kwargs = dict(trace_kwargs or {})
+        kwargs.pop("progress", None)
+        allowed = _TRACE_KW
+    bad = set(kwargs) - set(allowed)
+    if bad:
+        which = "solve_kwargs" if kind == "solve" else "trace_kwargs"
+        raise ValueError(f"unknown {which} {sorted(bad)}; allowed: {', '.join(allowed)}")
+    kwargs = {k: v for k, v in kwargs.items() if v is not None}
+    inputs.check_p_start(kwargs.get("p_start"))
+    return kwargs
+
+
+def _valid_specs(g, kind: str, params: Params, Q, p, branch: str, kwargs_json) -> list[dict[str, Any]]:
+    """The points' specs; the whole grid is valid (its Params) before any point runs."""
+    specs = _specs(g, kind, params, Q, p, branch, kwargs_json)
+    for s in specs:
+        try:
+            Params(**s["params"])
+        except ValueError as exc:
+            at = ", ".join(f"{k}={value_text(v)}" for k, v in s["at"].items())
+            raise ValueError(f"grid point {at}: {exc}") from None
+    return specs
+
+
+def _failures(results, shape) -> tuple[np.ndarray, np.ndarray]:
+    """failed (1/0) and failure_reason ("reason: message") over the grid."""
     failed = np.zeros(shape, dtype=np.int8)
     reason = np.full(shape, "", dtype=object)
     for idx, res in results:
         if not res.ok:
             failed[idx] = 1
             reason[idx] = f"{res.reason}: {res.message}"
-    dims = tuple(g)
-    ds["failed"] = (dims, failed)
-    ds["failure_reason"] = (dims, reason.astype(str))
-    _annotate_sweep(ds, kind, dims)
+    return failed, reason
+
+
+def _counts(unique: Iterable[Outcome], n_points: int, n_failed: int) -> dict[str, int]:
+    """How many points were computed now and how many reused from the store."""
+    outcomes = list(unique)
+    reused_ok = sum(1 for o in outcomes if o.reused and o.ok)
+    reused_failed = sum(1 for o in outcomes if o.reused and not o.ok)
+    return {
+        "n_points": n_points,
+        "n_failed": n_failed,
+        "computed_points": len(outcomes) - reused_ok - reused_failed,
+        "reused_points": reused_ok,
+        "reused_failures": reused_failed,
+    }
+
+
+def _sweep_attrs(g, kind: str, params: Params, Q, p, branch: str, kwargs_json) -> dict[str, Any]:
+    """What a sweep records of itself: its kind, dims, grid, base material and the given Q, p, branch."""
     attrs = base_attrs(KIND_SWEEP)
     attrs["title"] = f"ektdae sweep of {kind}: extended kinetic theory of granular flow in a vertical chute"
     attrs.update(param_attrs(params))
     attrs.update(
         {
             "sweep_kind": kind,
-            "swept_dims": json.dumps(list(dims)),
+            "swept_dims": json.dumps(list(g)),
             "grid": {k: list(v) for k, v in g.items()},
             "given_Q": Q if kind == "solve" and "Q" not in g else None,
             "given_p": p if kind == "solve" and "p" not in g else None,
             "branch": branch if kind == "solve" and ("Q" in g or Q is not None) else "n/a",
             "point_kwargs": kwargs_json,
-            "n_points": len(specs),
-            "n_failed": int(failed.sum()),
-            "computed_points": len(unique) - reused_ok - reused_failed,
-            "reused_points": reused_ok,
-            "reused_failures": reused_failed,
-            "store": "none (temporary)" if temp else str(path),
-            "wall_time_s": wall,
-            "scheduler": "local processes" if scheduler is None else scheduler_name(scheduler),
         }
     )
-    ds.attrs = clean_attrs(attrs)
-    return ds
+    return attrs
 
 
 def _annotate_sweep(ds: xr.Dataset, kind: str, dims: tuple[str, ...]) -> xr.Dataset:

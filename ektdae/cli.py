@@ -255,6 +255,7 @@ def _trace_kwargs(a) -> dict[str, float | int]:
 
 def _cmd_trace(a) -> int:
     from .families import trace
+
     kw = _trace_kwargs(a)
     params = _params(a)
     _writable(a.output)
@@ -266,17 +267,13 @@ def _cmd_trace(a) -> int:
 
 
 #: sweep flags that take comma lists -> grid keys
-_SWEEP_LISTS = (
-    ("R", "R"),
-    ("Q", "Q"),
-    ("p", "p"),
-    ("e_n", "e_n"),
-    ("mu", "mu"),
-    ("k_n", "k_n"),
-    ("theta", "theta"),
-    ("nu_c", "nu_c"),
-    ("eps_i", "eps_i"),
-)
+def _sweep_lists() -> tuple[str, ...]:
+    """The sweep's options that take comma lists: R, Q, p and the numeric Params fields."""
+    from dataclasses import fields
+
+    from .params import Params
+
+    return ("R", "Q", "p", *(f.name for f in fields(Params) if f.name != "model"))
 
 
 def _floats(flag: str, text: str) -> list[float]:
@@ -305,7 +302,8 @@ def _cmd_sweep(a) -> int:
             grid["model"] = models  # type: ignore[assignment]
         elif models:
             fixed["model"] = models[0]  # type: ignore[assignment]
-    for attr, key in _SWEEP_LISTS:
+    for key in _sweep_lists():
+        attr = key
         text = getattr(a, attr)
         if text is None:
             continue
@@ -419,17 +417,7 @@ def _add_export(sub) -> None:
     e.set_defaults(func=_cmd_export)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(
-        prog="ektdae",
-        description="Extended kinetic theory of dense granular flow in a vertical chute between bumpy walls.",
-    )
-    ap.add_argument("--version", action="version", version=f"ektdae {__version__}")
-    common = argparse.ArgumentParser(add_help=False)
-    common.add_argument("-v", "--verbose", action="count", default=0, help="diagnostics on stderr (-vv: more)")
-    common.add_argument("--quiet", action="store_true", help="no progress bar, warnings and errors only")
-    sub = ap.add_subparsers(dest="command", required=True, parser_class=_subparser(common))
-
+def _add_solve(sub) -> None:
     s = sub.add_parser("solve", help="one steady solution for a flow rate Q or wall pressure p")
     s.add_argument("--R", type=float, required=True, help="half width of the chute, in particle diameters")
     s.add_argument("--Q", type=float, help="total volume flow rate over the half width")
@@ -439,20 +427,28 @@ def build_parser() -> argparse.ArgumentParser:
     _params_args(s)
     s.set_defaults(func=_cmd_solve)
 
+
+def _add_info(sub) -> None:
     i = sub.add_parser("info", help="print the summary of a result file")
     i.add_argument("file")
     i.set_defaults(func=_cmd_info)
 
+
+def _add_check(sub) -> None:
     c = sub.add_parser("check", help="verify a solve result from what it holds (exit 3 naming what fails)")
     c.add_argument("file")
     c.add_argument("--no-integrate", action="store_true", help="skip re-integrating the shooting equations")
     c.set_defaults(func=_cmd_check)
 
+
+def _add_plot(sub) -> None:
     p = sub.add_parser("plot", help="draw a result file")
     p.add_argument("file")
     p.add_argument("-o", "--output", help="PNG to write (default: beside the file)")
     p.set_defaults(func=_cmd_plot)
 
+
+def _add_figures(sub) -> None:
     f = sub.add_parser("figures", help="regenerate the paper's figures and outputs/REPORT.md")
     f.add_argument("--out", default="outputs", help="output folder (default outputs/)")
     f.add_argument("--only", help="comma-separated figure numbers, e.g. 2,10")
@@ -461,6 +457,8 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--jobs", type=int, default=None, help="parallel processes (default: the core count)")
     f.set_defaults(func=_cmd_figures)
 
+
+def _add_trace(sub) -> None:
     t = sub.add_parser("trace", help="follow the whole family of solutions of one chute (fold, bed onset)")
     t.add_argument("--R", type=float, required=True, help="half width of the chute, in particle diameters")
     t.add_argument("--p-start", type=float, help="wall pressure of the first (dilute) point (default 0.1 R)")
@@ -469,6 +467,12 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("-o", "--output", help="write the Dataset to this netCDF file")
     _params_args(t)
     t.set_defaults(func=_cmd_trace)
+
+
+def _add_sweep(sub) -> None:
+    from dataclasses import fields
+
+    from .params import Params
 
     w = sub.add_parser(
         "sweep",
@@ -480,13 +484,12 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--Q", help="flow rates (kind solve)")
     w.add_argument("--p", help="wall pressures (kind solve)")
     g = w.add_argument_group("material and wall parameters, comma lists (defaults: the paper's)")
-    g.add_argument("--e-n", help="normal coefficients of restitution (default 0.85)")
-    g.add_argument("--mu", help="friction coefficients (default 0.15; nu_c follows mu)")
-    g.add_argument("--k-n", help="dimensionless stiffnesses (default 3e6)")
-    g.add_argument("--theta", help="bumpiness in radians (default pi/5)")
-    g.add_argument("--nu-c", help="critical volume fractions (default from mu)")
-    g.add_argument("--eps-i", help="interface offsets (default 1e-5)")
-    g.add_argument("--model", help="closure variants, comma-separated (default ekt; e.g. ekt,kt)")
+    for fld in fields(Params):
+        follows = "; nu_c follows mu" if fld.name == "mu" else ""
+        g.add_argument(
+            f"--{fld.name.replace('_', '-')}",
+            help=f"{_PARAM_HELP[fld.name]}: a comma list (default {_default_text(fld.name, fld.default)}{follows})",
+        )
     w.add_argument("--kind", choices=("trace", "solve"), help="default: solve if --Q or --p is given, else trace")
     w.add_argument("--branch", choices=("high", "low"), help="solution branch for given Q (default high)")
     w.add_argument("--p-start", type=float, help="traces: wall pressure of the first point (default 0.1 R)")
@@ -499,8 +502,35 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--store", help="directory of the finished points (default OUTPUT.parts)")
     w.add_argument("-o", "--output", required=True, help="netCDF file of the combined sweep")
     w.set_defaults(func=_cmd_sweep)
-    _add_compare(sub)
-    _add_export(sub)
+
+
+#: The subcommands in the order of `ektdae --help`: each function adds its parser (with `set_defaults(func=
+#: _cmd_...)`). A new subcommand is one such function appended here.
+COMMANDS = [
+    _add_solve,
+    _add_info,
+    _add_check,
+    _add_plot,
+    _add_figures,
+    _add_trace,
+    _add_sweep,
+    _add_compare,
+    _add_export,
+]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog="ektdae",
+        description="Extended kinetic theory of dense granular flow in a vertical chute between bumpy walls.",
+    )
+    ap.add_argument("--version", action="version", version=f"ektdae {__version__}")
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("-v", "--verbose", action="count", default=0, help="diagnostics on stderr (-vv: more)")
+    common.add_argument("--quiet", action="store_true", help="no progress bar, warnings and errors only")
+    sub = ap.add_subparsers(dest="command", required=True, parser_class=_subparser(common))
+    for add in COMMANDS:
+        add(sub)
     return ap
 
 

@@ -108,14 +108,14 @@ def _report(text: str) -> None:
 def _writable(path: str | None) -> None:
     """Before any work: the output can be written (OSError, one line, exit 2, otherwise)."""
     if path:
-        from .dataset import check_writable
+        from .files import check_writable
 
         check_writable(path)
 
 
 def _write(ds, path: str | None) -> None:
     if path:
-        from .dataset import write_netcdf
+        from .files import write_netcdf
 
         write_netcdf(ds, path)
         _report(f"wrote {path}")
@@ -289,7 +289,7 @@ def _floats(flag: str, text: str) -> list[float]:
 def _cmd_sweep(a) -> int:
     import os
 
-    from .dataset import write_netcdf
+    from .files import write_netcdf
     from .params import Params
     from .runner import lock
     from .sweep import sweep, sweep_summary
@@ -323,7 +323,7 @@ def _cmd_sweep(a) -> int:
     if a.retry_failed and not a.resume:
         raise ValueError("--retry-failed re-runs the failed points of an earlier sweep: it needs --resume")
     jobs = a.jobs if a.jobs is not None else (os.cpu_count() or 1)
-    from .dataset import check_writable
+    from .files import check_writable
 
     out = check_writable(a.output)  # where the write goes (a symlink's target), before any work
     store = a.store or f"{out}.parts"

@@ -27,7 +27,8 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from .dataset import N_R, PROFILES, SCALARS, open_dataset, value_text, write_text
+from .dataset import N_R, PROFILES, SCALARS, open_dataset, value_text
+from .files import write_text
 from .params import Params
 
 #: parameters shown beside the scalars: R and the numeric Params fields (the model, a name, is in the

@@ -186,7 +186,7 @@ def plot_sweep(sw: xr.Dataset):
 
 def save_figure(fig, path, dpi: int = 110) -> Path:
     """Save a Figure atomically (temporary file in the same folder, then renamed); its format from the suffix."""
-    from .dataset import atomic_output
+    from .files import atomic_output
 
     path = Path(path)
     fmt = path.suffix.lstrip(".").lower() or "png"

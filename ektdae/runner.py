@@ -40,7 +40,8 @@ from typing import Any
 
 import xarray as xr
 
-from .dataset import open_dataset, write_netcdf, write_text
+from .dataset import open_dataset
+from .files import write_netcdf, write_text
 from .progress import bar, logger
 
 log = logger(__name__)

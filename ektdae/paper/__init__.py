@@ -11,7 +11,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from ..dataset import check_writable
+from ..files import check_writable
 from ..plotting import pyplot, save_figure
 from ..progress import logger
 from ..runner import Job

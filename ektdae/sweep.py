@@ -350,7 +350,6 @@ def sweep(
     if retry_failed and not resume:
         raise ValueError("retry_failed re-runs the failed points of an earlier sweep: it needs resume")
     specs = _valid_specs(g, kind, params, Q, p, branch, kwargs_json)
-    shape = tuple(len(v) for v in g.values())
     temp = store is None
     path = Path(tempfile.mkdtemp(prefix="ektdae-sweep-")) if temp else Path(store)
     t0 = time.perf_counter()
@@ -368,7 +367,21 @@ def sweep(
     finally:
         if temp:
             shutil.rmtree(path, ignore_errors=True)
-    wall = time.perf_counter() - t0
+    where = {
+        "store": "none (temporary)" if temp else str(path),
+        "wall_time_s": time.perf_counter() - t0,
+        "scheduler": "local processes" if scheduler is None else scheduler_name(scheduler),
+    }
+    ds = _assembled(g, kind, specs, outcomes)
+    attrs = _sweep_attrs(g, kind, params, Q, p, branch, kwargs_json)
+    unique = {s["key"]: outcomes[s["key"]] for s in specs}
+    ds.attrs = clean_attrs(attrs | _counts(unique.values(), len(specs), int(ds["failed"].sum())) | where)
+    return ds
+
+
+def _assembled(g, kind: str, specs: list[dict[str, Any]], outcomes: dict[str, Outcome]) -> xr.Dataset:
+    """The points' outcomes as one Dataset over the grid, with failed and failure_reason."""
+    shape = tuple(len(v) for v in g.values())
     results = []
     for i, s in enumerate(specs):
         idx = np.unravel_index(i, shape) if shape else ()
@@ -378,16 +391,7 @@ def sweep(
     failed, reason = _failures(results, shape)
     ds["failed"] = (dims, failed)
     ds["failure_reason"] = (dims, reason.astype(str))
-    _annotate_sweep(ds, kind, dims)
-    unique = {s["key"]: outcomes[s["key"]] for s in specs}
-    counts = _counts(unique.values(), len(specs), int(failed.sum()))
-    where = {
-        "store": "none (temporary)" if temp else str(path),
-        "wall_time_s": wall,
-        "scheduler": "local processes" if scheduler is None else scheduler_name(scheduler),
-    }
-    ds.attrs = clean_attrs(_sweep_attrs(g, kind, params, Q, p, branch, kwargs_json) | counts | where)
-    return ds
+    return _annotate_sweep(ds, kind, dims)
 
 
 def _point_kwargs(g, kind: str, Q, p, branch: str, trace_kwargs, solve_kwargs) -> dict[str, Any]:

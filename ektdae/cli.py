@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -93,6 +94,9 @@ def solve_summary(ds) -> str:
     )
     return "\n".join(lines)
 
+
+#: Exit status where stdout's reader went away: 128 + SIGPIPE, as a shell reports a tool killed by it.
+EXIT_BROKEN_PIPE = 141
 
 #: --quiet: the summaries and "wrote ..." lines are not printed (what a command is for, e.g. info's summary,
 #: compare's table or export to standard output, still is)
@@ -287,8 +291,6 @@ def _floats(flag: str, text: str) -> list[float]:
 
 
 def _cmd_sweep(a) -> int:
-    import os
-
     from .files import write_netcdf
     from .params import Params
     from .runner import lock
@@ -556,6 +558,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     _QUIET["on"] = bool(a.quiet)
     try:
         return int(a.func(a) or 0)
+    except BrokenPipeError:  # before OSError, of which it is one
+        # the reader of stdout went away (`ektdae export f.nc --csv -o - | head`): stop quietly, as cat does
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
     except SolveError as exc:
         print(f"ektdae: no solution: {one_line(exc)}", file=sys.stderr)
         return 3

@@ -50,6 +50,8 @@ def output_path(path: str | os.PathLike) -> Path:
     a device, a named pipe) is refused with OSError, one line, before any work."""
     given = Path(path)
     target = Path(os.path.realpath(given)) if given.is_symlink() else given
+    if target.is_symlink():  # realpath stops where links loop
+        raise OSError(f"cannot write {given}: it is a symbolic link that loops")
     if target.exists() and not target.is_file():
         kind = _kind_of(target)
         err = IsADirectoryError if kind == "folder" else OSError

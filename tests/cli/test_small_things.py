@@ -63,3 +63,23 @@ def test_quiet_prints_nothing_and_info_names_the_model(tmp_path):
     assert proc.returncode == 0 and proc.stdout == "" and proc.stderr == "", (proc.stdout, proc.stderr)
     info = run("info", "kt.nc", cwd=tmp_path)
     assert info.returncode == 0 and "model = kt" in info.stdout, info.stdout
+
+
+def test_a_reader_that_goes_away_stops_the_output_quietly(tmp_path):
+    """Found beyond the issue: `ektdae export f.nc --csv -o - | head` said "error: [Errno 32] Broken pipe"."""
+    assert run("solve", "--R", "5", "--p", "2", "--quiet", "-o", "a.nc", cwd=tmp_path).returncode == 0
+    r, w = os.pipe()
+    os.close(r)  # the reader is gone before the first line
+    proc = subprocess.run(
+        [sys.executable, "-m", "ektdae", "export", "a.nc", "--csv", "-o", "-"],
+        stdout=w, stderr=subprocess.PIPE, text=True, cwd=tmp_path, env=ENV, timeout=300,
+    )  # fmt: skip
+    os.close(w)
+    assert proc.returncode == 141 and proc.stderr == "", proc.stderr
+
+
+def test_a_symlink_that_loops_is_refused(tmp_path):
+    """Found beyond the issue: a link to itself cannot be followed; it was replaced by a regular file."""
+    (tmp_path / "loop").symlink_to("loop")
+    refused(run("solve", "--R", "5", "--p", "2", "-o", "loop", cwd=tmp_path), "symbolic link that loops")
+    assert (tmp_path / "loop").is_symlink()

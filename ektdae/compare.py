@@ -29,7 +29,7 @@ import xarray as xr
 
 from .dataset import N_R, PROFILES, SCALARS, open_dataset, value_text
 from .files import write_text
-from .params import Params
+from .params import Params, canonical_model
 
 #: parameters shown beside the scalars: R and the numeric Params fields (the model, a name, is in the
 #: legend; a variant's own parameters only where a result records them)
@@ -160,8 +160,9 @@ def _select(ds: xr.Dataset, selection: Mapping[str, str], path: Path) -> xr.Data
             dims = ", ".join(_member_dims(ds)) or "none"
             raise ValueError(f"{path}: no dimension {name!r} to select (its dimensions: {dims})")
         values = ds[name].values
-        if values.dtype.kind in "OSU":  # a string coordinate (model): by name
-            hit = np.flatnonzero(values.astype(str) == text.strip())
+        if values.dtype.kind in "OSU":  # a string coordinate (model): by name, a model in its canonical form
+            want = canonical_model(text.strip()) if name == "model" else text.strip()
+            hit = np.flatnonzero(values.astype(str) == want)
         else:
             try:
                 value = float(text)

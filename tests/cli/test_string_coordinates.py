@@ -72,3 +72,11 @@ def test_plot_of_a_model_sweep(folder, name):
     proc = run("plot", name, "-o", f"{name}.png", cwd=folder)
     assert proc.returncode == 0, proc.stderr
     assert (folder / f"{name}.png").stat().st_size > 1000
+
+
+def test_a_model_is_selected_by_any_spelling(folder):
+    """Found beyond the issue: model=torquato+kt names the same model as kt+torquato (Params' canonical form)."""
+    proc = run("compare", "v.nc:model=KT,R=5,e_n=0.7", "v.nc:model=ekt,R=5,e_n=0.7", cwd=folder)
+    assert proc.returncode == 0 and "model kt)" in proc.stdout, proc.stderr
+    proc = run("compare", "v.nc:model=kt+nonsense,R=5,e_n=0.7", "v.nc:R=5,e_n=0.7,model=kt", cwd=folder)
+    assert proc.returncode == 2 and "nonsense" in proc.stderr

@@ -63,8 +63,10 @@ def test_compare_selects_by_model(folder):
     assert "model=kt" in proc.stdout and "model=ekt" in proc.stdout
     proc = run("compare", "--select", "model=kt", "--select", "e_n=0.7", "v.nc:R=5", "v.nc:R=6", cwd=folder)
     assert proc.returncode == 0, proc.stderr
+    proc = run("compare", "v.nc:model=torquato,R=5,e_n=0.7", "v.nc:R=5,e_n=0.7,model=kt", cwd=folder)
+    assert proc.returncode == 2 and "model=torquato is not in the file (model: ekt, kt)" in proc.stderr
     proc = run("compare", "v.nc:model=sideways,R=5,e_n=0.7", "v.nc:R=5,e_n=0.7,model=kt", cwd=folder)
-    assert proc.returncode == 2 and "model=sideways is not in the file (model: ekt, kt)" in proc.stderr
+    assert proc.returncode == 2 and "'sideways' is not a known model" in proc.stderr
 
 
 @pytest.mark.parametrize("name", ["v.nc", "t.nc"])

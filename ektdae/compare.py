@@ -17,8 +17,9 @@ from __future__ import annotations
 
 import itertools
 import math
+import sys
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -26,16 +27,16 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from .dataset import SCALARS, open_dataset
+from .dataset import N_R, PROFILES, SCALARS, open_dataset, value_text
+from .files import write_text
+from .params import Params, canonical_model
 
-#: profiles every kind of result holds (solves on y, traces and sweeps as `<name>_profile` on r)
-PROFILES = ("nu", "u", "w", "s", "q", "I")
-#: parameters shown beside the scalars (R and the Params fields)
-PARAMETERS = ("R", "e_n", "mu", "k_n", "theta", "nu_c", "eps_i")
+#: parameters shown beside the scalars: R and the numeric Params fields (the model, a name, is in the
+#: legend; a variant's own parameters only where a result records them)
+PARAMETERS = ("R", *(f.name for f in fields(Params) if f.name != "model"))
+_VARIANT_ONLY = tuple(name for name in PARAMETERS[1:] if getattr(Params(), name) is None and name != "nu_c")
 #: a file without a selection expands into at most this many cases
 MAX_CASES = 12
-#: the common y/R grid of the profile comparison
-N_R = 101
 #: dimensions along which profiles run (never selected)
 PROFILE_DIMS = ("y", "r")
 #: named points of a trace: point=fold, point=onset
@@ -59,7 +60,9 @@ class Case:
     r : numpy.ndarray
         The grid y/R of the profiles.
     profiles : dict of str to numpy.ndarray
-        nu, u, w, s, q, I on `r`.
+        The `dataset.PROFILES` (nu, s, u, w, q, I) on `r`.
+    model : str
+        The closure variant (``"ekt"``: the paper's).
     """
 
     label: str
@@ -68,6 +71,7 @@ class Case:
     scalars: dict[str, float]
     r: np.ndarray
     profiles: dict[str, np.ndarray] = field(default_factory=dict)
+    model: str = "ekt"
 
     def profile_on(self, r: np.ndarray, name: str) -> np.ndarray:
         """The profile `name` interpolated linearly onto the grid `r` of y/R."""
@@ -155,14 +159,18 @@ def _select(ds: xr.Dataset, selection: Mapping[str, str], path: Path) -> xr.Data
         if name not in ds.dims or name in PROFILE_DIMS:
             dims = ", ".join(_member_dims(ds)) or "none"
             raise ValueError(f"{path}: no dimension {name!r} to select (its dimensions: {dims})")
-        try:
-            value = float(text)
-        except ValueError:
-            raise ValueError(f"{path}: {name}={text!r} is not a number") from None
-        values = ds[name].values.astype(float)
-        hit = np.flatnonzero(np.isclose(values, value, rtol=1e-9, atol=1e-12))
+        values = ds[name].values
+        if values.dtype.kind in "OSU":  # a string coordinate (model): by name, a model in its canonical form
+            want = canonical_model(text.strip()) if name == "model" else text.strip()
+            hit = np.flatnonzero(values.astype(str) == want)
+        else:
+            try:
+                value = float(text)
+            except ValueError:
+                raise ValueError(f"{path}: {name}={text!r} is not a number") from None
+            hit = np.flatnonzero(np.isclose(values.astype(float), value, rtol=1e-9, atol=1e-12))
         if hit.size == 0:
-            shown = ", ".join(f"{v:g}" for v in values[:20]) + (", ..." if values.size > 20 else "")
+            shown = ", ".join(value_text(v) for v in values[:20]) + (", ..." if values.size > 20 else "")
             raise ValueError(f"{path}: {name}={text} is not in the file ({name}: {shown})")
         ds = ds.isel({name: int(hit[0])})
     for which in named.values():
@@ -191,6 +199,8 @@ def _value(ds: xr.Dataset, name: str) -> float:
 def _params(ds: xr.Dataset) -> dict[str, float]:
     out = {}
     for name in PARAMETERS:
+        if name in _VARIANT_ONLY and name not in ds.coords and f"param_{name}" not in ds.attrs:
+            continue  # a parameter of a variant this result's model does not use
         if name in ds.coords and ds[name].ndim == 0:
             out[name] = float(ds[name])
         else:
@@ -211,7 +221,8 @@ def _case(member: xr.Dataset, label: str) -> Case:
         profiles = {k: member[f"{k}_profile"].values.astype(float) for k in PROFILES if f"{k}_profile" in member}
     else:
         r, profiles = np.zeros(0), {}
-    return Case(label=label, kind=kind, params=_params(member), scalars=scalars, r=r, profiles=profiles)
+    model = str(member["model"].values) if "model" in member.coords else str(member.attrs.get("param_model", "ekt"))
+    return Case(label=label, kind=kind, params=_params(member), scalars=scalars, r=r, profiles=profiles, model=model)
 
 
 def _label(path: Path, at: Mapping[str, Any]) -> str:
@@ -405,7 +416,10 @@ def format_comparison(cases: Sequence[Case]) -> str:
     """
     letters = _letters(len(cases))
     lines = ["cases:"]
-    lines += [f"  {letter} = {c.label} ({c.kind})" for letter, c in zip(letters, cases, strict=True)]
+    lines += [
+        f"  {letter} = {c.label} ({c.kind}{'' if c.model == 'ekt' else ', model ' + c.model})"
+        for letter, c in zip(letters, cases, strict=True)
+    ]
     fmt = {"float_format": lambda v: f"{v:.6g}", "na_rep": "nan"}
     lines += ["", "scalars (differences from A):", scalar_table(cases).to_string(**fmt)]
     prof = profile_differences(cases)
@@ -444,10 +458,12 @@ def plot_overlay(cases: Sequence[Case], path: str | Path) -> Path:
     for ax in list(axes.flat)[len(names) :]:
         ax.set_visible(False)
     axes.flat[0].legend(fontsize=7)
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    from .plotting import save_figure
+
+    try:
+        return save_figure(fig, path)  # exactly path (a PNG unless its suffix names another format)
+    finally:
+        plt.close(fig)
 
 
 def to_table(ds: xr.Dataset, scalars_only: bool = False) -> pd.DataFrame:
@@ -502,8 +518,9 @@ def to_table(ds: xr.Dataset, scalars_only: bool = False) -> pd.DataFrame:
     return table[[c for c in first if c in table.columns] + rest]
 
 
-def export_csv(spec: str, out: str | Path | None = None, scalars_only: bool = False) -> Path:
-    """Write a result (or the members a spec selects) as CSV; returns the path written.
+def export_csv(spec: str, out: str | Path | None = None, scalars_only: bool = False) -> Path | None:
+    """Write a result (or the members a spec selects) as CSV; returns the path written (None for out="-":
+    standard output).
 
     Parameters
     ----------
@@ -527,6 +544,9 @@ def export_csv(spec: str, out: str | Path | None = None, scalars_only: bool = Fa
     ds = _select(read_result(path), own, path)
     if out is None:
         out = path.with_suffix(".scalars.csv" if scalars_only else ".csv")
-    out = Path(out)
-    to_table(ds, scalars_only=scalars_only).to_csv(out, index=False)
-    return out
+    text = to_table(ds, scalars_only=scalars_only).to_csv(index=False)
+    if str(out) == "-":  # standard output, as for other command-line tools
+        sys.stdout.write(text)
+        sys.stdout.flush()
+        return None
+    return write_text(out, text)

@@ -5,18 +5,14 @@ name; derived names (`nu_profile`, `Q_solution`, a swept coordinate) take theirs
 The parameters of a result are its `param_<field>` attributes, one per `Params` field (`param_attrs`,
 `params_of`). Every file is written to a temporary file in its folder and renamed into place
 (`write_netcdf`, `atomic_output`), so that an interrupted write never leaves a truncated file under
-the final name; `open_dataset` checks the schema of what it reads.
+the final name (`ektdae.files`, whose writers this module re-exports); `open_dataset` checks the schema of
+what it reads.
 """
 
 from __future__ import annotations
 
-import contextlib
 import json
-import os
-import signal
-import threading
-from collections.abc import Iterator
-from dataclasses import asdict, fields
+from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
 
@@ -24,6 +20,14 @@ import numpy as np
 import xarray as xr
 
 from ._version import __version__
+from .files import (  # noqa: F401 - the writers, re-exported: `ektdae.dataset.write_netcdf` is where users find them
+    atomic_output,
+    check_writable,
+    interrupts_deferred,
+    output_path,
+    write_netcdf,
+    write_text,
+)
 from .params import Params
 
 KIND_SOLVE = "solve"
@@ -171,6 +175,21 @@ def annotate(ds: xr.Dataset, swept: tuple[str, ...] | list[str] = ()) -> xr.Data
     return ds
 
 
+def value_text(value: Any) -> str:
+    """A coordinate value as text: a number with :g, a string (a model name) as it is."""
+    if hasattr(value, "values"):
+        value = value.values
+    if isinstance(value, np.ndarray):
+        value = value.item()
+    if isinstance(value, bytes):
+        value = value.decode()
+    if isinstance(value, str):
+        return value
+    if isinstance(value, int | np.integer):
+        return str(int(value))
+    return f"{float(value):g}"
+
+
 def common_r() -> np.ndarray:
     """The common grid of r = y/R (N_R points from the centreline to the wall)."""
     return np.linspace(0.0, 1.0, N_R)
@@ -238,6 +257,52 @@ def params_of(ds: xr.Dataset) -> Params:
     raise ValueError(f"the result records no parameters (missing attrs {', '.join(missing)})")
 
 
+@dataclass(frozen=True)
+class StoredSolution:
+    """What a solve Dataset records of its shooting solution: the attrs that warm starts and `check` read
+    (written by `solution.build_dataset`), parsed in this one place."""
+
+    R: float
+    has_bed: bool
+    segments: tuple[int, int]
+    unknowns: np.ndarray
+    scales: np.ndarray
+    tangent: np.ndarray | None
+    given: str
+    given_value: float
+    branch: str
+    rtol: float
+    atol: float
+    root_tol: float
+    p: float
+    Q: float
+    slope: float
+
+
+def stored_solution(ds: xr.Dataset) -> StoredSolution:
+    """The shooting solution a solve Dataset records; KeyError naming a missing attribute or variable,
+    ValueError (TypeError) for one that does not parse."""
+    a = ds.attrs
+    segments = json.loads(a["segments"]) if isinstance(a["segments"], str) else list(a["segments"])
+    return StoredSolution(
+        R=float(a["R"]),
+        has_bed=bool(int(a["has_bed"])),
+        segments=(int(segments[0]), int(segments[1])),
+        unknowns=np.asarray(a["shooting_unknowns"], dtype=float),
+        scales=np.asarray(a["state_scales"], dtype=float),
+        tangent=np.asarray(a["shooting_tangent"], dtype=float) if "shooting_tangent" in a else None,
+        given=str(a["given"]),
+        given_value=float(a["given_value"]),
+        branch=str(a["branch"]),
+        rtol=float(a["ida_rtol"]),
+        atol=float(a["ida_atol"]),
+        root_tol=float(a["root_tol"]),
+        p=float(ds["p"]),
+        Q=float(ds["Q"]),
+        slope=float(ds["dlnQ_dlnp"]) if "dlnQ_dlnp" in ds else float("nan"),
+    )
+
+
 def clean_attrs(attrs: dict[str, Any]) -> dict[str, Any]:
     """netCDF-safe attrs: numbers, strings and 1-d numeric arrays; dicts as JSON; bools as ints."""
     out: dict[str, Any] = {}
@@ -268,100 +333,6 @@ def base_attrs(kind: str) -> dict[str, Any]:
         "references": "Islam, Jenkins & Das (2022), Extended kinetic theory for granular flow in a vertical chute, "
         "J. Fluid Mech.",
     }
-
-
-# --- writing: temporary file in the same folder, then renamed into place ---------------------------
-
-
-def _tmp_name(path: Path) -> Path:
-    return path.with_name(f".{path.name}.{os.getpid()}.tmp")
-
-
-@contextlib.contextmanager
-def atomic_output(path: str | os.PathLike) -> Iterator[Path]:
-    """Yield a temporary path beside `path`; when the block succeeds it is renamed to `path`.
-
-    If the block raises (a full disk, a file size limit, an interrupt), the temporary file is removed
-    and `path` is left as it was: the old file intact, or no file at all.
-    """
-    path = Path(path)
-    tmp = _tmp_name(path)
-    try:
-        yield tmp
-        with open(tmp, "rb+") as fh:  # on disk before the rename makes it visible
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    finally:
-        with contextlib.suppress(FileNotFoundError):
-            tmp.unlink()
-
-
-@contextlib.contextmanager
-def interrupts_deferred() -> Iterator[None]:
-    """Ctrl-C (SIGINT) during the block takes effect when it ends, not inside it.
-
-    A KeyboardInterrupt raised inside xarray's netCDF write left its file lock held, and the write's own
-    cleanup then waited for that lock forever (an interrupted `ektdae sweep` hung while saving a point).
-    In the main thread only (signal handlers can be set nowhere else); elsewhere the block runs as is.
-    """
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    caught: list[int] = []
-    previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, previous)
-    if caught:
-        if callable(previous):
-            previous(signal.SIGINT, None)  # Python's default handler raises KeyboardInterrupt here
-        elif previous == signal.SIG_DFL:
-            raise KeyboardInterrupt
-
-
-def write_netcdf(ds: xr.Dataset, path: str | os.PathLike) -> Path:
-    """Write a result to netCDF atomically (temporary file in the same folder, then renamed).
-
-    A failed write (full disk, file size limit: the netCDF library's RuntimeError) raises OSError and
-    leaves path as it was. Ctrl-C during the write is acted on once the file is complete.
-    """
-    path = Path(path)
-    try:
-        with interrupts_deferred(), atomic_output(path) as tmp:
-            ds.to_netcdf(tmp)
-    except (OSError, RuntimeError) as exc:
-        state = "the old file is unchanged" if path.exists() else "nothing was written"
-        raise OSError(f"cannot write {path}: {' '.join(str(exc).split())} ({state})") from exc
-    return path
-
-
-def write_text(path: str | os.PathLike, text: str) -> Path:
-    """Write a text file atomically."""
-    path = Path(path)
-    with atomic_output(path) as tmp:
-        tmp.write_text(text)
-    return path
-
-
-def check_writable(path: str | os.PathLike) -> Path:
-    """Raise OSError (with a one-line message) unless a file can be written at path; before any work.
-
-    The folder must exist and take a new file; path must not be a folder. Nothing is left behind.
-    """
-    path = Path(path)
-    folder = path.parent if str(path.parent) else Path(".")
-    if path.is_dir():
-        raise IsADirectoryError(f"cannot write {path}: it is a folder, not a file")
-    if not folder.is_dir():
-        raise FileNotFoundError(f"cannot write {path}: no such folder {folder}")
-    probe = _tmp_name(path)
-    try:
-        probe.open("x").close()
-    except OSError as exc:
-        raise type(exc)(f"cannot write {path}: {exc.strerror or exc}") from None
-    probe.unlink()
-    return path
 
 
 # --- reading --------------------------------------------------------------------------------------

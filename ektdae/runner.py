@@ -28,6 +28,7 @@ import errno
 import json
 import math
 import os
+import shutil
 import sys
 import threading
 import time
@@ -39,13 +40,16 @@ from typing import Any
 
 import xarray as xr
 
-from .dataset import open_dataset, write_netcdf, write_text
+from .dataset import open_dataset
+from .files import write_netcdf, write_text
 from .progress import bar, logger
 
 log = logger(__name__)
 
 STORE_VERSION = 1
 LOCK_NAME = ".lock"
+#: Times a lock file that its holder removed meanwhile is opened again
+LOCK_ATTEMPTS = 5
 
 
 class Busy(RuntimeError):
@@ -166,7 +170,7 @@ class Store:
             yield self
 
     def status(self, key: str, retry_failed: bool = False) -> str | None:
-        """"ok", "failed" or None (still to compute)."""
+        """ "ok", "failed" or None (still to compute)."""
         if self.nc(key).exists():
             return "ok"
         if self.failed(key).exists() and not retry_failed:
@@ -222,21 +226,29 @@ class Store:
                 found[key] = self.load(key)
             except (ValueError, OSError) as exc:
                 bad = self.nc(key) if st == "ok" else self.failed(key)
-                log.warning("%s is truncated or unreadable (%s); computing it again", bad, _one_line(exc))
+                log.warning("%s is truncated or unreadable (%s); computing it again", bad, one_line(exc, MESSAGE_CHARS))
                 with contextlib.suppress(FileNotFoundError):
                     bad.unlink()
         return found
 
 
-def _one_line(exc: BaseException) -> str:
-    return " ".join(str(exc).split())[:300]
+#: The longest message a log line or a failure record of a job keeps.
+MESSAGE_CHARS = 300
+
+
+def one_line(exc: BaseException, limit: int | None = None) -> str:
+    """An exception's message on one line (its whitespace collapsed), at most limit characters."""
+    text = " ".join(str(exc).split())
+    return text if limit is None else text[:limit]
 
 
 @contextlib.contextmanager
-def lock(path: str | os.PathLike, what: str) -> Iterator[None]:
+def lock(path: str | os.PathLike, what: str, *, remove: bool = False) -> Iterator[None]:
     """Hold an exclusive lock on the file path (fcntl.flock) while the block runs; Busy if another process has it.
 
-    The lock goes with the process: a killed run leaves no stale lock. On platforms without fcntl, no lock.
+    The lock goes with the process: a killed run leaves no stale lock. remove: delete the lock file when the
+    block ends (while still holding it; a process that opened the file before then finds on locking that
+    it is no longer the one at path, and takes the new one). On platforms without fcntl, no lock.
     """
     try:
         import fcntl
@@ -244,22 +256,36 @@ def lock(path: str | os.PathLike, what: str) -> Iterator[None]:
         yield
         return
     path = Path(path)
-    fh = open(path, "a+")  # noqa: SIM115 - held for the duration of the block
-    try:
+    for _ in range(LOCK_ATTEMPTS):
+        fh = open(path, "a+")  # noqa: SIM115 - held for the duration of the block
         try:
             fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError as exc:
-            if exc.errno not in (errno.EAGAIN, errno.EACCES, errno.EWOULDBLOCK):
-                raise
             fh.seek(0)
             holder = fh.read().strip() or "?"
+            fh.close()
+            if exc.errno not in (errno.EAGAIN, errno.EACCES, errno.EWOULDBLOCK):
+                raise
             raise Busy(f"{what} is busy: another ektdae process (pid {holder}) is using it") from None
+        try:
+            same = os.fstat(fh.fileno()).st_ino == os.stat(path).st_ino
+        except FileNotFoundError:
+            same = False
+        if same:
+            break
+        fh.close()  # removed (or replaced) by its last holder since we opened it: lock the one at path
+    else:  # pragma: no cover - a lock file replaced LOCK_ATTEMPTS times in a row
+        raise Busy(f"{what} is busy: its lock file keeps changing")
+    try:
         fh.seek(0)
         fh.truncate()
         fh.write(str(os.getpid()))
         fh.flush()
         yield
     finally:
+        if remove:
+            with contextlib.suppress(FileNotFoundError):
+                path.unlink()
         fh.close()
 
 
@@ -291,7 +317,17 @@ def run(
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ValueError(f"workers = {workers!r} must be a positive integer")
     st = Store(store)
+    new = not st.path.exists()
     st.create()
+    try:
+        return _run_in(st, jobs, workers, scheduler, resume, retry_failed, progress, desc, describe)
+    except BaseException:
+        if new and st.is_empty():  # nothing finished (e.g. an unreachable scheduler): leave no store behind
+            shutil.rmtree(st.path, ignore_errors=True)
+        raise
+
+
+def _run_in(st: Store, jobs, workers, scheduler, resume, retry_failed, progress, desc, describe) -> dict[str, Outcome]:
     with st.locked():
         for f in st.remove_stale():
             log.info("removed %s, left by an interrupted write", f)
@@ -348,7 +384,7 @@ def run(
 
 def _describe(job: Job, out: Outcome) -> str:
     if not out.ok:
-        return f"FAILED ({out.reason}: {_one_line(Exception(out.message))})"
+        return f"FAILED ({out.reason}: {one_line(Exception(out.message), MESSAGE_CHARS)})"
     ds = out.ds
     if ds is not None and "Q_max" in ds and "point" in ds.dims:
         return f"{ds.sizes['point']} points, Q_max = {float(ds['Q_max']):.6g}"
@@ -357,7 +393,37 @@ def _describe(job: Job, out: Outcome) -> str:
     return "done"
 
 
+@contextlib.contextmanager
+def _main_not_rerun(todo: list[Job]) -> Iterator[None]:
+    """While the workers start: a spawned worker does not re-run the user's script.
+
+    A spawned process imports the parent's __main__ (by path, or by module name under `python -m`) to
+    find what the jobs refer to; a script that calls `ektdae.sweep` at top level, without an
+    `if __name__ == "__main__":` guard, then runs the sweep again in every worker, which dies trying to
+    start its own (BrokenProcessPool). The jobs' functions live in importable modules (Job's rule), so
+    unless one of them is defined in __main__ the workers need nothing from it: __main__'s path and
+    spec are hidden from multiprocessing while the pool runs, and restored after.
+    """
+    main = sys.modules.get("__main__")
+    if main is None or any(getattr(j.func, "__module__", None) == "__main__" for j in todo):
+        yield
+        return
+    saved = {k: main.__dict__[k] for k in ("__file__", "__spec__") if k in main.__dict__}
+    main.__dict__.pop("__file__", None)
+    main.__dict__["__spec__"] = None
+    try:
+        yield
+    finally:
+        main.__dict__.pop("__spec__", None)
+        main.__dict__.update(saved)
+
+
 def _run_pool(todo: list[Job], workers: int, on_done: Callable[[Job, Outcome], None]) -> None:
+    with _main_not_rerun(todo):
+        _run_pool_of(todo, workers, on_done)
+
+
+def _run_pool_of(todo: list[Job], workers: int, on_done: Callable[[Job, Outcome], None]) -> None:
     import multiprocessing
 
     # spawn: a clean interpreter per worker (no forked locks or threads); workers die with this process

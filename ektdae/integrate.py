@@ -541,8 +541,11 @@ def integrate_segment(
     events: bool = True,
     max_num_steps: int = MAX_NUM_STEPS,
     sens_atol: float = 1e-6,
+    y_out: np.ndarray | None = None,
 ) -> SegmentResult:
     """Integrate one region from y_a to y_b starting from the consistent state Y0.
+
+    y_out: the output positions (increasing, from y_a to y_b) instead of n_out uniform ones.
 
     With sensitivities, the columns are d/d(differential start components) and, if pressure_column,
     d/d(pressure parameter); `sens` holds d Y(y_b) / d(those), a (6, k) matrix. sens_atol is the absolute
@@ -551,7 +554,8 @@ def integrate_segment(
     task = SegmentTask(region, np.asarray(Y0, dtype=float), float(y_a), float(y_b), float(pressure), events)
     steps = min(max_num_steps, MAX_SENS_STEPS) if sensitivities else max_num_steps
     return _integrate_blocks(
-        [task], [0], params, sensitivities, pressure_column, rtol, atol, n_out, steps, sens_atol, False
+        [task], [0], params, sensitivities, pressure_column, rtol, atol, n_out, steps, sens_atol, False,
+        y_out=y_out,
     )[0]
 
 
@@ -599,6 +603,7 @@ def _integrate_blocks(
     sens_atol: float,
     stacked: bool,
     watch: bool = False,
+    y_out: np.ndarray | None = None,
 ) -> list[SegmentResult]:
     """One IDA run over tasks of one region and one events setting (one task unless stacked).
 
@@ -674,7 +679,7 @@ def _integrate_blocks(
     # three output points, not two: with two, scikit-sundae steps in one-step mode, where max_num_steps
     # does not bound the work; else uniform output (the kink of L = max(1, ...) in (2.9) makes clustered
     # grids no better)
-    tspan = np.linspace(t_a, t_b, 3 if n_out is None else n_out)
+    tspan = np.linspace(t_a, t_b, 3 if n_out is None else n_out) if y_out is None else np.asarray(y_out, float)
     counts = userdata[1]
     with captured_stdout() as printed:
         try:
@@ -690,7 +695,7 @@ def _integrate_blocks(
         # not repeated
         out = _integrate_blocks(
             tasks, task_ids, params, sensitivities, pressure_column, *asked,
-            n_out, max_num_steps, sens_atol, stacked, watch=False,
+            n_out, max_num_steps, sens_atol, stacked, watch=False, y_out=y_out,
         )  # fmt: skip
         out[0].nfev += int(counts[_N_RES])  # both runs' calls
         out[0].njev += int(counts[_N_JAC])

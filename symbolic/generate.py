@@ -34,7 +34,9 @@ from . import variants as vr
 
 ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / "ektdae" / "_generated"
-SOURCES = ("closures.py", "regions.py", "wall.py", "variants.py", "generate.py")
+SOURCES = (
+    "closures.py", "regions.py", "wall.py", "variants.py", "generate.py", "stability.py", "generate_stability.py",
+)  # fmt: skip
 #: The kinds of kernel module every model has, in the order they are generated.
 KINDS = ("collisional", "bed", "wall", "closures")
 #: The first line of every generated file.
@@ -376,16 +378,16 @@ def variant_bodies(variant: vr.Variant) -> dict[str, Body]:
         }
 
 
-def distinct_kernels(variants: Sequence[vr.Variant]) -> list[Kernel]:
+def distinct_kernels(variants: Sequence[vr.Variant], kinds: Sequence[str] = KINDS, bodies_of=None) -> list[Kernel]:
     """Every distinct kernel module: the variants whose module of a kind has the same body share one Kernel.
 
     Its closures are the slots on which all of its models agree, and every model with those closures must be one
     of them: then the module depends on those closures alone, its name says which, and names are unique.
     A kind whose bodies do not split that way (two slots acting only together) is an error.
     """
-    bodies = {v.name: variant_bodies(v) for v in variants}
+    bodies = {v.name: (bodies_of or variant_bodies)(v) for v in variants}
     kernels: list[Kernel] = []
-    for kind in KINDS:
+    for kind in kinds:
         groups: dict[Body, list[vr.Variant]] = {}
         for v in variants:
             groups.setdefault(bodies[v.name][kind], []).append(v)
@@ -447,6 +449,9 @@ def build() -> dict[str, str]:
     kernels = distinct_kernels(variants)
     files = {"__init__.py": _registry(variants, kernels)}
     files.update({f"{k.name}.py": k.text() for k in kernels})
+    from . import generate_stability  # the linear stability kernels (symbolic/stability.py)
+
+    files.update(generate_stability.build())
     return files
 
 

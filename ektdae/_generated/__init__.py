@@ -8,7 +8,7 @@ from . import bed, closures, collisional, wall
 
 __all__ = ['bed', 'closures', 'collisional', 'wall']
 MODEL = 'ekt'
-MODEL_HASH = 'b84b8eca6b7bea8a'
+MODEL_HASH = '6ec76b10c0c04b72'
 
 #: The components a model name may join with '+', in canonical order; 'ekt' alone is the paper's model.
 COMPONENTS = ('kt', 'torquato', 'johnson-jackson')
@@ -16,12 +16,12 @@ COMPONENTS = ('kt', 'torquato', 'johnson-jackson')
 #: region parameters (e_n, eps, k_n, nu_c), and the module of ektdae/_generated/ of each kind (models with
 #: the same closures where a kind depends on them share its module).
 MODELS = {
-    'ekt': {'model_hash': 'b84b8eca6b7bea8a', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional', 'bed': 'bed', 'wall': 'wall', 'closures': 'closures'}},
-    'kt': {'model_hash': 'e0aa7dcca13559dc', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_kt', 'bed': 'bed', 'wall': 'wall_kt', 'closures': 'closures_kt'}},
-    'torquato': {'model_hash': 'd292827e366a1bde', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_torquato', 'bed': 'bed', 'wall': 'wall_torquato', 'closures': 'closures_torquato'}},
-    'johnson-jackson': {'model_hash': 'ec1ef2d1fd535933', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional', 'bed': 'bed', 'wall': 'wall_johnson_jackson', 'closures': 'closures_johnson_jackson'}},
-    'kt+torquato': {'model_hash': 'cdbebd200ee74246', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_kt_torquato', 'bed': 'bed', 'wall': 'wall_kt_torquato', 'closures': 'closures_kt_torquato'}},
-    'kt+johnson-jackson': {'model_hash': 'ac44e8da141e9980', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_kt', 'bed': 'bed', 'wall': 'wall_johnson_jackson', 'closures': 'closures_kt_johnson_jackson'}},
-    'torquato+johnson-jackson': {'model_hash': '55311e0510ef364a', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_torquato', 'bed': 'bed', 'wall': 'wall_torquato_johnson_jackson', 'closures': 'closures_torquato_johnson_jackson'}},
-    'kt+torquato+johnson-jackson': {'model_hash': 'c16ae30fcefa3cf3', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_kt_torquato', 'bed': 'bed', 'wall': 'wall_torquato_johnson_jackson', 'closures': 'closures_kt_torquato_johnson_jackson'}},
+    'ekt': {'model_hash': '6ec76b10c0c04b72', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional', 'bed': 'bed', 'wall': 'wall', 'closures': 'closures'}},
+    'kt': {'model_hash': 'fb929deb4a4e3b45', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_kt', 'bed': 'bed', 'wall': 'wall_kt', 'closures': 'closures_kt'}},
+    'torquato': {'model_hash': '1e085ca4c4570e3c', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_torquato', 'bed': 'bed', 'wall': 'wall_torquato', 'closures': 'closures_torquato'}},
+    'johnson-jackson': {'model_hash': 'a4e4801de87885a8', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional', 'bed': 'bed', 'wall': 'wall_johnson_jackson', 'closures': 'closures_johnson_jackson'}},
+    'kt+torquato': {'model_hash': '8a045683f7c273c6', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_kt_torquato', 'bed': 'bed', 'wall': 'wall_kt_torquato', 'closures': 'closures_kt_torquato'}},
+    'kt+johnson-jackson': {'model_hash': '670811291c5d126c', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_kt', 'bed': 'bed', 'wall': 'wall_johnson_jackson', 'closures': 'closures_kt_johnson_jackson'}},
+    'torquato+johnson-jackson': {'model_hash': '62594544f058a571', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_torquato', 'bed': 'bed', 'wall': 'wall_torquato_johnson_jackson', 'closures': 'closures_torquato_johnson_jackson'}},
+    'kt+torquato+johnson-jackson': {'model_hash': '80ca70c6309870d2', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_kt_torquato', 'bed': 'bed', 'wall': 'wall_torquato_johnson_jackson', 'closures': 'closures_kt_torquato_johnson_jackson'}},
 }

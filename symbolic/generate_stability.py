@@ -44,6 +44,7 @@ def operator_body() -> g.Body:
         fns.append(_fn(f"{region}_B", args, B, f"B of the {region} region, flattened (equation, field)."))
     doc = "Perturbations of (s, q, p, -sigma_yy), flattened (quantity, field, y-order 0..1, power of i k 0..1)."
     fns.append(_fn("tractions", args, st.traction_coefficients(), doc))
+    fns.append(_fn("traction_slopes", args, st.traction_slopes(), "d/dy of the base (s, q)."))
     consts = (
         f"FIELDS = {st.FIELDS!r}\nEQUATIONS = {st.EQUATIONS!r}\nTRACTIONS = {st.TRACTIONS!r}\n"
         f"K_POWERS = {st.K_POWERS!r}\nARGS = {tuple(str(a) for a in args)!r}\n"
@@ -52,40 +53,68 @@ def operator_body() -> g.Body:
     return g._module(doc, "import numpy\n", consts, fns)
 
 
-def _material_fns(material, dissipation_one, dissipation_ell, ell, base_region) -> list[str]:
-    nT = [c.nu, st.Tsym, *PARAMS]
-    nTg = [c.nu, st.Tsym, st.gd_sym, *PARAMS]
-    fns = [
-        _fn("material", nT, material, "(p, eta, kappa, lam) and their partials in (nu, T): " + ", ".join(MATERIAL_OUT)),
-        _fn("dissipation_one", nTg, dissipation_one, "(gamma, gamma_n, gamma_T, gamma_g) with L = 1 in (2.9)."),
-        _fn("dissipation_ell", nTg, dissipation_ell, "(gamma, gamma_n, gamma_T, gamma_g) with L = f0 gd / w."),
-        _fn("ell", nTg, [ell], "f0 gd / w, the second argument of the max in (2.9) (0 where L is not used)."),
-    ]
-    states = list(base_region.states)
-    fns.append(
-        _fn("base", [*states, c.L_symbol, *PARAMS], st.base_derivatives(base_region),
-            "(" + ", ".join(st.BASE_OUT) + ") of the steady state at a point, from its right-hand side (exact).")
-    )  # fmt: skip
-    return fns
+def _glue(name: str, inner: str, args: str, pre: str, call: str, doc: str) -> str:
+    """A small wrapper kernel (hand-written glue, no coefficient): computes pre, then calls the inner kernel."""
+    return f'def {name}({args}):\n    """{doc}"""\n{pre}    return {inner}({call})\n'
 
 
 def collisional_body() -> g.Body:
-    fns = _material_fns(
-        st.collisional_material(),
-        st.collisional_dissipation("one"),
-        st.collisional_dissipation("ell"),
-        st.correlation_ratio_of_shear(),
-        r.collisional_region(),
+    """The collisional flow: kernels in g0's derivatives G0D (symbolic/stability.py) and their glue."""
+    P = ", ".join(map(str, PARAMS))
+    G = ", ".join(map(str, st.G0D))
+    nT = [c.nu, st.Tsym, *st.G0D, *PARAMS]
+    nTg = [c.nu, st.Tsym, st.gd_sym, *st.G0D, *PARAMS]
+    g0_args = [c.nu, c.nu_c]
+    pre = f"    {G}, = _g0_derivatives(nu, nu_c)\n"
+    fns = [
+        _fn("_g0_derivatives", g0_args, st.g0_derivatives(), "g0 and its nu-derivatives up to the third."),
+        _fn("_material", nT, st.collisional_material(), "material() in g0's derivatives."),
+        _glue("material", "_material", f"nu, T, {P}", pre, f"nu, T, {G}, {P}",
+              "(p, eta, kappa, lam) and their partials in (nu, T): " + ", ".join(MATERIAL_OUT)),
+    ]  # fmt: skip
+    for branch in ("one", "ell"):
+        fns.append(_fn(f"_dissipation_{branch}", nTg, st.collisional_dissipation(branch), "in g0's derivatives."))
+        L = "1" if branch == "one" else "f0 gd / w"
+        doc = f"(gamma, gamma_n, gamma_T, gamma_g) with L = {L}."
+        fns.append(_glue(f"dissipation_{branch}", f"_dissipation_{branch}", f"nu, T, gd, {P}", pre, f"nu, T, gd, {G}, {P}", doc))
+    fns.append(_fn("ell", [c.nu, st.Tsym, st.gd_sym, *PARAMS], [st.correlation_ratio_of_shear()],
+                   "f0 gd / w, the second argument of the max in (2.9)."))  # fmt: skip
+    phys = [c.nu, c.w, r.s, st.q_sym, c.L_symbol, *st.G0D, *PARAMS]
+    fns.append(_fn("_base", phys, st.collisional_base_derivatives(), "base() in physical variables."))
+    pre_b = (
+        "    nu = nu_c - numpy.exp(x)\n    w = numpy.exp(lw)\n    q = z * w * w\n"
+        f"    {G}, = _g0_derivatives(nu, nu_c)\n"
     )
-    consts = f"MATERIAL = {MATERIAL_OUT!r}\nBASE = {st.BASE_OUT!r}\n"
+    doc = "(" + ", ".join(st.BASE_OUT) + ") of the steady state at a point, from its right-hand side."
+    fns.append(_glue("base", "_base", f"x, s, u, z, lw, I, L, {P}", pre_b, f"nu, w, s, q, L, {G}, {P}", doc))
+    knots = tuple(float(v_) for v_ in st.kinks(c.g0(c.nu, c.nu_c), c.nu))
+    L_kink = c.correlation_length_in_regions(c.nu, c.w, c.du) == c.L_symbol
+    consts = (
+        f"MATERIAL = {MATERIAL_OUT!r}\nBASE = {st.BASE_OUT!r}\n"
+        "#: Volume fractions where a Piecewise closure switches (the base state is not smooth there).\n"
+        f"KINKS_NU = {knots!r}\n"
+        "#: Whether L = max(1, ell) (2.9) switches where ell = 1.\n"
+        f"KINK_ELL = {L_kink!r}\n"
+    )
     return g._module("Material functions and base derivatives of the collisional flow, for stability.",
                      "import numpy\n", consts, fns)  # fmt: skip
 
 
 def bed_body() -> g.Body:
+    nT = [c.nu, st.Tsym, *PARAMS]
+    nTg = [c.nu, st.Tsym, st.gd_sym, *PARAMS]
     dis = st.bed_dissipation()
-    fns = _material_fns(st.bed_material(), dis, dis, sp.Integer(0), r.bed_region())
-    consts = f"MATERIAL = {MATERIAL_OUT!r}\nBASE = {st.BASE_OUT!r}\n"
+    region = r.bed_region()
+    fns = [
+        _fn("material", nT, st.bed_material(), "(p, eta, kappa, lam) and their partials in (nu, T): "
+            + ", ".join(MATERIAL_OUT)),
+        _fn("dissipation_one", nTg, dis, "(gamma, gamma_n, gamma_T, gamma_g) of (2.14)."),
+        _fn("dissipation_ell", nTg, dis, "(gamma, gamma_n, gamma_T, gamma_g) of (2.14) (no L in the bed)."),
+        _fn("ell", nTg, [sp.Integer(0)], "0: no correlation length in the bed."),
+        _fn("base", [*region.states, c.L_symbol, *PARAMS], st.base_derivatives(region),
+            "(" + ", ".join(st.BASE_OUT) + ") of the steady state at a point, from its right-hand side (exact)."),
+    ]  # fmt: skip
+    consts = f"MATERIAL = {MATERIAL_OUT!r}\nBASE = {st.BASE_OUT!r}\nKINKS_NU = ()\nKINK_ELL = False\n"
     return g._module("Material functions and base derivatives of the erodible bed, for stability.",
                      "import numpy\n", consts, fns)  # fmt: skip
 

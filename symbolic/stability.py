@@ -28,6 +28,7 @@ a polynomial in K whose coefficients are real.
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import sympy as sp
@@ -264,6 +265,25 @@ def traction_coefficients() -> list[sp.Expr]:
     return out
 
 
+def traction_slopes() -> list[sp.Expr]:
+    """d/dy of the base shear stress and normal energy flux (for conditions at a displaced surface)."""
+    nu, u, v, T = _fields()
+    eta, kappa, lam = _material("eta", nu, T), _material("kappa", nu, T), _material("lam", nu, T)
+    s_base = (2 * eta * _strain(u, v)["x", "y"]).base
+    q_base = (-kappa * T.dy() - lam * nu.dy()).base
+    return [dy(s_base), dy(q_base)]
+
+
+def kinks(expr: sp.Expr, var: sp.Symbol) -> list[sp.Expr]:
+    """The values of var at which a Piecewise inside expr switches (conditions var < value)."""
+    out = []
+    for pw in expr.atoms(sp.Piecewise):
+        for _, cond in pw.args:
+            if isinstance(cond, sp.core.relational.Relational) and cond.lhs == var:
+                out.append(cond.rhs)
+    return sorted(set(out), key=float)
+
+
 def operator_args() -> list[sp.Symbol]:
     return [*BASE, *_material_symbols()]
 
@@ -271,6 +291,7 @@ def operator_args() -> list[sp.Symbol]:
 # --- per model: material functions from the closures ------------------------------------------------
 
 Tsym = sp.Symbol("T", positive=True)
+q_sym = sp.Symbol("q", real=True)
 gd_sym = sp.Symbol("gd", nonnegative=True)
 
 
@@ -280,8 +301,60 @@ def _partials(expr: sp.Expr) -> list[sp.Expr]:
     return [expr, sp.diff(expr, n), sp.diff(expr, T), sp.diff(expr, n, 2), sp.diff(expr, n, T), sp.diff(expr, T, 2)]
 
 
+#: g0 and its first three derivatives in nu, as symbols: the collisional kernels are generated in them
+#: (compact expressions, quick common-subexpression elimination) and a small kernel computes them.
+G0_ORDER = 3
+G0D = sp.symbols(f"g0_0:{G0_ORDER + 1}", real=True)
+_g0f = sp.Function("g0f")
+
+
+def g0_derivatives() -> list[sp.Expr]:
+    """g0 (the active variant's) and its derivatives d^j g0 / dnu^j, j = 0..G0_ORDER."""
+    g = c.g0(c.nu, c.nu_c)
+    return [sp.diff(g, c.nu, j) for j in range(G0_ORDER + 1)]
+
+
+@contextmanager
+def g0_as_function():
+    """Within: the closures see g0 as an undefined function g0f(nu) (the active variant's other slots kept)."""
+    table = dict(c._VARIANT_CLOSURES.get() or {})
+    table["g0"] = lambda nu, nu_c: _g0f(nu)
+    token = c._VARIANT_CLOSURES.set(table)
+    try:
+        yield
+    finally:
+        c._VARIANT_CLOSURES.reset(token)
+
+
+def in_g0_symbols(expr: sp.Expr) -> sp.Expr:
+    """expr as built (inside g0_as_function, g0 is already the function g0f)."""
+    return sp.sympify(expr)
+
+
+def g0_symbols_back(expr: sp.Expr) -> sp.Expr:
+    """Replace g0f(nu) and its nu-derivatives by the symbols G0D."""
+    expr = sp.sympify(expr)
+    reps = {sp.Derivative(_g0f(c.nu), (c.nu, j)): G0D[j] for j in range(G0_ORDER, 0, -1)}
+    out = expr.xreplace(reps).xreplace({_g0f(c.nu): G0D[0]})
+    assert not out.has(_g0f), "a derivative of g0 beyond G0_ORDER"
+    return out
+
+
+def _partials(expr: sp.Expr) -> list[sp.Expr]:
+    """(f, f_n, f_T, f_nn, f_nT, f_TT) of an expression in c.nu and Tsym (g0 as G0D symbols)."""
+    n, T = c.nu, Tsym
+    e = in_g0_symbols(expr)
+    out = [e, sp.diff(e, n), sp.diff(e, T), sp.diff(e, n, 2), sp.diff(e, n, T), sp.diff(e, T, 2)]
+    return [g0_symbols_back(x) for x in out]
+
+
 def collisional_material() -> list[sp.Expr]:
-    """p (2.3), eta from (2.4), kappa and lam from (2.8), each with its partials, in (nu, T)."""
+    """p (2.3), eta from (2.4), kappa and lam from (2.8), each with its partials, in (nu, T) and G0D."""
+    with g0_as_function():
+        return _collisional_material()
+
+
+def _collisional_material() -> list[sp.Expr]:
     nu, w = c.nu, sp.sqrt(Tsym)
     chi = c.contact_factor(nu, w, c.nu_c, c.k_n)
     p = c.pressure_collisional(nu, w, c.e_n, c.nu_c, c.k_n)
@@ -299,14 +372,46 @@ def collisional_dissipation(branch: str) -> list[sp.Expr]:
 
     A variant that replaces L (kinetic theory, L = 1) gives its own closure on both branches.
     """
+    with g0_as_function():
+        return _collisional_dissipation(branch)
+
+
+def _collisional_dissipation(branch: str) -> list[sp.Expr]:
     nu, w = c.nu, sp.sqrt(Tsym)
     chi = c.contact_factor(nu, w, c.nu_c, c.k_n)
     L = c.correlation_length_in_regions(nu, w, gd_sym)
     if L == c.L_symbol:  # the max of (2.9), one branch at a time
         L = sp.Integer(1) if branch == "one" else c.correlation_ratio(nu, w, gd_sym, c.e_n, c.eps, c.nu_c)
     L = L.replace(c.abs_real, lambda a: a)  # gd >= 0
-    gamma = c.f3(nu, c.eps, c.nu_c) * w**3 / (L * chi)
-    return [gamma, sp.diff(gamma, nu), sp.diff(gamma, Tsym), sp.diff(gamma, gd_sym)]
+    gamma = in_g0_symbols(c.f3(nu, c.eps, c.nu_c) * w**3 / (L * chi))
+    out = [gamma, sp.diff(gamma, nu), sp.diff(gamma, Tsym), sp.diff(gamma, gd_sym)]
+    return [g0_symbols_back(x) for x in out]
+
+
+def collisional_base_derivatives() -> list[sp.Expr]:
+    """(nu, nu', nu'', u', u'', T, T', T'') of the steady collisional flow at (nu, w, s, q), exact.
+
+    The rates (3.9), (3.11), (3.14)-(3.16) and their chain rule; L enters only through q' (an argument).
+    """
+    with g0_as_function():
+        return _collisional_base_derivatives()
+
+
+def _collisional_base_derivatives() -> list[sp.Expr]:
+    q = q_sym
+    rates = r.collisional_rates(q)
+    dnu, du, dw = (in_g0_symbols(rates[k]) for k in ("dnu", "du", "dw"))
+    dq = in_g0_symbols(rates["dq"])
+    nu, w = c.nu, c.w
+    speed = {nu: dnu, w: dw, r.s: -nu, q: dq}  # (3.11), (3.16), (3.9), (3.15)
+    T, dT = w**2, 2 * w * dw
+
+    def d_dy(e):
+        return sum(sp.diff(e, v_) * rate for v_, rate in speed.items())
+
+    # d/dnu of g0f(nu) appears through d_dy: nu' * g0f'(nu)
+    out = [nu, dnu, d_dy(dnu), du, d_dy(du), T, dT, d_dy(dT)]
+    return [g0_symbols_back(x) for x in out]
 
 
 def correlation_ratio_of_shear() -> sp.Expr:
@@ -361,7 +466,6 @@ BASE_OUT = ("nu", "nu_y", "nu_yy", "u_y", "u_yy", "T", "T_y", "T_yy")
 
 # --- per model: the wall conditions, linearised ---------------------------------------------------------
 
-q_sym = sp.Symbol("q", real=True)
 WALL_VARS = (c.nu, Tsym, r.u, r.s, q_sym)
 
 

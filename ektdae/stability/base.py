@@ -1,0 +1,228 @@
+"""The steady base state at the collocation nodes, from a solve Dataset, for the linear stability analysis.
+
+The Dataset's attrs keep the shooting unknowns; the steady solution is re-integrated from them (the same
+segments, tolerances and closures as the solve) with output at the nodes. Its y-derivatives come from the
+steady right-hand sides through the generated kernel `base` (exact), never from differentiating an
+interpolant; the material functions and their partial derivatives from the generated `material` and
+`dissipation_*` kernels (symbolic/stability.py).
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+from dataclasses import dataclass, field
+
+import numpy as np
+import xarray as xr
+
+from .. import _generated
+from ..dataset import params_of
+from ..integrate import BED, COLLISIONAL, consistent_start, integrate_segment
+from ..params import Params
+from ..shooting import Condition, ShootingSystem, problem
+from ..state import State
+from ..tolerances import Tolerances
+from .spectral import Chebyshev
+
+#: The stability kernels of each model (generated registry).
+_REGISTRY = importlib.import_module(f"{_generated.__name__}.stab_registry").STAB_MODELS
+OPERATOR = importlib.import_module(f"{_generated.__name__}.stab_operator")
+
+
+def stability_kernels(model: str) -> dict[str, object]:
+    """kind ('stab_collisional', 'stab_bed', 'stab_wall') -> the generated module of that model."""
+    return {kind: importlib.import_module(f"{_generated.__name__}.{name}") for kind, name in _REGISTRY[model].items()}
+
+
+@dataclass
+class RegionBase:
+    """The base state on one region's Chebyshev grid: the operator's arguments at every node."""
+
+    region: str  # COLLISIONAL or BED
+    grid: Chebyshev
+    Y: np.ndarray  # (n + 1, 6) steady state at the nodes
+    args: dict[str, np.ndarray] = field(default_factory=dict)  # OPERATOR.ARGS -> values at the nodes
+    ell: np.ndarray | None = None  # f0 |u'| / w (collisional), L = max(1, ell)
+
+    def arg_list(self) -> list[np.ndarray]:
+        return [self.args[a] for a in OPERATOR.ARGS]
+
+
+@dataclass
+class BaseState:
+    """A steady solution prepared for stability: its regions (centreline to wall), parameters and geometry."""
+
+    params: Params
+    R: float
+    h2: float
+    regions: list[RegionBase]
+    pressure: float  # the wall pressure p
+    Q: float
+    nu_bar: float
+    attrs: dict
+
+    @property
+    def has_bed(self) -> bool:
+        return self.h2 > 0.0
+
+
+def _system(ds: xr.Dataset) -> tuple[ShootingSystem, np.ndarray]:
+    a = ds.attrs
+    prm = params_of(ds)
+    X = np.asarray(a["shooting_unknowns"], dtype=float)
+    segments = json.loads(a["segments"]) if isinstance(a["segments"], str) else list(a["segments"])
+    prob = problem(float(a["R"]), bool(int(a["has_bed"])), Condition("p", float(ds["p"])), tuple(segments))
+    if len(X) != prob.n:
+        raise ValueError(f"ds holds {len(X)} shooting unknowns, its layout needs {prob.n}: not a steady solution")
+    tol = Tolerances(rtol=float(a["ida_rtol"]), atol=float(a["ida_atol"]), root_tol=float(a["root_tol"]))
+    return ShootingSystem(prob, prm, tol, np.asarray(a["state_scales"], dtype=float)), X
+
+
+def states_at(system: ShootingSystem, X: np.ndarray, region: str, y: np.ndarray) -> np.ndarray:
+    """The steady state (6 components) of the solution X at the increasing positions y of one region."""
+    out = np.full((len(y), 6), np.nan)
+    for sg in system.segments(X):
+        if sg.region != region:
+            continue
+        inside = np.nonzero((y >= sg.y_a - 1e-12 * system.problem.R) & (y <= sg.y_b + 1e-12 * system.problem.R))[0]
+        inside = inside[np.isnan(out[inside, 0])]
+        if len(inside) == 0:
+            continue
+        pts = np.clip(y[inside], sg.y_a, sg.y_b)
+        y_out = np.unique(np.concatenate([[sg.y_a], pts, [sg.y_b]]))
+        Y0 = consistent_start(sg.region, sg.start, sg.pressure, system.params)
+        res = integrate_segment(
+            sg.region, Y0, sg.y_a, sg.y_b, sg.pressure, system.params, rtol=system.tol.rtol, atol=system.tol.atol,
+            events=False, y_out=y_out,
+        )  # fmt: skip
+        if not res.success:
+            raise ValueError(f"re-integrating the steady solution failed ({res.reason}): not a steady solution")
+        out[inside] = res.Y[np.searchsorted(y_out, pts)]
+    if np.isnan(out).any():
+        raise ValueError("collocation nodes outside the segments of the solution")
+    return out
+
+
+def nodal(value, m: int) -> np.ndarray:
+    """A generated kernel's output as an array over m nodes (constants broadcast, stray axes dropped)."""
+    a = np.asarray(value, dtype=float)
+    return np.full(m, float(a.reshape(-1)[0])) if a.size == 1 else a.reshape(m)
+
+
+def _region_args(rb: RegionBase, params: Params, kernels: dict) -> None:
+    """Fill rb.args: the base state, its derivatives and the material functions at the nodes."""
+    mod = kernels["stab_collisional" if rb.region == COLLISIONAL else "stab_bed"]
+    prm = params.kernel_args  # e_n, eps, k_n, nu_c
+    cols = [rb.Y[:, i].copy() for i in range(6)]
+    m = len(rb.Y)
+    one = np.ones(m)
+    nu, dnu, _, du, _, T, _, _ = (nodal(v, m) for v in mod.base(*cols, one, *prm))
+    # one branch of every switching closure per piece (the pieces end where they switch): the side of the
+    # piece's middle node, also at its end nodes, where rounding could put the state on the other side
+    mid = m // 2
+    nu_eval = nu.copy()
+    for knot in mod.KINKS_NU:
+        side = 1.0 if nu[mid] >= knot else -1.0
+        wrong = np.sign(nu_eval - knot) != side
+        nu_eval[wrong] = knot + side * 1e-13
+    if rb.region == COLLISIONAL:
+        cols[State.X] = np.log(params.nu_c - nu_eval)
+    gd = np.abs(du)
+    ell = nodal(mod.ell(nu, T, gd, *prm), m)
+    L = np.maximum(1.0, ell)
+    nu, dnu, d2nu, du, d2u, T, dT, d2T = (nodal(v, m) for v in mod.base(*cols, L, *prm))
+    nu = nodal(mod.base(*[rb.Y[:, i] for i in range(6)], L, *prm)[0], m)  # the state's own nu
+    names = ("N", "N_y", "N_yy", "U_y", "U_yy", "T0", "T0_y", "T0_yy")
+    args = dict(zip(names, (nu, dnu, d2nu, du, d2u, T, dT, d2T), strict=True))
+    args["U"] = rb.Y[:, State.U].copy()
+    args["sgn"] = np.sign(du)
+    mat = mod.material(nu_eval, T, *prm)
+    args.update({name: nodal(v, m) for name, v in zip(mod.MATERIAL, mat, strict=True)})
+    use_ell = bool(ell[mid] > 1.0)
+    dis = mod.dissipation_ell(nu_eval, T, np.maximum(gd, 1e-300), *prm) if use_ell else mod.dissipation_one(
+        nu_eval, T, gd, *prm
+    )
+    for name, v in zip(("gamma", "gamma_n", "gamma_T", "gamma_g"), dis, strict=True):
+        args[name] = nodal(v, m)
+    rb.args = args
+    rb.ell = ell
+    bad = [k for k, v in args.items() if not np.all(np.isfinite(v))]
+    if bad:
+        raise ValueError(f"the base state gives non-finite {', '.join(bad)} at the collocation nodes")
+
+
+def _switch_quantities(system: ShootingSystem, X: np.ndarray, region: str, y: np.ndarray, kernels: dict) -> np.ndarray:
+    """At positions y, the quantities whose zeros are kinks of the closures: nu - nu_k for each KINKS_NU
+    value, and ell - 1 where L = max(1, ell) switches (2.9). Columns; empty for the bed."""
+    mod = kernels["stab_collisional" if region == COLLISIONAL else "stab_bed"]
+    cols = []
+    if mod.KINKS_NU or mod.KINK_ELL:
+        Y = states_at(system, X, region, y)
+        prm = system.params.kernel_args
+        m = len(y)
+        nu, _, _, du, _, T, _, _ = (nodal(v, m) for v in mod.base(*[Y[:, i] for i in range(6)], np.ones(m), *prm))
+        cols += [nu - knot for knot in mod.KINKS_NU]
+        if mod.KINK_ELL:
+            cols.append(nodal(mod.ell(nu, T, np.abs(du), *prm), m) - 1.0)
+    return np.array(cols).T if cols else np.zeros((len(y), 0))
+
+
+#: Samples per region to find where a closure switches; breakpoints closer than this fraction of the region
+#: to one of its ends are dropped (a sliver of a piece would hold nothing to resolve).
+SWITCH_SAMPLES = 400
+SLIVER = 1e-6
+
+
+def breakpoints(system: ShootingSystem, X: np.ndarray, region: str, a: float, b: float, kernels: dict) -> list[float]:
+    """The positions in (a, b) where a closure of the base state switches (g0's pieces, the max in 2.9)."""
+    from scipy.optimize import brentq
+
+    y = np.linspace(a, b, SWITCH_SAMPLES + 1)
+    F = _switch_quantities(system, X, region, y, kernels)
+    out = []
+    for j in range(F.shape[1]):
+        for i in np.nonzero(np.sign(F[:-1, j]) * np.sign(F[1:, j]) < 0)[0]:
+
+            def f(t, j=j):
+                return float(_switch_quantities(system, X, region, np.array([a, t]), kernels)[1, j])
+
+            root = brentq(f, y[i], y[i + 1], xtol=1e-14 * max(1.0, b), rtol=1e-15)
+            if a + SLIVER * (b - a) < root < b - SLIVER * (b - a):
+                out.append(root)
+    return sorted(out)
+
+
+def base_state(ds: xr.Dataset, n: int) -> BaseState:
+    """The steady solution of a solve Dataset on Chebyshev grids of degree n, one per piece.
+
+    The pieces: the bed [0, h2] (if any) and the collisional flow [h2, R], the latter split where a closure
+    switches (g0's pieces, L = max(1, ell)): the base state is analytic inside each piece, so that the
+    collocation converges spectrally.
+    """
+    if ds.attrs.get("ektdae_kind") != "solve":
+        raise ValueError(f"ds is not a steady solution (ektdae_kind = {ds.attrs.get('ektdae_kind')!r})")
+    system, X = _system(ds)
+    params = system.params
+    kernels = stability_kernels(params.model)
+    R = system.problem.R
+    h2 = float(ds["h2"]) if system.problem.has_bed else 0.0
+    spans = [(BED, 0.0, h2)] if h2 > 0 else []
+    spans.append((COLLISIONAL, h2, R))
+    regions = []
+    for region, a, b in spans:
+        cuts = [a, *breakpoints(system, X, region, a, b, kernels), b]
+        for lo, hi in zip(cuts[:-1], cuts[1:], strict=True):
+            grid = Chebyshev(n, lo, hi)
+            rb = RegionBase(region, grid, states_at(system, X, region, grid.y))
+            _region_args(rb, params, kernels)
+            regions.append(rb)
+    return BaseState(params, R, h2, regions, float(ds["p"]), float(ds["Q"]), float(ds["nu_bar"]), dict(ds.attrs))
+
+
+def base_at(ds: xr.Dataset, X: np.ndarray, region: str, y: np.ndarray) -> np.ndarray:
+    """The steady state of the shooting unknowns X (of the layout of ds) at positions y of a region."""
+    system, _ = _system(ds)
+    return states_at(system, np.asarray(X, float), region, np.asarray(y, float))
+
+

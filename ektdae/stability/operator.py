@@ -1,0 +1,330 @@
+"""The discretised linear operator: sigma B x = A x on Chebyshev pieces, algebraic rows eliminated.
+
+The base state comes in pieces from the centreline to the wall (the bed; the collisional flow, split where a
+closure switches). Unknowns per piece, in order: nu at its volume-fraction nodes (the n - 1 interior nodes;
+the last node too for the bed at the bed surface, the first too for the collisional flow there), then u, v,
+T at the n + 1 nodes. Rows per piece: (3.1) at its volume-fraction nodes, (3.2) along x and y and (3.3) at
+every node; the rows of the end nodes of the last three are replaced by boundary or join conditions, and at
+the bed surface the collisional (3.1) row at the surface by the surface's definition. Those rows carry no
+sigma: `reduce` eliminates through them the values they fix (u, v, T at each end of a piece; nu on the
+collisional side of the bed surface), which leaves B diagonal and invertible: no infinite eigenvalue.
+
+Joins: inside a region, u, v, T, the shear traction, the normal traction and the normal energy flux are
+continuous. The bed surface (nu = nu_c on the bed side, nu_c - eps_i on the collisional side, ERRATA 5)
+moves by eta(x, t) = -nu'_bed / N'_bed: at the displaced surface u, T, the tangential traction and the
+normal energy flux are continuous, mass crosses it conservatively, and nu = nu_c - eps_i on its collisional
+side (docs/stability.md).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..integrate import BED, COLLISIONAL
+from ..state import State
+from .base import OPERATOR, BaseState, RegionBase, nodal, stability_kernels
+
+FIELDS = OPERATOR.FIELDS  # ("nu", "u", "v", "T")
+EQUATIONS = OPERATOR.EQUATIONS  # ("mass", "x_momentum", "y_momentum", "energy")
+PARITIES = ("symmetric", "antisymmetric")
+#: At the centreline, by parity: for each of (x_momentum, y_momentum, energy) the field and its derivative
+#: order that vanishes (symmetric: u, T even and v odd; antisymmetric the other way).
+CENTRE = {
+    "symmetric": (("u", 1), ("v", 0), ("T", 1)),
+    "antisymmetric": (("u", 0), ("v", 1), ("T", 0)),
+}
+
+
+@dataclass(frozen=True)
+class PieceLayout:
+    """Where one piece's unknowns and rows sit in the global vector and matrix."""
+
+    offset: int  # first unknown (and first row)
+    n: int  # Chebyshev degree: n + 1 nodes
+    nu_nodes: tuple[int, ...]  # the nodes that carry a volume-fraction unknown (and a (3.1) row)
+
+    @property
+    def size(self) -> int:
+        return len(self.nu_nodes) + 3 * (self.n + 1)
+
+    def field(self, name: str) -> slice:
+        m, k = self.n + 1, len(self.nu_nodes)
+        start = {"nu": 0, "u": k, "v": k + m, "T": k + 2 * m}[name]
+        return slice(self.offset + start, self.offset + start + (k if name == "nu" else m))
+
+    def index(self, name: str, node: int) -> int:
+        """The unknown of a field at a node."""
+        if name == "nu":
+            return self.offset + self.nu_nodes.index(node)
+        return self.field(name).start + node
+
+    def row(self, equation: str, node: int) -> int:
+        if equation == "mass":
+            return self.offset + self.nu_nodes.index(node)
+        m, k = self.n + 1, len(self.nu_nodes)
+        return self.offset + k + m * (EQUATIONS.index(equation) - 1) + node
+
+
+@dataclass
+class Discretisation:
+    """The generalised eigenproblem sigma B x = A x of one base state, wavenumber and parity.
+
+    A, B : the full (square) matrices; the rows in `algebraic` have B = 0 (boundary, join conditions) and
+        fix the unknowns in `eliminated` (`reduce`).
+    layouts : per piece (centreline first) where its unknowns are (`PieceLayout.field`, `index`).
+    nodes : per piece the node positions y.
+    surface : (the bed piece's layout index, N' on the bed side) where the bed surface displacement
+        eta = -nu_bed(h2) / N'_bed is read, or None without a bed.
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    layouts: list[PieceLayout]
+    nodes: list[np.ndarray]
+    algebraic: list[int]
+    eliminated: list[int]
+    surface: tuple[int, float] | None
+    k: float
+    parity: str
+
+
+class _Piece:
+    """One piece's operators and the rows it contributes (a helper of `discretise`)."""
+
+    def __init__(self, rb: RegionBase, lay: PieceLayout, k: float, size: int):
+        self.rb, self.lay, self.k, self.size = rb, lay, k, size
+        g = rb.grid
+        eye = np.eye(g.n + 1)
+        # nu lives on nu_nodes: E extends its values (a polynomial through them) to every node
+        from .spectral import barycentric_matrix
+
+        xi = np.cos(np.pi * np.arange(g.n + 1) / g.n)
+        E = barycentric_matrix(xi[list(lay.nu_nodes)], xi)
+        self.ops = {"nu": [E, g.D @ E, g.D2 @ E], "u": [eye, g.D, g.D2], "v": [eye, g.D, g.D2], "T": [eye, g.D, g.D2]}
+        self.name = "collisional" if rb.region == COLLISIONAL else "bed"
+        m = g.n + 1
+        self.Af = [nodal(c, m) for c in getattr(OPERATOR, f"{self.name}_A")(*rb.arg_list())]
+        self.Bf = [nodal(c, m) for c in getattr(OPERATOR, f"{self.name}_B")(*rb.arg_list())]
+
+    def equation_block(self, e: int) -> tuple[np.ndarray, np.ndarray]:
+        """A and B rows of equation e at every node, over the global unknowns."""
+        m = self.rb.grid.n + 1
+        A = np.zeros((m, self.size), dtype=complex)
+        B = np.zeros((m, self.size), dtype=complex)
+        powers = len(OPERATOR.K_POWERS)
+        for f, fld in enumerate(FIELDS):
+            cols = self.lay.field(fld)
+            for order in range(3):
+                base = (e * len(FIELDS) + f) * 3 * powers + order * powers
+                coef = sum(self.Af[base + p] * (1j * self.k) ** p for p in range(powers))
+                if np.any(coef != 0):
+                    A[:, cols] += coef[:, None] * self.ops[fld][order]
+            b = self.Bf[e * len(FIELDS) + f]
+            if np.any(b != 0):
+                B[:, cols] += b[:, None] * self.ops[fld][0]
+        return A, B
+
+    def value(self, fld: str, node: int, order: int = 0) -> np.ndarray:
+        row = np.zeros(self.size, dtype=complex)
+        row[self.lay.field(fld)] = self.ops[fld][order][node]
+        return row
+
+    def tractions(self, node: int) -> dict[str, np.ndarray]:
+        """Rows giving the perturbations of (s, q, p, normal_stress) at one node."""
+        args = [np.asarray(a).reshape(-1)[node] if np.size(a) > 1 else a for a in self.rb.arg_list()]
+        t = [float(np.asarray(c).reshape(-1)[0]) for c in OPERATOR.tractions(*args)]
+        out, i = {}, 0
+        for qname in OPERATOR.TRACTIONS:
+            row = np.zeros(self.size, dtype=complex)
+            for fld in FIELDS:
+                for order in range(2):
+                    c = t[i] + t[i + 1] * 1j * self.k
+                    i += 2
+                    if c != 0:
+                        row += c * self.value(fld, node, order)
+            out[qname] = row
+        return out
+
+    def slopes(self, node: int) -> tuple[float, float]:
+        """d/dy of the base (s, q) at a node."""
+        args = [np.asarray(a).reshape(-1)[node] if np.size(a) > 1 else a for a in self.rb.arg_list()]
+        return tuple(float(np.asarray(c).reshape(-1)[0]) for c in OPERATOR.traction_slopes(*args))
+
+    def arg(self, name: str, node: int) -> float:
+        return float(self.rb.args[name][node])
+
+
+def _wall_rows(base: BaseState, pc: _Piece) -> tuple[np.ndarray, np.ndarray]:
+    """The linearised wall conditions (slip, energy) at the last node of the collisional flow."""
+    prm = base.params
+    wall = stability_kernels(prm.model)["stab_wall"]
+    n = pc.rb.grid.n
+    Yw = pc.rb.Y[-1]
+    nu, T = pc.arg("N", n), pc.arg("T0", n)
+    s, u, q = Yw[State.S], Yw[State.U], Yw[State.Z] * T
+    ell, *dell = (float(np.asarray(v).reshape(-1)[0]) for v in wall.ell_gradient(nu, T, u, s, q, *prm.kernel_args))
+    L = max(1.0, ell)
+    lin = [float(np.asarray(v).reshape(-1)[0]) for v in wall.linearisation(nu, T, u, s, q, L, *prm.wall_args)]
+    tr = pc.tractions(n)
+    pert = [pc.value("nu", n), pc.value("T", n), pc.value("u", n), tr["s"], tr["q"]]
+    rows = []
+    for r_ in range(2):
+        d = np.array(lin[r_ * 5 : (r_ + 1) * 5])
+        if ell > 1.0:  # L_b = ell: its dependence on the wall state (2.9)
+            d = d + lin[10 + r_] * np.array(dell)
+        rows.append(sum(d[i] * pert[i] for i in range(5)))
+    return rows[0], rows[1]
+
+
+def _layouts(base: BaseState, parity: str) -> list[PieceLayout]:
+    out, offset = [], 0
+    pieces = base.regions
+    for i, rb in enumerate(pieces):
+        n = rb.grid.n
+        nodes = list(range(0 if i == 0 and parity == "antisymmetric" else 1, n))  # odd nu: nu(0) = 0
+        if rb.region == BED and i + 1 < len(pieces) and pieces[i + 1].region == COLLISIONAL:
+            nodes.append(n)  # nu on the bed side of the surface: it carries the surface displacement
+        if rb.region == COLLISIONAL and i > 0 and pieces[i - 1].region == BED:
+            nodes.insert(0, 0)  # nu on the collisional side of the surface: fixed by the surface's definition
+        lay = PieceLayout(offset, n, tuple(nodes))
+        out.append(lay)
+        offset += lay.size
+    return out
+
+
+def discretise(base: BaseState, k: float, parity: str) -> Discretisation:
+    """A, B (full, with the algebraic rows) of the base state at wavenumber k and parity.
+
+    The unknowns and rows are laid out per piece as `PieceLayout` says; `reduce` turns the result into a
+    standard eigenproblem. Reusable with another discretisation in y: the coefficients come from
+    `_Piece.equation_block` (the generated OPERATOR kernels on the base state's nodes).
+    """
+    if parity not in PARITIES:
+        raise ValueError(f"parity {parity!r} must be one of {PARITIES}")
+    layouts = _layouts(base, parity)
+    size = sum(lay.size for lay in layouts)
+    pieces = [_Piece(rb, lay, k, size) for rb, lay in zip(base.regions, layouts, strict=True)]
+    A = np.zeros((size, size), dtype=complex)
+    B = np.zeros((size, size), dtype=complex)
+    mass_rows = {}
+    for pc in pieces:
+        for e, eq in enumerate(EQUATIONS):
+            a, b = pc.equation_block(e)
+            nodes = list(pc.lay.nu_nodes) if eq == "mass" else list(range(pc.rb.grid.n + 1))
+            rows = [pc.lay.row(eq, j) for j in nodes]
+            A[rows], B[rows] = a[nodes], b[nodes]
+            if eq == "mass":
+                mass_rows[id(pc)] = a  # every node, for the bed surface
+    algebraic: list[int] = []
+    eliminated: list[int] = []
+
+    def put(row: int, values: np.ndarray, fixes: int) -> None:
+        A[row], B[row] = values, 0.0
+        algebraic.append(row)
+        eliminated.append(fixes)
+
+    first, last = pieces[0], pieces[-1]
+    for eq, (fld, order) in zip(EQUATIONS[1:], CENTRE[parity], strict=True):
+        put(first.lay.row(eq, 0), first.value(fld, 0, order), first.lay.index(fld, 0))
+    if parity == "antisymmetric":
+        # nu odd: (3.1) at the centreline gives nu(0) = 0 only where sigma + i k U(0) != 0; stated, it also
+        # holds at k = 0 (else a density jump at the centreline would pass for a steady mode)
+        put(first.lay.row("mass", 0), first.value("nu", 0), first.lay.index("nu", 0))
+    n = last.rb.grid.n
+    slip, energy = _wall_rows(base, last)
+    put(last.lay.row("x_momentum", n), slip, last.lay.index("u", n))
+    put(last.lay.row("y_momentum", n), last.value("v", n), last.lay.index("v", n))  # no penetration
+    put(last.lay.row("energy", n), energy, last.lay.index("T", n))
+    surface = None
+    for i in range(len(pieces) - 1):
+        lo, hi = pieces[i], pieces[i + 1]
+        if lo.rb.region == hi.rb.region:
+            _smooth_join(lo, hi, put)
+        else:
+            surface = (i, _surface_join(lo, hi, mass_rows[id(lo)], mass_rows[id(hi)], k, put))
+    return Discretisation(A, B, layouts, [rb.grid.y for rb in base.regions], algebraic, eliminated, surface, k, parity)
+
+
+def _smooth_join(lo: _Piece, hi: _Piece, put) -> None:
+    """Continuity of u, v, T and of the shear traction, normal traction and normal energy flux."""
+    n = lo.rb.grid.n
+    for eq, fld in zip(EQUATIONS[1:], ("u", "v", "T"), strict=True):
+        put(lo.lay.row(eq, n), lo.value(fld, n) - hi.value(fld, 0), lo.lay.index(fld, n))
+    t_lo, t_hi = lo.tractions(n), hi.tractions(0)
+    for eq, fld, q in zip(EQUATIONS[1:], ("u", "v", "T"), ("s", "normal_stress", "q"), strict=True):
+        put(hi.lay.row(eq, 0), t_lo[q] - t_hi[q], hi.lay.index(fld, 0))
+
+
+def _surface_join(lo: _Piece, hi: _Piece, mass_lo: np.ndarray, mass_hi: np.ndarray, k: float, put) -> float:
+    """The bed surface, moved by eta = -nu_bed / N'_bed (nu = nu_c at the displaced surface). Returns N'_bed.
+
+    At y = h2 + eta, to first order f(h2) + eta F'(h2) on each side: u and T continuous, the tangential
+    traction s + i k eta p continuous, the normal energy flux continuous; mass conserved across the moving
+    surface, N_b (v_b - D eta/Dt) = N_c (v_c - D eta/Dt); nu = nu_c - eps_i on the collisional side, and
+    that relation's time derivative through (3.1) on both sides.
+    """
+    n = lo.rb.grid.n
+    dN_lo, dN_hi = lo.arg("N_y", n), hi.arg("N_y", 0)
+    eta = -lo.value("nu", n) / dN_lo  # the displacement, as a row over the unknowns
+    t_lo, t_hi = lo.tractions(n), hi.tractions(0)
+    (ds_lo, dq_lo), (ds_hi, dq_hi) = lo.slopes(n), hi.slopes(0)
+    u_jump = lo.value("u", n) - hi.value("u", 0) + (lo.arg("U_y", n) - hi.arg("U_y", 0)) * eta
+    T_jump = lo.value("T", n) - hi.value("T", 0) + (lo.arg("T0_y", n) - hi.arg("T0_y", 0)) * eta
+    p_lo, p_hi = lo.arg("p", n), hi.arg("p", 0)
+    s_jump = t_lo["s"] - t_hi["s"] + (ds_lo - ds_hi + 1j * k * (p_lo - p_hi)) * eta
+    q_jump = t_lo["q"] - t_hi["q"] + (dq_lo - dq_hi) * eta
+    put(lo.lay.row("x_momentum", n), u_jump, lo.lay.index("u", n))
+    put(lo.lay.row("y_momentum", n), s_jump, lo.lay.index("v", n))
+    put(lo.lay.row("energy", n), T_jump, lo.lay.index("T", n))
+    # mass: N_b v_b - N_c v_c = (N_b - N_c) (sigma + i k U) eta, with sigma eta = -(sigma nu_b)/N'_b = -mass_lo/N'_b
+    N_lo, N_hi, U = lo.arg("N", n), hi.arg("N", 0), lo.arg("U", n)
+    sigma_eta = -mass_lo[n] / dN_lo
+    flux = N_lo * lo.value("v", n) - N_hi * hi.value("v", 0) - (N_lo - N_hi) * (sigma_eta + 1j * k * U * eta)
+    put(hi.lay.row("x_momentum", 0), flux, hi.lay.index("u", 0))
+    put(hi.lay.row("energy", 0), q_jump, hi.lay.index("T", 0))
+    # nu_c = N_c + nu_c' + eta N'_c on the collisional side, and its time derivative (sigma nu from 3.1)
+    put(hi.lay.row("mass", 0), hi.value("nu", 0) + dN_hi * eta, hi.lay.index("nu", 0))
+    put(hi.lay.row("y_momentum", 0), mass_hi[0] + dN_hi * sigma_eta, hi.lay.index("v", 0))
+    return dN_lo
+
+
+@dataclass
+class Reduced:
+    """The standard eigenproblem M z = sigma z left after eliminating the algebraic rows; x = P z."""
+
+    M: np.ndarray
+    P: np.ndarray
+
+
+def reduce(disc: Discretisation) -> Reduced:
+    """Eliminate the values the algebraic rows fix; B of the rest is diagonal and invertible."""
+    A, B = disc.A, disc.B
+    size = A.shape[0]
+    alg = np.array(disc.algebraic)
+    fixed = np.array(disc.eliminated)
+    if len(set(disc.eliminated)) != len(fixed):
+        raise RuntimeError("two algebraic rows fix the same unknown")
+    rows = np.setdiff1d(np.arange(size), alg)
+    cols = np.setdiff1d(np.arange(size), fixed)
+    G = -np.linalg.solve(A[np.ix_(alg, fixed)], A[np.ix_(alg, cols)])  # the fixed values from the rest
+    P = np.zeros((size, len(cols)), dtype=complex)
+    P[cols, np.arange(len(cols))] = 1.0
+    P[fixed] = G
+    Ar = A[rows] @ P
+    Br = B[rows] @ P
+    d = np.diag(Br)
+    off = Br - np.diag(d)
+    if np.any(d == 0) or np.any(np.abs(off) > 1e-12 * np.max(np.abs(d))):
+        raise RuntimeError("B is not diagonal after the elimination (a row with sigma was eliminated)")
+    return Reduced(Ar / d[:, None], P)
+
+
+def surface_displacement(disc: Discretisation, x: np.ndarray) -> complex:
+    """eta of a full eigenvector x (0 without a bed)."""
+    if disc.surface is None:
+        return 0.0j
+    i, dN = disc.surface
+    lay = disc.layouts[i]
+    return complex(-x[lay.index("nu", lay.n)] / dN)

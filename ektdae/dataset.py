@@ -96,6 +96,11 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "stop_reason": ("1", "why the trace stopped ('' if it failed)"),
     "corrections": ("1", "number of Newton corrections of the trace (-1 if it failed)"),
     "point": ("1", "index of the point along the family"),
+    "shooting_unknowns": ("1", "the shooting unknowns X of the point (NaN-padded)"),
+    "shooting_tangent": ("1", "the tangent dX/dlnp of the family at the point (NaN-padded)"),
+    "state_scales": ("1", "the residual scales of the state components the point was solved with"),
+    "unknown": ("1", "index of a shooting unknown"),
+    "state": ("1", "index of a state component (x or nu, s, u, z, lw, I)"),
 }
 
 #: what a derived name adds to the long name of the variable it derives from

@@ -470,6 +470,12 @@ def _follow(tr: _Tracer, params: Params, p_start, Q_end_fraction: float, step: f
     return points, fold, onset, stop_reason
 
 
+def _padded(v: np.ndarray, width: int) -> np.ndarray:
+    out = np.full(width, np.nan)
+    out[: len(v)] = v
+    return out
+
+
 def _trace_dataset(tr: _Tracer, points: list[Point], fold, onset, stop_reason: str, wall: float) -> xr.Dataset:
     # continuation order: along the family from the dilute end (neither p nor Q need be monotone)
     allpts = list({id(p): p for p in points}.values())
@@ -502,6 +508,12 @@ def _trace_dataset(tr: _Tracer, points: list[Point], fold, onset, stop_reason: s
     for k, v in profiles.items():
         data[f"{k}_profile"] = (("point", "r"), np.vstack(v))
     data["region_profile"] = (("point", "r"), np.vstack(regions))
+    # each point's shooting unknowns and tangent (NaN-padded: the layouts with and without a bed differ in
+    # length) and residual scales: what ektdae.stability re-integrates each point from
+    width = max(len(pt.X) for pt in allpts)
+    data["shooting_unknowns"] = (("point", "unknown"), np.vstack([_padded(pt.X, width) for pt in allpts]))
+    data["shooting_tangent"] = (("point", "unknown"), np.vstack([_padded(pt.tangent, width) for pt in allpts]))
+    data["state_scales"] = (("point", "state"), np.vstack([np.asarray(pt.scales, float) for pt in allpts]))
     data["Q_max"] = ((), fold.Q if fold is not None else math.nan)
     data["p_fold"] = ((), p_fold)
     data["p_onset"] = ((), math.exp(onset.lnP) if onset is not None else math.nan)
@@ -518,6 +530,7 @@ def _trace_dataset(tr: _Tracer, points: list[Point], fold, onset, stop_reason: s
             "R": tr.R,
             "segments": list(map(int, (tr.m_bed, tr.m_coll))),
             "ida_rtol": tr.tol.rtol,
+            "ida_atol": tr.tol.atol,
             "root_tol": tr.tol.root_tol,
             "stop_reason": stop_reason,
             "corrections": tr.corrections,

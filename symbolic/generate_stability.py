@@ -76,7 +76,8 @@ def collisional_body() -> g.Body:
         fns.append(_fn(f"_dissipation_{branch}", nTg, st.collisional_dissipation(branch), "in g0's derivatives."))
         L = "1" if branch == "one" else "f0 gd / w"
         doc = f"(gamma, gamma_n, gamma_T, gamma_g) with L = {L}."
-        fns.append(_glue(f"dissipation_{branch}", f"_dissipation_{branch}", f"nu, T, gd, {P}", pre, f"nu, T, gd, {G}, {P}", doc))
+        call = f"nu, T, gd, {G}, {P}"
+        fns.append(_glue(f"dissipation_{branch}", f"_dissipation_{branch}", f"nu, T, gd, {P}", pre, call, doc))
     fns.append(_fn("ell", [c.nu, st.Tsym, st.gd_sym, *PARAMS], [st.correlation_ratio_of_shear()],
                    "f0 gd / w, the second argument of the max in (2.9)."))  # fmt: skip
     phys = [c.nu, c.w, r.s, st.q_sym, c.L_symbol, *st.G0D, *PARAMS]

@@ -60,23 +60,91 @@ class BaseState:
     pressure: float  # the wall pressure p
     Q: float
     nu_bar: float
-    attrs: dict
+    steady: Steady
 
     @property
     def has_bed(self) -> bool:
         return self.h2 > 0.0
 
 
-def _system(ds: xr.Dataset) -> tuple[ShootingSystem, np.ndarray]:
+@dataclass(frozen=True)
+class Steady:
+    """What the stability analysis needs of one steady solution: the shooting unknowns and their setting."""
+
+    params: Params
+    R: float
+    X: np.ndarray
+    has_bed: bool
+    segments: tuple[int, int]
+    tol: Tolerances
+    scales: np.ndarray
+    p: float
+    Q: float
+    nu_bar: float
+    h2: float
+    tangent: np.ndarray | None  # dX/dlnp along the family (NaN-free), or None
+    branch: str
+
+    def system(self) -> ShootingSystem:
+        prob = problem(self.R, self.has_bed, Condition("p", self.p), self.segments)
+        if len(self.X) != prob.n:
+            raise ValueError(f"{len(self.X)} shooting unknowns, the layout needs {prob.n}: not a steady solution")
+        return ShootingSystem(prob, self.params, self.tol, self.scales)
+
+
+def _finite(name: str, value: float) -> float:
+    v = float(value)
+    if not np.isfinite(v):
+        raise ValueError(f"ds: {name} = {v!r} is not finite: not a steady solution")
+    return v
+
+
+def steady_of(ds: xr.Dataset) -> Steady:
+    """The steady solution held by a solve Dataset (ValueError if it is not one)."""
+    if not isinstance(ds, xr.Dataset):
+        raise ValueError(f"ds must be an xarray.Dataset from ektdae.solve or ektdae.trace, not {type(ds).__name__}")
     a = ds.attrs
-    prm = params_of(ds)
-    X = np.asarray(a["shooting_unknowns"], dtype=float)
+    if a.get("ektdae_kind") != "solve":
+        raise ValueError(f"ds is not a steady solution (ektdae_kind = {a.get('ektdae_kind')!r})")
+    for key in ("shooting_unknowns", "segments", "state_scales", "ida_rtol", "ida_atol", "root_tol", "R"):
+        if key not in a:
+            raise ValueError(f"ds lacks the attribute {key!r}: not a steady solution of ektdae.solve")
+    X = np.atleast_1d(np.asarray(a["shooting_unknowns"], dtype=float))
+    if not np.all(np.isfinite(X)):
+        raise ValueError("ds: its shooting unknowns are not finite: not a steady solution")
     segments = json.loads(a["segments"]) if isinstance(a["segments"], str) else list(a["segments"])
-    prob = problem(float(a["R"]), bool(int(a["has_bed"])), Condition("p", float(ds["p"])), tuple(segments))
-    if len(X) != prob.n:
-        raise ValueError(f"ds holds {len(X)} shooting unknowns, its layout needs {prob.n}: not a steady solution")
-    tol = Tolerances(rtol=float(a["ida_rtol"]), atol=float(a["ida_atol"]), root_tol=float(a["root_tol"]))
-    return ShootingSystem(prob, prm, tol, np.asarray(a["state_scales"], dtype=float)), X
+    tangent = np.asarray(a["shooting_tangent"], dtype=float) if "shooting_tangent" in a else None
+    return Steady(
+        params_of(ds), _finite("R", a["R"]), X, bool(int(a["has_bed"])), (int(segments[0]), int(segments[1])),
+        Tolerances(rtol=float(a["ida_rtol"]), atol=float(a["ida_atol"]), root_tol=float(a["root_tol"])),
+        np.asarray(a["state_scales"], dtype=float), _finite("p", ds["p"]), _finite("Q", ds["Q"]),
+        _finite("nu_bar", ds["nu_bar"]), _finite("h2", ds["h2"]), tangent, str(a.get("branch", "")),
+    )  # fmt: skip
+
+
+def steady_points(tr: xr.Dataset) -> list[Steady]:
+    """The steady solutions of a trace Dataset, point by point (it keeps each point's shooting unknowns)."""
+    a = tr.attrs
+    if "shooting_unknowns" not in tr:
+        raise ValueError("the trace Dataset keeps no shooting unknowns (made by an older ektdae): re-run the trace")
+    prm = params_of(tr)
+    segments = json.loads(a["segments"]) if isinstance(a["segments"], str) else list(a["segments"])
+    tol = Tolerances(rtol=float(a["ida_rtol"]), atol=float(a.get("ida_atol", a["ida_rtol"] / 1000)),
+                     root_tol=float(a["root_tol"]))  # fmt: skip
+    out = []
+    for i in range(tr.sizes["point"]):
+        pt = tr.isel(point=i)
+        X = np.asarray(pt["shooting_unknowns"].values, dtype=float)
+        X = X[np.isfinite(X)]
+        tangent = np.asarray(pt["shooting_tangent"].values, dtype=float)[: len(X)]
+        out.append(
+            Steady(
+                prm, float(a["R"]), X, bool(int(pt["has_bed"])), (int(segments[0]), int(segments[1])), tol,
+                np.asarray(pt["state_scales"].values, dtype=float), float(pt["p"]), float(pt["Q"]),
+                float(pt["nu_bar"]), float(pt["h2"]), tangent, str(pt["branch"].values),
+            )
+        )  # fmt: skip
+    return out
 
 
 def states_at(system: ShootingSystem, X: np.ndarray, region: str, y: np.ndarray) -> np.ndarray:
@@ -193,20 +261,20 @@ def breakpoints(system: ShootingSystem, X: np.ndarray, region: str, a: float, b:
     return sorted(out)
 
 
-def base_state(ds: xr.Dataset, n: int) -> BaseState:
-    """The steady solution of a solve Dataset on Chebyshev grids of degree n, one per piece.
+def base_state(steady: Steady | xr.Dataset, n: int) -> BaseState:
+    """The steady solution on Chebyshev grids of degree n, one per piece.
 
     The pieces: the bed [0, h2] (if any) and the collisional flow [h2, R], the latter split where a closure
     switches (g0's pieces, L = max(1, ell)): the base state is analytic inside each piece, so that the
     collocation converges spectrally.
     """
-    if ds.attrs.get("ektdae_kind") != "solve":
-        raise ValueError(f"ds is not a steady solution (ektdae_kind = {ds.attrs.get('ektdae_kind')!r})")
-    system, X = _system(ds)
+    if isinstance(steady, xr.Dataset):
+        steady = steady_of(steady)
+    system, X = steady.system(), steady.X
     params = system.params
     kernels = stability_kernels(params.model)
-    R = system.problem.R
-    h2 = float(ds["h2"]) if system.problem.has_bed else 0.0
+    R = steady.R
+    h2 = steady.h2 if steady.has_bed else 0.0
     spans = [(BED, 0.0, h2)] if h2 > 0 else []
     spans.append((COLLISIONAL, h2, R))
     regions = []
@@ -217,12 +285,9 @@ def base_state(ds: xr.Dataset, n: int) -> BaseState:
             rb = RegionBase(region, grid, states_at(system, X, region, grid.y))
             _region_args(rb, params, kernels)
             regions.append(rb)
-    return BaseState(params, R, h2, regions, float(ds["p"]), float(ds["Q"]), float(ds["nu_bar"]), dict(ds.attrs))
+    return BaseState(params, R, h2, regions, steady.p, steady.Q, steady.nu_bar, steady)
 
 
-def base_at(ds: xr.Dataset, X: np.ndarray, region: str, y: np.ndarray) -> np.ndarray:
-    """The steady state of the shooting unknowns X (of the layout of ds) at positions y of a region."""
-    system, _ = _system(ds)
-    return states_at(system, np.asarray(X, float), region, np.asarray(y, float))
-
-
+def base_at(steady: Steady, X: np.ndarray, region: str, y: np.ndarray) -> np.ndarray:
+    """The steady state of shooting unknowns X (in the layout of `steady`) at positions y of a region."""
+    return states_at(steady.system(), np.asarray(X, float), region, np.asarray(y, float))

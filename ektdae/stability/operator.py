@@ -75,8 +75,8 @@ class Discretisation:
         fix the unknowns in `eliminated` (`reduce`).
     layouts : per piece (centreline first) where its unknowns are (`PieceLayout.field`, `index`).
     nodes : per piece the node positions y.
-    surface : (the bed piece's layout index, N' on the bed side) where the bed surface displacement
-        eta = -nu_bed(h2) / N'_bed is read, or None without a bed.
+    surface : the row that gives the bed surface displacement eta = -nu_bed(h2) / N'_bed from the unknowns,
+        or None without a bed.
     """
 
     A: np.ndarray
@@ -85,7 +85,7 @@ class Discretisation:
     nodes: list[np.ndarray]
     algebraic: list[int]
     eliminated: list[int]
-    surface: tuple[int, float] | None
+    surface: np.ndarray | None
     k: float
     parity: str
 
@@ -183,11 +183,11 @@ def _layouts(base: BaseState, parity: str) -> list[PieceLayout]:
     pieces = base.regions
     for i, rb in enumerate(pieces):
         n = rb.grid.n
-        nodes = list(range(0 if i == 0 and parity == "antisymmetric" else 1, n))  # odd nu: nu(0) = 0
-        if rb.region == BED and i + 1 < len(pieces) and pieces[i + 1].region == COLLISIONAL:
-            nodes.append(n)  # nu on the bed side of the surface: it carries the surface displacement
+        nodes = list(range(1, n))
         if rb.region == COLLISIONAL and i > 0 and pieces[i - 1].region == BED:
             nodes.insert(0, 0)  # nu on the collisional side of the surface: fixed by the surface's definition
+        if i == 0 and parity == "antisymmetric" and len(nodes) < n:
+            nodes.insert(0, 0)  # odd nu: nu(0) = 0 (`discretise`)
         lay = PieceLayout(offset, n, tuple(nodes))
         out.append(lay)
         offset += lay.size
@@ -228,7 +228,7 @@ def discretise(base: BaseState, k: float, parity: str) -> Discretisation:
     first, last = pieces[0], pieces[-1]
     for eq, (fld, order) in zip(EQUATIONS[1:], CENTRE[parity], strict=True):
         put(first.lay.row(eq, 0), first.value(fld, 0, order), first.lay.index(fld, 0))
-    if parity == "antisymmetric":
+    if 0 in first.lay.nu_nodes:
         # nu odd: (3.1) at the centreline gives nu(0) = 0 only where sigma + i k U(0) != 0; stated, it also
         # holds at k = 0 (else a density jump at the centreline would pass for a steady mode)
         put(first.lay.row("mass", 0), first.value("nu", 0), first.lay.index("nu", 0))
@@ -243,7 +243,7 @@ def discretise(base: BaseState, k: float, parity: str) -> Discretisation:
         if lo.rb.region == hi.rb.region:
             _smooth_join(lo, hi, put)
         else:
-            surface = (i, _surface_join(lo, hi, mass_rows[id(lo)], mass_rows[id(hi)], k, put))
+            surface = _surface_join(lo, hi, mass_rows[id(lo)], mass_rows[id(hi)], k, put)
     return Discretisation(A, B, layouts, [rb.grid.y for rb in base.regions], algebraic, eliminated, surface, k, parity)
 
 
@@ -257,8 +257,8 @@ def _smooth_join(lo: _Piece, hi: _Piece, put) -> None:
         put(hi.lay.row(eq, 0), t_lo[q] - t_hi[q], hi.lay.index(fld, 0))
 
 
-def _surface_join(lo: _Piece, hi: _Piece, mass_lo: np.ndarray, mass_hi: np.ndarray, k: float, put) -> float:
-    """The bed surface, moved by eta = -nu_bed / N'_bed (nu = nu_c at the displaced surface). Returns N'_bed.
+def _surface_join(lo: _Piece, hi: _Piece, mass_lo: np.ndarray, mass_hi: np.ndarray, k: float, put) -> np.ndarray:
+    """The bed surface, moved by eta = -nu_bed / N'_bed (nu = nu_c at the displaced surface). Returns eta's row.
 
     At y = h2 + eta, to first order f(h2) + eta F'(h2) on each side: u and T continuous, the tangential
     traction s + i k eta p continuous, the normal energy flux continuous; mass conserved across the moving
@@ -267,7 +267,7 @@ def _surface_join(lo: _Piece, hi: _Piece, mass_lo: np.ndarray, mass_hi: np.ndarr
     """
     n = lo.rb.grid.n
     dN_lo, dN_hi = lo.arg("N_y", n), hi.arg("N_y", 0)
-    eta = -lo.value("nu", n) / dN_lo  # the displacement, as a row over the unknowns
+    eta = -lo.value("nu", n) / dN_lo  # the displacement, as a row over the unknowns (nu_bed extrapolated)
     t_lo, t_hi = lo.tractions(n), hi.tractions(0)
     (ds_lo, dq_lo), (ds_hi, dq_hi) = lo.slopes(n), hi.slopes(0)
     u_jump = lo.value("u", n) - hi.value("u", 0) + (lo.arg("U_y", n) - hi.arg("U_y", 0)) * eta
@@ -280,14 +280,16 @@ def _surface_join(lo: _Piece, hi: _Piece, mass_lo: np.ndarray, mass_hi: np.ndarr
     put(lo.lay.row("energy", n), T_jump, lo.lay.index("T", n))
     # mass: N_b v_b - N_c v_c = (N_b - N_c) (sigma + i k U) eta, with sigma eta = -(sigma nu_b)/N'_b = -mass_lo/N'_b
     N_lo, N_hi, U = lo.arg("N", n), hi.arg("N", 0), lo.arg("U", n)
-    sigma_eta = -mass_lo[n] / dN_lo
+    # sigma nu_bed at the surface: the polynomial through sigma nu at the nu nodes, i.e. through (3.1) there
+    nodes = list(lo.lay.nu_nodes)
+    sigma_eta = -(lo.ops["nu"][0][n] @ mass_lo[nodes]) / dN_lo
     flux = N_lo * lo.value("v", n) - N_hi * hi.value("v", 0) - (N_lo - N_hi) * (sigma_eta + 1j * k * U * eta)
     put(hi.lay.row("x_momentum", 0), flux, hi.lay.index("u", 0))
     put(hi.lay.row("energy", 0), q_jump, hi.lay.index("T", 0))
     # nu_c = N_c + nu_c' + eta N'_c on the collisional side, and its time derivative (sigma nu from 3.1)
     put(hi.lay.row("mass", 0), hi.value("nu", 0) + dN_hi * eta, hi.lay.index("nu", 0))
     put(hi.lay.row("y_momentum", 0), mass_hi[0] + dN_hi * sigma_eta, hi.lay.index("v", 0))
-    return dN_lo
+    return eta
 
 
 @dataclass
@@ -323,8 +325,4 @@ def reduce(disc: Discretisation) -> Reduced:
 
 def surface_displacement(disc: Discretisation, x: np.ndarray) -> complex:
     """eta of a full eigenvector x (0 without a bed)."""
-    if disc.surface is None:
-        return 0.0j
-    i, dN = disc.surface
-    lay = disc.layouts[i]
-    return complex(-x[lay.index("nu", lay.n)] / dN)
+    return 0.0j if disc.surface is None else complex(disc.surface @ x)

@@ -1,0 +1,284 @@
+"""`ektdae.stability`: the linear stability of a steady solution (or of every point of a family)."""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+import xarray as xr
+
+from ..dataset import KIND_SOLVE, KIND_TRACE, annotate, base_attrs, clean_attrs, param_attrs
+from .base import BaseState, Steady, base_state, steady_of, steady_points
+from .operator import FIELDS, PARITIES
+from .spectrum import dense_modes, eigenfunctions, leading_modes, mass_content
+
+KIND_STABILITY = "stability"
+#: Chebyshev degree per piece by default: the 5 least stable eigenvalues at it and at 1.5 times it agree to
+#: ~1e-8 on the paper's defaults (docs/stability.md).
+DEFAULT_N = 32
+#: The least stable eigenvalues compared between n and 1.5 n (the convergence estimate).
+CHECKED_MODES = 5
+#: Shift of the shift-invert solves: to the right of every growth rate met on the paper's defaults (< 0.2).
+STABILITY_SHIFT = 1.0
+#: Points of the common grid r = y / R on which the eigenfunctions are given.
+N_Y = 101
+
+UNITS = {
+    "k": ("1/d", "wavenumber along the chute (per particle diameter)"),
+    "mode": ("1", "index of the mode, least stable first"),
+    "lead": ("1", "index of a leading mode with its eigenfunction (the first modes)"),
+    "check": ("1", "index of a least stable mode compared between two resolutions"),
+    "growth_rate": ("(g/d)^(1/2)", "growth rate Re sigma of the normal mode exp(i k x + sigma t)"),
+    "frequency": ("(g/d)^(1/2)", "frequency Im sigma of the normal mode exp(i k x + sigma t)"),
+    "phase_speed": ("(g d)^(1/2)", "phase speed -Im sigma / k along the flow (NaN at k = 0)"),
+    "parity": ("1", "parity about the centreline: symmetric (nu, u, T even, v odd) or antisymmetric"),
+    "mass_content": ("1", "|integral of the volume-fraction perturbation| / (R max|nu'|): mass moved by the mode"),
+    "growth_rate_fine": ("(g/d)^(1/2)", "growth rate of the least stable modes at the finer resolution"),
+    "frequency_fine": ("(g/d)^(1/2)", "frequency of the least stable modes at the finer resolution"),
+    "resolution_difference": ("(g/d)^(1/2)", "|sigma(n) - sigma(1.5 n)| of the least stable modes"),
+    "converged": ("1", "1 if the least stable modes agree between n and 1.5 n (1e-6 relative or 1e-8 absolute)"),
+    "nu_mode_re": ("1", "eigenfunction of the volume fraction, real part (normalised, docs/stability.md)"),
+    "nu_mode_im": ("1", "eigenfunction of the volume fraction, imaginary part"),
+    "u_mode_re": ("(g d)^(1/2)", "eigenfunction of the velocity along the chute, real part"),
+    "u_mode_im": ("(g d)^(1/2)", "eigenfunction of the velocity along the chute, imaginary part"),
+    "v_mode_re": ("(g d)^(1/2)", "eigenfunction of the velocity across the chute, real part"),
+    "v_mode_im": ("(g d)^(1/2)", "eigenfunction of the velocity across the chute, imaginary part"),
+    "T_mode_re": ("g d", "eigenfunction of the granular temperature, real part"),
+    "T_mode_im": ("g d", "eigenfunction of the granular temperature, imaginary part"),
+    "eta_mode_re": ("d", "displacement of the bed surface, real part (0 without a bed)"),
+    "eta_mode_im": ("d", "displacement of the bed surface, imaginary part"),
+    "y": ("d", "distance from the centreline"),
+    "point": ("1", "index of the point along the family"),
+}
+
+
+def _wavenumbers(k) -> np.ndarray:
+    try:
+        ks = np.atleast_1d(np.asarray(k, dtype=float))
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"k = {k!r} must be a number or a sequence of numbers") from exc
+    if ks.ndim != 1 or ks.size == 0:
+        raise ValueError(f"k = {k!r} must be a number or a non-empty sequence of numbers")
+    if not np.all(np.isfinite(ks)):
+        raise ValueError(f"k = {k!r} must be finite (no NaN or inf)")
+    if np.any(ks < 0):
+        raise ValueError(f"k = {k!r} must be >= 0 (the modes exp(i k x) and exp(-i k x) are complex conjugates)")
+    return ks
+
+
+def _resolution(n) -> int:
+    if n is None:
+        return DEFAULT_N
+    if isinstance(n, bool) or not isinstance(n, int | np.integer) or not 8 <= int(n) <= 200:
+        raise ValueError(f"n = {n!r} must be an integer in [8, 200] (Chebyshev degree per piece) or None")
+    return int(n)
+
+
+def _parities(parity) -> tuple[str, ...]:
+    if parity == "both":
+        return PARITIES
+    if parity in PARITIES:
+        return (parity,)
+    raise ValueError(f"parity = {parity!r} must be 'both', 'symmetric' or 'antisymmetric'")
+
+
+def _spectra(base: BaseState, k: float, parities, count: int | None, vectors: int = 0):
+    """Per parity the modes (dense: every eigenvalue; count: the `count` nearest to STABILITY_SHIFT)."""
+    out = []
+    for par in parities:
+        if count is None:
+            m = dense_modes(base, k, par, vectors=vectors)
+        else:
+            m = leading_modes(base, k, par, count, STABILITY_SHIFT)
+        out.append((par, m))
+    return out
+
+
+def _padded(v: np.ndarray, size: int) -> np.ndarray:
+    out = np.full(size, np.nan)
+    out[: len(v)] = v
+    return out
+
+
+def _one_k(base: BaseState, fine: BaseState | None, k: float, parities, modes: int, lead: int, y, count):
+    spectra = _spectra(base, k, parities, count, vectors=modes)
+    sig = np.concatenate([m.sigma for _, m in spectra])
+    par = np.concatenate([[p] * len(m.sigma) for p, m in spectra])
+    mass = np.concatenate([_padded(mass_content(base, m), len(m.sigma)) for _, m in spectra])
+    order = np.lexsort((sig.imag, -sig.real))[:modes]
+    row = {"sigma": np.full(modes, np.nan + 0j), "parity": np.full(modes, "", dtype=object),
+           "mass": np.full(modes, np.nan)}  # fmt: skip
+    row["sigma"][: len(order)] = sig[order]
+    row["parity"][: len(order)] = par[order]
+    row["mass"][: len(order)] = mass[order]
+    funcs = {f: np.full((lead, len(y)), np.nan + 0j) for f in FIELDS}
+    funcs["eta"] = np.full(lead, np.nan + 0j)
+    offsets = np.cumsum([0] + [len(m.sigma) for _, m in spectra])
+    for j, idx in enumerate(order[:lead]):
+        s = int(np.searchsorted(offsets, idx, side="right") - 1)
+        ef = eigenfunctions(base, spectra[s][1], np.array([idx - offsets[s]]), y)
+        for f in (*FIELDS, "eta"):
+            funcs[f][j] = ef[f][0]
+    row["functions"] = funcs
+    if fine is not None:
+        fs = _spectra(fine, k, parities, CHECKED_MODES + 4 if count is not None else None, vectors=0)
+        sig_f = np.concatenate([m.sigma for _, m in fs])
+        checked = row["sigma"][:CHECKED_MODES]
+        nearest = np.array([sig_f[np.argmin(np.abs(sig_f - s_))] for s_ in checked])
+        row["fine"] = nearest
+    return row
+
+
+def _analyse(steady: Steady, ks, n, parities, modes, lead, check, count) -> dict:
+    t0 = time.perf_counter()
+    base = base_state(steady, n)
+    fine = base_state(steady, int(math.ceil(1.5 * n))) if check else None
+    y = np.linspace(0.0, steady.R, N_Y)
+    rows = [_one_k(base, fine, float(k), parities, modes, lead, y, count) for k in ks]
+    return {"rows": rows, "pieces": len(base.regions), "seconds": time.perf_counter() - t0, "y": y}
+
+
+def _variables(result: dict, ks: np.ndarray, modes: int, lead: int, check: bool) -> dict:
+    rows = result["rows"]
+    sig = np.array([r["sigma"] for r in rows])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        c = np.where(ks[:, None] > 0, -sig.imag / np.where(ks[:, None] > 0, ks[:, None], 1.0), np.nan)
+    data = {
+        "growth_rate": (("k", "mode"), sig.real),
+        "frequency": (("k", "mode"), sig.imag),
+        "phase_speed": (("k", "mode"), c),
+        "parity": (("k", "mode"), np.array([r["parity"] for r in rows]).astype(str)),
+        "mass_content": (("k", "mode"), np.array([r["mass"] for r in rows])),
+    }
+    for f in (*FIELDS, "eta"):
+        vals = np.array([r["functions"][f] for r in rows])
+        dims = ("k", "lead", "y") if f != "eta" else ("k", "lead")
+        data[f"{f}_mode_re"] = (dims, vals.real)
+        data[f"{f}_mode_im"] = (dims, vals.imag)
+    if check:
+        fine = np.array([r["fine"] for r in rows])
+        diff = np.abs(fine - sig[:, :CHECKED_MODES])
+        ok = (diff <= 1e-6 * np.abs(sig[:, :CHECKED_MODES])) | (diff <= 1e-8)
+        data["growth_rate_fine"] = (("k", "check"), fine.real)
+        data["frequency_fine"] = (("k", "check"), fine.imag)
+        data["resolution_difference"] = (("k", "check"), diff)
+        data["converged"] = ("k", np.all(ok, axis=1).astype(np.int8))
+    return data
+
+
+def _annotate(ds: xr.Dataset) -> xr.Dataset:
+    for name in ds.variables:
+        if name in UNITS:
+            u, ln = UNITS[name]
+            ds[name].attrs.update(units=u, long_name=ln)
+    return annotate(ds)
+
+
+def stability(
+    ds: xr.Dataset,
+    k: float | Sequence[float] = (0.0, 1e-3, 1e-2, 1e-1, 1.0),
+    n: int | None = None,
+    parity: str = "both",
+    *,
+    modes: int = 12,
+    functions: int = 3,
+    check: bool = True,
+    method: str | None = None,
+    jobs: int = 1,
+) -> xr.Dataset:
+    """The linear stability of a steady solution to normal modes exp(i k x + sigma t) (docs/stability.md).
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A result of `ektdae.solve` (or `ektdae.trace`: every point of the family, on a dimension `point`).
+    k : float or sequence of float
+        Wavenumbers along the chute, per particle diameter, >= 0.
+    n : int, optional
+        Chebyshev degree per piece (default DEFAULT_N).
+    parity : {"both", "symmetric", "antisymmetric"}
+        The modes about the centreline: symmetric (nu, u, T even, v odd) or antisymmetric.
+    modes : int
+        How many of the least stable eigenvalues to keep per k (both parities merged).
+    functions : int
+        How many of those with their eigenfunctions on y.
+    check : bool
+        Also solve at 1.5 n and compare the 5 least stable eigenvalues (the convergence estimate).
+    method : {"dense", "shift-invert"}, optional
+        The full spectrum, or the leading modes alone by shift-invert about STABILITY_SHIFT (default: dense
+        for a solve, shift-invert for a trace).
+    jobs : int
+        Worker processes over the points of a trace.
+
+    Returns
+    -------
+    xarray.Dataset
+        growth_rate, frequency, phase_speed, parity, mass_content on (k, mode), least stable first; the
+        leading eigenfunctions on (k, lead, y); the convergence estimate; the base state's parameters in attrs.
+
+    Examples
+    --------
+    >>> import ektdae
+    >>> st = ektdae.stability(ektdae.solve(5.0, p=2.0), k=[0.0, 0.01])
+    >>> bool(abs(st.growth_rate.sel(k=0.0).max()) < 1e-8)  # the mass mode: neutral at k = 0
+    True
+    """
+    ks = _wavenumbers(k)
+    n = _resolution(n)
+    parities = _parities(parity)
+    for name, v, lo in (("modes", modes, 1), ("functions", functions, 0), ("jobs", jobs, 1)):
+        if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < lo:
+            raise ValueError(f"{name} = {v!r} must be an integer >= {lo}")
+    functions = min(functions, modes)
+    if not isinstance(ds, xr.Dataset):
+        raise ValueError(f"ds must be an xarray.Dataset from ektdae.solve or ektdae.trace, not {type(ds).__name__}")
+    kind = ds.attrs.get("ektdae_kind")
+    if kind not in (KIND_SOLVE, KIND_TRACE):
+        raise ValueError(f"ds is not a steady solution or a family (ektdae_kind = {kind!r})")
+    method = method or ("dense" if kind == KIND_SOLVE else "shift-invert")
+    if method not in ("dense", "shift-invert"):
+        raise ValueError(f"method = {method!r} must be 'dense' or 'shift-invert'")
+    count = None if method == "dense" else max(modes, CHECKED_MODES) // len(parities) + 2
+    t0 = time.perf_counter()
+    steadies = [steady_of(ds)] if kind == KIND_SOLVE else steady_points(ds)
+    args = (ks, n, parities, modes, functions, check, count)
+    if jobs > 1 and len(steadies) > 1:
+        with ProcessPoolExecutor(max_workers=jobs) as pool:
+            results = list(pool.map(_analyse, steadies, *[[a] * len(steadies) for a in args]))
+    else:
+        results = [_analyse(s_, *args) for s_ in steadies]
+    per_point = [xr.Dataset(_variables(r, ks, modes, functions, check)) for r in results]
+    out = per_point[0] if kind == KIND_SOLVE else xr.concat(per_point, dim="point")
+    out = out.assign_coords(k=ks, mode=np.arange(modes), lead=np.arange(functions), y=results[0]["y"])
+    if check:
+        out = out.assign_coords(check=np.arange(CHECKED_MODES))
+    attrs = base_attrs(KIND_STABILITY)
+    s0 = steadies[0]
+    attrs.update(param_attrs(s0.params))
+    attrs.update(
+        {
+            "base_kind": kind,
+            "R": s0.R,
+            "n": n,
+            "n_fine": int(math.ceil(1.5 * n)) if check else 0,
+            "method": method,
+            "parities": ",".join(parities),
+            "pieces": ",".join(str(r["pieces"]) for r in results),
+            "wall_time_s": time.perf_counter() - t0,
+        }
+    )
+    if kind == KIND_SOLVE:
+        attrs.update({"p": s0.p, "Q": s0.Q, "nu_bar": s0.nu_bar, "h2": s0.h2, "branch": s0.branch})
+    else:
+        out = out.assign_coords(point=np.arange(len(steadies)))
+        for name in ("p", "Q", "nu_bar", "h2"):
+            out[name] = ("point", np.array([getattr(s_, name) for s_ in steadies]))
+        out["branch"] = ("point", np.array([s_.branch for s_ in steadies]))
+    if check:
+        attrs["resolution_difference_max"] = float(np.nanmax(out["resolution_difference"].values))
+        attrs["converged"] = int(bool(np.all(out["converged"].values == 1)))
+    out.attrs = clean_attrs(attrs)
+    return _annotate(out)

@@ -1,0 +1,161 @@
+"""Eigenvalues and eigenfunctions of the discretised operator: the full (dense) spectrum or the leading modes."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+from scipy.sparse.linalg import ArpackNoConvergence, LinearOperator, eigs
+from threadpoolctl import threadpool_limits
+
+from .base import BaseState
+from .operator import FIELDS, Discretisation, discretise, reduce, surface_displacement
+from .spectral import barycentric_matrix
+
+
+@dataclass
+class Modes:
+    """Eigenvalues of one parity and wavenumber, least stable first, with their full eigenvectors."""
+
+    sigma: np.ndarray  # (m,) complex
+    vectors: np.ndarray  # (size, m) complex, full unknown vectors (columns)
+    disc: Discretisation
+
+
+def _ordered(sigma: np.ndarray, Z: np.ndarray | None) -> tuple[np.ndarray, np.ndarray | None]:
+    keep = np.isfinite(sigma)
+    sigma = sigma[keep]
+    order = np.lexsort((sigma.imag, -sigma.real))  # least stable first; ties by frequency
+    return sigma[order], None if Z is None else Z[:, keep][:, order]
+
+
+#: BLAS threads in the eigensolves: on a loaded machine OpenBLAS threads contend and a 400 x 400 eig took
+#: 20 s with two threads against 0.4 s with one (measured on 2 busy cores); the work is too small to share.
+BLAS_THREADS = 1
+
+
+def _inverse_iteration(M: np.ndarray, sigma: np.ndarray) -> np.ndarray:
+    """Eigenvectors of M for the eigenvalues sigma (columns), by two steps of inverse iteration each."""
+    m = M.shape[0]
+    rng = np.random.default_rng(17)
+    Z = np.empty((m, len(sigma)), dtype=complex)
+    scale = max(1.0, float(np.max(np.abs(sigma)))) if len(sigma) else 1.0
+    for j, s_ in enumerate(sigma):
+        lu = sla.lu_factor(M - (s_ + 1e-10 * scale) * np.eye(m), check_finite=False)
+        z = rng.standard_normal(m) + 0j
+        for _ in range(3):
+            z = sla.lu_solve(lu, z, check_finite=False)
+            z /= np.linalg.norm(z)
+        Z[:, j] = z
+    return Z
+
+
+def dense_modes(base: BaseState, k: float, parity: str, vectors: int | None = None) -> Modes:
+    """The full spectrum (LAPACK on the reduced standard eigenproblem), least stable first, with the
+    eigenvectors of the first `vectors` modes (all if None)."""
+    disc = discretise(base, k, parity)
+    red = reduce(disc)
+    with threadpool_limits(limits=BLAS_THREADS, user_api="blas"):
+        if vectors is None:
+            sigma, Z = sla.eig(red.M, check_finite=False)
+            sigma, Z = _ordered(sigma, Z)
+        else:
+            sigma, _ = _ordered(sla.eigvals(red.M, check_finite=False), None)
+            Z = _inverse_iteration(red.M, sigma[:vectors])
+    return Modes(sigma, red.P @ Z, disc)
+
+
+def leading_modes(base: BaseState, k: float, parity: str, count: int, shift: complex) -> Modes:
+    """The `count` eigenvalues nearest to `shift` by shift-invert Arnoldi (ARPACK), least stable first.
+
+    With a shift to the right of the spectrum (STABILITY_SHIFT) they are its least stable modes; a dense
+    solve replaces it where ARPACK does not converge or the system is small.
+    """
+    disc = discretise(base, k, parity)
+    red = reduce(disc)
+    m = red.M.shape[0]
+    if m <= 4 * count + 2:
+        return dense_modes(base, k, parity, vectors=count)
+    lu = sla.lu_factor(red.M - shift * np.eye(m), check_finite=False)
+
+    def apply(v):
+        return sla.lu_solve(lu, v, check_finite=False)
+
+
+
+    op = LinearOperator((m, m), matvec=apply, dtype=complex)
+    try:
+        mu, Z = eigs(op, k=count, which="LM", tol=1e-13, ncv=min(m - 1, max(2 * count + 1, 24)))
+    except ArpackNoConvergence:
+        return dense_modes(base, k, parity)
+    sigma = shift + 1.0 / mu
+    sigma, Z = _ordered(sigma, Z)
+    return Modes(sigma, red.P @ Z, disc)
+
+
+def eigenfunctions(base: BaseState, modes: Modes, which: np.ndarray, y: np.ndarray) -> dict[str, np.ndarray]:
+    """The fields (nu, u, v, T) of the modes `which` at positions y, and the bed surface displacement eta.
+
+    Normalised so that the largest of max|nu'|/max N, max|u'|/max U, max|v'|/max U, max|T'|/max T is 1,
+    real and positive there.
+    """
+    disc = modes.disc
+    out = {f: np.zeros((len(which), len(y)), dtype=complex) for f in FIELDS}
+    eta = np.zeros(len(which), dtype=complex)
+    scale = {
+        "nu": max(float(np.max(rb.args["N"])) for rb in base.regions),
+        "u": max(float(np.max(np.abs(rb.args["U"]))) for rb in base.regions),
+        "T": max(float(np.max(rb.args["T0"])) for rb in base.regions),
+    }
+    scale["v"] = scale["u"]
+    piece_of = np.searchsorted([rb.grid.b for rb in base.regions], y, side="left")
+    piece_of = np.minimum(piece_of, len(base.regions) - 1)
+    for j, col in enumerate(which):
+        x = modes.vectors[:, col]
+        vals = {}
+        for f in FIELDS:
+            v = np.zeros(len(y), dtype=complex)
+            for i, (rb, lay) in enumerate(zip(base.regions, disc.layouts, strict=True)):
+                sel = piece_of == i
+                if not np.any(sel):
+                    continue
+                g = rb.grid
+                nodes_xi = np.cos(np.pi * np.arange(g.n + 1) / g.n)
+                at = 1.0 - 2.0 * (y[sel] - g.a) / (g.b - g.a)
+
+                src = nodes_xi[list(lay.nu_nodes)] if f == "nu" else nodes_xi
+                v[sel] = barycentric_matrix(src, at) @ x[lay.field(f)]
+            vals[f] = v
+        rel = {f: np.max(np.abs(vals[f])) / scale[f] for f in FIELDS}
+        big = max(rel, key=rel.get)
+        i_max = int(np.argmax(np.abs(vals[big])))
+        norm = vals[big][i_max] / scale[big]
+        for f in FIELDS:
+            out[f][j] = vals[f] / norm
+        eta[j] = surface_displacement(disc, x) / norm
+    out["eta"] = eta
+    return out
+
+
+def mass_content(base: BaseState, modes: Modes) -> np.ndarray:
+    """|integral of nu' over the half width| / (R max|nu'| at the nodes), per mode: the share of mass a mode moves.
+
+    At k = 0 only the mass mode (the family's tangent) carries mass: every other eigenvector has sigma != 0 and
+    conserves mass, so its integral vanishes.
+    """
+    disc = modes.disc
+    total = np.zeros(modes.vectors.shape[1], dtype=complex)
+    peak = np.zeros(modes.vectors.shape[1])
+    for rb, lay in zip(base.regions, disc.layouts, strict=True):
+        g = rb.grid
+        nodes_xi = np.cos(np.pi * np.arange(g.n + 1) / g.n)
+
+        E = barycentric_matrix(nodes_xi[list(lay.nu_nodes)], nodes_xi)
+        nu = E @ modes.vectors[lay.field("nu")]
+        total += g.weights @ nu
+        peak = np.maximum(peak, np.max(np.abs(nu), axis=0))
+    if disc.parity == "antisymmetric":  # odd nu: its integral over the whole width vanishes
+        return np.zeros(len(peak))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.abs(total) / (base.R * peak)

@@ -21,6 +21,7 @@ if TYPE_CHECKING:  # for type checkers and readers: what each public name is
     from .params import Params
     from .plotting import plot
     from .solver import solve
+    from .stability import stability
     from .sweep import sweep
     from .tolerances import Tolerances
 
@@ -34,6 +35,7 @@ _PUBLIC = {
     "params_of": "dataset",
     "plot": "plotting",
     "solve": "solver",
+    "stability": "stability",
     "sweep": "sweep",
     "trace": "families",
 }
@@ -48,6 +50,7 @@ __all__ = [
     "params_of",
     "plot",
     "solve",
+    "stability",
     "sweep",
     "trace",
 ]
@@ -67,7 +70,7 @@ def __dir__() -> list[str]:
 
 
 class _Package(types.ModuleType):
-    """`ektdae.check` and `ektdae.sweep` are functions named like the modules that define them: importing
+    """`ektdae.check`, `ektdae.stability` and `ektdae.sweep` are functions named like their modules: importing
     the module sets the package attribute to the module, so the function is put back on access."""
 
     def __getattribute__(self, name: str):

@@ -155,6 +155,10 @@ def mass_content(base: BaseState, modes: Modes) -> np.ndarray:
         nu = E @ modes.vectors[lay.field("nu")]
         total += g.weights @ nu
         peak = np.maximum(peak, np.max(np.abs(nu), axis=0))
+    if disc.surface is not None:  # the moving bed surface carries the volume-fraction jump N_bed - N_coll
+        i = next(j for j in range(len(base.regions) - 1) if base.regions[j].region != base.regions[j + 1].region)
+        jump = float(base.regions[i].args["N"][-1] - base.regions[i + 1].args["N"][0])
+        total += jump * (disc.surface @ modes.vectors)
     if disc.parity == "antisymmetric":  # odd nu: its integral over the whole width vanishes
         return np.zeros(len(peak))
     with np.errstate(invalid="ignore", divide="ignore"):

@@ -23,6 +23,7 @@ LAYERS: list[tuple[str, ...]] = [
     ("solution", "check"),
     ("solver",),
     ("families",),
+    ("stability",),
     ("runner",),
     ("sweep",),
     ("plotting",),

@@ -1,0 +1,49 @@
+"""Shared base states for the stability tests: each steady case is solved once per session."""
+
+from __future__ import annotations
+
+import pytest
+
+import ektdae
+
+_CACHE: dict = {}
+
+
+def solved(R: float, p: float, model: str = "ekt", guess=None):
+    """ektdae.solve at a given wall pressure, memoised (the Datasets are read-only in the tests)."""
+    key = (R, p, model)
+    if key not in _CACHE:
+        _CACHE[key] = ektdae.solve(R, p=p, params=ektdae.Params(model=model), guess=guess)
+    return _CACHE[key]
+
+
+@pytest.fixture(scope="session")
+def low_no_bed():
+    """R = 14, p = 6.2: the low branch next to Q = 150 (fully collisional)."""
+    return solved(14.0, 6.2)
+
+
+@pytest.fixture(scope="session")
+def high_bed():
+    """R = 14, p = 20: the high branch with a bed (h2 ~ 2)."""
+    return solved(14.0, 20.0)
+
+
+def kinematic_speed(ds, model: str = "ekt", rel: float = 1e-4) -> float:
+    """dQ/dM of the family through ds, M = R nu_bar, from two steady solves at p (1 +- rel)."""
+    R, p = float(ds.attrs["R"]), float(ds["p"])
+    a = solved(R, p * (1 + rel), model, guess=ds)
+    b = solved(R, p * (1 - rel), model, guess=ds)
+    return (float(a["Q"]) - float(b["Q"])) / (R * (float(a["nu_bar"]) - float(b["nu_bar"])))
+
+
+@pytest.fixture(scope="session")
+def dQ_dM():
+    """kinematic_speed: dQ/dM of the family through a solve Dataset."""
+    return kinematic_speed
+
+
+@pytest.fixture(scope="session")
+def solve_at():
+    """solved: a memoised solve at a given wall pressure (R, p, model)."""
+    return solved

@@ -247,11 +247,26 @@ def discretise(base: BaseState, k: float, parity: str) -> Discretisation:
     return Discretisation(A, B, layouts, [rb.grid.y for rb in base.regions], algebraic, eliminated, surface, k, parity)
 
 
+#: A jump of a base derivative across a join, relative to its size, above which the join is a moving kink.
+KINK_JUMP = 1e-9
+
+
 def _smooth_join(lo: _Piece, hi: _Piece, put) -> None:
-    """Continuity of u, v, T and of the shear traction, normal traction and normal energy flux."""
+    """Continuity of u, v, T and of the shear traction, normal traction and normal energy flux.
+
+    Where a closure's first derivative jumps (Torquato's g0 at nu = 0.49), so do nu' and T' of the base
+    state: the kink moves with nu, by zeta = -nu'/N' (nu keeps its kink value at y + zeta), and T is
+    continuous at the displaced kink, T'_lo + zeta T_y,lo = T'_hi + zeta T_y,hi.
+    """
     n = lo.rb.grid.n
     for eq, fld in zip(EQUATIONS[1:], ("u", "v", "T"), strict=True):
-        put(lo.lay.row(eq, n), lo.value(fld, n) - hi.value(fld, 0), lo.lay.index(fld, n))
+        row = lo.value(fld, n) - hi.value(fld, 0)
+        if fld in ("u", "T"):
+            name = "U_y" if fld == "u" else "T0_y"
+            jump = lo.arg(name, n) - hi.arg(name, 0)
+            if abs(jump) > KINK_JUMP * max(abs(lo.arg(name, n)), 1e-300):
+                row = row - jump * lo.value("nu", n) / lo.arg("N_y", n)
+        put(lo.lay.row(eq, n), row, lo.lay.index(fld, n))
     t_lo, t_hi = lo.tractions(n), hi.tractions(0)
     for eq, fld, q in zip(EQUATIONS[1:], ("u", "v", "T"), ("s", "normal_stress", "q"), strict=True):
         put(hi.lay.row(eq, 0), t_lo[q] - t_hi[q], hi.lay.index(fld, 0))

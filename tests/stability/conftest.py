@@ -30,11 +30,16 @@ def high_bed():
 
 
 def kinematic_speed(ds, model: str = "ekt", rel: float = 1e-4) -> float:
-    """dQ/dM of the family through ds, M = R nu_bar, from two steady solves at p (1 +- rel)."""
+    """dQ/dM of the family through ds from two steady solves at p (1 +- rel).
+
+    M = R nu_bar is taken as -s(R), the momentum balance (3.9) integrated (s' = -nu, s(0) = 0): the integrated
+    state at the wall, exact to the integration tolerance, where R nu_bar by Simpson's rule is accurate to ~1e-7
+    only and the difference over 2e-4 in p would lose 1e-3 of dQ/dM near a kink of g0 (Torquato's at 0.49).
+    """
     R, p = float(ds.attrs["R"]), float(ds["p"])
     a = solved(R, p * (1 + rel), model, guess=ds)
     b = solved(R, p * (1 - rel), model, guess=ds)
-    return (float(a["Q"]) - float(b["Q"])) / (R * (float(a["nu_bar"]) - float(b["nu_bar"])))
+    return (float(a["Q"]) - float(b["Q"])) / (float(b["s"][-1]) - float(a["s"][-1]))
 
 
 @pytest.fixture(scope="session")

@@ -476,7 +476,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, default=OUT, help="output folder (default ektdae/_generated)")
     args = ap.parse_args(argv)
     files = build()
-    summary = f"{len(files)} files, {len(files) - 1} kernel modules for {len(vr.all_variants())} models"
+    registries = sum(1 for name in files if name in ("__init__.py", "stab_registry.py"))
+    summary = f"{len(files)} files, {len(files) - registries} kernel modules for {len(vr.all_variants())} models"
     if args.check:
         stale = []
         for name, text in files.items():

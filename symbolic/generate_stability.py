@@ -136,9 +136,23 @@ def wall_body(variant: vr.Variant) -> g.Body:
     return g._module(f"The {wall.doc}, linearised for stability.", "import numpy\n", consts, fns)
 
 
+#: The slots each kind reads: models that agree on them share the body, which is built once (a cache, not a
+#: claim: distinct_kernels still checks that the bodies split by slots this way).
+_READS = {"stab_collisional": ("g0", "correlation_length"), "stab_bed": (), "stab_wall": vr.SLOTS}
+_BUILT: dict[tuple, g.Body] = {}
+
+
 def stab_bodies(variant: vr.Variant) -> dict[str, g.Body]:
+    makers = {"stab_collisional": collisional_body, "stab_bed": bed_body, "stab_wall": lambda: wall_body(variant)}
+    names = variant.closure_names()
+    out = {}
     with variant.active():
-        return {"stab_collisional": collisional_body(), "stab_bed": bed_body(), "stab_wall": wall_body(variant)}
+        for kind, make in makers.items():
+            key = (kind, *(names[slot] for slot in _READS[kind]))
+            if key not in _BUILT:
+                _BUILT[key] = make()
+            out[kind] = _BUILT[key]
+    return out
 
 
 def build() -> dict[str, str]:

@@ -15,7 +15,7 @@ R, P = 8.0, 6.0  # a small fully collisional chute, quick to solve in every vari
 def test_variant_spectra(model, solve_at, dQ_dM):
     ds = solve_at(R, P, model)
     k = 1e-6
-    st = ektdae.stability(ds, k=[0.0, k], n=20, parity="symmetric", modes=5, functions=0)
+    st = ektdae.stability(ds, k=[0.0, k], n=24, parity="symmetric", modes=5, functions=0)
     assert np.all(np.isfinite(st.growth_rate.values)) and np.all(np.isfinite(st.frequency.values))
     assert st.attrs["converged"] == 1, st.resolution_difference.values
     sigma0 = st.growth_rate.sel(k=0.0).values + 1j * st.frequency.sel(k=0.0).values

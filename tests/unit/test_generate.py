@@ -31,10 +31,11 @@ def run_generate(*args, hash_seed=None):
 
 def test_committed_kernels_are_up_to_date():
     """--check covers the paper's model and every closure variant (symbolic/variants.py): the registry, then
-    1 bed, 4 collisional (johnson-jackson changes only the wall), 6 wall and 8 closures modules."""
+    1 bed, 4 collisional (johnson-jackson changes only the wall), 6 wall and 8 closures modules; for the
+    stability analysis (symbolic/stability.py) its registry, the operator, 1 bed, 4 collisional and 6 wall modules."""
     res = run_generate("--check")
     assert res.returncode == 0, res.stderr
-    assert "up to date (20 files, 19 kernel modules for 8 models)" in res.stdout
+    assert "up to date (33 files, 31 kernel modules for 8 models)" in res.stdout
 
 
 @pytest.fixture(scope="module")

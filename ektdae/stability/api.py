@@ -208,8 +208,7 @@ def stability(
     check : bool
         Also solve at 1.5 n and compare the 5 least stable eigenvalues (the convergence estimate).
     method : {"dense", "shift-invert"}, optional
-        The full spectrum, or the leading modes alone by shift-invert about STABILITY_SHIFT (default: dense
-        for a solve, shift-invert for a trace).
+        The full spectrum (default), or the leading modes alone by shift-invert about STABILITY_SHIFT.
     jobs : int
         Worker processes over the points of a trace.
 
@@ -238,7 +237,7 @@ def stability(
     kind = ds.attrs.get("ektdae_kind")
     if kind not in (KIND_SOLVE, KIND_TRACE):
         raise ValueError(f"ds is not a steady solution or a family (ektdae_kind = {kind!r})")
-    method = method or ("dense" if kind == KIND_SOLVE else "shift-invert")
+    method = method or "dense"  # measured faster than shift-invert at these sizes (docs/stability.md)
     if method not in ("dense", "shift-invert"):
         raise ValueError(f"method = {method!r} must be 'dense' or 'shift-invert'")
     count = None if method == "dense" else max(modes, CHECKED_MODES) // len(parities) + 2

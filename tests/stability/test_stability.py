@@ -155,9 +155,9 @@ def test_operator_has_no_algebraic_row_left(low_no_bed):
 
 def test_a_family_gains_the_point_dimension_and_shift_invert_matches_dense():
     tr = ektdae.trace(8.0, max_points=3)
-    st = ektdae.stability(tr, k=[0.0, 0.1], n=16, modes=3, functions=1, check=False)
+    st = ektdae.stability(tr, k=[0.0, 0.1], n=16, modes=3, functions=1, check=False, method="shift-invert")
     assert st.growth_rate.dims == ("point", "k", "mode") and st.sizes["point"] == tr.sizes["point"]
     assert st.attrs["method"] == "shift-invert" and np.allclose(st["p"], tr["p"])
-    dense = ektdae.stability(tr, k=[0.1], n=16, modes=3, functions=0, check=False, method="dense")
+    dense = ektdae.stability(tr, k=[0.1], n=16, modes=3, functions=0, check=False)
     assert np.allclose(dense.growth_rate.sel(k=0.1), st.growth_rate.sel(k=0.1), rtol=0, atol=1e-10)
     assert np.all(np.abs(st.growth_rate.sel(k=0.0).max("mode")) < 1e-8)  # every point's mass mode

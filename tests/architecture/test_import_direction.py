@@ -25,6 +25,7 @@ LAYERS: list[tuple[str, ...]] = [
     ("plane_shear",),
     ("solver",),
     ("families",),
+    ("stability",),
     ("runner",),
     ("sweep",),
     ("plotting",),

@@ -1,0 +1,54 @@
+"""Shared base states for the stability tests: each steady case is solved once per session."""
+
+from __future__ import annotations
+
+import pytest
+
+import ektdae
+
+_CACHE: dict = {}
+
+
+def solved(R: float, p: float, model: str = "ekt", guess=None):
+    """ektdae.solve at a given wall pressure, memoised (the Datasets are read-only in the tests)."""
+    key = (R, p, model)
+    if key not in _CACHE:
+        _CACHE[key] = ektdae.solve(R, p=p, params=ektdae.Params(model=model), guess=guess)
+    return _CACHE[key]
+
+
+@pytest.fixture(scope="session")
+def low_no_bed():
+    """R = 14, p = 6.2: the low branch next to Q = 150 (fully collisional)."""
+    return solved(14.0, 6.2)
+
+
+@pytest.fixture(scope="session")
+def high_bed():
+    """R = 14, p = 20: the high branch with a bed (h2 ~ 2)."""
+    return solved(14.0, 20.0)
+
+
+def kinematic_speed(ds, model: str = "ekt", rel: float = 1e-4) -> float:
+    """dQ/dM of the family through ds from two steady solves at p (1 +- rel).
+
+    M = R nu_bar is taken as -s(R), the momentum balance (3.9) integrated (s' = -nu, s(0) = 0): the integrated
+    state at the wall, exact to the integration tolerance, where R nu_bar by Simpson's rule is accurate to ~1e-7
+    only and the difference over 2e-4 in p would lose 1e-3 of dQ/dM near a kink of g0 (Torquato's at 0.49).
+    """
+    R, p = float(ds.attrs["R"]), float(ds["p"])
+    a = solved(R, p * (1 + rel), model, guess=ds)
+    b = solved(R, p * (1 - rel), model, guess=ds)
+    return (float(a["Q"]) - float(b["Q"])) / (float(b["s"][-1]) - float(a["s"][-1]))
+
+
+@pytest.fixture(scope="session")
+def dQ_dM():
+    """kinematic_speed: dQ/dM of the family through a solve Dataset."""
+    return kinematic_speed
+
+
+@pytest.fixture(scope="session")
+def solve_at():
+    """solved: a memoised solve at a given wall pressure (R, p, model)."""
+    return solved

@@ -1,0 +1,284 @@
+"""The linearised chute flow on a staggered finite-difference grid, as a DAE B x' = A x (check 4 of issue 17).
+
+An independent discretisation of the model that `ektdae.stability` discretises by Chebyshev collocation:
+the same generated coefficients (ektdae/_generated/stab_operator.py and the per-model material, base and wall
+kernels) and the same steady base state, but uniform grids with finite-difference stencils of a fixed width
+(Fornberg's weights), and the boundary and join conditions kept as algebraic equations of a DAE that IDA
+integrates in time (docs/stability.md, "Check 4"). Nothing here uses the Chebyshev operator assembly.
+
+Per region [a, b] with M cells: u, v and T at the M + 1 nodes (the ends included), nu at the M cell centres
+(staggered: the pressure gradient at a node sees the volume fraction of the two cells beside it, so a
+saw-tooth nu is not invisible to the momentum balance). Rows: (3.1) at the centres, (3.2) and (3.3) at the
+interior nodes, the boundary or join conditions at the end nodes (B = 0 there).
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib
+from dataclasses import dataclass
+
+import numpy as np
+
+from ektdae import _generated
+from ektdae.state import State
+
+OPERATOR = importlib.import_module(f"{_generated.__name__}.stab_operator")
+REGISTRY = importlib.import_module(f"{_generated.__name__}.stab_registry").STAB_MODELS
+FIELDS = OPERATOR.FIELDS  # nu, u, v, T
+EQUATIONS = OPERATOR.EQUATIONS  # mass, x_momentum, y_momentum, energy
+POWERS = len(OPERATOR.K_POWERS)
+#: Parity about the centreline (symmetric: nu, u, T even and v odd; antisymmetric the other way).
+PARITY_SIGN = {
+    "symmetric": {"nu": 1.0, "u": 1.0, "v": -1.0, "T": 1.0},
+    "antisymmetric": {"nu": -1.0, "u": -1.0, "v": 1.0, "T": -1.0},
+}
+#: Points of every stencil: 5 gives fourth-order first derivatives inside and third order at the ends.
+WIDTH = 5
+
+
+def kernels(model: str) -> dict[str, object]:
+    return {kind: importlib.import_module(f"{_generated.__name__}.{name}") for kind, name in REGISTRY[model].items()}
+
+
+def fornberg(z: float, x: np.ndarray, m: int) -> np.ndarray:
+    """Weights c[d, j]: the d-th derivative at z of the polynomial through values at x (Fornberg 1988)."""
+    n = len(x)
+    c = np.zeros((m + 1, n))
+    c1, c4 = 1.0, x[0] - z
+    c[0, 0] = 1.0
+    for i in range(1, n):
+        mn = min(i, m)
+        c2, c5, c4 = 1.0, c4, x[i] - z
+        for j in range(i):
+            c3 = x[i] - x[j]
+            c2 *= c3
+            if j == i - 1:
+                for k in range(mn, 0, -1):
+                    c[k, i] = c1 * (k * c[k - 1, i - 1] - c5 * c[k, i - 1]) / c2
+                c[0, i] = -c1 * c5 * c[0, i - 1] / c2
+            for k in range(mn, 0, -1):
+                c[k, j] = (c4 * c[k, j] - k * c[k - 1, j]) / c3
+            c[0, j] = c4 * c[0, j] / c3
+        c1 = c2
+    return c
+
+
+def stencils(src: np.ndarray, dst: np.ndarray, order: int, mirror: float = 0.0) -> np.ndarray:
+    """(len(dst), len(src)): the order-th derivative at dst of the local polynomial through WIDTH src points.
+
+    mirror = +1 or -1: the field is even or odd about y = 0 (the centreline) and src starts at or just above
+    0; the stencils near 0 reach over it to the mirror images, whose weights fold back with that sign.
+    """
+    return _stencils(src.tobytes(), dst.tobytes(), order, float(mirror)).copy()
+
+
+@functools.lru_cache(maxsize=512)
+def _stencils(src_b: bytes, dst_b: bytes, order: int, mirror: float) -> np.ndarray:
+    src, dst = np.frombuffer(src_b), np.frombuffer(dst_b)
+    n = len(src)
+    if mirror:
+        first = 1 if src[0] == 0.0 else 0  # y = 0 itself is not doubled
+        images = np.arange(n - 1, first - 1, -1)
+        ext = np.concatenate([-src[images], src])
+        fold = np.concatenate([np.full(len(images), mirror), np.ones(n)])
+        owner = np.concatenate([images, np.arange(n)])
+    else:
+        ext, fold, owner = src, np.ones(n), np.arange(n)
+    out = np.zeros((len(dst), n))
+    for i, z in enumerate(dst):
+        j0 = int(np.clip(np.searchsorted(ext, z) - WIDTH // 2, 0, len(ext) - WIDTH))
+        w = fornberg(z, ext[j0 : j0 + WIDTH], order)[order]
+        np.add.at(out[i], owner[j0 : j0 + WIDTH], fold[j0 : j0 + WIDTH] * w)
+    return out
+
+
+def operator_args(region: str, Y: np.ndarray, params) -> dict[str, np.ndarray]:
+    """OPERATOR.ARGS at points of a region from the steady state Y (6 columns), per point (no pieces needed:
+    each point evaluates its own side of every switching closure)."""
+    mod = kernels(params.model)["stab_collisional" if region == "collisional" else "stab_bed"]
+    prm = params.kernel_args
+    m = len(Y)
+    cols = [Y[:, i] for i in range(6)]
+
+    def arr(v):
+        a = np.asarray(v, dtype=float)
+        return np.full(m, float(a.reshape(-1)[0])) if a.size == 1 else a.reshape(m)
+
+    nu, _, _, du, _, T, _, _ = (arr(v) for v in mod.base(*cols, np.ones(m), *prm))
+    gd = np.abs(du)
+    ell = arr(mod.ell(nu, T, gd, *prm))
+    L = np.maximum(1.0, ell)
+    names = ("N", "N_y", "N_yy", "U_y", "U_yy", "T0", "T0_y", "T0_yy")
+    args = {k: arr(v) for k, v in zip(names, mod.base(*cols, L, *prm), strict=True)}
+    args["U"] = Y[:, State.U].copy()
+    args["sgn"] = np.sign(args["U_y"])
+    nu, T = args["N"], args["T0"]
+    args.update({k: arr(v) for k, v in zip(mod.MATERIAL, mod.material(nu, T, *prm), strict=True)})
+    one = [arr(v) for v in mod.dissipation_one(nu, T, gd, *prm)]
+    with np.errstate(all="ignore"):
+        two = [arr(v) for v in mod.dissipation_ell(nu, T, np.maximum(gd, 1e-300), *prm)]
+    for name, a, b in zip(("gamma", "gamma_n", "gamma_T", "gamma_g"), one, two, strict=True):
+        args[name] = np.where(ell > 1.0, b, a)
+    args["_ell"] = ell
+    args["_Y"] = Y
+    return args
+
+
+def arg_list(args: dict, i=slice(None)) -> list:
+    return [args[a][i] for a in OPERATOR.ARGS]
+
+
+@dataclass
+class Region:
+    """One region's grids, base state and the offsets of its unknowns."""
+
+    name: str
+    nodes: np.ndarray
+    centres: np.ndarray
+    at_nodes: dict
+    at_centres: dict
+    offset: int
+
+    @property
+    def M(self) -> int:
+        return len(self.centres)
+
+    @property
+    def size(self) -> int:
+        return self.M + 3 * (self.M + 1)
+
+    def cols(self, field: str) -> slice:
+        M = self.M
+        start = {"nu": 0, "u": M, "v": 2 * M + 1, "T": 3 * M + 2}[field]
+        return slice(self.offset + start, self.offset + start + (M if field == "nu" else M + 1))
+
+    def row(self, equation: str, j: int) -> int:
+        if equation == "mass":
+            return self.offset + j
+        return self.offset + self.M + (EQUATIONS.index(equation) - 1) * (self.M + 1) + j
+
+    def src(self, field: str) -> np.ndarray:
+        return self.centres if field == "nu" else self.nodes
+
+
+def region(name: str, a: float, b: float, M: int, states, params, offset: int) -> Region:
+    nodes = np.linspace(a, b, M + 1)
+    centres = 0.5 * (nodes[1:] + nodes[:-1])
+    return Region(
+        name, nodes, centres, operator_args(name, states(name, nodes), params),
+        operator_args(name, states(name, centres), params), offset,
+    )  # fmt: skip
+
+
+class Assembly:
+    """A and B of the whole chute (centreline to wall) at one wavenumber and parity."""
+
+    def __init__(self, regions: list[Region], k: float, parity: str, size: int):
+        self.regions, self.k, self.parity, self.size = regions, k, parity, size
+        self.A = np.zeros((size, size), dtype=complex)
+        self.B = np.zeros((size, size), dtype=complex)
+        self.algebraic: list[int] = []
+
+    def mirror(self, rg: Region, field: str) -> float:
+        """+1 (even) or -1 (odd) for the fields of the region at the centreline; 0 elsewhere."""
+        return PARITY_SIGN[self.parity][field] if rg is self.regions[0] else 0.0
+
+    def stencils(self, rg: Region, field: str, pts: np.ndarray, order: int) -> np.ndarray:
+        return stencils(rg.src(field), pts, order, self.mirror(rg, field))
+
+    def value(self, rg: Region, field: str, y: float, order: int = 0) -> np.ndarray:
+        """A row over the unknowns: the order-th y-derivative of a field of region rg at y."""
+        row = np.zeros(self.size, dtype=complex)
+        row[rg.cols(field)] = self.stencils(rg, field, np.array([y]), order)[0]
+        return row
+
+    def balances(self, rg: Region) -> None:
+        """(3.1) at the centres, (3.2)-(3.3) at every node (the end rows are overwritten by conditions)."""
+        ik = 1j * self.k
+        for e, eq in enumerate(EQUATIONS):
+            at = rg.at_centres if eq == "mass" else rg.at_nodes
+            pts = rg.centres if eq == "mass" else rg.nodes
+            Af = [np.broadcast_to(c, pts.shape) for c in getattr(OPERATOR, f"{rg.name}_A")(*arg_list(at))]
+            Bf = [np.broadcast_to(c, pts.shape) for c in getattr(OPERATOR, f"{rg.name}_B")(*arg_list(at))]
+            rows = [rg.row(eq, j) for j in range(len(pts))]
+            for f, fld in enumerate(FIELDS):
+                for order in range(3):
+                    base = (e * len(FIELDS) + f) * 3 * POWERS + order * POWERS
+                    coef = sum(Af[base + p] * ik**p for p in range(POWERS))
+                    if np.any(coef != 0):
+                        self.A[rows, rg.cols(fld)] += coef[:, None] * self.stencils(rg, fld, pts, order)
+                b = Bf[e * len(FIELDS) + f]
+                if np.any(b != 0):
+                    self.B[rows, rg.cols(fld)] += b[:, None] * self.stencils(rg, fld, pts, 0)
+
+    def put(self, row: int, values: np.ndarray) -> None:
+        self.A[row], self.B[row] = values, 0.0
+        self.algebraic.append(row)
+
+    def args_at(self, rg: Region, end: int) -> list[float]:
+        return [float(v) for v in arg_list(rg.at_nodes, end)]
+
+    def tractions(self, rg: Region, end: int) -> dict[str, np.ndarray]:
+        """Rows of the perturbations of (s, q, p, normal_stress) at node `end` (0 or -1) of rg."""
+        t = [float(np.asarray(c).reshape(-1)[0]) for c in OPERATOR.tractions(*self.args_at(rg, end))]
+        y = rg.nodes[end]
+        out, i = {}, 0
+        for name in OPERATOR.TRACTIONS:
+            row = np.zeros(self.size, dtype=complex)
+            for fld in FIELDS:
+                for order in range(2):
+                    c = t[i] + t[i + 1] * 1j * self.k
+                    i += 2
+                    if c != 0:
+                        row += c * self.value(rg, fld, y, order)
+            out[name] = row
+        return out
+
+
+def centre_rows(asm: Assembly, rg: Region) -> None:
+    """An odd field vanishes at the centreline (its balance row there becomes that condition); an even
+    field keeps its balance there, with the stencils reaching over to the mirror images."""
+    for eq, fld in zip(EQUATIONS[1:], ("u", "v", "T"), strict=True):
+        if asm.mirror(rg, fld) < 0:
+            asm.put(rg.row(eq, 0), asm.value(rg, fld, 0.0))
+
+
+def wall_rows(asm: Assembly, rg: Region, params) -> None:
+    """(4.1)-(4.4) linearised at the wall (slip, energy) and no penetration, at the last node."""
+    wall = kernels(params.model)["stab_wall"]
+    at = rg.at_nodes
+    Yw = at["_Y"][-1]
+    nu, T = float(at["N"][-1]), float(at["T0"][-1])
+    s, u, q = Yw[State.S], Yw[State.U], Yw[State.Z] * T
+    ell, *dell = (float(np.asarray(v).reshape(-1)[0]) for v in wall.ell_gradient(nu, T, u, s, q, *params.kernel_args))
+    lin = [float(np.asarray(v).reshape(-1)[0]) for v in wall.linearisation(nu, T, u, s, q, max(1.0, ell), *params.wall_args)]
+    y = rg.nodes[-1]
+    tr = asm.tractions(rg, -1)
+    pert = [asm.value(rg, "nu", y), asm.value(rg, "T", y), asm.value(rg, "u", y), tr["s"], tr["q"]]
+    rows = []
+    for r in range(2):
+        d = np.array(lin[5 * r : 5 * r + 5])
+        if ell > 1.0:  # the wall's L = ell (2.9) moves with the wall state
+            d = d + lin[10 + r] * np.array(dell)
+        rows.append(sum(d[i] * pert[i] for i in range(5)))
+    last = rg.M
+    asm.put(rg.row("x_momentum", last), rows[0])
+    asm.put(rg.row("y_momentum", last), asm.value(rg, "v", y))
+    asm.put(rg.row("energy", last), rows[1])
+
+
+def assemble(regions: list[Region], params, k: float, parity: str) -> Assembly:
+    size = sum(rg.size for rg in regions)
+    asm = Assembly(regions, k, parity, size)
+    for rg in regions:
+        asm.balances(rg)
+    centre_rows(asm, regions[0])
+    wall_rows(asm, regions[-1], params)
+    if len(regions) > 1:
+        surface_rows(asm, regions[0], regions[1], params)
+    return asm
+
+
+def surface_rows(asm: Assembly, bed: Region, coll: Region, params) -> None:
+    raise NotImplementedError("the bed surface")

@@ -28,6 +28,8 @@ REGISTRY = importlib.import_module(f"{_generated.__name__}.stab_registry").STAB_
 FIELDS = OPERATOR.FIELDS  # nu, u, v, T
 EQUATIONS = OPERATOR.EQUATIONS  # mass, x_momentum, y_momentum, energy
 POWERS = len(OPERATOR.K_POWERS)
+#: Fraction of a piece by which its end nodes' base state is read inside it.
+INSIDE = 1e-10
 #: Parity about the centreline (symmetric: nu, u, T even and v odd; antisymmetric the other way).
 PARITY_SIGN = {
     "symmetric": {"nu": 1.0, "u": 1.0, "v": -1.0, "T": 1.0},
@@ -165,8 +167,12 @@ class Region:
 def region(name: str, a: float, b: float, M: int, states, params, offset: int) -> Region:
     nodes = np.linspace(a, b, M + 1)
     centres = 0.5 * (nodes[1:] + nodes[:-1])
+    # the end nodes take the closures of their own piece: their state is read just inside it (a piece ends
+    # where a closure switches, and the tractions there hold partial derivatives that jump)
+    inside = nodes.copy()
+    inside[[0, -1]] += np.array([1.0, -1.0]) * INSIDE * (b - a)
     return Region(
-        name, nodes, centres, operator_args(name, states(name, nodes), params),
+        name, nodes, centres, operator_args(name, states(name, inside), params),
         operator_args(name, states(name, centres), params), offset,
     )  # fmt: skip
 
@@ -275,10 +281,41 @@ def assemble(regions: list[Region], params, k: float, parity: str) -> Assembly:
         asm.balances(rg)
     centre_rows(asm, regions[0])
     wall_rows(asm, regions[-1], params)
-    if len(regions) > 1:
-        surface_rows(asm, regions[0], regions[1], params)
+    for lo, hi in zip(regions[:-1], regions[1:], strict=True):
+        (smooth_join if lo.name == hi.name else surface_rows)(asm, lo, hi)
     return asm
 
 
-def surface_rows(asm: Assembly, bed: Region, coll: Region, params) -> None:
+def smooth_join(asm: Assembly, lo: Region, hi: Region) -> None:
+    """Where a closure switches inside a region: u, v, T and the tractions (s, normal stress, q) continuous."""
+    y = lo.nodes[-1]
+    for eq, fld in zip(EQUATIONS[1:], ("u", "v", "T"), strict=True):
+        asm.put(lo.row(eq, lo.M), asm.value(lo, fld, y) - asm.value(hi, fld, y))
+    t_lo, t_hi = asm.tractions(lo, -1), asm.tractions(hi, 0)
+    for eq, q in zip(EQUATIONS[1:], ("s", "normal_stress", "q"), strict=True):
+        asm.put(hi.row(eq, 0), t_lo[q] - t_hi[q])
+
+
+def chute(ds, cells: int, k: float, parity: str) -> Assembly:
+    """The DAE of a solve Dataset: each piece of the base state (where no closure switches) on its own grid,
+    about `cells` cells over the half width."""
+    from ektdae.stability.base import base_at, base_state
+
+    params = base.params if (base := base_state(ds, 8)) else None
+    X = np.asarray(ds.attrs["shooting_unknowns"], dtype=float)
+
+    def states(region, y):
+        return base_at(ds, X, region, y)
+
+    regions, offset = [], 0
+    for rb in base.regions:
+        a, b = rb.grid.a, rb.grid.b
+        M = max(2 * WIDTH, round(cells * (b - a) / base.R))
+        rg = region(rb.region, a, b, M, states, params, offset)
+        regions.append(rg)
+        offset += rg.size
+    return assemble(regions, params, k, parity)
+
+
+def surface_rows(asm: Assembly, bed: Region, coll: Region) -> None:
     raise NotImplementedError("the bed surface")

@@ -19,6 +19,7 @@ import importlib
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.sparse
 
 from ektdae import _generated
 from ektdae.state import State
@@ -91,6 +92,8 @@ def _stencils(src_b: bytes, dst_b: bytes, order: int, mirror: float) -> np.ndarr
     for i, z in enumerate(dst):
         j0 = int(np.clip(np.searchsorted(ext, z) - WIDTH // 2, 0, len(ext) - WIDTH))
         w = fornberg(z, ext[j0 : j0 + WIDTH], order)[order]
+        if order == 0 and np.any(ext[j0 : j0 + WIDTH] == z):
+            w = (ext[j0 : j0 + WIDTH] == z).astype(float)  # exactly the value there (no rounding residue)
         np.add.at(out[i], owner[j0 : j0 + WIDTH], fold[j0 : j0 + WIDTH] * w)
     return out
 
@@ -133,7 +136,11 @@ def arg_list(args: dict, i=slice(None)) -> list:
 
 @dataclass
 class Region:
-    """One region's grids, base state and the offsets of its unknowns."""
+    """One piece's grids, base state and the offsets of its unknowns.
+
+    `centres` are the points of nu: the cell centres, and for the collisional flow above a bed also the bed
+    surface itself (nu there is fixed by the surface's definition).
+    """
 
     name: str
     nodes: np.ndarray
@@ -144,36 +151,42 @@ class Region:
 
     @property
     def M(self) -> int:
-        return len(self.centres)
+        """The number of cells."""
+        return len(self.nodes) - 1
 
     @property
     def size(self) -> int:
-        return self.M + 3 * (self.M + 1)
+        return len(self.centres) + 3 * len(self.nodes)
 
     def cols(self, field: str) -> slice:
-        M = self.M
-        start = {"nu": 0, "u": M, "v": 2 * M + 1, "T": 3 * M + 2}[field]
-        return slice(self.offset + start, self.offset + start + (M if field == "nu" else M + 1))
+        k, m = len(self.centres), len(self.nodes)
+        start = {"nu": 0, "u": k, "v": k + m, "T": k + 2 * m}[field]
+        return slice(self.offset + start, self.offset + start + (k if field == "nu" else m))
 
     def row(self, equation: str, j: int) -> int:
         if equation == "mass":
             return self.offset + j
-        return self.offset + self.M + (EQUATIONS.index(equation) - 1) * (self.M + 1) + j
+        return self.cols(("nu", "u", "v", "T")[EQUATIONS.index(equation)]).start + j
 
     def src(self, field: str) -> np.ndarray:
         return self.centres if field == "nu" else self.nodes
 
 
-def region(name: str, a: float, b: float, M: int, states, params, offset: int) -> Region:
+def region(name: str, a: float, b: float, M: int, states, params, offset: int, nu_at_start: bool = False) -> Region:
     nodes = np.linspace(a, b, M + 1)
     centres = 0.5 * (nodes[1:] + nodes[:-1])
-    # the end nodes take the closures of their own piece: their state is read just inside it (a piece ends
+    if nu_at_start:
+        centres = np.concatenate([[a], centres])
+    # the end points take the closures of their own piece: their state is read just inside it (a piece ends
     # where a closure switches, and the tractions there hold partial derivatives that jump)
     inside = nodes.copy()
     inside[[0, -1]] += np.array([1.0, -1.0]) * INSIDE * (b - a)
+    inside_c = centres.copy()
+    if nu_at_start:
+        inside_c[0] = inside[0]
     return Region(
         name, nodes, centres, operator_args(name, states(name, inside), params),
-        operator_args(name, states(name, centres), params), offset,
+        operator_args(name, states(name, inside_c), params), offset,
     )  # fmt: skip
 
 
@@ -217,6 +230,14 @@ class Assembly:
                 b = Bf[e * len(FIELDS) + f]
                 if np.any(b != 0):
                     self.B[rows, rg.cols(fld)] += b[:, None] * self.stencils(rg, fld, pts, 0)
+
+    def positions(self) -> np.ndarray:
+        """The position y of every unknown (nu at its centre, u, v, T at their node; ties by field)."""
+        out = np.empty(self.size)
+        for rg in self.regions:
+            for f, fld in enumerate(FIELDS):
+                out[rg.cols(fld)] = rg.src(fld) + 1e-9 * f * (rg.nodes[1] - rg.nodes[0])
+        return out
 
     def put(self, row: int, values: np.ndarray) -> None:
         self.A[row], self.B[row] = values, 0.0
@@ -311,11 +332,122 @@ def chute(ds, cells: int, k: float, parity: str) -> Assembly:
     for rb in base.regions:
         a, b = rb.grid.a, rb.grid.b
         M = max(2 * WIDTH, round(cells * (b - a) / base.R))
-        rg = region(rb.region, a, b, M, states, params, offset)
+        above_bed = bool(regions) and regions[-1].name != rb.region
+        rg = region(rb.region, a, b, M, states, params, offset, nu_at_start=above_bed)
         regions.append(rg)
         offset += rg.size
     return assemble(regions, params, k, parity)
 
 
+def mass_row(asm: Assembly, rg: Region, end: int) -> np.ndarray:
+    """The right-hand side of (3.1) (sigma nu = row . x) at node `end` (0 or -1) of rg, as a row."""
+    at, y, ik = rg.at_nodes, rg.nodes[end], 1j * asm.k
+    Af = [float(np.broadcast_to(c, rg.nodes.shape)[end]) for c in getattr(OPERATOR, f"{rg.name}_A")(*arg_list(at))]
+    row = np.zeros(asm.size, dtype=complex)
+    for f, fld in enumerate(FIELDS):
+        for order in range(3):
+            base = f * 3 * POWERS + order * POWERS  # equation 0: mass
+            coef = sum(Af[base + p] * ik**p for p in range(POWERS))
+            if coef != 0:
+                row += coef * asm.value(rg, fld, y, order)
+    return row
+
+
 def surface_rows(asm: Assembly, bed: Region, coll: Region) -> None:
-    raise NotImplementedError("the bed surface")
+    """The bed surface y = h2 + eta, eta = -nu_bed(h2) / N'_bed (nu = nu_c on its bed side), as the Chebyshev
+    core states it (docs/stability.md): at the displaced surface u, T, the tangential traction s + i k eta p
+    and the normal energy flux are continuous; mass crosses it conservatively, N_b (v_b - D eta/Dt) =
+    N_c (v_c - D eta/Dt); nu = nu_c - eps_i on its collisional side, and that relation's time derivative."""
+    y, ik = bed.nodes[-1], 1j * asm.k
+    lo, hi = bed.at_nodes, coll.at_nodes
+
+    def arg(at, name, end):
+        return float(np.broadcast_to(at[name], at["_ell"].shape)[end])
+
+    dN_lo, dN_hi = arg(lo, "N_y", -1), arg(hi, "N_y", 0)
+    eta = -asm.value(bed, "nu", y) / dN_lo
+    sigma_eta = -mass_row(asm, bed, -1) / dN_lo  # d eta / dt from (3.1) on the bed side
+    t_lo, t_hi = asm.tractions(bed, -1), asm.tractions(coll, 0)
+    slopes = [[float(np.asarray(c).reshape(-1)[0]) for c in OPERATOR.traction_slopes(*asm.args_at(rg, end))]
+              for rg, end in ((bed, -1), (coll, 0))]  # fmt: skip
+    (ds_lo, dq_lo), (ds_hi, dq_hi) = slopes
+
+    def jump(field, slope):
+        return asm.value(bed, field, y) - asm.value(coll, field, y) + (arg(lo, slope, -1) - arg(hi, slope, 0)) * eta
+
+    s_jump = t_lo["s"] - t_hi["s"] + (ds_lo - ds_hi + ik * (arg(lo, "p", -1) - arg(hi, "p", 0))) * eta
+    q_jump = t_lo["q"] - t_hi["q"] + (dq_lo - dq_hi) * eta
+    N_lo, N_hi, U = arg(lo, "N", -1), arg(hi, "N", 0), arg(lo, "U", -1)
+    flux = N_lo * asm.value(bed, "v", y) - N_hi * asm.value(coll, "v", y) - (N_lo - N_hi) * (sigma_eta + ik * U * eta)
+    mass_hi = mass_row(asm, coll, 0)
+    asm.put(bed.row("x_momentum", bed.M), jump("u", "U_y"))
+    asm.put(bed.row("y_momentum", bed.M), s_jump)
+    asm.put(bed.row("energy", bed.M), jump("T", "T0_y"))
+    asm.put(coll.row("x_momentum", 0), flux)
+    asm.put(coll.row("energy", 0), q_jump)
+    asm.put(coll.row("mass", 0), asm.value(coll, "nu", y) + dN_hi * eta)  # nu = nu_c - eps_i at y = h2 + eta
+    asm.put(coll.row("y_momentum", 0), mass_hi + dN_hi * sigma_eta)  # and its time derivative
+
+
+def integrate(asm: Assembly, x0: np.ndarray, times: np.ndarray, rtol: float = 1e-10) -> np.ndarray:
+    """x(t) of B x' = A x from x0 (its algebraic part made consistent first) by IDA, complex split in two.
+
+    The rows in asm.algebraic are the algebraic equations of the DAE (IDA's algebraic_idx marks the unknowns
+    they fix: the end values of u, v, T); IDA's BDF handles them, nothing is eliminated by hand.
+    """
+    from sksundae.ida import IDA
+
+    n = asm.size
+    A, B = asm.A, asm.B
+    alg = np.array(sorted(asm.algebraic))
+    fixed = np.nonzero(~np.any(B != 0, axis=0))[0]  # unknowns that no time derivative reaches
+    if len(fixed) != len(alg):
+        raise RuntimeError(f"{len(alg)} algebraic rows for {len(fixed)} unknowns without a time derivative")
+    free = np.setdiff1d(np.arange(n), fixed)
+    x = np.asarray(x0, dtype=complex).copy()
+    x[fixed] = -np.linalg.solve(A[np.ix_(alg, fixed)], A[np.ix_(alg, free)] @ x[free])  # consistent start
+    diff_rows = np.setdiff1d(np.arange(n), alg)
+    xp = np.zeros(n, dtype=complex)
+    xp[free] = np.linalg.solve(B[np.ix_(diff_rows, free)], (A @ x)[diff_rows])
+    # real and imaginary parts side by side, unknowns and rows in the order of their positions y: banded
+    order = np.argsort(asm.positions(), kind="stable")
+    re_im = np.empty(2 * n, dtype=int)
+    re_im[0::2], re_im[1::2] = order, order + n
+    Ar = np.block([[A.real, -A.imag], [A.imag, A.real]])[np.ix_(re_im, re_im)]
+    Br = np.block([[B.real, -B.imag], [B.imag, B.real]])[np.ix_(re_im, re_im)]
+    rows, cols = np.nonzero((Ar != 0) | (Br != 0))
+    band = int(np.max(np.abs(rows - cols)))
+    As, Bs = scipy.sparse.csr_matrix(Ar), scipy.sparse.csr_matrix(Br)
+
+    def residual(t, y, yp, res):
+        res[:] = Bs @ yp - As @ y
+
+    def jacobian(t, y, yp, res, cj, JJ):
+        JJ[:, :] = cj * Br - Ar
+
+    where = np.argsort(re_im)  # position of each unknown (re parts, then im parts) in the banded order
+    algebraic = np.sort(where[np.concatenate([fixed, fixed + n])])
+    solver = IDA(
+        residual, jacfn=jacobian, rtol=rtol, atol=rtol * 1e-3 * float(np.max(np.abs(x))), linsolver="band",
+        lband=band, uband=band, algebraic_idx=algebraic, max_num_steps=100000,
+    )  # fmt: skip
+    y0 = np.concatenate([x.real, x.imag])[re_im]
+    yp0 = np.concatenate([xp.real, xp.imag])[re_im]
+    sol = solver.solve(np.concatenate([[0.0], times]), y0, yp0)
+    if not sol.success:
+        raise RuntimeError(f"IDA failed: {sol.message}")
+    Y = np.empty_like(sol.y[1:])
+    Y[:, re_im] = sol.y[1:]
+    return Y[:, :n] + 1j * Y[:, n:]
+
+
+def dmd_rates(snapshots: np.ndarray, dt: float, rank: int) -> np.ndarray:
+    """The exponents sigma of the `rank` modes that make up evenly spaced snapshots (rows), by dynamic mode
+    decomposition: the propagator over dt restricted to the snapshots' span, and its eigenvalues exp(sigma dt)."""
+    X0, X1 = snapshots[:-1].T, snapshots[1:].T
+    U, s, Vh = np.linalg.svd(X0, full_matrices=False)
+    U, s, Vh = U[:, :rank], s[:rank], Vh[:rank]
+    Atilde = U.conj().T @ X1 @ Vh.conj().T / s
+    mu = np.linalg.eigvals(Atilde)
+    sig = np.log(mu) / dt
+    return sig[np.argsort(-sig.real)]

@@ -320,13 +320,19 @@ def smooth_join(asm: Assembly, lo: Region, hi: Region) -> None:
 def chute(ds, cells: int, k: float, parity: str) -> Assembly:
     """The DAE of a solve Dataset: each piece of the base state (where no closure switches) on its own grid,
     about `cells` cells over the half width."""
-    from ektdae.stability.base import base_at, base_state
+    from ektdae.stability import base as sb
 
-    params = base.params if (base := base_state(ds, 8)) else None
-    X = np.asarray(ds.attrs["shooting_unknowns"], dtype=float)
+    if hasattr(sb, "steady_of"):
+        steady = sb.steady_of(ds)
+        system, X = steady.system(), steady.X
+    else:  # the core's first API
+        system, X = sb._system(ds)
+        steady = ds
+    base = sb.base_state(steady, 8)  # only for where its pieces end
+    params = base.params
 
     def states(region, y):
-        return base_at(ds, X, region, y)
+        return sb.states_at(system, X, region, y)
 
     regions, offset = [], 0
     for rb in base.regions:
@@ -366,7 +372,9 @@ def surface_rows(asm: Assembly, bed: Region, coll: Region) -> None:
 
     dN_lo, dN_hi = arg(lo, "N_y", -1), arg(hi, "N_y", 0)
     eta = -asm.value(bed, "nu", y) / dN_lo
-    sigma_eta = -mass_row(asm, bed, -1) / dN_lo  # d eta / dt from (3.1) on the bed side
+    # d eta / dt: the time derivative of its definition, nu_bed(h2) extrapolated from sigma nu at the centres (3.1)
+    weights = asm.stencils(bed, "nu", np.array([y]), 0)[0]
+    sigma_eta = -(weights @ asm.A[bed.cols("nu")]) / dN_lo
     t_lo, t_hi = asm.tractions(bed, -1), asm.tractions(coll, 0)
     slopes = [[float(np.asarray(c).reshape(-1)[0]) for c in OPERATOR.traction_slopes(*asm.args_at(rg, end))]
               for rg, end in ((bed, -1), (coll, 0))]  # fmt: skip
@@ -389,7 +397,7 @@ def surface_rows(asm: Assembly, bed: Region, coll: Region) -> None:
     asm.put(coll.row("y_momentum", 0), mass_hi + dN_hi * sigma_eta)  # and its time derivative
 
 
-def integrate(asm: Assembly, x0: np.ndarray, times: np.ndarray, rtol: float = 1e-10) -> np.ndarray:
+def integrate(asm: Assembly, x0: np.ndarray, times: np.ndarray, rtol: float = 1e-8) -> np.ndarray:
     """x(t) of B x' = A x from x0 (its algebraic part made consistent first) by IDA, complex split in two.
 
     The rows in asm.algebraic are the algebraic equations of the DAE (IDA's algebraic_idx marks the unknowns
@@ -415,15 +423,18 @@ def integrate(asm: Assembly, x0: np.ndarray, times: np.ndarray, rtol: float = 1e
     re_im[0::2], re_im[1::2] = order, order + n
     Ar = np.block([[A.real, -A.imag], [A.imag, A.real]])[np.ix_(re_im, re_im)]
     Br = np.block([[B.real, -B.imag], [B.imag, B.real]])[np.ix_(re_im, re_im)]
-    rows, cols = np.nonzero((Ar != 0) | (Br != 0))
+    pattern = scipy.sparse.csc_matrix((Ar != 0) | (Br != 0))
+    pattern.sort_indices()
+    rows, cols = pattern.indices, np.repeat(np.arange(2 * n), np.diff(pattern.indptr))  # CSC order
+    A_data, B_data = Ar[rows, cols], Br[rows, cols]
     band = int(np.max(np.abs(rows - cols)))
     As, Bs = scipy.sparse.csr_matrix(Ar), scipy.sparse.csr_matrix(Br)
 
     def residual(t, y, yp, res):
         res[:] = Bs @ yp - As @ y
 
-    def jacobian(t, y, yp, res, cj, JJ):
-        JJ[:, :] = cj * Br - Ar
+    def jacobian(t, y, yp, res, cj, JJ):  # only the pattern: the rest of the template stays zero
+        JJ[rows, cols] = cj * B_data - A_data
 
     where = np.argsort(re_im)  # position of each unknown (re parts, then im parts) in the banded order
     algebraic = np.sort(where[np.concatenate([fixed, fixed + n])])

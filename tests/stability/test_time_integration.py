@@ -1,0 +1,75 @@
+"""Check 4 of issue 17: an independent time integration grows or decays at the leading eigenvalue's rate.
+
+One steady solution per branch at R = 14, Q = 150 (the paper's defaults): the low branch (no bed) and the
+high branch (with a bed). The linearised equations are integrated in time from a random perturbation on a
+staggered finite-difference grid, the boundary and join conditions kept as algebraic equations of the DAE
+that IDA integrates (finite_differences.py). The exponents of the modes that make up the late snapshots
+(dynamic mode decomposition) must match the least stable eigenvalue of `ektdae.stability` (Chebyshev
+collocation) to 1e-3 relative. The grids are moderate: the finite-difference eigenvalues differ from the
+Chebyshev ones by ~1e-5 to 1e-4 relative there (docs/stability.md, "Check 4").
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import ektdae
+from ektdae.stability import stability
+
+import finite_differences as fd
+
+R, Q = 14.0, 150.0
+#: Cells over the half width: enough for 1e-4 on the rates measured below, and a few seconds of IDA.
+CELLS = 120
+RELATIVE = 1e-3
+#: The case of each branch: the wavenumber, the parity and the time window (after the faster modes have
+#: decayed by e^-15 or more) where the snapshots are taken.
+CASES = {
+    "low": dict(k=0.0, parity="antisymmetric", t=(60.0, 64.0)),
+    "high": dict(k=0.0, parity="antisymmetric", t=(40.0, 44.0)),
+}
+SNAPSHOTS = 9
+#: Modes kept in the decomposition of the snapshots: the leading pair (k = 0: sigma and its conjugate) and
+#: the next slowest (the low branch's real mode at -0.154; on the high branch a neutral mode that this
+#: discretisation has and the Chebyshev core has not: docs/stability.md, "Check 4").
+RANK = 3
+
+
+@pytest.fixture(scope="module", params=sorted(CASES))
+def case(request):
+    branch = request.param
+    ds = ektdae.solve(R, Q=Q, branch=branch)
+    assert bool(ds["has_bed"]) == (branch == "high")
+    return branch, ds
+
+
+def _random_perturbation(size: int, seed: int) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    return rng.standard_normal(size) + 1j * rng.standard_normal(size)
+
+
+def test_time_integration_follows_the_leading_eigenvalue(case):
+    branch, ds = case
+    c = CASES[branch]
+    st = stability(ds, k=[c["k"]], parity=c["parity"], check=False)
+    sigma = complex(float(st.growth_rate[0, 0]), float(st.frequency[0, 0]))
+    asm = fd.chute(ds, CELLS, c["k"], c["parity"])
+    times = np.linspace(*c["t"], SNAPSHOTS)
+    X = fd.integrate(asm, _random_perturbation(asm.size, seed=17), times)
+    rates = fd.dmd_rates(X, times[1] - times[0], RANK)
+    measured = rates[0]
+    assert abs(measured.real - sigma.real) < RELATIVE * abs(sigma.real), (branch, measured, sigma)
+    assert abs(abs(measured.imag) - abs(sigma.imag)) < RELATIVE * abs(sigma), (branch, measured, sigma)
+
+
+def test_the_decomposition_detects_a_wrong_rate():
+    """The check can fail: snapshots of a known two-mode signal give back its exponents, not others."""
+    t = np.linspace(0.0, 4.0, SNAPSHOTS)
+    rng = np.random.default_rng(3)
+    a, b = rng.standard_normal(40), rng.standard_normal(40)
+    s1, s2 = -0.09 + 0.63j, -0.154
+    X = np.exp(s1 * t)[:, None] * a + np.exp(s2 * t)[:, None] * b
+    rates = fd.dmd_rates(X, t[1] - t[0], 2)
+    assert abs(rates[0] - s1) < 1e-10 and abs(rates[1] - s2) < 1e-10
+    assert abs(rates[0].real - 1.01 * s1.real) > RELATIVE * abs(s1.real)

@@ -271,6 +271,10 @@ def centre_rows(asm: Assembly, rg: Region) -> None:
             asm.put(rg.row(eq, 0), asm.value(rg, fld, 0.0))
 
 
+def _scalar(v) -> float:
+    return float(np.asarray(v).reshape(-1)[0])
+
+
 def wall_rows(asm: Assembly, rg: Region, params) -> None:
     """(4.1)-(4.4) linearised at the wall (slip, energy) and no penetration, at the last node."""
     wall = kernels(params.model)["stab_wall"]
@@ -278,8 +282,8 @@ def wall_rows(asm: Assembly, rg: Region, params) -> None:
     Yw = at["_Y"][-1]
     nu, T = float(at["N"][-1]), float(at["T0"][-1])
     s, u, q = Yw[State.S], Yw[State.U], Yw[State.Z] * T
-    ell, *dell = (float(np.asarray(v).reshape(-1)[0]) for v in wall.ell_gradient(nu, T, u, s, q, *params.kernel_args))
-    lin = [float(np.asarray(v).reshape(-1)[0]) for v in wall.linearisation(nu, T, u, s, q, max(1.0, ell), *params.wall_args)]
+    ell, *dell = (_scalar(v) for v in wall.ell_gradient(nu, T, u, s, q, *params.kernel_args))
+    lin = [_scalar(v) for v in wall.linearisation(nu, T, u, s, q, max(1.0, ell), *params.wall_args)]
     y = rg.nodes[-1]
     tr = asm.tractions(rg, -1)
     pert = [asm.value(rg, "nu", y), asm.value(rg, "T", y), asm.value(rg, "u", y), tr["s"], tr["q"]]

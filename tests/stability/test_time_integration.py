@@ -11,13 +11,12 @@ Chebyshev ones by ~1e-5 to 1e-4 relative there (docs/stability.md, "Check 4").
 
 from __future__ import annotations
 
+import finite_differences as fd
 import numpy as np
 import pytest
 
 import ektdae
 from ektdae.stability import stability
-
-import finite_differences as fd
 
 R, Q = 14.0, 150.0
 #: Cells over the half width: enough for 1e-4 on the rates measured below, and a few seconds of IDA.

@@ -1,4 +1,4 @@
-"""`ektdae solve|info|check|plot|figures|trace|sweep|compare|export`: the command line.
+"""`ektdae solve|info|check|plot|figures|trace|sweep|compare|export|stability`: the command line.
 
 Every error is one line on stderr with exit code 2 (bad input, unreadable or unwritable files, a busy
 store) or 3 (no solution); outputs are checked to be writable before any work and written atomically.
@@ -124,6 +124,10 @@ def _cmd_info(a) -> int:
         print(solve_summary(ds))
     elif kind == "trace":
         print(trace_summary(ds))
+    elif kind == "stability":
+        from .cli_stability import summary
+
+        print(summary(ds))
     else:
         from .sweep import sweep_summary
 
@@ -457,6 +461,9 @@ def build_parser() -> argparse.ArgumentParser:
     w.set_defaults(func=_cmd_sweep)
     _add_compare(sub)
     _add_export(sub)
+    from .cli_stability import add_parser as add_stability  # `ektdae stability` (its own module)
+
+    add_stability(sub)
     return ap
 
 

@@ -29,6 +29,7 @@ from .params import Params
 KIND_SOLVE = "solve"
 KIND_TRACE = "trace"
 KIND_SWEEP = "sweep"
+KIND_STABILITY = "stability"  # ektdae.stability (the kind's name is also ektdae.stability.api.KIND_STABILITY)
 
 #: name -> (units, long_name). Units are those of the scaling by d, rho_s and g (docs/model.md).
 VARIABLES: dict[str, tuple[str, str]] = {
@@ -148,6 +149,7 @@ REQUIRED: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     ),
     KIND_TRACE: (("p", "Q", "has_bed", "Q_max", "p_fold", "p_onset", "Q_onset"), ("R",)),
     KIND_SWEEP: (("failed", "failure_reason"), ("sweep_kind", "swept_dims")),
+    KIND_STABILITY: (("growth_rate", "frequency", "phase_speed", "parity"), ("R", "base_kind")),
 }
 
 

@@ -80,6 +80,10 @@ def plot(ds: xr.Dataset):
         return plot_profiles([ds], [label])
     if kind == "trace":
         return plot_trace(ds)
+    if kind == "stability":
+        from .stability_plot import plot_stability  # the drawing of a stability file (its own module)
+
+        return plot_stability(ds)
     if kind == "sweep":
         return plot_sweep(ds)
     raise ValueError(f"cannot plot an ektdae result of kind {kind!r}")

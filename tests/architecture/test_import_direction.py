@@ -23,10 +23,13 @@ LAYERS: list[tuple[str, ...]] = [
     ("solution", "check"),
     ("solver",),
     ("families",),
+    ("stability",),
     ("runner",),
     ("sweep",),
+    ("stability_plot",),
     ("plotting",),
     ("compare", "paper"),
+    ("cli_stability",),
     ("cli",),
     ("__main__", "__init__"),
 ]

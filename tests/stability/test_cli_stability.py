@@ -1,0 +1,122 @@
+"""`ektdae stability`, and `ektdae plot` / `info` of a stability file: the table, the file, one-line errors."""
+
+from __future__ import annotations
+
+import matplotlib
+import numpy as np
+import pytest
+import xarray as xr
+
+import ektdae
+from ektdae.cli import main
+from ektdae.cli_stability import NEUTRAL, family_table, verdict
+from ektdae.dataset import write_netcdf
+from ektdae.stability_plot import family_marks, leading_growth, plot_stability
+
+matplotlib.use("Agg")
+
+
+@pytest.fixture(scope="module")
+def solve_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("stab_cli") / "solve.nc"
+    write_netcdf(ektdae.solve(5.0, p=2.0), path)
+    return path
+
+
+@pytest.fixture(scope="module")
+def stab_file(solve_file):
+    out = solve_file.with_name("stab.nc")
+    rc = main(["stability", str(solve_file), "--k", "0,0.01,0.5", "--no-check", "-o", str(out)])
+    assert rc == 0
+    return out
+
+
+def _rows(text: str) -> list[list[str]]:
+    lines = text.strip().splitlines()
+    start = next(i for i, ln in enumerate(lines) if ln.split()[:1] == ["k"]) + 1
+    return [ln.split() for ln in lines[start:] if ln and not ln.startswith("wrote")]
+
+
+def test_the_table_is_the_least_stable_mode_of_the_file(stab_file, capsys):
+    st = ektdae.open_dataset(stab_file)
+    assert st.attrs["ektdae_kind"] == "stability" and list(st["k"].values) == [0.0, 0.01, 0.5]
+    assert main(["info", str(stab_file)]) == 0
+    rows = _rows(capsys.readouterr().out)
+    assert len(rows) == 3
+    for row, ik in zip(rows, range(3), strict=True):
+        g = float(st["growth_rate"].values[ik, 0])
+        assert float(row[0]) == pytest.approx(float(st["k"].values[ik]))
+        assert float(row[1]) == pytest.approx(g, rel=1e-5, abs=1e-12)
+        assert row[3] == str(st["parity"].values[ik, 0])
+        assert row[4] == verdict(g)
+    assert rows[0][2] == "-"  # no phase speed at k = 0
+
+
+def test_plot_draws_the_growth_rates(stab_file, tmp_path):
+    png = tmp_path / "st.png"
+    assert main(["plot", str(stab_file), "-o", str(png)]) == 0
+    assert png.stat().st_size > 0
+    fig = plot_stability(ektdae.open_dataset(stab_file))
+    assert "growth rate" in fig.axes[0].get_ylabel() and "phase speed" in fig.axes[1].get_ylabel()
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--k", "0,-1"], "must be >= 0"),
+        (["--k", "a,b"], "--k 'a,b' is not a comma-separated list"),
+        (["--jobs", "0"], "--jobs 0 must be at least 1"),
+        (["-o", "/nonexistent-folder/x.nc"], "cannot write"),
+    ],
+)
+def test_bad_input_is_one_line_and_exit_2(solve_file, capsys, args, message):
+    assert main(["stability", str(solve_file), *args]) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1
+
+
+def test_files_that_are_not_steady_solutions_are_refused(stab_file, tmp_path, capsys):
+    assert main(["stability", str(tmp_path / "missing.nc")]) == 2
+    assert "no such file" in capsys.readouterr().err
+    assert main(["stability", str(stab_file)]) == 2
+    assert "is a stability result" in capsys.readouterr().err
+
+
+def test_verdicts():
+    assert verdict(1e-3) == "unstable" and verdict(-1e-3) == "stable"
+    assert verdict(0.5 * NEUTRAL) == "neutral" and verdict(-0.5 * NEUTRAL) == "neutral"
+    assert verdict(1e-6, uncertainty=1e-5) == "neutral"  # within the convergence estimate
+    assert verdict(float("nan")) == "no mode"
+
+
+def _family() -> xr.Dataset:
+    """A synthetic family stability file: growth rates that change sign along p and k."""
+    p = np.array([1.0, 2.0, 4.0, 8.0])
+    k = np.array([0.0, 0.01, 0.1])
+    g = np.stack([np.outer(np.log(p / 3.0), k + 0.01), np.outer(np.log(p / 3.0), k + 0.01) - 1.0], axis=-1)
+    par = np.broadcast_to(np.array(["symmetric", "antisymmetric"]), g.shape)
+    return xr.Dataset(
+        {
+            "growth_rate": (("point", "k", "mode"), g),
+            "phase_speed": (("point", "k", "mode"), np.ones_like(g)),
+            "parity": (("point", "k", "mode"), par),
+            "p": ("point", p),
+            "Q": ("point", np.array([10.0, 30.0, 20.0, 5.0])),
+            "h2": ("point", np.array([0.0, 0.0, 0.5, 1.0])),
+            "branch": ("point", np.array(["low", "low", "high", "high"])),
+        },
+        coords={"k": k, "point": np.arange(4)},
+        attrs={"ektdae_kind": "stability", "R": 12.0},
+    )
+
+
+def test_family_table_and_map():
+    st = _family()
+    lines = family_table(st).splitlines()
+    assert len(lines) == 5
+    assert lines[1].split()[-1] == "stable" and lines[4].split()[-1] == "unstable"
+    assert float(lines[4].split()[-3]) == pytest.approx(np.log(8 / 3) * 0.11, rel=1e-3)
+    assert np.allclose(leading_growth(st), st["growth_rate"].values[..., 0])
+    assert family_marks(st) == {"fold": 2.0, "bed onset": 4.0}
+    fig = plot_stability(st)
+    assert "wall pressure" in fig.axes[0].get_ylabel()

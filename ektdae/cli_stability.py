@@ -12,9 +12,10 @@ import argparse
 import numpy as np
 import xarray as xr
 
-#: |growth rate| at or below this is reported as neutral (the mass mode at k = 0 sits at ~1e-10), unless
-#: the convergence estimate of that mode is larger.
-NEUTRAL = 1e-8
+from .stability_plot import NEUTRAL, verdict
+
+__all__ = ["NEUTRAL", "add_parser", "run", "summary", "verdict"]
+
 DEFAULT_K = "0,1e-3,0.01,0.1,1"
 
 
@@ -46,16 +47,6 @@ def wavenumbers(text: str) -> list[float]:
     if not vals:
         raise ValueError(f"--k {text!r} holds no numbers")
     return vals
-
-
-def verdict(growth_rate: float, uncertainty: float = 0.0) -> str:
-    """'unstable', 'neutral' or 'stable' for a growth rate known to within `uncertainty`."""
-    if not np.isfinite(growth_rate):
-        return "no mode"
-    tol = max(NEUTRAL, uncertainty if np.isfinite(uncertainty) else 0.0)
-    if growth_rate > tol:
-        return "unstable"
-    return "neutral" if growth_rate >= -tol else "stable"
 
 
 def _uncertainty(st: xr.Dataset, ik: int) -> float:

@@ -19,6 +19,10 @@ from ..runner import run as run_jobs
 from .figures import FIGURES, MAIN_JOB, Figure, Results, RunFailed, png_name
 from .report import write_report
 from .runs import Run, compute
+from .stability_figures import STABILITY_FIGURES
+from .stability_figures import compute_all as compute_stability
+
+FIGURES.update(STABILITY_FIGURES)  # issue 17: linear stability (ektdae/paper/stability_figures.py)
 
 log = logger(__name__)
 
@@ -55,6 +59,7 @@ def run_figures(
     )
     results = Results({r: outcomes[r.name].ds if outcomes[r.name].ok else None for r in runs}, quick)
     failures = {r.name: f"{o.reason}: {o.message}" for r in runs if not (o := outcomes[r.name]).ok}
+    failures.update(compute_stability(names, results, out / "data", jobs, progress))  # on results.stability
     drawn: dict[str, object] = {}
     for n in names:
         t0 = time.perf_counter()

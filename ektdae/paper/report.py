@@ -12,6 +12,7 @@ from ..dataset import params_of, write_text
 from ..params import Params
 from .figures import FAMILY, FIG02, FIG08, FIG09, FIG10, VARIANT_51, VARIANT_FAMILIES, Results
 from .runs import E_N_CASES, MAT_51, MU_CASES, R_FAMILY, SECTION_51, VARIANTS, solve_run
+from .stability_figures import stability_section
 
 
 def _row(cells) -> str:
@@ -234,6 +235,7 @@ def report_text(results: Results, failures: dict[str, str]) -> str:
                 cells = [f"{float(d.nu_bar):.4f}", f"{float(d.h2):.3f}", f"{float(d.p):.4f}"]
             qmax = f"{float(tr.Q_max):.2f}" if tr is not None else "failed"
             L.append(_row([m, Params(model=m).kernels.model_hash, *cells, qmax]))
+    L += stability_section(results)  # issue 17 (ektdae/paper/stability_figures.py)
     if checks:
         L += ["", "## Qualitative statements", "", _row(["statement", "measured", "holds"]), "|---|---|---|"]
         L += [_row(c) for c in checks]

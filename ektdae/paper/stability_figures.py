@@ -1,0 +1,200 @@
+"""Linear stability in `make run` (issue 17): the figures and the REPORT.md section.
+
+- `stability`: the leading growth rate and the phase speed of that mode against k for the two steady
+  solutions at R = 14, Q = 150 (the paper's defaults; low branch without a bed, high branch with one);
+- `stability-map`: the leading growth rate over the R = 12 family (wall pressure p against k), the neutral
+  curve, the fold and the bed onset;
+- `stability-modes`: the leading eigenfunctions of those two solutions at a few k.
+
+The spectra are computed with `ektdae.stability` as jobs of `ektdae.runner` (one netCDF each in
+<out>/data/, reused on the next invocation): dense spectra with the convergence estimate for the two
+solutions, the leading modes by shift-invert for the family, in chunks of points that run in parallel.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+from ..stability_plot import draw_eigenfunction, draw_growth, draw_map, draw_phase_speed, verdict
+from .figures import Figure, Results, RunFailed
+from .runs import solve_run, trace_run
+
+#: Wavenumbers of the growth-rate curves (the table in REPORT.md uses K_TABLE among them).
+K_LINE = (0.0, 1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0)
+K_TABLE = (0.0, 1e-3, 1e-2, 0.1, 1.0)
+#: Wavenumbers of the map over the family, and every how many points of the family it takes: the map's
+#: cost is points x k, and a point with a bed costs ~16 s of CPU per wavenumber in the shift-invert path
+#: today (no bed: ~0.3 s; docs/stability-checks.md, "In make run").
+K_MAP = (0.0, 1e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0)
+MAP_STRIDE = 4
+#: Modes kept per (point, k) of the map: only the leading growth rate is drawn.
+MAP_MODES = 4
+#: Points of the family per job of the map (the jobs run in parallel, each resumable).
+MAP_CHUNK = 4
+#: Wavenumbers of the eigenfunction figure.
+K_MODES = (1e-3, 0.1)
+
+LOW, HIGH = solve_run(14, 150, "low"), solve_run(14, 150, "high")
+FAMILY = trace_run(12.0)
+BRANCHES = (("low", LOW), ("high", HIGH))
+
+
+def compute_stability(
+    base: xr.Dataset, k: tuple[float, ...], method: str, check: bool, modes: int = 12, functions: int = 3
+) -> xr.Dataset:
+    """One job: `ektdae.stability` of a solve or of some points of a trace (module level: it pickles)."""
+    from ..stability import stability
+
+    return stability(base, k=list(k), method=method, check=check, modes=modes, functions=functions)
+
+
+def _jobs(names: list[str], results: Results):
+    """The stability jobs the requested figures need, from the computed runs (skipped where a run failed)."""
+    from ..runner import Job
+
+    jobs = []
+    if {"stability", "stability-modes"} & set(names):  # (the REPORT table comes with them)
+        for label, run in BRANCHES:
+            ds = results.get(run)
+            if ds is not None:
+                kw = {"base": ds, "k": K_LINE, "method": "dense", "check": True}
+                jobs.append(Job(f"stability_{run.name}", compute_stability, kw, label=f"stability {label}"))
+    tr = results.get(FAMILY) if "stability-map" in names else None
+    if tr is not None:
+        keep = np.unique(np.r_[np.arange(0, tr.sizes["point"], MAP_STRIDE), tr.sizes["point"] - 1])
+        tr = tr.isel(point=keep)
+        n = tr.sizes["point"]
+        for start in range(0, n, MAP_CHUNK):
+            part = tr.isel(point=slice(start, min(n, start + MAP_CHUNK)))
+            kw = {"base": part, "k": K_MAP, "method": "shift-invert", "check": False, "modes": MAP_MODES,
+                  "functions": 0}  # fmt: skip
+            key = f"stability_{FAMILY.as_quick(results.quick).name}_points{start}-{start + part.sizes['point'] - 1}"
+            jobs.append(Job(key, compute_stability, kw, label=f"stability map {start}"))
+    return jobs
+
+
+def compute_all(names: list[str], results: Results, store, jobs: int | None, progress: bool) -> dict[str, str]:
+    """Run the stability jobs into the store; put their Datasets on `results.stability` (by key: the branch
+    label or "map"); return the failures (key -> reason) for REPORT.md."""
+    from ..runner import run as run_jobs
+
+    todo = _jobs(names, results)
+    results.stability = {}
+    if not todo:
+        return {}
+    outcomes = run_jobs(todo, store, workers=jobs, resume=True, retry_failed=True, progress=progress,
+                        desc="stability")  # fmt: skip
+    failures = {j.key: f"{o.reason}: {o.message}" for j in todo if not (o := outcomes[j.key]).ok}
+    for label, run in BRANCHES:
+        o = outcomes.get(f"stability_{run.name}")
+        if o is not None and o.ok:
+            results.stability[label] = o.ds
+    parts = [outcomes[j.key].ds for j in todo if j.key.startswith("stability_trace") and outcomes[j.key].ok]
+    if parts and len(parts) == sum(j.key.startswith("stability_trace") for j in todo):
+        results.stability["map"] = xr.concat(parts, dim="point")
+    return failures
+
+
+def _need(results: Results, key: str) -> xr.Dataset:
+    st = getattr(results, "stability", {}).get(key)
+    if st is None:
+        raise RunFailed(f"the stability of {key} was not computed")
+    return st
+
+
+def _pyplot():
+    from ..plotting import pyplot
+
+    return pyplot()
+
+
+def _growth_figure(results: Results):
+    fig, (a1, a2) = _pyplot().subplots(1, 2, figsize=(11, 4.2), layout="constrained")
+    for (label, _run), color in zip(BRANCHES, ("tab:green", "tab:purple"), strict=True):
+        st = _need(results, label)
+        bed = "bed" if float(st.attrs.get("h2", 0.0)) > 0 else "no bed"
+        name = f"{label} ({bed}, p = {float(st.attrs['p']):.3g})"
+        draw_growth(a1, st, name, color)
+        draw_phase_speed(a2, st, name, color)
+    a1.legend(fontsize=7)
+    a1.set_yscale("symlog", linthresh=1e-4)
+    a2.legend(fontsize=7)
+    a1.grid(alpha=0.3)
+    a2.grid(alpha=0.3)
+    fig.suptitle("Linear stability of the two flows at R = 14, Q = 150 (solid: symmetric, dashed: antisymmetric)")
+    return fig
+
+
+def _map_figure(results: Results):
+    st = _need(results, "map")
+    tr = results.get(FAMILY)
+    marks = {}
+    if tr is not None:
+        marks = {"fold": float(tr["p_fold"]), "bed onset": float(tr["p_onset"])}
+        marks = {k: v for k, v in marks.items() if np.isfinite(v)}
+    fig, ax = _pyplot().subplots(figsize=(7, 5), layout="constrained")
+    mesh = draw_map(ax, st, "p", marks or None)
+    fig.colorbar(mesh, ax=ax, label=r"leading growth rate Re $\sigma$ (both parities)")
+    ax.set_title("R = 12 family: leading growth rate; black: neutral curve Re sigma = 0", fontsize=10)
+    return fig
+
+
+def _modes_figure(results: Results):
+    fig, axes = _pyplot().subplots(len(K_MODES), 4, figsize=(13, 3.2 * len(K_MODES)), layout="constrained")
+    axes = np.atleast_2d(axes)
+    for row, k in zip(axes, K_MODES, strict=True):
+        for (label, _run), color in zip(BRANCHES, ("tab:green", "tab:purple"), strict=True):
+            st = _need(results, label)
+            ik = int(np.argmin(np.abs(st["k"].values - k)))
+            s = complex(float(st.growth_rate[ik, 0]), float(st.frequency[ik, 0]))
+            par = str(st.parity.values[ik, 0])
+            draw_eigenfunction(row, st, k, 0, f"{label}: sigma = {s.real:.3g}{s.imag:+.3g}i, {par}", color)
+        row[0].set_title(f"k = {k:g}: least stable mode", fontsize=9, loc="left")
+        row[0].legend(fontsize=7)
+        for ax in row:
+            ax.grid(alpha=0.3)
+    fig.suptitle("Leading eigenfunctions at R = 14, Q = 150 (moduli, each scaled by its maximum)")
+    return fig
+
+
+STABILITY_FIGURES = {
+    "stability": Figure("leading growth rate against k, R = 14, Q = 150, both branches", (LOW, HIGH), _growth_figure),
+    "stability-map": Figure("leading growth rate over the R = 12 family", (FAMILY,), _map_figure),
+    "stability-modes": Figure("leading eigenfunctions, R = 14, Q = 150", (LOW, HIGH), _modes_figure),
+}
+
+
+def stability_section(results: Results) -> list[str]:
+    """REPORT.md: the least stable mode at K_TABLE for each of the two solutions, and whether it is stable."""
+    got = [(label, getattr(results, "stability", {}).get(label)) for label, _ in BRANCHES]
+    if all(st is None for _, st in got):
+        return []
+    L = ["", "## Linear stability at R = 14, Q = 150 (issue 17; docs/stability.md)", ""]
+    L += [
+        "The least stable mode (both parities) of each steady solution, from `ektdae.stability` (dense "
+        "spectrum); 'converged' compares the 5 least stable eigenvalues at n and 1.5 n.",
+        "",
+        "| branch | k | growth rate | phase speed | parity | stable | converged |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for label, st in got:
+        if st is None:
+            L.append(f"| {label} | failed | | | | | |")
+            continue
+        head = f"{label} (p = {float(st.attrs['p']):.4g}, {'bed' if float(st.attrs.get('h2', 0)) > 0 else 'no bed'})"
+        for k in K_TABLE:
+            ik = int(np.argmin(np.abs(st["k"].values - k)))
+            g = float(st.growth_rate[ik, 0])
+            c = float(st.phase_speed[ik, 0])
+            diff = float(np.nanmax(st["resolution_difference"].values[ik])) if "resolution_difference" in st else 0.0
+            conv = "yes" if "converged" not in st or int(st["converged"].values[ik]) else f"no ({diff:.1g})"
+            speed = "-" if not np.isfinite(c) else f"{c:.5g}"
+            L.append(f"| {head} | {k:g} | {g:.6g} | {speed} | {st.parity.values[ik, 0]} | "
+                     f"{stable_word(g, diff)} | {conv} |")  # fmt: skip
+    return L
+
+
+def stable_word(g: float, uncertainty: float = 0.0) -> str:
+    """The REPORT's 'stable' column: yes, no (grows), neutral (within the convergence estimate)."""
+    return {"unstable": "no (grows)", "stable": "yes"}.get(verdict(g, uncertainty), verdict(g, uncertainty))

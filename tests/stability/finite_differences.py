@@ -326,12 +326,8 @@ def chute(ds, cells: int, k: float, parity: str) -> Assembly:
     about `cells` cells over the half width."""
     from ektdae.stability import base as sb
 
-    if hasattr(sb, "steady_of"):
-        steady = sb.steady_of(ds)
-        system, X = steady.system(), steady.X
-    else:  # the core's first API
-        system, X = sb._system(ds)
-        steady = ds
+    steady = sb.steady_of(ds)
+    system, X = steady.system(), steady.X
     base = sb.base_state(steady, 8)  # only for where its pieces end
     params = base.params
 

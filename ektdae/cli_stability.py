@@ -52,7 +52,7 @@ def wavenumbers(text: str) -> list[float]:
 def _uncertainty(st: xr.Dataset, ik: int) -> float:
     if "resolution_difference" not in st:
         return 0.0
-    return float(np.nanmax(np.atleast_1d(st["resolution_difference"].values[ik])))
+    return float(np.atleast_1d(st["resolution_difference"].values[ik])[0])  # the least stable mode's
 
 
 def leading_table(st: xr.Dataset) -> str:

@@ -187,7 +187,7 @@ def stability_section(results: Results) -> list[str]:
             ik = int(np.argmin(np.abs(st["k"].values - k)))
             g = float(st.growth_rate[ik, 0])
             c = float(st.phase_speed[ik, 0])
-            diff = float(np.nanmax(st["resolution_difference"].values[ik])) if "resolution_difference" in st else 0.0
+            diff = float(st["resolution_difference"].values[ik, 0]) if "resolution_difference" in st else 0.0
             conv = "yes" if "converged" not in st or int(st["converged"].values[ik]) else f"no ({diff:.1g})"
             speed = "-" if not np.isfinite(c) else f"{c:.5g}"
             L.append(f"| {head} | {k:g} | {g:.6g} | {speed} | {st.parity.values[ik, 0]} | "

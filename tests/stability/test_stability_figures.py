@@ -1,0 +1,71 @@
+"""The stability figures and REPORT table of `make run` (paper/stability_figures.py), on synthetic spectra."""
+
+from __future__ import annotations
+
+import matplotlib
+import numpy as np
+import pytest
+import xarray as xr
+
+from ektdae.paper import FIGURES, MAIN_JOB
+from ektdae.paper import stability_figures as sf
+from ektdae.paper.figures import Results, RunFailed
+
+matplotlib.use("Agg")
+K = np.array(sf.K_LINE)
+
+
+def _spectrum(p: float, h2: float, shift: float) -> xr.Dataset:
+    """A stability Dataset of one solve: growth rates shift - k^2 - mode, alternating parities."""
+    modes, y = 4, np.linspace(0.0, 14.0, 11)
+    g = shift - K[:, None] ** 2 - np.arange(modes)[None, :]
+    f = -50.0 * K[:, None] * np.ones(modes)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        c = np.where(K[:, None] > 0, -f / np.where(K[:, None] > 0, K[:, None], 1.0), np.nan)
+    par = np.array([["symmetric", "antisymmetric"][m % 2] for m in range(modes)] * len(K)).reshape(len(K), modes)
+    data = {
+        "growth_rate": (("k", "mode"), g), "frequency": (("k", "mode"), f), "phase_speed": (("k", "mode"), c),
+        "parity": (("k", "mode"), par), "converged": ("k", np.ones(len(K), dtype=np.int8)),
+        "resolution_difference": (("k", "check"), np.full((len(K), 2), 1e-10)),
+    }  # fmt: skip
+    for fld in ("nu", "u", "v", "T"):
+        data[f"{fld}_mode_re"] = (("k", "lead", "y"), np.broadcast_to(np.sin(y / 14.0 * 3), (len(K), 2, len(y))))
+        data[f"{fld}_mode_im"] = (("k", "lead", "y"), np.zeros((len(K), 2, len(y))))
+    attrs = {"ektdae_kind": "stability", "R": 14.0, "p": p, "h2": h2, "Q": 150.0, "base_kind": "solve"}
+    return xr.Dataset(data, coords={"k": K, "mode": np.arange(modes), "y": y}, attrs=attrs)
+
+
+@pytest.fixture
+def results():
+    res = Results({})
+    res.stability = {"low": _spectrum(6.16, 0.0, -0.05), "high": _spectrum(19.7, 1.81, 0.02)}
+    return res
+
+
+def test_the_report_table_holds_the_least_stable_mode(results):
+    lines = sf.stability_section(results)
+    rows = [ln.split("|")[1:-1] for ln in lines if ln.startswith("| low") or ln.startswith("| high")]
+    assert len(rows) == 2 * len(sf.K_TABLE)
+    for row in rows:
+        branch, k, g, c, par, stable = (x.strip() for x in row[:6])
+        st = results.stability[branch.split()[0]]
+        ik = int(np.argmin(np.abs(K - float(k))))
+        assert float(g) == pytest.approx(float(st.growth_rate[ik, 0]), rel=1e-5)
+        assert par == "symmetric"
+        assert stable == ("no (grows)" if float(g) > 0 else "yes")
+        assert c == "-" if float(k) == 0 else float(c) == pytest.approx(50.0, rel=1e-4)
+
+
+def test_the_figures_draw_and_name_what_is_missing(results):
+    for name in ("stability", "stability-modes"):
+        fig = sf.STABILITY_FIGURES[name].draw(results)
+        assert fig.axes and fig.axes[0].get_lines()
+    with pytest.raises(RunFailed, match="map"):
+        sf.STABILITY_FIGURES["stability-map"].draw(results)
+    assert sf.stability_section(Results({})) == []
+
+
+def test_registered_for_make_run_but_not_the_main_job():
+    assert set(sf.STABILITY_FIGURES) <= set(FIGURES)
+    assert not set(sf.STABILITY_FIGURES) & set(MAIN_JOB)
+    assert sf._jobs(["2"], Results({})) == []  # other figures alone compute no spectra

@@ -26,8 +26,8 @@ K_TABLE = (0.0, 1e-3, 1e-2, 0.1, 1.0)
 #: Wavenumbers of the map over the family, and every how many points of the family it takes: the map's
 #: cost is points x k, and a point with a bed costs ~16 s of CPU per wavenumber in the shift-invert path
 #: today (no bed: ~0.3 s; docs/stability-checks.md, "In make run").
-K_MAP = (0.0, 1e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0)
-MAP_STRIDE = 4
+K_MAP = (0.0, 1e-3, 1e-2, 0.1, 1.0)
+MAP_STRIDE = 8
 #: Modes kept per (point, k) of the map: only the leading growth rate is drawn.
 MAP_MODES = 4
 #: Points of the family per job of the map (the jobs run in parallel, each resumable).

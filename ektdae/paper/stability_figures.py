@@ -8,7 +8,8 @@
 
 The spectra are computed with `ektdae.stability` as jobs of `ektdae.runner` (one netCDF each in
 <out>/data/, reused on the next invocation): dense spectra with the convergence estimate for the two
-solutions, the leading modes by shift-invert for the family, in chunks of points that run in parallel.
+solutions, the leading modes of every few points of the family (the library's default solver: dense,
+measured faster than shift-invert at these sizes), in chunks of points that run in parallel.
 """
 
 from __future__ import annotations
@@ -24,10 +25,12 @@ from .runs import solve_run, trace_run
 K_LINE = (0.0, 1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0)
 K_TABLE = (0.0, 1e-3, 1e-2, 0.1, 1.0)
 #: Wavenumbers of the map over the family, and every how many points of the family it takes: the map's
-#: cost is points x k, and a point with a bed costs ~16 s of CPU per wavenumber in the shift-invert path
-#: today (no bed: ~0.3 s; docs/stability-checks.md, "In make run").
-K_MAP = (0.0, 1e-3, 1e-2, 0.1, 1.0)
-MAP_STRIDE = 8
+#: cost is points x k, a point with a bed ~3.4 s per wavenumber (both parities, dense; docs/stability.md)
+#: and ~16 s by shift-invert (docs/stability-checks.md), so the map uses the library's default (dense).
+K_MAP = (0.0, 1e-3, 1e-2, 3e-2, 0.1, 1.0)
+MAP_STRIDE = 6
+#: The solver of the map: None is `ektdae.stability`'s default (dense, measured faster than shift-invert).
+MAP_METHOD = None
 #: Modes kept per (point, k) of the map: only the leading growth rate is drawn.
 MAP_MODES = 4
 #: Points of the family per job of the map (the jobs run in parallel, each resumable).
@@ -41,7 +44,7 @@ BRANCHES = (("low", LOW), ("high", HIGH))
 
 
 def compute_stability(
-    base: xr.Dataset, k: tuple[float, ...], method: str, check: bool, modes: int = 12, functions: int = 3
+    base: xr.Dataset, k: tuple[float, ...], method: str | None, check: bool, modes: int = 12, functions: int = 3
 ) -> xr.Dataset:
     """One job: `ektdae.stability` of a solve or of some points of a trace (module level: it pickles)."""
     from ..stability import stability
@@ -67,7 +70,7 @@ def _jobs(names: list[str], results: Results):
         n = tr.sizes["point"]
         for start in range(0, n, MAP_CHUNK):
             part = tr.isel(point=slice(start, min(n, start + MAP_CHUNK)))
-            kw = {"base": part, "k": K_MAP, "method": "shift-invert", "check": False, "modes": MAP_MODES,
+            kw = {"base": part, "k": K_MAP, "method": MAP_METHOD, "check": False, "modes": MAP_MODES,
                   "functions": 0}  # fmt: skip
             key = f"stability_{FAMILY.as_quick(results.quick).name}_points{start}-{start + part.sizes['point'] - 1}"
             jobs.append(Job(key, compute_stability, kw, label=f"stability map {start}"))

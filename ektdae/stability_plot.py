@@ -102,25 +102,39 @@ def family_marks(st: xr.Dataset, y: str = "p") -> dict[str, float]:
     return out
 
 
+#: Growth rates below this (in modulus) are drawn on a linear scale in the map, larger ones logarithmically.
+MAP_LINEAR_BELOW = 1e-3
+
+
 def draw_map(ax, st: xr.Dataset, y: str = "p", marks: dict[str, float] | None = None):
     """The leading growth rate over (k, y) of a family (y = p: one value per point), the neutral curve
-    (growth rate 0) drawn, the fold and the bed onset marked. Returns the colour mesh."""
-    from matplotlib.colors import TwoSlopeNorm
+    (growth rate 0, over k > 0: at k = 0 the mass mode is neutral everywhere) drawn, the fold and the bed
+    onset marked. Returns the colour mesh."""
+    from matplotlib.colors import SymLogNorm
+    from matplotlib.ticker import ScalarFormatter
 
     order = np.argsort(st[y].values)
     yv = st[y].values[order]
     k = st["k"].values
     G = leading_growth(st)[order]  # (point, k)
-    norm = TwoSlopeNorm(vcenter=0.0, vmin=min(-1e-12, float(np.nanmin(G))), vmax=max(1e-12, float(np.nanmax(G))))
+    top = float(np.nanmax(np.abs(G))) if np.any(np.isfinite(G)) else 1.0
+    top = max(top, 10 * MAP_LINEAR_BELOW)
+    norm = SymLogNorm(linthresh=MAP_LINEAR_BELOW, vmin=-top, vmax=top, base=10)
     mesh = ax.pcolormesh(k, yv, G, shading="nearest", cmap="RdBu_r", norm=norm)
-    if np.nanmin(G) < 0 < np.nanmax(G):
-        ax.contour(k, yv, G, levels=[0.0], colors="k", linewidths=1.2)
+    pos = k > 0
+    Gp = G[:, pos]
+    if pos.sum() > 1 and len(yv) > 1 and np.nanmin(Gp) < 0 < np.nanmax(Gp):
+        ax.contour(k[pos], yv, Gp, levels=[0.0], colors="k", linewidths=1.4)
     symlog_k(ax, k)
     ax.set_yscale("log")
+    ax.yaxis.set_major_formatter(ScalarFormatter())
+    ax.yaxis.set_minor_formatter(ScalarFormatter())
+    ax.tick_params(axis="y", which="minor", labelsize=7)
     ax.set_ylabel({"p": "wall pressure $p$", "Q": "flow rate $Q$"}.get(y, y))
     for (name, val), ls in zip((marks or family_marks(st, y)).items(), (":", "-."), strict=False):
-        ax.axhline(val, color="k", ls=ls, lw=1.0)
-        ax.text(k[-1], val, f" {name}", va="bottom", ha="right", fontsize=8)
+        ax.axhline(val, color="k", ls=ls, lw=1.2)
+        ax.text(k[pos][0] if pos.any() else k[0], val, f" {name}", va="bottom", ha="left", fontsize=8,
+                bbox={"facecolor": "white", "alpha": 0.7, "lw": 0, "pad": 1})  # fmt: skip
     return mesh
 
 

@@ -1,4 +1,4 @@
-"""`ektdae solve|info|check|plot|figures|trace|sweep|compare|export`: the command line.
+"""`ektdae solve|info|check|plot|figures|trace|sweep|compare|export|stability`: the command line.
 
 Every error is one line on stderr with exit code 2 (bad input, unreadable or unwritable files, a busy
 store) or 3 (no solution); outputs are checked to be writable before any work and written atomically.
@@ -154,6 +154,10 @@ def _cmd_info(a) -> int:
         print(solve_summary(ds))
     elif kind == "trace":
         print(trace_summary(ds))
+    elif kind == "stability":
+        from .cli_stability import summary
+
+        print(summary(ds))
     else:
         from .sweep import sweep_summary
 
@@ -520,6 +524,12 @@ def _add_validate(sub) -> None:
     v.set_defaults(func=_cmd_validate)  # ektdae/paper/validation.py
 
 
+def _add_stability(sub) -> None:
+    from .cli_stability import add_parser  # `ektdae stability` (its own module)
+
+    add_parser(sub)
+
+
 #: The subcommands in the order of `ektdae --help`: each function adds its parser (with `set_defaults(func=
 #: _cmd_...)`). A new subcommand is one such function appended here.
 COMMANDS = [
@@ -533,6 +543,7 @@ COMMANDS = [
     _add_compare,
     _add_export,
     _add_validate,
+    _add_stability,
 ]
 
 

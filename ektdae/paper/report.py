@@ -15,6 +15,7 @@ from ..files import write_text
 from ..params import Params
 from .figures import FAMILY, FIG02, FIG08, FIG09, FIG10, VARIANT_51, VARIANT_FAMILIES, Results
 from .runs import E_N_CASES, MAT_51, MU_CASES, R_FAMILY, SECTION_51, VARIANTS, solve_run
+from .stability_figures import stability_section
 from .validation import report_section as validation_section
 
 
@@ -252,6 +253,10 @@ def _closure_variants(results: Results) -> Section:
     return Section(lines)
 
 
+def _stability(results: Results) -> Section:
+    return Section(stability_section(results))  # issue 17 (ektdae/paper/stability_figures.py)
+
+
 #: The report, in order. A new part of the report is one function Results -> Section appended here (its
 #: lines go where it stands; its checks join the table of qualitative statements at the end).
 SECTIONS: list[Callable[[Results], Section]] = [
@@ -264,6 +269,7 @@ SECTIONS: list[Callable[[Results], Section]] = [
     _families,
     _figure_9,
     _closure_variants,
+    _stability,
 ]
 
 

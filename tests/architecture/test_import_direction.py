@@ -28,8 +28,10 @@ LAYERS: list[tuple[str, ...]] = [
     ("stability",),
     ("runner",),
     ("sweep",),
+    ("stability_plot",),
     ("plotting",),
     ("compare", "paper"),
+    ("cli_stability",),
     ("cli",),
     ("__main__", "__init__"),
 ]

@@ -5,6 +5,9 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
+# the suite on every core (pytest-xdist); tests that share an expensive fixture carry one xdist_group
+PYTEST_ARGS ?= -n auto --dist loadgroup
+
 .PHONY: run test generate check main lint bench docs clean
 
 $(STAMP): pyproject.toml
@@ -22,7 +25,7 @@ main: $(STAMP)
 test: $(STAMP)
 	$(PY) -m symbolic.generate --check
 	$(PY) -m ruff check .
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q $(PYTEST_ARGS)
 
 generate: $(STAMP)
 	$(PY) -m symbolic.generate

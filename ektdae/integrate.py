@@ -476,25 +476,53 @@ def compile_region(kernels: ModuleType, region: str) -> CompiledRegion:
         digest = hashlib.sha256((source + numba.__version__).encode()).hexdigest()[:16]
         name = f"ektdae_jit_{kernels.__name__.rsplit('.', 1)[-1]}_{region}_{digest}"
         path = kernel_cache_dir() / f"{name}.py"
-        if not path.exists():
-            tmp = path.with_suffix(f".{os.getpid()}.tmp")
-            tmp.write_text(source)
-            os.replace(tmp, path)  # atomic: concurrent processes write the same text
-        spec = importlib.util.spec_from_file_location(name, path)
-        module = importlib.util.module_from_spec(spec)
-        sys.modules[name] = module  # numba's cache re-imports the module by name when it loads
-        spec.loader.exec_module(module)
-        ns = module.__dict__
-        for fname, f in list(ns.items()):
-            if isinstance(f, FunctionType) and f.__module__ == name and fname not in _CALLBACKS:
-                ns[fname] = numba.njit(cache=True)(f)  # compiled lazily, only what the callbacks use
-        # eager, for exactly the array kinds IDA passes: loaded from numba's cache after the first run
-        sigs = _signatures()
-        compiled = {fname: numba.njit(sigs[fname], cache=True)(ns[fname]) for fname in _CALLBACKS}
-        n_par = len(inspect.signature(kernels.rhs).parameters) - N_STATE
-        got = CompiledRegion(*(compiled[f] for f in _CALLBACKS), n_par)
+        with _between_processes(path.with_suffix(".lock")):
+            got = _compile_module(numba, name, path, source, kernels)
         _COMPILED[key] = got
         return got
+
+
+@contextlib.contextmanager
+def _between_processes(lock: Path) -> Iterator[None]:
+    """Hold an exclusive lock on a file: one process (a pytest-xdist worker, a sweep's pool process)
+    compiles a module while the others wait, then load what it cached instead of compiling it again.
+
+    Without the lock the result would be the same (numba writes its cache files to a temporary name and
+    renames them, so a reader never sees half a file), only the compilation repeated per process. Where
+    there is no fcntl (not POSIX) that is what happens.
+    """
+    try:
+        import fcntl
+    except ImportError:
+        yield
+        return
+    with open(lock, "a") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+
+
+def _compile_module(numba, name: str, path: Path, source: str, kernels: ModuleType) -> CompiledRegion:
+    """Write the module's source (once), import it, and compile its callbacks (numba's cache beside it)."""
+    if not path.exists():  # its name holds the hash of its text
+        tmp = path.with_suffix(f".{os.getpid()}.tmp")
+        tmp.write_text(source)
+        os.replace(tmp, path)  # atomic, and under the lock: its time stamp (numba's cache key) stays put
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module  # numba's cache re-imports the module by name when it loads
+    spec.loader.exec_module(module)
+    ns = module.__dict__
+    for fname, f in list(ns.items()):
+        if isinstance(f, FunctionType) and f.__module__ == name and fname not in _CALLBACKS:
+            ns[fname] = numba.njit(cache=True)(f)  # compiled lazily, only what the callbacks use
+    # eager, for exactly the array kinds IDA passes: loaded from numba's cache after the first run
+    sigs = _signatures()
+    compiled = {fname: numba.njit(sigs[fname], cache=True)(ns[fname]) for fname in _CALLBACKS}
+    n_par = len(inspect.signature(kernels.rhs).parameters) - N_STATE
+    return CompiledRegion(*(compiled[f] for f in _CALLBACKS), n_par)
 
 
 def _userdata(

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import os
+import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
 
@@ -339,3 +341,27 @@ def test_kernel_cache_dir_honours_the_environment_and_falls_back(tmp_path, monke
     monkeypatch.setenv("EKTDAE_CACHE_DIR", str(blocked / "sub"))
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
     assert kernel_cache_dir() == tmp_path / "xdg" / "ektdae"
+
+
+_COMPILE_BED = """
+import sys
+from ektdae import integrate as ig
+from ektdae.params import Params
+cb = ig.compile_region(ig.region_kernels(ig.BED, Params()), ig.BED)
+hits = sum(sum(f.stats.cache_hits.values()) for f in (cb.residual, cb.jacobian, cb.events, cb.extras_rows))
+print(hits)
+"""
+
+
+def test_processes_compiling_into_one_fresh_cache_compile_once(tmp_path):
+    """Two processes that start at once on an empty kernel cache (pytest-xdist workers on a fresh clone):
+    one compiles while the other waits on the lock, then loads the four callbacks from numba's cache."""
+    env = {**os.environ, "EKTDAE_CACHE_DIR": str(tmp_path)}
+    procs = [
+        subprocess.Popen([sys.executable, "-c", _COMPILE_BED], env=env, stdout=subprocess.PIPE, text=True)
+        for _ in range(2)
+    ]
+    hits = sorted(int(p.communicate(timeout=300)[0]) for p in procs)
+    assert [p.returncode for p in procs] == [0, 0]
+    assert hits == [0, 4]
+    assert len(list(tmp_path.glob("ektdae_jit_bed_bed_*.py"))) == 1

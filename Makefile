@@ -5,8 +5,8 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-# the suite on every core (pytest-xdist); tests that share an expensive fixture carry one xdist_group
-PYTEST_ARGS ?= -n auto --dist loadgroup
+# the suite on every core (pytest-xdist); a file stays on one worker with its module fixtures
+PYTEST_ARGS ?= -n auto --dist loadfile
 
 .PHONY: run test generate check main lint bench docs clean
 

@@ -44,7 +44,7 @@ TODAY = {
     "trace R=20": "256 s",
     "import ektdae": "2.3-2.9 s",
     "ektdae --help": "2.3-2.9 s",
-    "ektdae solve --R 14 --Q 150": "10-18 s",
+    "ektdae solve --R 14 --Q 150": "10-18 s; 3.8 s wall (issue 18)",
 }
 ATTRS = ("integrations", "ida_residual_calls", "jacobian_evaluations", "residual_evaluations")
 
@@ -129,6 +129,56 @@ def import_time(repeats: int) -> dict:
         "today": TODAY["import ektdae"],
     }
     print(f"{'import ektdae':28s} wall {row['wall_s']:7.2f} s  process {row['process_s']:7.2f} s  {mods}", flush=True)
+    return row
+
+
+#: the first and a later cold solve in one fresh process, after the solver's import (which loads numba and
+#: the default model's compiled callbacks, ektdae/solver.py); prints wall and process times of the three
+FIRST_SOLVE = """
+import time
+w0, p0 = time.perf_counter(), time.process_time()
+from ektdae import solve
+w1, p1 = time.perf_counter(), time.process_time()
+solve(14, Q=150)
+w2, p2 = time.perf_counter(), time.process_time()
+solve(14, Q=150)
+w3, p3 = time.perf_counter(), time.process_time()
+print(w1 - w0, p1 - p0, w2 - w1, p2 - p1, w3 - w2, p3 - p2)
+"""
+
+#: a process without the optional dask (a plain `pip install ektdae`): xarray then probes for neither
+#: dask.array (first Dataset) nor dask.distributed (to_netcdf's scheduler check)
+WITHOUT_DASK = "import sys; sys.modules['dask'] = sys.modules['distributed'] = None; "
+
+
+def first_solve(repeats: int) -> dict:
+    """Import, first and second cold solve(R=14, Q=150) in a fresh process: the best of the repeats (by the
+    first solve's process time) and the first/second ratio (target <= 1.5)."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    runs = []
+    for _ in range(repeats):
+        out = subprocess.run([sys.executable, "-c", FIRST_SOLVE], capture_output=True, text=True, cwd=ROOT, env=env)
+        out.check_returncode()
+        runs.append([float(v) for v in out.stdout.split()[-6:]])
+    best = min(runs, key=lambda r: r[3])
+    row = {
+        "case": "first vs second solve(R=14, Q=150), fresh process",
+        "import_wall_s": best[0],
+        "import_process_s": best[1],
+        "first_wall_s": best[2],
+        "first_process_s": best[3],
+        "second_wall_s": best[4],
+        "second_process_s": best[5],
+        "ratio_process": best[3] / best[5],
+        "ratio_wall": best[2] / best[4],
+        "today": "first 2.4 s, next 0.5 s (issue 18)",
+    }
+    print(
+        f"{'first vs second solve':28s} import {best[0]:.2f} s wall ({best[1]:.2f} process); first {best[2]:.2f} s "
+        f"({best[3]:.2f}), second {best[4]:.2f} s ({best[5]:.2f}): ratio {row['ratio_wall']:.2f} wall, "
+        f"{row['ratio_process']:.2f} process (target <= 1.5)",
+        flush=True,
+    )
     return row
 
 
@@ -264,9 +314,14 @@ def main(quick: bool = False) -> None:
     rows.append(fresh_process("python -m ektdae --help", [sys.executable, "-m", "ektdae", "--help"], repeats))
     if os.path.exists(script):
         rows.append(fresh_process("ektdae --help", [script, "--help"], repeats))
-    if not quick:
-        argv = [sys.executable, "-m", "ektdae", "solve", "--R", "14", "--Q", "150"]
-        rows.append(fresh_process("ektdae solve --R 14 --Q 150", argv, 1))
+    rows.append(first_solve(repeats))
+    out = os.path.join(ROOT, "benchmarks", ".cli_solve.nc")
+    args = ["solve", "--R", "14", "--Q", "150", "-o", out]
+    rows.append(fresh_process("ektdae solve --R 14 --Q 150", [sys.executable, "-m", "ektdae", *args], repeats))
+    code = WITHOUT_DASK + f"from ektdae.cli import main; sys.exit(main({args!r}))"
+    rows.append(fresh_process("the same without dask", [sys.executable, "-c", code], repeats))
+    if os.path.exists(out):
+        os.remove(out)
     result = {
         "script": "benchmarks/bench_solve.py",
         "quick": quick,

@@ -87,10 +87,19 @@ def solve_tables(sec: dict) -> list[str]:
                     f"| {q['point']} | {q['p']:.6g} | {int(q['has_bed'])} | {q['status']} | {q['nodes']} | "
                     f"{q['process_s']:.3f} | {q['Q_rel']:.1e} | {q['nu_bar_rel']:.1e} |"
                 )
-    fresh = [r for r in rows if "callbacks" not in r and not r["case"].startswith("solve_bvp")]
+    fresh = [r for r in rows if "callbacks" not in r and not r["case"].startswith("solve_bvp") and "wall_s" in r]
     if fresh:
         lines += ["", "### Start-up (fresh processes, best of the repeats)", ""]
         lines += ["| what | wall (s) | process (s) | today |", "|---|---|---|---|"]
+        for r in (r for r in rows if "ratio_process" in r):
+            lines.append(
+                f"| `from ektdae import solve` | {fmt(r['import_wall_s'])} | {fmt(r['import_process_s'])} | |\n"
+                f"| then the first cold `solve(R=14, Q=150)` | {fmt(r['first_wall_s'])} | "
+                f"{fmt(r['first_process_s'])} | {r['today']} |\n"
+                f"| then a second one (ratio first / second: wall {r['ratio_wall']:.2f}, process "
+                f"{r['ratio_process']:.2f}; target <= 1.5) | {fmt(r['second_wall_s'])} | "
+                f"{fmt(r['second_process_s'])} | |"
+            )
         for r in fresh:
             extra = f" (imports: {r['imported']})" if "imported" in r else ""
             lines.append(f"| `{r['case']}`{extra} | {fmt(r['wall_s'])} | {fmt(r['process_s'])} | {r['today']} |")

@@ -482,6 +482,14 @@ def compile_region(kernels: ModuleType, region: str) -> CompiledRegion:
         return got
 
 
+def load_callbacks(params: Params) -> None:
+    """Compile or load the IDA callbacks of every region of params' model (numba's start included, ~0.3 s
+    from the cache in a fresh process, once): `ektdae.solver` calls it for the default model when imported,
+    so that the first solve of a process costs what a later one does (docs/performance.md, "Start-up")."""
+    for region in REGIONS:
+        compile_region(region_kernels(region, params), region)
+
+
 @contextlib.contextmanager
 def _between_processes(lock: Path) -> Iterator[None]:
     """Hold an exclusive lock on a file: one process (a pytest-xdist worker, a sweep's pool process)

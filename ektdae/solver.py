@@ -18,6 +18,7 @@ from .check import check
 from .errors import REASONS, SolveError
 from .guess import single_shoot_given_p, single_shot_for_Q
 from .inputs import BRANCHES, check_segments, check_solve_inputs
+from .integrate import load_callbacks
 from .newton import NewtonResult, newton_warm
 from .params import Params
 from .shooting import Condition, ShootingProblem, pressure_tangent, problem
@@ -26,6 +27,10 @@ from .tolerances import GUESS_TOL, Tolerances
 from .walk import newton_from_shot, past_onset, reach_flow_rate
 
 P_GIVEN = "n/a (p given)"
+
+# numba's start and the default model's compiled callbacks belong to the import of the solver, not to the
+# first solve: a process that imports it solves (`import ektdae` and `ektdae --help` do not import it)
+load_callbacks(Params())
 
 
 def _check_inputs(params, guess, tol) -> None:

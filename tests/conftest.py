@@ -1,4 +1,11 @@
-"""Make the repository root importable so that tests can import ``symbolic`` (the SymPy model)."""
+"""Make the repository root importable so that tests can import ``symbolic`` (the SymPy model), and start the
+longest test files first.
+
+`make test` runs the suite on every core (pytest-xdist, ``--dist loadfile``: a file's tests and its module
+fixtures stay on one worker). A long file handed out last would leave the other workers idle while it runs,
+so the files measured longest (docs/performance.md) are collected first; the order of everything else is
+pytest's. Tests do not depend on their order.
+"""
 
 import sys
 from pathlib import Path
@@ -6,3 +13,24 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
+
+#: the longest files, longest first (process time of their tests, docs/performance.md)
+LONGEST_FIRST = (
+    "tests/families/test_sweep.py",
+    "tests/variants/test_variant_solves.py",
+    "tests/unit/test_generate.py",
+    "tests/eco/test_packaging.py",
+    "tests/property/test_solve_anywhere.py",
+    "tests/families/test_trace.py",
+    "tests/solver/test_engine_paths.py",
+)
+
+
+def pytest_collection_modifyitems(session, config, items):
+    rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
+
+    def key(item) -> int:
+        path = Path(str(item.fspath)).resolve().relative_to(ROOT).as_posix()
+        return rank.get(path, len(rank))
+
+    items.sort(key=key)  # stable: pytest's order within each file and among the rest

@@ -24,9 +24,6 @@ ROOT = Path(__file__).resolve().parents[2]
 GENERATED = ROOT / "ektdae" / "_generated"
 SEEDS = (0, 12345)
 
-# the generations share one worker under pytest-xdist (--dist loadgroup): each would cost its own builds
-pytestmark = pytest.mark.xdist_group("generate")
-
 
 def _start_generate(*args, hash_seed=None) -> subprocess.Popen:
     env = None

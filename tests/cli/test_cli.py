@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -25,11 +26,20 @@ def solved(tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess]:
     return out, proc
 
 
+COMMANDS = ("solve", "info", "check", "plot", "figures", "trace", "sweep", "compare", "export")
+
+
 def test_help_lists_the_commands():
+    """Exactly the commands there are, in the usage line and each with its summary line."""
     proc = run("--help")
-    assert proc.returncode == 0
-    for cmd in ("solve", "trace", "sweep", "plot", "info", "figures"):
-        assert cmd in proc.stdout
+    assert proc.returncode == 0 and proc.stderr == ""
+    listed = re.findall(r"\{([a-z,]+)\}", proc.stdout)
+    assert listed and all(tuple(x.split(",")) == COMMANDS for x in listed)
+    described = dict(re.findall(r"^    ([a-z]+) +(\S.*)$", proc.stdout, flags=re.M))
+    assert tuple(described) == COMMANDS
+    for cmd in COMMANDS:
+        sub = run(cmd, "--help")
+        assert sub.returncode == 0 and sub.stdout.startswith(f"usage: ektdae {cmd}"), cmd
 
 
 def test_solve_prints_a_summary_and_writes_the_file(solved):

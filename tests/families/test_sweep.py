@@ -1,5 +1,6 @@
-"""`ektdae.sweep` and the `ektdae sweep|trace` commands: points equal single runs, resume after an
-interruption recomputes nothing finished, Dask equals local processes, failures are recorded."""
+"""`ektdae.sweep`: points equal single runs, resume after an interruption recomputes nothing finished, Dask
+equals local processes, failures are recorded; killed, corrupted and concurrent sweeps (through the command
+line, which is how a sweep is killed). The output of `ektdae sweep|trace` is tested in tests/cli/."""
 
 from __future__ import annotations
 
@@ -202,36 +203,6 @@ def test_bad_grids_are_rejected():
         ektdae.sweep({"R": [10.0], "p": [1.0]}, "trace", progress=False)
     with pytest.raises(ValueError, match="must include R"):
         ektdae.sweep({"e_n": [0.8]}, "trace", progress=False)
-
-
-def test_cli_trace_writes_a_file(tmp_path):
-    out = tmp_path / "curve.nc"
-    proc = run_cli("trace", "--R", "12", "--max-points", "3", "--quiet", "-o", str(out))
-    assert proc.returncode == 0, proc.stderr
-    for word in ("trace: R = 12, 3 points", "fold:", "bed onset:", "stopped: max_points"):
-        assert word in proc.stdout
-    assert proc.stderr == ""
-    ds = ektdae.open_dataset(out)
-    assert ds.attrs["ektdae_kind"] == "trace" and ds.sizes["point"] == 3
-
-
-def test_cli_sweep_bad_arguments_exit_2(tmp_path):
-    proc = run_cli("sweep", "--R", "10,x", "-o", str(tmp_path / "s.nc"))
-    assert proc.returncode == 2
-    assert proc.stderr.strip().startswith("ektdae: error:") and proc.stderr.count("\n") == 1
-    proc = run_cli("sweep", "--R", "10", "--p", "5", "--kind", "trace", "-o", str(tmp_path / "s.nc"))
-    assert proc.returncode == 2 and "Q or p" in proc.stderr
-
-
-def test_cli_sweep_of_traces(tmp_path):
-    out = tmp_path / "t.nc"
-    proc = run_cli("sweep", "--R", "10,12", "--max-points", "3", "--jobs", "2", "-o", str(out), cwd=Path(tmp_path))
-    assert proc.returncode == 0, proc.stderr
-    assert "points: 2, failed: 0" in proc.stdout and "R=12: fold not reached" in proc.stdout
-    assert proc.stderr == ""  # no progress bar when stderr is not a terminal, no diagnostics without -v
-    ds = ektdae.open_dataset(out)
-    assert ds.attrs["sweep_kind"] == "trace" and dict(ds.sizes) == {"R": 2, "point": 3, "r": 101}
-    assert os.path.isdir(f"{out}.parts")
 
 
 # --- killed, corrupted and concurrent sweeps (issue 12, item 7) ------------------------------------

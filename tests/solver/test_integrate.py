@@ -99,9 +99,15 @@ def test_sundials_output_is_captured(capfd):
 
 
 def test_max_num_steps_honoured_on_default_output():
+    """Five steps do not reach the wall: the run stops for its budget, after about five residual calls,
+    where the default budget integrates the same segment to the end."""
     Y0, lnP = ordinary_collisional_start()
     r = integrate_segment(COLLISIONAL, Y0, 0.0, R, lnP, PRM, events=False, max_num_steps=5)
     assert not r.success
+    assert "max_num_steps" in r.reason
+    assert r.y[-1] < R and r.nfev <= 20
+    full = integrate_segment(COLLISIONAL, Y0, 0.0, R, lnP, PRM, events=False)
+    assert full.success and full.reason == "end" and full.y[-1] == R and full.nfev > 20
 
 
 def test_fresh_ida_per_integration():

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 
 import numpy as np
 import pytest
@@ -86,9 +87,22 @@ def test_the_walk_refuses_a_solution_on_the_other_branch(branch, monkeypatch):
     assert seen  # the final step was taken, and refused
 
 
-def test_the_walk_gives_up_past_the_fold_and_the_scan_names_q_max():
-    """Above Q_max the low branch ends at the fold: the walk stops there (the scan then raises)."""
-    assert walk.reach_flow_rate(5000.0, 14.0, Params(), Tolerances(), (3, 4), "low") is None
+def test_the_walk_gives_up_past_the_fold_and_the_scan_names_q_max(monkeypatch):
+    """Above Q_max the low branch ends at the fold: the walk stops there and the scan that takes over
+    refuses the flow rate, naming the maximum it found."""
+    walked = []
+
+    def spy(*args, **kw):
+        walked.append(walk.reach_flow_rate(*args, **kw))
+        return walked[-1]
+
+    monkeypatch.setattr(solver, "reach_flow_rate", spy)
+    with pytest.raises(SolveError, match="maximum") as info:
+        ektdae.solve(14, Q=5000.0, branch="low")
+    assert walked == [None]
+    assert info.value.reason == "above_max_flow_rate"
+    Q_max = float(re.search(r"Q_max ~ ([0-9.eE+-]+)", str(info.value)).group(1))
+    assert 150.0 < Q_max < 5000.0  # R = 14 reaches Q = 150 on both branches (the fixtures)
 
 
 def test_a_collisional_solution_past_the_bed_onset_is_refused():

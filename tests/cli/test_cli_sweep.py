@@ -1,0 +1,45 @@
+"""The `ektdae trace` and `ektdae sweep` commands: what they print and write, one-line refusals of bad
+arguments (the sweep itself: tests/families/test_sweep.py)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import ektdae
+
+
+def run_cli(*args: str, **kw) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "ektdae", *args], capture_output=True, text=True, timeout=600, **kw)
+
+
+def test_cli_trace_writes_a_file(tmp_path):
+    out = tmp_path / "curve.nc"
+    proc = run_cli("trace", "--R", "12", "--max-points", "3", "--quiet", "-o", str(out))
+    assert proc.returncode == 0, proc.stderr
+    for word in ("trace: R = 12, 3 points", "fold:", "bed onset:", "stopped: max_points"):
+        assert word in proc.stdout
+    assert proc.stderr == ""
+    ds = ektdae.open_dataset(out)
+    assert ds.attrs["ektdae_kind"] == "trace" and ds.sizes["point"] == 3
+
+
+def test_cli_sweep_bad_arguments_exit_2(tmp_path):
+    proc = run_cli("sweep", "--R", "10,x", "-o", str(tmp_path / "s.nc"))
+    assert proc.returncode == 2
+    assert proc.stderr.strip().startswith("ektdae: error:") and proc.stderr.count("\n") == 1
+    proc = run_cli("sweep", "--R", "10", "--p", "5", "--kind", "trace", "-o", str(tmp_path / "s.nc"))
+    assert proc.returncode == 2 and "Q or p" in proc.stderr
+
+
+def test_cli_sweep_of_traces(tmp_path):
+    out = tmp_path / "t.nc"
+    proc = run_cli("sweep", "--R", "10,12", "--max-points", "3", "--jobs", "2", "-o", str(out), cwd=Path(tmp_path))
+    assert proc.returncode == 0, proc.stderr
+    assert "points: 2, failed: 0" in proc.stdout and "R=12: fold not reached" in proc.stdout
+    assert proc.stderr == ""  # no progress bar when stderr is not a terminal, no diagnostics without -v
+    ds = ektdae.open_dataset(out)
+    assert ds.attrs["sweep_kind"] == "trace" and dict(ds.sizes) == {"R": 2, "point": 3, "r": 101}
+    assert os.path.isdir(f"{out}.parts")

@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import math
 
-from .integrate import bed_pressure_at_surface, collisional_w
 from .params import Params
+from .regions import bed_pressure_at_surface, collisional_w
 from .state import State
 
 

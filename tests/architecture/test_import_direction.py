@@ -12,9 +12,11 @@ PKG = Path(__file__).resolve().parents[2] / "ektdae"
 #: Layer of every module, lowest first. A module may import only modules of a lower or equal layer
 #: (equal: siblings that do not import each other, checked below). Keep docs/architecture.md in step.
 LAYERS: list[tuple[str, ...]] = [
-    ("_version", "_generated", "state", "errors", "tolerances", "progress", "inputs"),
+    ("_version", "_generated", "state", "errors", "tolerances", "progress", "inputs", "capture"),
     ("params",),
     ("dataset",),
+    ("regions",),
+    ("compiled",),
     ("integrate",),
     ("walls", "interface"),
     ("shooting",),

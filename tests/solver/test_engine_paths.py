@@ -13,11 +13,11 @@ from ektdae.integrate import (
     COLLISIONAL,
     REGIONS,
     SegmentTask,
-    _userdata,
     compile_region,
     consistent_start,
     integrate_segments,
     region_kernels,
+    userdata,
 )
 
 PRM = Params()
@@ -74,7 +74,7 @@ def test_watched_run_keeps_the_guard_minima_and_skips_root_finding():
     y = task.Y0.copy()
     y.setflags(write=False)
     for watch, size in ((True, len(REGIONS[COLLISIONAL].event_names)), (False, 0)):
-        ud = _userdata(COLLISIONAL, task.pressure, PRM, True, watch=watch)
+        ud = userdata(COLLISIONAL, task.pressure, PRM, True, watch=watch)
         cb.residual(0.0, y, y, np.zeros(6), ud)
         assert ud[2].size == size and np.all(np.isfinite(ud[2]))
         if watch:

@@ -18,13 +18,13 @@ from ektdae.integrate import (
     COLLISIONAL,
     REGIONS,
     SegmentTask,
-    _userdata,
     compile_region,
     consistent_start,
     integrate_segment,
     integrate_segments,
     kernel_cache_dir,
     region_kernels,
+    userdata,
 )
 from ektdae.interface import interface_pressures, interface_w
 
@@ -223,7 +223,7 @@ def test_compiled_callbacks_equal_the_python_kernels(region):
         for n_sens in (0, 6):
             y = _readonly(np.concatenate([Y, rng.normal(size=6 * n_sens)]))
             yp = _readonly(rng.normal(size=y.size))
-            ud = _userdata(region, pressure, PRM, True)
+            ud = userdata(region, pressure, PRM, True)
             res = np.zeros(y.size)
             cb.residual(0.0, y, yp, res, ud)
             JJ = np.zeros((y.size, y.size))

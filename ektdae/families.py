@@ -11,15 +11,13 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
 from dataclasses import dataclass
-from functools import cached_property
 
 import numpy as np
 import xarray as xr
-from scipy import optimize
 
 from .check import check
+from .continuation import Point, Tracer, fold_past_onset, onset_by_bisection
 from .dataset import (
     KIND_TRACE,
     PROFILES,
@@ -33,229 +31,14 @@ from .dataset import (
     profiles_on_r,
 )
 from .errors import SolveError
-from .guess import initial_unknowns, profile_scales, single_shoot_given_p, state_scales
 from .inputs import check_R, check_segments
-from .newton import NewtonResult, newton_chord, newton_exact
 from .params import Params
 from .progress import bar, logger
-from .shooting import Condition, Evaluation, ShootingProblem, pressure_tangent, problem
-from .solution import N_OUT, build_dataset
-from .tolerances import GUESS_TOL, Tolerances
+from .solution import build_dataset
+from .tolerances import Tolerances
+from .walk import STEEP
 
 _log = logger(__name__)
-
-
-@dataclass
-class Point:
-    """One converged member of the family with the tangent dX/dlnP there."""
-
-    problem: ShootingProblem
-    X: np.ndarray
-    scales: np.ndarray  # the residual scales it was solved with (its Jacobian's rows are scaled by them)
-    nr: NewtonResult
-    ev: Evaluation
-    lnP: float
-    Q: float
-    tangent: np.ndarray  # dX/dlnP
-    dlnQ_dlnP: float
-
-    @property
-    def has_bed(self) -> bool:
-        return self.problem.has_bed
-
-    @cached_property
-    def own_scales(self) -> np.ndarray:
-        """Residual scales from this point's own states, for the next points of the family.
-
-        A family's states change by orders of magnitude (z = q/T from ~1 in dilute flow to ~300 in
-        dense flow at R = 20): with the scales of a dilute start, a dense point's continuity residual in
-        z was absolute, its integration noise ~3e-9 against root_tol 5e-9, and the corrector stalled.
-        """
-        return profile_scales(self.ev.segments)
-
-    def jacobian_in(self, scales: np.ndarray) -> np.ndarray:
-        """This point's shooting Jacobian with its residual rows divided by other scales."""
-        lay = self.problem.unknowns
-        return self.ev.J * (lay.residual_divisors(self.scales) / lay.residual_divisors(scales))[:, None]
-
-    @property
-    def x0(self) -> float:
-        """ln(nu_c - nu(0)) of a fully collisional point."""
-        return float(self.X[self.problem.unknowns.index("x0")])
-
-    @property
-    def h2(self) -> float:
-        return float(self.X[self.problem.unknowns.index("h2")]) if self.has_bed else 0.0
-
-
-class _Tracer:
-    def __init__(self, R: float, params: Params, tol: Tolerances, segments, log: Callable[[str], None]):
-        self.R, self.params, self.tol = R, params, tol
-        self.m_bed, self.m_coll = segments
-        self.log = log
-        self.corrections = 0
-        self.previous: dict[int, Point] = {}  # id(point) -> the point before it on the family
-
-    def problem(self, has_bed: bool, kind: str, value: float = math.nan) -> ShootingProblem:
-        return problem(self.R, has_bed, Condition(kind, value), (self.m_bed, self.m_coll))
-
-    def point(
-        self,
-        prob: ShootingProblem,
-        X0: np.ndarray,
-        scales: np.ndarray,
-        base: Point | None = None,
-        lnP: float | None = None,
-    ) -> Point | None:
-        """Correct the prediction X0 (at wall pressure ~exp(lnP)) onto the family: quasi-Newton from base."""
-        if base is not None and base.has_bed == prob.has_bed:
-            # chord iterations on the neighbour's Jacobian, its last row made this problem's condition
-            J0, dlnP, dQ = self._jacobian_at(base, lnP, scales)
-            kind = prob.condition.kind
-            if kind == "p":
-                J0[-1] = dlnP
-            elif kind == "Q":
-                J0[-1] = dQ / prob.condition.value
-            else:
-                J0[-1] = np.eye(len(J0))[prob.unknowns.index("x0")]
-            nr, ev = newton_chord(prob, X0, J0, self.params, self.tol, scales, n_out=N_OUT)
-        else:
-            nr, ev = newton_exact(prob, X0, self.params, self.tol, scales)
-        self.corrections += 1
-        if not nr.success or ev is None or ev.failure is not None:
-            return None
-        t, d = pressure_tangent(ev)
-        return Point(prob, nr.X, scales, nr, ev, ev.lnP, ev.Q, t, d)
-
-    def _jacobian_at(
-        self, base: Point, lnP: float | None, scales: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The shooting Jacobian (rows scaled by scales; and d lnP/dX, dQ/dX) at lnP, extrapolated from
-        base and the point before it.
-
-        Linear extrapolation along the family: the chord then starts from a Jacobian with an error
-        O(step^2) instead of O(step), and its iterations contract ~10x faster than on base's own.
-        """
-        J, dlnP, dQ = base.jacobian_in(scales), base.ev.dlnP.copy(), base.ev.dQ.copy()
-        prev = self.previous.get(id(base))
-        if (
-            lnP is None
-            or prev is None
-            or prev.has_bed != base.has_bed
-            or prev.ev.J.shape != J.shape
-            or abs(base.lnP - prev.lnP) < 1e-12
-        ):
-            return J, dlnP, dQ
-        c = (lnP - base.lnP) / (base.lnP - prev.lnP)
-        J_prev = prev.jacobian_in(scales)
-        return J + c * (J - J_prev), dlnP + c * (dlnP - prev.ev.dlnP), dQ + c * (dQ - prev.ev.dQ)
-
-    def cold(self, P: float, hint=None) -> Point:
-        shot = single_shoot_given_p(P, self.R, self.params, GUESS_TOL, hint=hint)
-        prob = self.problem(shot.has_bed, "p", P)
-        X0 = initial_unknowns(prob, shot, self.params, self.tol)
-        pt = self.point(prob, X0, state_scales(shot))
-        if pt is None:
-            raise SolveError(f"trace: no converged solution at p = {P:.6g} for R = {self.R:g}", reason="no_convergence")
-        return pt
-
-    def at_p(self, base: Point, lnP: float) -> Point | None:
-        X0 = self._predict(base, lnP)
-        return self.point(self.problem(base.has_bed, "p", math.exp(lnP)), X0, base.own_scales, base, lnP)
-
-    def at_Q(self, base: Point, lnQ: float) -> Point | None:
-        dlnP = (lnQ - math.log(base.Q)) / base.dlnQ_dlnP
-        X0 = self._predict(base, base.lnP + dlnP)
-        return self.point(self.problem(base.has_bed, "Q", math.exp(lnQ)), X0, base.own_scales, base, base.lnP + dlnP)
-
-    def _predict(self, base: Point, lnP: float) -> np.ndarray:
-        """Third-order predictor: the cubic through base and the point before it with their tangents.
-
-        (Hermite extrapolation in ln p; the tangent alone where there is no previous point of the same
-        kind.) Its error, ~1e-6 of the scaled residual at steps of 0.05, leaves the corrector two
-        quasi-Newton steps (docs/performance.md).
-        """
-        d = lnP - base.lnP
-        prev = self.previous.get(id(base))
-        if prev is None or prev.has_bed != base.has_bed or prev.X.shape != base.X.shape:
-            return base.X + d * base.tangent
-        h = base.lnP - prev.lnP
-        if abs(h) < 1e-12:
-            return base.X + d * base.tangent
-        t = 1.0 + d / h  # position on the interval [prev, base] = [0, 1]
-        h00, h10 = 2 * t**3 - 3 * t**2 + 1, t**3 - 2 * t**2 + t
-        h01, h11 = -2 * t**3 + 3 * t**2, t**3 - t**2
-        return h00 * prev.X + h10 * h * prev.tangent + h01 * base.X + h11 * h * base.tangent
-
-    def at_x0(self, base: Point, x0: float) -> Point | None:
-        """A fully collisional point with the centreline at x0 = ln(nu_c - nu(0)) (p free)."""
-        i = base.problem.unknowns.index("x0")
-        dlnP = (x0 - base.x0) / base.tangent[i] if base.tangent[i] != 0 else 0.0
-        X0 = self._predict(base, base.lnP + dlnP)
-        return self.point(self.problem(False, "x0", x0), X0, base.own_scales, base, base.lnP + dlnP)
-
-    def onset(self, base: Point) -> Point | None:
-        """The bed onset from a fully collisional point: nu(0) = nu_c - eps_i with p free."""
-        target = math.log(self.params.eps_i)
-        i = base.problem.unknowns.index("x0")
-        dlnP = (target - base.x0) / base.tangent[i] if base.tangent[i] != 0 else 0.0
-        X0 = base.X + dlnP * base.tangent
-        return self.point(self.problem(False, "onset"), X0, base.own_scales, base)
-
-    def fold(self, a: Point, b: Point) -> Point | None:
-        """dQ/dlnP = 0 between two points where it changes sign (brentq on the exact derivative)."""
-        cache: dict[float, Point] = {}
-
-        def g(lnP: float) -> float:
-            # predict from the nearest point found so far: the chord corrector then takes few steps
-            near = sorted([a, b, *cache.values()], key=lambda q: abs(q.lnP - lnP))
-            pt = self.at_p(near[0], lnP)
-            if pt is None:
-                pt = self.at_p(near[1], lnP)
-            if pt is None:
-                raise SolveError("fold refinement failed", reason="no_convergence")
-            cache[lnP] = pt
-            return pt.dlnQ_dlnP
-
-        try:
-            # p to 1e-9 relative: Q_max (flat there) is then exact to rounding, p_fold to well below 1e-6
-            lnP = optimize.brentq(g, a.lnP, b.lnP, xtol=1e-9, rtol=1e-12)
-        except (SolveError, ValueError):
-            return None
-        return cache.get(lnP) or self.at_p(a, lnP)
-
-
-def _onset_by_bisection(tr: _Tracer, below: Point, above: Point, rtol: float = 1e-7) -> Point | None:
-    """The bed onset between a fully collisional point and one with a bed, by bisection in ln p."""
-    lo, hi = below, above
-    while hi.lnP - lo.lnP > rtol:
-        mid = 0.5 * (lo.lnP + hi.lnP)
-        try:
-            m = tr.cold(math.exp(mid))
-        except SolveError:
-            return None
-        if m.has_bed:
-            hi = m
-        else:
-            lo = m
-    # the last fully collisional point: nu(0) within rounding of nu_c - eps_i; polish it exactly
-    return tr.onset(lo) or lo
-
-
-def _fold_past_onset(tr: _Tracer, onset: Point, started: Point) -> Point | None:
-    """The fold between the bed onset and the first point with a bed: refined on the bed branch."""
-    for frac in (1e-5, 1e-4):
-        P = math.exp(onset.lnP) * (1.0 + frac)
-        if P >= math.exp(started.lnP):
-            break
-        try:
-            lo = tr.cold(P)
-        except SolveError:
-            continue
-        if lo.has_bed and lo.dlnQ_dlnP > 0:
-            tr.previous[id(started)] = lo
-            return tr.fold(lo, started)
-    return onset if abs(onset.dlnQ_dlnP) < 1e-6 else None
 
 
 def trace(
@@ -335,142 +118,213 @@ def trace(
         def log(msg: str) -> None:
             _log.info("trace R=%g:%s", R, msg)
 
-        tr = _Tracer(float(R), params, tol, segments, log)
+        tr = Tracer(float(R), params, tol, segments, log)
         points, fold, onset, stop_reason = _follow(tr, params, p_start, Q_end_fraction, step, max_points, pb)
     return _trace_dataset(tr, points, fold, onset, stop_reason, time.perf_counter() - t0)
 
 
-def _follow(tr: _Tracer, params: Params, p_start, Q_end_fraction: float, step: float, max_points: int, pb):
-    """The continuation loop of `trace`: points in family order, the fold, the onset, why it stopped."""
-    R, log = tr.R, tr.log
-    p0 = p_start or 0.1 * R
-    first = tr.cold(p0)
-    points: list[Point] = [first]
+#: The first point of a trace: a dilute flow at p = P_START x R (unless p_start is given).
+P_START = 0.1
+#: The first step is this fraction of the largest (step): the predictor has no previous point yet.
+FIRST_STEP = 0.5
+#: Near the bed onset on the dense side of the fold, while ln(nu_c - nu(0)) is more than ONSET_MARGIN above
+#: ln eps_i, the trace steps in it by ONSET_STEP (it changes fastest there; p hardly moves) instead of in p.
+ONSET_MARGIN = 0.3
+ONSET_STEP = 0.5
+#: Tries to locate the onset before the trace gives up on it.
+MAX_ONSET_FAILURES = 12
+#: The branch with a bed starts from cold solves at p_onset (1 + each offset) in turn, the first with a bed
+#: (just past the onset the bed is thinner than the integration can resolve).
+BED_START_OFFSETS = (1e-3, 1e-2, 3e-2, 1e-1)
+#: After this many failed steps in a row a step is a cold solve (slower, robust).
+COLD_AFTER_FAILURES = 2
+#: A bed wider than this fraction of R ends the trace: the chute is full of bed.
+BED_FILLS_CHUTE = 0.98
+#: The trace stops where halving the step leaves less than MIN_STEP or after MAX_STEP_FAILURES in a row.
+MIN_STEP = 1e-4
+MAX_STEP_FAILURES = 8
+#: The next step from the effort of the last corrector (its residual evaluations): up to 5 -> x1.5, 8 ->
+#: x1.2, 11 -> x1.0, more -> x SHRINK; never above `step`. A predictor-corrector along the family takes 3-5
+#: evaluations at a comfortable step (docs/numerics.md).
+STEP_GROWTH = ((5, 1.5), (8, 1.2), (11, 1.0))
+SHRINK = 0.5
+
+
+def _next_step(h: float, effort: int, step: float) -> float:
+    for most, factor in STEP_GROWTH:
+        if effort <= most:
+            return min(step, h * factor)
+    return min(step, h * SHRINK)
+
+
+@dataclass
+class _Family:
+    """What the continuation loop has found so far: the points in family order, the fold and onset, the
+    next step, the failures in a row, and why it stopped."""
+
+    points: list[Point]
+    h: float
     fold: Point | None = None
     onset: Point | None = None
-    h = step / 2
-    failures = 0
-    stop_reason = "max_points"
-    while len(points) < max_points:
-        cur = points[-1]
-        use_Q = fold is not None and abs(cur.dlnQ_dlnP) > 2.0
-        nxt = None
-        if not cur.has_bed and onset is None:
-            ix0 = cur.problem.unknowns.index("x0")
-            # would the step cross the bed onset (nu(0) -> nu_c - eps_i)?
-            dlnP = -h / cur.dlnQ_dlnP if use_Q else h  # the step in ln p either way
-            x_pred = cur.x0 + dlnP * cur.tangent[ix0]
-            # try the onset when the step would cross it, or when steps fail on the dense side of the
-            # fold (the centreline approaching nu_c makes the no-bed corrector stiff)
-            near = fold is not None and failures >= 1 and cur.tangent[ix0] < 0
-            if x_pred < math.log(params.eps_i) or near:
-                onset = tr.onset(cur)
-                if onset is not None and onset.lnP < cur.lnP:
-                    onset = None  # not ahead on the family
-                if onset is None and near and cur.x0 > math.log(params.eps_i) + 0.3:
-                    # approach the onset in the centreline volume fraction, which changes fastest here
-                    x_t = max(math.log(params.eps_i), cur.x0 - 0.5)
-                    stepped = tr.at_x0(cur, x_t)
-                    if stepped is not None and stepped.lnP > cur.lnP:
-                        tr.previous[id(stepped)] = cur
-                        points.append(stepped)
-                        log(
-                            f"  point {len(points)}: p = {math.exp(stepped.lnP):.6g}, Q = {stepped.Q:.6g} "
-                            f"(stepped in ln(nu_c - nu(0)) to {x_t:.3f})"
-                        )
-                        failures = 0
-                        continue
-                if onset is None:
-                    # fall through to an ordinary step (after repeated failures, a cold solve)
-                    failures += 1
-                    if failures > 12:
-                        stop_reason = "bed onset not located"
-                        break
-                else:
-                    log(f"  bed onset at p = {math.exp(onset.lnP):.8g}, Q = {onset.Q:.8g}")
-                    if fold is None and cur.dlnQ_dlnP > 0 >= onset.dlnQ_dlnP:
-                        fold = tr.fold(cur, onset) or onset
-                        if fold is not onset:
-                            points.append(fold)  # the fold lies between cur and the onset
-                    points.append(onset)
-                    started = None
-                    for frac in (1e-3, 1e-2, 3e-2, 1e-1):  # a bed of finite width just beyond the onset
-                        try:
-                            started = tr.cold(math.exp(onset.lnP) * (1.0 + frac))
-                        except SolveError:
-                            continue
-                        if started.has_bed:
-                            break
-                    if started is None or not started.has_bed:
-                        stop_reason = "could not start the branch with a bed"
-                        break
-                    if fold is None and onset.dlnQ_dlnP > 0 > started.dlnQ_dlnP:
-                        # the fold lies just past the onset, on the branch with a bed
-                        fold = _fold_past_onset(tr, onset, started)
-                        if fold is not None:
-                            log(f"  fold (with a bed): Q_max = {fold.Q:.8g} at p = {math.exp(fold.lnP):.8g}")
-                            if fold is not onset:
-                                points.append(fold)  # between the onset and the first point with a bed
-                    points.append(started)
-                    failures = 0
-                    continue
-        if use_Q:
-            nxt = tr.at_Q(cur, math.log(cur.Q) - h)
-            if nxt is None:  # the same step parametrised by p
-                nxt = tr.at_p(cur, cur.lnP - h / cur.dlnQ_dlnP)
-        else:
-            nxt = tr.at_p(cur, cur.lnP + h)
-        if nxt is None and failures >= 2:
-            # continuation keeps failing: a cold solve at the pressure of the step (slower, robust)
-            lnP_t = cur.lnP + (-h / cur.dlnQ_dlnP if use_Q else h)
-            try:
-                nxt = tr.cold(math.exp(lnP_t))
-            except SolveError:
-                nxt = None
-            if nxt is not None and nxt.has_bed and not cur.has_bed and onset is None:
-                onset = _onset_by_bisection(tr, cur, nxt)
-                if onset is not None:
-                    log(f"  bed onset (bisection) at p = {math.exp(onset.lnP):.8g}, Q = {onset.Q:.8g}")
-                    if fold is None and cur.dlnQ_dlnP > 0 >= onset.dlnQ_dlnP:
-                        fold = tr.fold(cur, onset) or onset
-                        if fold is not onset:
-                            points.append(fold)
-                    points.append(onset)
-        if nxt is None or (nxt.has_bed and nxt.h2 > 0.98 * R):
-            log(f"  step of {h:.3g} failed from p = {math.exp(cur.lnP):.6g} ({'ln Q' if use_Q else 'ln p'})")
-            failures += 1
-            h /= 2
-            if h < 1e-4 or failures > 8:
-                stop_reason = "step failure" if nxt is None else "bed fills the chute"
+    failures: int = 0
+    stop_reason: str = "max_points"
+
+
+#: what a step of the loop says: go on with the next point, or stop
+_NEXT, _STOP = "next", "stop"
+
+
+def _follow(tr: Tracer, params: Params, p_start, Q_end_fraction: float, step: float, max_points: int, pb):
+    """The continuation loop of `trace`: points in family order, the fold, the onset, why it stopped."""
+    fam = _Family([tr.cold(p_start or P_START * tr.R)], step * FIRST_STEP)
+    while len(fam.points) < max_points:
+        cur = fam.points[-1]
+        use_Q = fam.fold is not None and abs(cur.dlnQ_dlnP) > STEEP
+        if not cur.has_bed and fam.onset is None:
+            said = _towards_onset(tr, params, fam, cur, use_Q)
+            if said == _STOP:
+                break
+            if said == _NEXT:
+                continue
+        nxt = _step(tr, fam, cur, use_Q)
+        if nxt is None or (nxt.has_bed and nxt.h2 > BED_FILLS_CHUTE * tr.R):
+            tr.log(f"  step of {fam.h:.3g} failed from p = {math.exp(cur.lnP):.6g} ({'ln Q' if use_Q else 'ln p'})")
+            fam.failures += 1
+            fam.h /= 2
+            if fam.h < MIN_STEP or fam.failures > MAX_STEP_FAILURES:
+                fam.stop_reason = "step failure" if nxt is None else "bed fills the chute"
                 break
             continue
         if not nxt.has_bed and nxt.x0 < math.log(params.eps_i):
-            log(f"  stepped past the bed onset from p = {math.exp(cur.lnP):.6g}; halving the step")
-            h /= 2  # stepped past the bed onset: retry smaller, the onset check above catches it
+            tr.log(f"  stepped past the bed onset from p = {math.exp(cur.lnP):.6g}; halving the step")
+            fam.h /= 2  # stepped past the bed onset: retry smaller, the onset check above catches it
             continue
-        failures = 0
-        tr.previous[id(nxt)] = cur
-        if fold is None and cur.dlnQ_dlnP > 0 and nxt.dlnQ_dlnP <= 0 and cur.has_bed == nxt.has_bed:
-            fold = tr.fold(cur, nxt)
-            if fold is not None:
-                log(f"  fold: Q_max = {fold.Q:.8g} at p = {math.exp(fold.lnP):.8g}")
-                points.append(fold)  # between cur and nxt along the family
-        points.append(nxt)
-        effort = nxt.nr.residual_evaluations  # residual evaluations of the corrector
-        h = min(step, h * (1.5 if effort <= 5 else 1.2 if effort <= 8 else 1.0 if effort <= 11 else 0.5))
-        log(
-            f"  point {len(points)}: p = {math.exp(nxt.lnP):.6g}, Q = {nxt.Q:.6g}, bed = {nxt.has_bed}, "
-            f"corrector evaluations {effort}, next step {h:.3g}"
-        )
-        pb.update(len(points) - pb.n)
-        pb.set_postfix_str(f"p={math.exp(nxt.lnP):.4g} Q={nxt.Q:.4g}")
-        if fold is not None and nxt.Q < Q_end_fraction * fold.Q:
-            stop_reason = "dense end (Q below the end fraction of Q_max)"
+        _accept(tr, fam, cur, nxt, step, pb)
+        if fam.fold is not None and nxt.Q < Q_end_fraction * fam.fold.Q:
+            fam.stop_reason = "dense end (Q below the end fraction of Q_max)"
             break
-    return points, fold, onset, stop_reason
+    return fam.points, fam.fold, fam.onset, fam.stop_reason
 
 
-def _trace_dataset(tr: _Tracer, points: list[Point], fold, onset, stop_reason: str, wall: float) -> xr.Dataset:
+def _towards_onset(tr: Tracer, params: Params, fam: _Family, cur: Point, use_Q: bool) -> str | None:
+    """Before a step from a fully collisional point: locate the bed onset where the step would cross it
+    (or steps fail on the dense side of the fold, where the centreline approaching nu_c makes the no-bed
+    corrector stiff), then start the branch with a bed. _NEXT or _STOP where it decided the iteration,
+    None for an ordinary step."""
+    ix0 = cur.problem.unknowns.index("x0")
+    dlnP = -fam.h / cur.dlnQ_dlnP if use_Q else fam.h  # the step in ln p either way
+    x_pred = cur.x0 + dlnP * cur.tangent[ix0]
+    near = fam.fold is not None and fam.failures >= 1 and cur.tangent[ix0] < 0
+    if not (x_pred < math.log(params.eps_i) or near):
+        return None
+    fam.onset = tr.onset(cur)
+    if fam.onset is not None and fam.onset.lnP < cur.lnP:
+        fam.onset = None  # not ahead on the family
+    if fam.onset is None and near and cur.x0 > math.log(params.eps_i) + ONSET_MARGIN:
+        # approach the onset in the centreline volume fraction, which changes fastest here
+        x_t = max(math.log(params.eps_i), cur.x0 - ONSET_STEP)
+        stepped = tr.at_x0(cur, x_t)
+        if stepped is not None and stepped.lnP > cur.lnP:
+            tr.previous[id(stepped)] = cur
+            fam.points.append(stepped)
+            tr.log(
+                f"  point {len(fam.points)}: p = {math.exp(stepped.lnP):.6g}, Q = {stepped.Q:.6g} "
+                f"(stepped in ln(nu_c - nu(0)) to {x_t:.3f})"
+            )
+            fam.failures = 0
+            return _NEXT
+    if fam.onset is None:
+        # fall through to an ordinary step (after repeated failures, a cold solve)
+        fam.failures += 1
+        if fam.failures > MAX_ONSET_FAILURES:
+            fam.stop_reason = "bed onset not located"
+            return _STOP
+        return None
+    _add_onset(tr, fam, cur, fam.onset, f"  bed onset at p = {math.exp(fam.onset.lnP):.8g}, Q = {fam.onset.Q:.8g}")
+    return _start_bed_branch(tr, fam)
+
+
+def _add_onset(tr: Tracer, fam: _Family, cur: Point, onset: Point, message: str) -> None:
+    """Record the onset found from cur, and the fold first where it lies between them."""
+    tr.log(message)
+    if fam.fold is None and cur.dlnQ_dlnP > 0 >= onset.dlnQ_dlnP:
+        fam.fold = tr.fold(cur, onset) or onset
+        if fam.fold is not onset:
+            fam.points.append(fam.fold)  # the fold lies between cur and the onset
+    fam.points.append(onset)
+
+
+def _start_bed_branch(tr: Tracer, fam: _Family) -> str:
+    """The first point with a bed of finite width just beyond the onset (and a fold just past it)."""
+    onset = fam.onset
+    started = None
+    for frac in BED_START_OFFSETS:
+        try:
+            started = tr.cold(math.exp(onset.lnP) * (1.0 + frac))
+        except SolveError:
+            continue
+        if started.has_bed:
+            break
+    if started is None or not started.has_bed:
+        fam.stop_reason = "could not start the branch with a bed"
+        return _STOP
+    if fam.fold is None and onset.dlnQ_dlnP > 0 > started.dlnQ_dlnP:
+        # the fold lies just past the onset, on the branch with a bed
+        fam.fold = fold_past_onset(tr, onset, started)
+        if fam.fold is not None:
+            tr.log(f"  fold (with a bed): Q_max = {fam.fold.Q:.8g} at p = {math.exp(fam.fold.lnP):.8g}")
+            if fam.fold is not onset:
+                fam.points.append(fam.fold)  # between the onset and the first point with a bed
+    fam.points.append(started)
+    fam.failures = 0
+    return _NEXT
+
+
+def _step(tr: Tracer, fam: _Family, cur: Point, use_Q: bool) -> Point | None:
+    """The next point of the family from cur by continuation (a cold solve after repeated failures)."""
+    h = fam.h
+    if use_Q:
+        nxt = tr.at_Q(cur, math.log(cur.Q) - h)
+        if nxt is None:  # the same step parametrised by p
+            nxt = tr.at_p(cur, cur.lnP - h / cur.dlnQ_dlnP)
+    else:
+        nxt = tr.at_p(cur, cur.lnP + h)
+    if nxt is None and fam.failures >= COLD_AFTER_FAILURES:
+        # continuation keeps failing: a cold solve at the pressure of the step (slower, robust)
+        lnP_t = cur.lnP + (-h / cur.dlnQ_dlnP if use_Q else h)
+        try:
+            nxt = tr.cold(math.exp(lnP_t))
+        except SolveError:
+            nxt = None
+        if nxt is not None and nxt.has_bed and not cur.has_bed and fam.onset is None:
+            fam.onset = onset_by_bisection(tr, cur, nxt)
+            if fam.onset is not None:
+                o = fam.onset
+                _add_onset(tr, fam, cur, o, f"  bed onset (bisection) at p = {math.exp(o.lnP):.8g}, Q = {o.Q:.8g}")
+    return nxt
+
+
+def _accept(tr: Tracer, fam: _Family, cur: Point, nxt: Point, step: float, pb) -> None:
+    """Add a converged step to the family (the fold first where the slope changed sign) and size the next."""
+    fam.failures = 0
+    tr.previous[id(nxt)] = cur
+    if fam.fold is None and cur.dlnQ_dlnP > 0 and nxt.dlnQ_dlnP <= 0 and cur.has_bed == nxt.has_bed:
+        fam.fold = tr.fold(cur, nxt)
+        if fam.fold is not None:
+            tr.log(f"  fold: Q_max = {fam.fold.Q:.8g} at p = {math.exp(fam.fold.lnP):.8g}")
+            fam.points.append(fam.fold)  # between cur and nxt along the family
+    fam.points.append(nxt)
+    effort = nxt.nr.residual_evaluations  # residual evaluations of the corrector
+    fam.h = _next_step(fam.h, effort, step)
+    tr.log(
+        f"  point {len(fam.points)}: p = {math.exp(nxt.lnP):.6g}, Q = {nxt.Q:.6g}, bed = {nxt.has_bed}, "
+        f"corrector evaluations {effort}, next step {fam.h:.3g}"
+    )
+    pb.update(len(fam.points) - pb.n)
+    pb.set_postfix_str(f"p={math.exp(nxt.lnP):.4g} Q={nxt.Q:.4g}")
+
+
+def _trace_dataset(tr: Tracer, points: list[Point], fold, onset, stop_reason: str, wall: float) -> xr.Dataset:
     # continuation order: along the family from the dilute end (neither p nor Q need be monotone)
     allpts = list({id(p): p for p in points}.values())
     p_fold = math.exp(fold.lnP) if fold is not None else math.nan

@@ -24,6 +24,7 @@ LAYERS: list[tuple[str, ...]] = [
     ("walk",),
     ("solution", "check"),
     ("solver",),
+    ("continuation",),
     ("families",),
     ("runner",),
     ("sweep",),

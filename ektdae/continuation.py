@@ -1,0 +1,238 @@
+"""Continuation along one family of steady solutions: a converged point with its tangent, the corrector from
+a neighbour (chord with an extrapolated Jacobian, or exact Newton), the cubic predictor, and the refinement
+of the fold (dQ/dlnp = 0) and of the bed onset. `families.trace` drives it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+from scipy import optimize
+
+from .errors import SolveError
+from .guess import initial_unknowns, profile_scales, single_shoot_given_p, state_scales
+from .newton import NewtonResult, newton_chord, newton_exact
+from .params import Params
+from .shooting import Condition, Evaluation, ShootingProblem, pressure_tangent, problem
+from .solution import N_OUT
+from .tolerances import GUESS_TOL, Tolerances
+
+
+@dataclass
+class Point:
+    """One converged member of the family with the tangent dX/dlnP there."""
+
+    problem: ShootingProblem
+    X: np.ndarray
+    scales: np.ndarray  # the residual scales it was solved with (its Jacobian's rows are scaled by them)
+    nr: NewtonResult
+    ev: Evaluation
+    lnP: float
+    Q: float
+    tangent: np.ndarray  # dX/dlnP
+    dlnQ_dlnP: float
+
+    @property
+    def has_bed(self) -> bool:
+        return self.problem.has_bed
+
+    @cached_property
+    def own_scales(self) -> np.ndarray:
+        """Residual scales from this point's own states, for the next points of the family.
+
+        A family's states change by orders of magnitude (z = q/T from ~1 in dilute flow to ~300 in
+        dense flow at R = 20): with the scales of a dilute start, a dense point's continuity residual in
+        z was absolute, its integration noise ~3e-9 against root_tol 5e-9, and the corrector stalled.
+        """
+        return profile_scales(self.ev.segments)
+
+    def jacobian_in(self, scales: np.ndarray) -> np.ndarray:
+        """This point's shooting Jacobian with its residual rows divided by other scales."""
+        lay = self.problem.unknowns
+        return self.ev.J * (lay.residual_divisors(self.scales) / lay.residual_divisors(scales))[:, None]
+
+    @property
+    def x0(self) -> float:
+        """ln(nu_c - nu(0)) of a fully collisional point."""
+        return float(self.X[self.problem.unknowns.index("x0")])
+
+    @property
+    def h2(self) -> float:
+        return float(self.X[self.problem.unknowns.index("h2")]) if self.has_bed else 0.0
+
+
+class Tracer:
+    """Corrects predictions onto one family of solutions (R, params fixed), remembering each point's
+    predecessor for the cubic predictor and the extrapolated Jacobian."""
+
+    def __init__(self, R: float, params: Params, tol: Tolerances, segments, log: Callable[[str], None]):
+        self.R, self.params, self.tol = R, params, tol
+        self.m_bed, self.m_coll = segments
+        self.log = log
+        self.corrections = 0
+        self.previous: dict[int, Point] = {}  # id(point) -> the point before it on the family
+
+    def problem(self, has_bed: bool, kind: str, value: float = math.nan) -> ShootingProblem:
+        return problem(self.R, has_bed, Condition(kind, value), (self.m_bed, self.m_coll))
+
+    def point(
+        self,
+        prob: ShootingProblem,
+        X0: np.ndarray,
+        scales: np.ndarray,
+        base: Point | None = None,
+        lnP: float | None = None,
+    ) -> Point | None:
+        """Correct the prediction X0 (at wall pressure ~exp(lnP)) onto the family: quasi-Newton from base."""
+        if base is not None and base.has_bed == prob.has_bed:
+            # chord iterations on the neighbour's Jacobian, its last row made this problem's condition
+            J0, dlnP, dQ = self._jacobian_at(base, lnP, scales)
+            kind = prob.condition.kind
+            if kind == "p":
+                J0[-1] = dlnP
+            elif kind == "Q":
+                J0[-1] = dQ / prob.condition.value
+            else:
+                J0[-1] = np.eye(len(J0))[prob.unknowns.index("x0")]
+            nr, ev = newton_chord(prob, X0, J0, self.params, self.tol, scales, n_out=N_OUT)
+        else:
+            nr, ev = newton_exact(prob, X0, self.params, self.tol, scales)
+        self.corrections += 1
+        if not nr.success or ev is None or ev.failure is not None:
+            return None
+        t, d = pressure_tangent(ev)
+        return Point(prob, nr.X, scales, nr, ev, ev.lnP, ev.Q, t, d)
+
+    def _jacobian_at(
+        self, base: Point, lnP: float | None, scales: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The shooting Jacobian (rows scaled by scales; and d lnP/dX, dQ/dX) at lnP, extrapolated from
+        base and the point before it.
+
+        Linear extrapolation along the family: the chord then starts from a Jacobian with an error
+        O(step^2) instead of O(step), and its iterations contract ~10x faster than on base's own.
+        """
+        J, dlnP, dQ = base.jacobian_in(scales), base.ev.dlnP.copy(), base.ev.dQ.copy()
+        prev = self.previous.get(id(base))
+        if (
+            lnP is None
+            or prev is None
+            or prev.has_bed != base.has_bed
+            or prev.ev.J.shape != J.shape
+            or abs(base.lnP - prev.lnP) < 1e-12
+        ):
+            return J, dlnP, dQ
+        c = (lnP - base.lnP) / (base.lnP - prev.lnP)
+        J_prev = prev.jacobian_in(scales)
+        return J + c * (J - J_prev), dlnP + c * (dlnP - prev.ev.dlnP), dQ + c * (dQ - prev.ev.dQ)
+
+    def cold(self, P: float, hint=None) -> Point:
+        shot = single_shoot_given_p(P, self.R, self.params, GUESS_TOL, hint=hint)
+        prob = self.problem(shot.has_bed, "p", P)
+        X0 = initial_unknowns(prob, shot, self.params, self.tol)
+        pt = self.point(prob, X0, state_scales(shot))
+        if pt is None:
+            raise SolveError(f"trace: no converged solution at p = {P:.6g} for R = {self.R:g}", reason="no_convergence")
+        return pt
+
+    def at_p(self, base: Point, lnP: float) -> Point | None:
+        X0 = self._predict(base, lnP)
+        return self.point(self.problem(base.has_bed, "p", math.exp(lnP)), X0, base.own_scales, base, lnP)
+
+    def at_Q(self, base: Point, lnQ: float) -> Point | None:
+        dlnP = (lnQ - math.log(base.Q)) / base.dlnQ_dlnP
+        X0 = self._predict(base, base.lnP + dlnP)
+        return self.point(self.problem(base.has_bed, "Q", math.exp(lnQ)), X0, base.own_scales, base, base.lnP + dlnP)
+
+    def _predict(self, base: Point, lnP: float) -> np.ndarray:
+        """Third-order predictor: the cubic through base and the point before it with their tangents.
+
+        (Hermite extrapolation in ln p; the tangent alone where there is no previous point of the same
+        kind.) Its error, ~1e-6 of the scaled residual at steps of 0.05, leaves the corrector two
+        quasi-Newton steps (docs/performance.md).
+        """
+        d = lnP - base.lnP
+        prev = self.previous.get(id(base))
+        if prev is None or prev.has_bed != base.has_bed or prev.X.shape != base.X.shape:
+            return base.X + d * base.tangent
+        h = base.lnP - prev.lnP
+        if abs(h) < 1e-12:
+            return base.X + d * base.tangent
+        t = 1.0 + d / h  # position on the interval [prev, base] = [0, 1]
+        h00, h10 = 2 * t**3 - 3 * t**2 + 1, t**3 - 2 * t**2 + t
+        h01, h11 = -2 * t**3 + 3 * t**2, t**3 - t**2
+        return h00 * prev.X + h10 * h * prev.tangent + h01 * base.X + h11 * h * base.tangent
+
+    def at_x0(self, base: Point, x0: float) -> Point | None:
+        """A fully collisional point with the centreline at x0 = ln(nu_c - nu(0)) (p free)."""
+        i = base.problem.unknowns.index("x0")
+        dlnP = (x0 - base.x0) / base.tangent[i] if base.tangent[i] != 0 else 0.0
+        X0 = self._predict(base, base.lnP + dlnP)
+        return self.point(self.problem(False, "x0", x0), X0, base.own_scales, base, base.lnP + dlnP)
+
+    def onset(self, base: Point) -> Point | None:
+        """The bed onset from a fully collisional point: nu(0) = nu_c - eps_i with p free."""
+        target = math.log(self.params.eps_i)
+        i = base.problem.unknowns.index("x0")
+        dlnP = (target - base.x0) / base.tangent[i] if base.tangent[i] != 0 else 0.0
+        X0 = base.X + dlnP * base.tangent
+        return self.point(self.problem(False, "onset"), X0, base.own_scales, base)
+
+    def fold(self, a: Point, b: Point) -> Point | None:
+        """dQ/dlnP = 0 between two points where it changes sign (brentq on the exact derivative)."""
+        cache: dict[float, Point] = {}
+
+        def g(lnP: float) -> float:
+            # predict from the nearest point found so far: the chord corrector then takes few steps
+            near = sorted([a, b, *cache.values()], key=lambda q: abs(q.lnP - lnP))
+            pt = self.at_p(near[0], lnP)
+            if pt is None:
+                pt = self.at_p(near[1], lnP)
+            if pt is None:
+                raise SolveError("fold refinement failed", reason="no_convergence")
+            cache[lnP] = pt
+            return pt.dlnQ_dlnP
+
+        try:
+            # p to 1e-9 relative: Q_max (flat there) is then exact to rounding, p_fold to well below 1e-6
+            lnP = optimize.brentq(g, a.lnP, b.lnP, xtol=1e-9, rtol=1e-12)
+        except (SolveError, ValueError):
+            return None
+        return cache.get(lnP) or self.at_p(a, lnP)
+
+
+def onset_by_bisection(tr: Tracer, below: Point, above: Point, rtol: float = 1e-7) -> Point | None:
+    """The bed onset between a fully collisional point and one with a bed, by bisection in ln p."""
+    lo, hi = below, above
+    while hi.lnP - lo.lnP > rtol:
+        mid = 0.5 * (lo.lnP + hi.lnP)
+        try:
+            m = tr.cold(math.exp(mid))
+        except SolveError:
+            return None
+        if m.has_bed:
+            hi = m
+        else:
+            lo = m
+    # the last fully collisional point: nu(0) within rounding of nu_c - eps_i; polish it exactly
+    return tr.onset(lo) or lo
+
+
+def fold_past_onset(tr: Tracer, onset: Point, started: Point) -> Point | None:
+    """The fold between the bed onset and the first point with a bed: refined on the bed branch."""
+    for frac in (1e-5, 1e-4):
+        P = math.exp(onset.lnP) * (1.0 + frac)
+        if P >= math.exp(started.lnP):
+            break
+        try:
+            lo = tr.cold(P)
+        except SolveError:
+            continue
+        if lo.has_bed and lo.dlnQ_dlnP > 0:
+            tr.previous[id(started)] = lo
+            return tr.fold(lo, started)
+    return onset if abs(onset.dlnQ_dlnP) < 1e-6 else None

@@ -30,7 +30,7 @@ CASES = {
 STAGES = [
     (solver, "_cold_start"),
     (solver, "_warm_start"),
-    (guess, "single_shot_for_Q"),
+    (solver, "single_shot_for_Q"),
     (guess, "single_shoot_given_p"),
     (solver, "newton_from_shot"),
     (solver, "reach_flow_rate"),

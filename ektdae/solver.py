@@ -16,11 +16,12 @@ import xarray as xr
 
 from .check import check
 from .errors import REASONS, SolveError
-from .guess import single_shoot_given_p, single_shot_for_Q
+from .guess import single_shoot_given_p
 from .inputs import BRANCHES, check_segments, check_solve_inputs
 from .integrate import load_callbacks
 from .newton import NewtonResult, newton_warm
 from .params import Params
+from .scan import single_shot_for_Q
 from .shooting import Condition, ShootingProblem, pressure_tangent, problem
 from .solution import N_OUT, build_dataset
 from .tolerances import GUESS_TOL, Tolerances

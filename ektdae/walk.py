@@ -8,7 +8,7 @@ family to Q: in ln p where Q changes slowly with p (Newton on ln Q(ln p) with th
 where it is steep (the dense branch), each step predicted along the tangent, the last one solved for Q.
 The walk keeps to the branch asked for: the sign of d ln Q / d ln p (Q rises with p on the low branch,
 before the fold, and falls on the high one); once it is on that branch it never leaves it. Where it
-cannot finish it returns None and the caller falls back on the scan of Q(p) (`guess.single_shot_for_Q`),
+cannot finish it returns None and the caller falls back on the scan of Q(p) (`scan.single_shot_for_Q`),
 which also says why (e.g. a Q above Q_max).
 """
 

@@ -21,6 +21,7 @@ LAYERS: list[tuple[str, ...]] = [
     ("walls", "interface"),
     ("shooting",),
     ("guess", "newton"),
+    ("scan",),
     ("walk",),
     ("solution", "check"),
     ("solver",),

@@ -9,6 +9,7 @@ and events functions of `compiled`; what SUNDIALS prints is kept on the result (
 
 from __future__ import annotations
 
+import enum
 import functools
 import math
 from collections.abc import Sequence
@@ -60,6 +61,7 @@ __all__ = [
     "CompiledRegion",
     "RegionSpec",
     "SegmentResult",
+    "Stop",
     "SegmentTask",
     "bed_nu",
     "bed_pressure_at_surface",
@@ -84,6 +86,16 @@ MAX_NUM_STEPS = 100_000
 MAX_SENS_STEPS = 20_000
 
 
+class Stop(enum.Enum):
+    """Why an integration stopped: its end, a terminal event, a failure of its own, or another segment of
+    the same stacked run or sequence that stopped first."""
+
+    END = "end"
+    EVENT = "event"
+    FAILURE = "failure"
+    NOT_COMPLETED = "not completed"
+
+
 @dataclass
 class SegmentResult:
     """One integration: positions, states, derivatives, why it stopped, and optional sensitivities."""
@@ -92,8 +104,8 @@ class SegmentResult:
     y: np.ndarray  # (n,) positions from the centreline
     Y: np.ndarray  # (n, 6) states
     Yp: np.ndarray  # (n, 6) derivatives
-    reason: str  # "end", "event: <name>" or "failure: <message>"
-    success: bool
+    stop: Stop  # why it stopped
+    detail: str  # the events that fired, the failure's message, or the index of the segment that stopped
     nfev: int  # residual calls
     njev: int  # Newton-matrix (Jacobian) calls
     sens: np.ndarray | None = None  # (6, k) d Y_end / d (differential start states..., pressure)
@@ -109,8 +121,22 @@ class SegmentResult:
         return self.Yp[-1]
 
     @property
+    def success(self) -> bool:
+        """It reached its end or stopped at a terminal event (the state there is valid)."""
+        return self.stop in (Stop.END, Stop.EVENT)
+
+    @property
     def stopped_by_event(self) -> bool:
-        return self.reason.startswith("event:")
+        return self.stop is Stop.EVENT
+
+    @property
+    def reason(self) -> str:
+        """ "end", "event: <names>", "failure: <message>" or "failure: not completed (segment k stopped)"."""
+        if self.stop is Stop.END:
+            return "end"
+        if self.stop is Stop.NOT_COMPLETED:
+            return f"failure: not completed (segment {self.detail} stopped)"
+        return f"{self.stop.value}: {self.detail}"
 
 
 def integrate_segment(
@@ -178,7 +204,9 @@ def _integrate_blocks(
     for task in tasks:
         Y0 = np.asarray(task.Y0, dtype=float)
         if not np.all(np.isfinite(Y0)):
-            return [_failed(t.region, t.y_a, np.asarray(t.Y0, float), "failure: non-finite start state") for t in tasks]
+            return [
+                _failed(t.region, t.y_a, np.asarray(t.Y0, float), Stop.FAILURE, "non-finite start state") for t in tasks
+            ]
         starts.append(start_with_sensitivities(region, Y0, task.pressure, params, sensitivities, pressure_column))
     n_blk = starts[0][0].size  # 6 states and 6 per sensitivity column
     n_sens = n_blk // N_STATE - 1
@@ -238,7 +266,7 @@ def _integrate_blocks(
             sol = solver.solve(tspan, y0, yp0)
         except Exception as exc:  # errors raised from the callbacks (non-finite residual) or invalid input
             sol = None
-            message = f"failure: {type(exc).__name__}: {exc}"
+            message = f"{type(exc).__name__}: {exc}"
     captured = "".join(printed)
     if watch and (sol is None or _guard_reached(cb, sol, ud)):
         # a guard reached zero (or a callback raised): again with root finding, to stop where the event
@@ -253,7 +281,7 @@ def _integrate_blocks(
         out[0].njev += int(counts[N_JAC])
         return out
     if sol is None:
-        out = [_failed(t.region, t.y_a, np.asarray(t.Y0, float), message) for t in tasks]
+        out = [_failed(t.region, t.y_a, np.asarray(t.Y0, float), Stop.FAILURE, message) for t in tasks]
     else:
         out = _block_results(tasks, task_ids, sol, lengths, stacked, n_blk, n_sens)
     out[0].nfev, out[0].njev, out[0].nevents = (int(c) for c in counts)
@@ -298,19 +326,19 @@ def _block_results(tasks, task_ids, sol, lengths, stacked, n_blk, n_sens) -> lis
         Yp = Ypall[:, b : b + N_STATE] / lengths[k]
         y = task.y_a + t * lengths[k] if stacked else t
         if k in stopped:
-            reason, ok = "event: " + ",".join(stopped[k]), True
+            stop, detail = Stop.EVENT, ",".join(stopped[k])
         elif stopped:
-            reason, ok = f"failure: not completed (segment {first_stop} stopped)", False
+            stop, detail = Stop.NOT_COMPLETED, str(first_stop)
         elif sol.success:
-            reason, ok = "end", True
+            stop, detail = Stop.END, ""
         else:
-            reason, ok = f"failure: {sol.message}", False
+            stop, detail = Stop.FAILURE, str(sol.message)
         if not np.all(np.isfinite(Y[-1])):
-            reason, ok = "failure: non-finite state", False
+            stop, detail = Stop.FAILURE, "non-finite state"
         sens = None
-        if n_sens and ok:
+        if n_sens and stop in (Stop.END, Stop.EVENT):
             sens = Yall[-1, b + N_STATE : b + n_blk].reshape(n_sens, N_STATE).T.copy()
-        results.append(SegmentResult(task.region, y, Y, Yp, reason, ok, 0, 0, sens))
+        results.append(SegmentResult(task.region, y, Y, Yp, stop, detail, 0, 0, sens))
     return results
 
 
@@ -391,11 +419,7 @@ def integrate_segments(
             ]
         for k, r in zip(ids, out, strict=True):
             results[k] = r
-            if (
-                (not r.success or r.stopped_by_event)
-                and stopped is None
-                and not r.reason.startswith("failure: not completed")
-            ):
+            if (not r.success or r.stopped_by_event) and stopped is None and r.stop is not Stop.NOT_COMPLETED:
                 stopped = k
     for k, task in enumerate(tasks):
         if results[k] is None:
@@ -403,19 +427,20 @@ def integrate_segments(
                 task.region,
                 task.y_a,
                 np.asarray(task.Y0, dtype=float),
-                f"failure: not completed (segment {stopped} stopped)",
+                Stop.NOT_COMPLETED,
+                str(stopped),
             )
     return results  # type: ignore[return-value]
 
 
-def _failed(region: str, y_a: float, Y0: np.ndarray, reason: str) -> SegmentResult:
+def _failed(region: str, y_a: float, Y0: np.ndarray, stop: Stop, detail: str) -> SegmentResult:
     return SegmentResult(
         region=region,
         y=np.array([y_a]),
         Y=np.atleast_2d(Y0[:N_STATE]),
         Yp=np.zeros((1, N_STATE)),
-        reason=reason,
-        success=False,
+        stop=stop,
+        detail=detail,
         nfev=0,
         njev=0,
     )

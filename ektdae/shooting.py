@@ -46,6 +46,10 @@ from .state import N_STATE, State
 from .tolerances import Tolerances
 from .walls import wall_jacobian, wall_residuals
 
+#: The rows of F after the joins, in this order, none of them divided by a state scale: the wall's slip
+#: and energy conditions (4.1)-(4.4) (already relative, `walls.wall_residuals`) and the condition row.
+UNSCALED_TAIL = ("wall slip", "wall energy", "condition")
+
 #: The parametrising equation: I(R) = Q; ln p = ln P; x0 = ln(nu_c - nu(0)) given; bed onset.
 CONDITION_KINDS = ("Q", "p", "x0", "onset")
 
@@ -137,7 +141,7 @@ class UnknownLayout:
             if join.surface:
                 d.append(1.0)
             d.extend(float(scales[c]) for c in join.components)
-        d.extend([1.0, 1.0, 1.0])
+        d.extend(1.0 for _ in UNSCALED_TAIL)
         return np.asarray(d)
 
 
@@ -254,8 +258,9 @@ class ShootingSystem:
                 full[State.U] = X[lay.index("u0")]
                 dfull[State.U, lay.index("u0")] = 1.0
                 head_v = State.LW if lay.has_bed else State.V  # lw0 (bed) or x0 (collisional)
-                full[head_v] = X[0]
-                dfull[head_v, 0] = 1.0
+                i_head = lay.index("lw0" if lay.has_bed else "x0")
+                full[head_v] = X[i_head]
+                dfull[head_v, i_head] = 1.0
                 start, dstart = full[list(diff)], dfull[list(diff)]
             else:
                 join = lay.joins[i - 1]

@@ -326,3 +326,23 @@ def test_johnson_jackson_changes_only_the_wall(model):
     assert "wall" not in mine.collisional.CLOSURES
     assert jj.wall is not mine.wall and jj.closures is not mine.closures
     assert (mine.wall.CLOSURES["wall"], jj.wall.CLOSURES["wall"]) == ("ekt", "johnson-jackson")
+
+
+def test_the_generated_state_names_are_those_of_state_State():
+    """The generated STATES of every region module and the package's State enum are one layout: each name
+    is the State member at its index (x and nu both at V), six of them, the algebraic one where REGIONS
+    says."""
+    import importlib
+
+    from ektdae import _generated
+    from ektdae.regions import REGIONS
+    from ektdae.state import N_STATE, State
+
+    names = {(kind, entry["modules"][kind]) for entry in _generated.MODELS.values() for kind in REGIONS}
+    assert len(names) == 5  # 4 collisional modules and the bed's (docs/architecture.md)
+    for kind, name in sorted(names):
+        mod = importlib.import_module(f"ektdae._generated.{name}")
+        assert len(mod.STATES) == N_STATE
+        assert [State[s.upper()] for s in mod.STATES] == list(range(N_STATE)), name
+        assert mod.ALGEBRAIC_INDEX == REGIONS[kind].algebraic
+        assert mod.STATES[mod.ALGEBRAIC_INDEX] == ("lw" if kind == "collisional" else "nu")

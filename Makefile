@@ -5,8 +5,9 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-# the suite on every core (pytest-xdist); a file stays on one worker with its module fixtures
-PYTEST_ARGS ?= -n auto --dist loadfile
+# the suite on every core (pytest-xdist): a file stays on one worker with its module fixtures, and the files
+# go out in collection order (tests/conftest.py puts the longest first), not sorted by their number of tests
+PYTEST_ARGS ?= -n auto --dist loadfile --no-loadscope-reorder
 
 .PHONY: run test generate check main lint bench docs clean
 

@@ -34,7 +34,7 @@ class Point:
     lnP: float
     Q: float
     tangent: np.ndarray  # dX/dlnP
-    dlnQ_dlnP: float
+    dlnQ_dlnp: float
 
     @property
     def has_bed(self) -> bool:
@@ -144,7 +144,7 @@ class Tracer:
         return self.point(self.problem(base.has_bed, "p", math.exp(lnP)), X0, base.own_scales, base, lnP)
 
     def at_Q(self, base: Point, lnQ: float) -> Point | None:
-        dlnP = (lnQ - math.log(base.Q)) / base.dlnQ_dlnP
+        dlnP = (lnQ - math.log(base.Q)) / base.dlnQ_dlnp
         X0 = self._predict(base, base.lnP + dlnP)
         return self.point(self.problem(base.has_bed, "Q", math.exp(lnQ)), X0, base.own_scales, base, base.lnP + dlnP)
 
@@ -195,7 +195,7 @@ class Tracer:
             if pt is None:
                 raise SolveError("fold refinement failed", reason="no_convergence")
             cache[lnP] = pt
-            return pt.dlnQ_dlnP
+            return pt.dlnQ_dlnp
 
         try:
             # p to 1e-9 relative: Q_max (flat there) is then exact to rounding, p_fold to well below 1e-6
@@ -232,7 +232,7 @@ def fold_past_onset(tr: Tracer, onset: Point, started: Point) -> Point | None:
             lo = tr.cold(P)
         except SolveError:
             continue
-        if lo.has_bed and lo.dlnQ_dlnP > 0:
+        if lo.has_bed and lo.dlnQ_dlnp > 0:
             tr.previous[id(started)] = lo
             return tr.fold(lo, started)
-    return onset if abs(onset.dlnQ_dlnP) < 1e-6 else None
+    return onset if abs(onset.dlnQ_dlnp) < 1e-6 else None

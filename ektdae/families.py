@@ -179,7 +179,7 @@ def _follow(tr: Tracer, params: Params, p_start, Q_end_fraction: float, step: fl
     fam = _Family([tr.cold(p_start or P_START * tr.R)], step * FIRST_STEP)
     while len(fam.points) < max_points:
         cur = fam.points[-1]
-        use_Q = fam.fold is not None and abs(cur.dlnQ_dlnP) > STEEP
+        use_Q = fam.fold is not None and abs(cur.dlnQ_dlnp) > STEEP
         if not cur.has_bed and fam.onset is None:
             said = _towards_onset(tr, params, fam, cur, use_Q)
             if said == _STOP:
@@ -212,7 +212,7 @@ def _towards_onset(tr: Tracer, params: Params, fam: _Family, cur: Point, use_Q: 
     corrector stiff), then start the branch with a bed. _NEXT or _STOP where it decided the iteration,
     None for an ordinary step."""
     ix0 = cur.problem.unknowns.index("x0")
-    dlnP = -fam.h / cur.dlnQ_dlnP if use_Q else fam.h  # the step in ln p either way
+    dlnP = -fam.h / cur.dlnQ_dlnp if use_Q else fam.h  # the step in ln p either way
     x_pred = cur.x0 + dlnP * cur.tangent[ix0]
     near = fam.fold is not None and fam.failures >= 1 and cur.tangent[ix0] < 0
     if not (x_pred < math.log(params.eps_i) or near):
@@ -247,7 +247,7 @@ def _towards_onset(tr: Tracer, params: Params, fam: _Family, cur: Point, use_Q: 
 def _add_onset(tr: Tracer, fam: _Family, cur: Point, onset: Point, message: str) -> None:
     """Record the onset found from cur, and the fold first where it lies between them."""
     tr.log(message)
-    if fam.fold is None and cur.dlnQ_dlnP > 0 >= onset.dlnQ_dlnP:
+    if fam.fold is None and cur.dlnQ_dlnp > 0 >= onset.dlnQ_dlnp:
         fam.fold = tr.fold(cur, onset) or onset
         if fam.fold is not onset:
             fam.points.append(fam.fold)  # the fold lies between cur and the onset
@@ -268,7 +268,7 @@ def _start_bed_branch(tr: Tracer, fam: _Family) -> str:
     if started is None or not started.has_bed:
         fam.stop_reason = "could not start the branch with a bed"
         return _STOP
-    if fam.fold is None and onset.dlnQ_dlnP > 0 > started.dlnQ_dlnP:
+    if fam.fold is None and onset.dlnQ_dlnp > 0 > started.dlnQ_dlnp:
         # the fold lies just past the onset, on the branch with a bed
         fam.fold = fold_past_onset(tr, onset, started)
         if fam.fold is not None:
@@ -286,12 +286,12 @@ def _step(tr: Tracer, fam: _Family, cur: Point, use_Q: bool) -> Point | None:
     if use_Q:
         nxt = tr.at_Q(cur, math.log(cur.Q) - h)
         if nxt is None:  # the same step parametrised by p
-            nxt = tr.at_p(cur, cur.lnP - h / cur.dlnQ_dlnP)
+            nxt = tr.at_p(cur, cur.lnP - h / cur.dlnQ_dlnp)
     else:
         nxt = tr.at_p(cur, cur.lnP + h)
     if nxt is None and fam.failures >= COLD_AFTER_FAILURES:
         # continuation keeps failing: a cold solve at the pressure of the step (slower, robust)
-        lnP_t = cur.lnP + (-h / cur.dlnQ_dlnP if use_Q else h)
+        lnP_t = cur.lnP + (-h / cur.dlnQ_dlnp if use_Q else h)
         try:
             nxt = tr.cold(math.exp(lnP_t))
         except SolveError:
@@ -308,7 +308,7 @@ def _accept(tr: Tracer, fam: _Family, cur: Point, nxt: Point, step: float, pb) -
     """Add a converged step to the family (the fold first where the slope changed sign) and size the next."""
     fam.failures = 0
     tr.previous[id(nxt)] = cur
-    if fam.fold is None and cur.dlnQ_dlnP > 0 and nxt.dlnQ_dlnP <= 0 and cur.has_bed == nxt.has_bed:
+    if fam.fold is None and cur.dlnQ_dlnp > 0 and nxt.dlnQ_dlnp <= 0 and cur.has_bed == nxt.has_bed:
         fam.fold = tr.fold(cur, nxt)
         if fam.fold is not None:
             tr.log(f"  fold: Q_max = {fam.fold.Q:.8g} at p = {math.exp(fam.fold.lnP):.8g}")
@@ -333,7 +333,7 @@ def _trace_dataset(tr: Tracer, points: list[Point], fold, onset, stop_reason: st
     profiles: dict[str, list] = {k: [] for k in PROFILES}
     regions = []
     for pt in allpts:
-        ds = build_dataset(pt.nr, tr.params, tr.tol, "n/a (trace point)", 0.0, slope=pt.dlnQ_dlnP)
+        ds = build_dataset(pt.nr, tr.params, tr.tol, "n/a (trace point)", 0.0, slope=pt.dlnQ_dlnp)
         check(ds, reintegrate=False)  # every point is verified like a solve (build_dataset re-integrated it)
         rows.append({k: float(ds[k]) for k in SCALARS})
         on_r = profiles_on_r(ds, r)
@@ -350,7 +350,7 @@ def _trace_dataset(tr: Tracer, points: list[Point], fold, onset, stop_reason: st
     data["branch"] = ("point", np.array(branch))
     lnp, lnq = np.log([row["p"] for row in rows]), np.log([row["Q"] for row in rows])
     data["arclength"] = ("point", np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(lnp), np.diff(lnq)))]))
-    data["dlnQ_dlnp"] = ("point", np.array([pt.dlnQ_dlnP for pt in allpts]))
+    data["dlnQ_dlnp"] = ("point", np.array([pt.dlnQ_dlnp for pt in allpts]))
     data["is_fold"] = ("point", np.array([int(pt is fold) for pt in allpts], dtype=np.int8))
     data["is_onset"] = ("point", np.array([int(pt is onset) for pt in allpts], dtype=np.int8))
     for k, v in profiles.items():

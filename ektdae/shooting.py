@@ -317,10 +317,6 @@ class ShootingSystem:
             self._plain_calls = max(r.nfev for r in results)
         return results
 
-    def _difference_quotients(self, sg: Segment) -> tuple[SegmentResult, np.ndarray | None]:
-        """The segment without sensitivities and d(end)/d(start, pressure) by forward differences."""
-        return self._quotients(sg.region, sg.start, sg.pressure, sg.y_a, sg.y_b)
-
     def _run(self, region: str, start: np.ndarray, pressure: float, y_a: float, y_b: float, sens: bool = False):
         """One integration of a region from its differential start components (counted)."""
         Y0 = consistent_start(region, start, pressure, self.params)

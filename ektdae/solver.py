@@ -179,7 +179,7 @@ def _cold_start(R, condition: Condition, params, tol, segments, branch):
             walked = None  # the walk is a shortcut: whatever stops it, the scan below decides
         if walked is not None and walked.nr is not None:
             # the walk returns only a solution for this Q with the slope sign of the branch asked for
-            return walked.nr, walked.tangent, walked.slope, _branch_of(walked.slope, branch), START_WALK
+            return walked.nr, walked.tangent, walked.dlnQ_dlnp, _branch_of(walked.dlnQ_dlnp, branch), START_WALK
         nr, scanned = _scan_start(R, condition, params, tol, segments, branch)
         start = START_SCAN
     if not nr.success:

@@ -58,7 +58,7 @@ class FamilyPoint:
     X: np.ndarray
     scales: np.ndarray
     tangent: np.ndarray | None
-    slope: float
+    dlnQ_dlnp: float  # d ln Q / d ln p
     lnP: float
     lnQ: float
     nr: NewtonResult | None = None  # how it was solved (None for a point read from a Dataset)
@@ -102,7 +102,7 @@ def predicted_dlnp(point: FamilyPoint, condition: Condition) -> float:
     """How far in ln p the solution for condition ("p" or "Q") lies from point, to first order."""
     if condition.kind == "p":
         return math.log(condition.value) - point.lnP
-    return (math.log(condition.value) - point.lnQ) / point.slope
+    return (math.log(condition.value) - point.lnQ) / point.dlnQ_dlnp
 
 
 def past_onset(prob: ShootingProblem, X: np.ndarray, params: Params) -> bool:
@@ -127,7 +127,7 @@ def step(
     onset in the layout without a bed (`past_onset`).
     """
     X = point.X
-    if point.tangent is not None and math.isfinite(point.slope):
+    if point.tangent is not None and math.isfinite(point.dlnQ_dlnp):
         X = X + predicted_dlnp(point, condition) * point.tangent
     if not np.all(np.isfinite(X)):
         return None
@@ -176,9 +176,9 @@ def reach_flow_rate(
     point = cold(math.log(start_pressure(R, params, branch)))
     on_branch = False
     for taken in range(MAX_WALK_STEPS):
-        if point is None or not math.isfinite(point.slope) or point.slope == 0.0:
+        if point is None or not math.isfinite(point.dlnQ_dlnp) or point.dlnQ_dlnp == 0.0:
             return None
-        s = point.slope
+        s = point.dlnQ_dlnp
         if s * sign > 0:
             on_branch = True
         elif on_branch:
@@ -214,6 +214,6 @@ def reach_flow_rate(
             # layout of the unknowns); a cold solve picks the layout
             nxt = cold(lnP)
         elif final_step:
-            return nxt if nxt.slope * sign > 0 else None
+            return nxt if nxt.dlnQ_dlnp * sign > 0 else None
         point = nxt
     return None

@@ -2,8 +2,9 @@
 longest test files first.
 
 `make test` runs the suite on every core (pytest-xdist, ``--dist loadfile``: a file's tests and its module
-fixtures stay on one worker). A long file handed out last would leave the other workers idle while it runs,
-so the files measured longest (docs/performance.md) are collected first; the order of everything else is
+fixtures stay on one worker; ``--no-loadscope-reorder``: files are handed out in collection order, not sorted
+by their number of tests). A long file handed out last would leave the other workers idle while it runs, so
+the files measured longest (docs/performance.md) are collected first; the order of everything else is
 pytest's. Tests do not depend on their order.
 """
 

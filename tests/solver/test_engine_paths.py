@@ -136,7 +136,7 @@ def test_sensitivities_by_pieces_across_a_stall_agree_with_difference_quotients(
     assert not stalled.success and "max_num_steps" in stalled.reason
     assert S is not None and S.shape == (6, len(sg.start) + 1)
     # ... and its sensitivities by pieces are those of difference quotients of the whole segment
-    _, S_dq = system._difference_quotients(sg)
+    _, S_dq = system._quotients(sg.region, sg.start, sg.pressure, sg.y_a, sg.y_b)  # of the whole segment
     for j in range(S.shape[1]):
         scale = np.max(np.abs(S_dq[:, j]))
         assert np.max(np.abs(S[:, j] - S_dq[:, j])) <= 1e-3 * scale, j

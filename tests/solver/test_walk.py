@@ -78,8 +78,8 @@ def test_the_walk_refuses_a_solution_on_the_other_branch(branch, monkeypatch):
     def flipped(point, condition, *a, **k):
         out = real(point, condition, *a, **k)
         if out is not None and condition.kind == "Q" and condition.value == 150.0:
-            seen.append(out.slope)
-            return dataclasses.replace(out, slope=-out.slope)
+            seen.append(out.dlnQ_dlnp)
+            return dataclasses.replace(out, dlnQ_dlnp=-out.dlnQ_dlnp)
         return out
 
     monkeypatch.setattr(walk, "step", flipped)

@@ -188,17 +188,14 @@ def _integrate_blocks(
     Stacked, each task is a block integrated over t in [0, 1] scaled by its length, so that one callback
     advances them all; the calls of the whole run are reported on the first task's result.
 
-    watch (for tasks with events): instead of IDA's root finding, the residual keeps the smallest value of
-    each event quantity at the states IDA evaluates, and the outputs are checked too. If none reached
-    zero, no event can have fired, and the result (an end, or a failure such as a step budget) is that
-    of a run with root finding (root finding does not change IDA's steps). Else, or when a callback
-    raised, the run is repeated with root finding, to stop at the event as before. Root finding called
-    the events function after every step, ~0.8 calls per residual call at the floor cost of a callback
-    (docs/performance.md).
+    watch (tasks with events): the residual keeps the smallest value of each event quantity IDA evaluates
+    instead of IDA's root finding (~0.8 events calls per residual call, docs/performance.md), and the
+    outputs are checked too. If none reached zero, no event fired and the result is that of a run with
+    root finding (which does not change IDA's steps); else, or where a callback raised, the run is
+    repeated with root finding, to stop at the event.
     """
     region, events = tasks[0].region, tasks[0].events
     watch = watch and events
-    spec = REGIONS[region]
     m = len(tasks)
     starts = []
     for task in tasks:
@@ -215,12 +212,67 @@ def _integrate_blocks(
     yp0 = np.concatenate([yp * ell for (_, yp), ell in zip(starts, lengths, strict=True)])  # d/dt = L d/dy
     cb = compile_region(region_kernels(region, params), region)
     ud = userdata(region, [t.pressure for t in tasks], params, pressure_column, lengths, watch)
+    options = _ida_options(
+        region, m, n_blk, stacked, rtol, atol, sens_atol, max_num_steps, cb, ud, events and not watch
+    )
+    # A fresh IDA for every integration: scikit-sundae keeps event records on the events function.
+    solver = IDA(cb.residual, **options)
+    t_a, t_b = (0.0, 1.0) if stacked else (tasks[0].y_a, tasks[0].y_b)
+    # three output points, not two: with two, scikit-sundae steps in one-step mode, where max_num_steps
+    # does not bound the work; else uniform output (the kink of L = max(1, ...) in (2.9) makes clustered
+    # grids no better)
+    tspan = np.linspace(t_a, t_b, 3 if n_out is None else n_out)
+    counts = ud[1]
+    with captured_stdout() as printed:
+        try:
+            sol = solver.solve(tspan, y0, yp0)
+        except Exception as exc:  # errors raised from the callbacks (non-finite residual) or invalid input
+            sol = None
+            message = f"{type(exc).__name__}: {exc}"
+    captured = "".join(printed)
+    if watch and (sol is None or _guard_reached(cb, sol, ud)):
+        # a guard reached zero (or a callback raised): again with root finding, to stop where the event
+        # fires. A run that failed otherwise (a step budget) with every guard positive is the failure the
+        # run with root finding would have had, step for step (its last state equal to rounding): it is
+        # not repeated
+        out = _integrate_blocks(
+            tasks, task_ids, params, sensitivities, pressure_column, rtol, atol,
+            n_out, max_num_steps, sens_atol, stacked, watch=False,
+        )  # fmt: skip
+        out[0].nfev += int(counts[N_RES])  # both runs' calls
+        out[0].njev += int(counts[N_JAC])
+        return out
+    if sol is None:
+        out = [_failed(t.region, t.y_a, np.asarray(t.Y0, float), Stop.FAILURE, message) for t in tasks]
+    else:
+        out = _block_results(tasks, task_ids, sol, lengths, stacked, n_blk, n_sens)
+    out[0].nfev, out[0].njev, out[0].nevents = (int(c) for c in counts)
+    out[0].captured = captured
+    return out
+
+
+def _ida_options(
+    region: str,
+    m: int,
+    n_blk: int,
+    stacked: bool,
+    rtol: float,
+    atol: float,
+    sens_atol: float,
+    max_num_steps: int,
+    cb: CompiledRegion,
+    ud: tuple,
+    root_find: bool,
+) -> dict:
+    """IDA's options for m blocks of n_blk components of a region: tolerances per component, the compiled
+    Newton matrix, the band solver for stacked blocks, and (root_find) the terminal failure events."""
+    spec = REGIONS[region]
+    n_sens = n_blk // N_STATE - 1
     alg = [spec.algebraic + N_STATE * j for j in range(m * (1 + n_sens))]
     # IDA's error test is a root mean square over all components: over m blocks one block's error could be
     # sqrt(m) times that of its own integration; tightening both tolerances by sqrt(m) keeps each
     # block's error test as strict as alone
     tighten = math.sqrt(m) if stacked else 1.0
-    asked = rtol, atol
     rtol, atol = rtol / tighten, atol / tighten
     atol_blk = np.full(n_blk, atol)
     # x = ln(nu_c - nu) and lw = ln w are logarithms: an absolute error rtol in them is a relative error
@@ -246,47 +298,14 @@ def _integrate_blocks(
         # it and linear in the number of blocks (dense LU is cubic)
         options.update(linsolver="band", lband=N_STATE - 1, uband=N_STATE - 1)
     n_ev = len(spec.event_names)
-    if events and not watch:
+    if root_find:
         # a fresh partial per integration: scikit-sundae reads the event settings from attributes of the
         # events function and keeps its event records there; the partial adds no Python frame per call
         eventsfn = functools.partial(cb.events)
         eventsfn.terminal = [True] * (n_ev * m)
         eventsfn.direction = [-1] * (n_ev * m)  # the event quantities decrease through zero on failure
         options.update(eventsfn=eventsfn, num_events=n_ev * m)
-    # A fresh IDA for every integration: scikit-sundae keeps event records on the events function.
-    solver = IDA(cb.residual, **options)
-    t_a, t_b = (0.0, 1.0) if stacked else (tasks[0].y_a, tasks[0].y_b)
-    # three output points, not two: with two, scikit-sundae steps in one-step mode, where max_num_steps
-    # does not bound the work; else uniform output (the kink of L = max(1, ...) in (2.9) makes clustered
-    # grids no better)
-    tspan = np.linspace(t_a, t_b, 3 if n_out is None else n_out)
-    counts = ud[1]
-    with captured_stdout() as printed:
-        try:
-            sol = solver.solve(tspan, y0, yp0)
-        except Exception as exc:  # errors raised from the callbacks (non-finite residual) or invalid input
-            sol = None
-            message = f"{type(exc).__name__}: {exc}"
-    captured = "".join(printed)
-    if watch and (sol is None or _guard_reached(cb, sol, ud)):
-        # a guard reached zero (or a callback raised): again with root finding, to stop where the event
-        # fires. A run that failed otherwise (a step budget) with every guard positive is the failure the
-        # run with root finding would have had, step for step (its last state equal to rounding): it is
-        # not repeated
-        out = _integrate_blocks(
-            tasks, task_ids, params, sensitivities, pressure_column, *asked,
-            n_out, max_num_steps, sens_atol, stacked, watch=False,
-        )  # fmt: skip
-        out[0].nfev += int(counts[N_RES])  # both runs' calls
-        out[0].njev += int(counts[N_JAC])
-        return out
-    if sol is None:
-        out = [_failed(t.region, t.y_a, np.asarray(t.Y0, float), Stop.FAILURE, message) for t in tasks]
-    else:
-        out = _block_results(tasks, task_ids, sol, lengths, stacked, n_blk, n_sens)
-    out[0].nfev, out[0].njev, out[0].nevents = (int(c) for c in counts)
-    out[0].captured = captured
-    return out
+    return options
 
 
 def _guard_reached(cb: CompiledRegion, sol, userdata) -> bool:

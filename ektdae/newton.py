@@ -46,6 +46,21 @@ FAR = 1e7
 NEAR = 200.0
 
 
+#: Broyden's update is skipped where step . H dF is below this (no information along the step).
+DEGENERATE = 1e-300
+
+
+def broyden_update(H: np.ndarray, step: np.ndarray, dF: np.ndarray) -> np.ndarray:
+    """Broyden's ("good") rank-one update of an inverse Jacobian H after a step that changed F by dF: the
+    updated H maps dF to step (the secant condition), and agrees with H on directions orthogonal to H^T step.
+    The one Broyden core of `newton_chord` and `newton_warm`."""
+    HdF = H @ dF
+    denom = float(step @ HdF)
+    if abs(denom) > DEGENERATE:
+        H = H + np.outer(step - HdF, step @ H) / denom
+    return H
+
+
 def _accepted(driver: str, residual: float, tol: Tolerances) -> str:
     return f"converged ({driver}): max scaled residual {residual:.3g} < root_tol {tol.root_tol:g}"
 
@@ -248,12 +263,8 @@ def newton_chord(
                 X = X - H @ ev.F
                 continue
             break  # too slow or diverging: use the exact Jacobian
-        if F_prev is not None:  # Broyden's good update of the inverse: H dF = dX afterwards
-            dF = ev.F - F_prev
-            HdF = H @ dF
-            denom = float(dX @ HdF)
-            if abs(denom) > 1e-300:
-                H = H + np.outer(dX - HdF, dX @ H) / denom
+        if F_prev is not None:
+            H = broyden_update(H, dX, ev.F - F_prev)
         norm_prev, F_prev = norm, ev.F
         dX = -(H @ ev.F)
         X = X + dX
@@ -364,10 +375,7 @@ def newton_warm(
         if ratio > 0.25:
             H = None  # Broyden's updates stopped contracting: a fresh Jacobian here
             continue
-        HdF = H @ dF
-        denom = float(step @ HdF)
-        if abs(denom) > 1e-300:  # Broyden's good update: H dF = step afterwards
-            H = H + np.outer(step - HdF, step @ H) / denom
+        H = broyden_update(H, step, dF)
         if norm < tol.root_tol:  # converged, but not to the noise: one more step (POLISH), kept if better
             Xn = X - H @ F
             evn = plain(Xn, True)

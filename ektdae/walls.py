@@ -10,17 +10,29 @@ import math
 import numpy as np
 
 from .params import Params
+from .state import N_STATE, State
+
+#: The state components the wall kernels take, in their argument order (x, s, u, z, lw): every state but the
+#: partial flow rate I, which no wall condition reads (symbolic/wall.py).
+WALL_STATE = (State.X, State.S, State.U, State.Z, State.LW)
+#: The wall's two conditions, in the order of the kernels' residuals.
+WALL_ROWS = ("slip", "energy")
+
+
+def _wall_args(Y: np.ndarray) -> list[float]:
+    return [float(Y[i]) for i in WALL_STATE]
 
 
 def wall_residuals(Y: np.ndarray, params: Params) -> tuple[float, float]:
     """(slip, energy) residuals at the wall state Y = (x, s, u, z, lw, I): (4.1), (4.3) for Richman's wall."""
-    return params.kernels.wall.residuals(*Y[:5].tolist(), *params.wall_args)
+    return params.kernels.wall.residuals(*_wall_args(Y), *params.wall_args)
 
 
 def wall_jacobian(Y: np.ndarray, params: Params) -> np.ndarray:
     """d(slip, energy)/dY, a (2, 6) matrix (I does not enter)."""
-    J = np.zeros((2, 6))
-    J[:, :5] = np.asarray(params.kernels.wall.jac(*Y[:5].tolist(), *params.wall_args)).reshape(2, 5)
+    J = np.zeros((len(WALL_ROWS), N_STATE))
+    dJ = np.asarray(params.kernels.wall.jac(*_wall_args(Y), *params.wall_args))
+    J[:, list(WALL_STATE)] = dJ.reshape(len(WALL_ROWS), len(WALL_STATE))
     return J
 
 
@@ -28,7 +40,7 @@ def wall_quantities(Y: np.ndarray, params: Params) -> dict[str, float]:
     """The wall's derived quantities: D (the wall dissipation) and u'_b for every wall, and f (4.2) and L_b for
     Richman's, the friction |s_b| / u_b for Johnson & Jackson's."""
     wall = params.kernels.wall
-    return dict(zip(wall.EXTRAS, wall.extras(*Y[:5].tolist(), *params.wall_args), strict=True))
+    return dict(zip(wall.EXTRAS, wall.extras(*_wall_args(Y), *params.wall_args), strict=True))
 
 
 def slip_velocity(Y: np.ndarray, params: Params) -> float:
@@ -36,7 +48,7 @@ def slip_velocity(Y: np.ndarray, params: Params) -> float:
 
     Every wall's slip residual is u / w plus terms free of u (symbolic/wall.py, symbolic/variants.py).
     """
-    Y0 = np.array(Y[:6], dtype=float)
-    Y0[2] = 0.0
+    Y0 = np.array(Y[:N_STATE], dtype=float)
+    Y0[State.U] = 0.0
     slip0, _ = wall_residuals(Y0, params)
-    return -slip0 * math.exp(Y0[4])
+    return -slip0 * math.exp(Y0[State.LW])

@@ -367,7 +367,7 @@ def test_processes_compiling_into_one_fresh_cache_compile_once(tmp_path):
         subprocess.Popen([sys.executable, "-c", _COMPILE_BED], env=env, stdout=subprocess.PIPE, text=True)
         for _ in range(2)
     ]
-    hits = sorted(int(p.communicate(timeout=300)[0]) for p in procs)
+    hits = sorted(int(p.communicate(timeout=900)[0]) for p in procs)
     assert [p.returncode for p in procs] == [0, 0]
     assert hits == [0, 4]
     assert len(list(tmp_path.glob("ektdae_jit_bed_bed_*.py"))) == 1

@@ -63,6 +63,12 @@ class FamilyPoint:
     lnQ: float
     nr: NewtonResult | None = None  # how it was solved (None for a point read from a Dataset)
 
+    @property
+    def slope(self) -> float:
+        """The former name of dlnQ_dlnp, kept only until code written against it (main's branches.py at the
+        time of the rename) reads dlnQ_dlnp."""
+        return self.dlnQ_dlnp
+
 
 def point_of(nr: NewtonResult, ev: Evaluation) -> FamilyPoint:
     """A converged result with the tangent from its Jacobian evaluation ev (at nr.X); NaN slope if singular."""

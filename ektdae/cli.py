@@ -9,45 +9,54 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
 from ._version import __version__
 
+#: the command-line names of the Params fields (the defaults are Params', shown in the help)
+_PARAM_HELP = {
+    "e_n": "normal coefficient of restitution",
+    "mu": "friction coefficient",
+    "k_n": "dimensionless stiffness",
+    "theta": "bumpiness in radians",
+    "nu_c": "critical volume fraction",
+    "eps_i": "interface offset",
+    "model": "closure variant: ekt (the paper's), kt, torquato, johnson-jackson, or a composition such as "
+    "kt+torquato (docs/model.md)",
+    "specularity": "johnson-jackson wall: specularity phi'",
+    "wall_restitution": "johnson-jackson wall: restitution e_w",
+}
+
+
+def _default_text(name: str, default) -> str:
+    if default is None:
+        return {"nu_c": "from mu"}.get(name, "the model's, if it uses it")
+    return default if isinstance(default, str) else f"{default:.6g}"
+
 
 def _params_args(ap: argparse.ArgumentParser) -> None:
+    """One option per Params field; an option not given takes Params' default (not repeated here)."""
+    from dataclasses import fields
+
+    from .params import Params
+
     g = ap.add_argument_group("material and wall parameters (defaults: the paper's)")
-    g.add_argument("--e-n", type=float, default=0.85, help="normal coefficient of restitution (default 0.85)")
-    g.add_argument("--mu", type=float, default=0.15, help="friction coefficient (default 0.15)")
-    g.add_argument("--k-n", type=float, default=3e6, help="dimensionless stiffness (default 3e6)")
-    g.add_argument("--theta", type=float, default=math.pi / 5, help="bumpiness in radians (default pi/5)")
-    g.add_argument("--nu-c", type=float, default=None, help="critical volume fraction (default from mu)")
-    g.add_argument("--eps-i", type=float, default=None, help="interface offset (default 1e-5)")
-    g.add_argument(
-        "--model",
-        default="ekt",
-        help="closure variant: ekt (the paper's, default), kt, torquato, johnson-jackson, or a composition "
-        "such as kt+torquato (docs/model.md)",
-    )
-    g.add_argument("--specularity", type=float, default=None, help="johnson-jackson wall: specularity phi'")
-    g.add_argument("--wall-restitution", type=float, default=None, help="johnson-jackson wall: restitution e_w")
+    for f in fields(Params):
+        kind = str if f.name == "model" else float
+        help_text = f"{_PARAM_HELP[f.name]} (default {_default_text(f.name, f.default)})"
+        g.add_argument(f"--{f.name.replace('_', '-')}", type=kind, default=None, help=help_text)
 
 
 def _params(a):
-    from .params import DEFAULT_EPS_I, Params
+    from dataclasses import fields
 
-    return Params(
-        e_n=a.e_n,
-        mu=a.mu,
-        k_n=a.k_n,
-        theta=a.theta,
-        nu_c=a.nu_c,
-        eps_i=DEFAULT_EPS_I if a.eps_i is None else a.eps_i,
-        model=a.model,
-        specularity=a.specularity,
-        wall_restitution=a.wall_restitution,
-    )
+    from .params import Params
+
+    given = {f.name: getattr(a, f.name) for f in fields(Params)}
+    return Params(**{k: v for k, v in given.items() if v is not None})
 
 
 def _params_line(ds) -> str:
@@ -55,7 +64,7 @@ def _params_line(ds) -> str:
 
     pp = params_of(ds)
     return (
-        f"  params: e_n = {pp.e_n:g}, mu = {pp.mu:g}, k_n = {pp.k_n:g}, "
+        f"  params: model = {pp.model}, e_n = {pp.e_n:g}, mu = {pp.mu:g}, k_n = {pp.k_n:g}, "
         f"theta = {pp.theta:.4f}, nu_c = {pp.nu_c:.4f}, eps_i = {pp.eps_i:g}"
     )
 
@@ -86,20 +95,41 @@ def solve_summary(ds) -> str:
     return "\n".join(lines)
 
 
+#: Exit status where stdout's reader went away: 128 + SIGPIPE, as a shell reports a tool killed by it.
+EXIT_BROKEN_PIPE = 141
+
+#: --quiet: the summaries and "wrote ..." lines are not printed (what a command is for, e.g. info's summary,
+#: compare's table or export to standard output, still is)
+_QUIET = {"on": False}
+
+
+def _report(text: str) -> None:
+    """A summary or a 'wrote' line on stdout, unless --quiet."""
+    if not _QUIET["on"]:
+        print(text)
+
+
 def _writable(path: str | None) -> None:
     """Before any work: the output can be written (OSError, one line, exit 2, otherwise)."""
     if path:
-        from .dataset import check_writable
+        from .files import check_writable
 
         check_writable(path)
 
 
 def _write(ds, path: str | None) -> None:
     if path:
-        from .dataset import write_netcdf
+        from .files import write_netcdf
 
         write_netcdf(ds, path)
-        print(f"wrote {path}")
+        _report(f"wrote {path}")
+
+
+def _branch(a, p_given: bool) -> str:
+    """--branch (default high); refused where no Q is given (with p the solution is unique)."""
+    if a.branch is not None and p_given:
+        raise ValueError(f"--branch {a.branch} is for a given Q: with a given p (or a trace) there is one solution")
+    return a.branch or "high"
 
 
 def _cmd_solve(a) -> int:
@@ -109,8 +139,8 @@ def _cmd_solve(a) -> int:
         raise ValueError("give exactly one of --Q or --p")
     params = _params(a)
     _writable(a.output)
-    ds = solve(a.R, Q=a.Q, p=a.p, params=params, branch=a.branch)
-    print(solve_summary(ds))
+    ds = solve(a.R, Q=a.Q, p=a.p, params=params, branch=_branch(a, a.p is not None))
+    _report(solve_summary(ds))
     _write(ds, a.output)
     return 0
 
@@ -145,6 +175,13 @@ def _cmd_check(a) -> int:
     return 0
 
 
+def _cmd_validate(a) -> int:
+    _use_agg()
+    from .paper.validation import command
+
+    return command(a.case, Path(a.out))
+
+
 def _use_agg() -> None:
     """The CLI writes image files and opens no window: the Agg backend, chosen before pyplot is imported."""
     import matplotlib
@@ -162,7 +199,7 @@ def _cmd_plot(a) -> int:
     _writable(out)
     fig = plot(ds)
     save_figure(fig, out)
-    print(f"wrote {out}")
+    _report(f"wrote {out}")
     return 0
 
 
@@ -179,7 +216,7 @@ def _cmd_figures(a) -> int:
     if a.jobs is not None and a.jobs < 1:
         raise ValueError(f"--jobs {a.jobs} must be at least 1")
     drawn = run_figures(out, only=only, quick=a.quick, jobs=a.jobs, progress=not a.quiet)
-    print(f"wrote {len(drawn)} figure(s) and {out / 'REPORT.md'}")
+    _report(f"wrote {len(drawn)} figure(s) and {out / 'REPORT.md'}")
     return 0
 
 
@@ -209,12 +246,13 @@ def trace_summary(ds) -> str:
     return "\n".join(lines)
 
 
-def _cmd_trace(a) -> int:
-    from .families import trace
+def _trace_kwargs(a) -> dict[str, float | int]:
+    """--p-start, --max-points, --step of a trace (or a sweep of traces), checked."""
+    from .inputs import check_p_start
 
-    kw = {}
+    kw: dict[str, float | int] = {}
     if a.p_start is not None:
-        kw["p_start"] = a.p_start
+        kw["p_start"] = check_p_start(a.p_start)
     if a.max_points is not None:
         if a.max_points < 1:
             raise ValueError(f"--max-points {a.max_points} must be at least 1")
@@ -223,27 +261,30 @@ def _cmd_trace(a) -> int:
         if not (isinstance(a.step, float) and 0.0 < a.step <= 1.0):
             raise ValueError(f"--step {a.step} must be in (0, 1]")
         kw["step"] = a.step
+    return kw
+
+
+def _cmd_trace(a) -> int:
+    from .families import trace
+
+    kw = _trace_kwargs(a)
     params = _params(a)
     _writable(a.output)
     # a progress bar when stderr is a terminal (ektdae.progress.bar), diagnostics with -v
     ds = trace(a.R, params, progress=not a.quiet, **kw)
-    print(trace_summary(ds))
+    _report(trace_summary(ds))
     _write(ds, a.output)
     return 0
 
 
 #: sweep flags that take comma lists -> grid keys
-_SWEEP_LISTS = (
-    ("R", "R"),
-    ("Q", "Q"),
-    ("p", "p"),
-    ("e_n", "e_n"),
-    ("mu", "mu"),
-    ("k_n", "k_n"),
-    ("theta", "theta"),
-    ("nu_c", "nu_c"),
-    ("eps_i", "eps_i"),
-)
+def _sweep_lists() -> tuple[str, ...]:
+    """The sweep's options that take comma lists: R, Q, p and the numeric Params fields."""
+    from dataclasses import fields
+
+    from .params import Params
+
+    return ("R", "Q", "p", *(f.name for f in fields(Params) if f.name != "model"))
 
 
 def _floats(flag: str, text: str) -> list[float]:
@@ -257,9 +298,7 @@ def _floats(flag: str, text: str) -> list[float]:
 
 
 def _cmd_sweep(a) -> int:
-    import os
-
-    from .dataset import write_netcdf
+    from .files import write_netcdf
     from .params import Params
     from .runner import lock
     from .sweep import sweep, sweep_summary
@@ -272,7 +311,8 @@ def _cmd_sweep(a) -> int:
             grid["model"] = models  # type: ignore[assignment]
         elif models:
             fixed["model"] = models[0]  # type: ignore[assignment]
-    for attr, key in _SWEEP_LISTS:
+    for key in _sweep_lists():
+        attr = key
         text = getattr(a, attr)
         if text is None:
             continue
@@ -286,15 +326,19 @@ def _cmd_sweep(a) -> int:
     params = Params(**fixed)
     trace_kwargs = None
     if kind == "trace":
-        trace_kwargs = {"p_start": a.p_start, "max_points": a.max_points}
-    elif a.p_start is not None or a.max_points is not None:
-        raise ValueError("--p-start and --max-points are for --kind trace")
+        trace_kwargs = _trace_kwargs(a)
+    elif a.p_start is not None or a.max_points is not None or a.step is not None:
+        raise ValueError("--p-start, --max-points and --step are for --kind trace")
+    if a.retry_failed and not a.resume:
+        raise ValueError("--retry-failed re-runs the failed points of an earlier sweep: it needs --resume")
     jobs = a.jobs if a.jobs is not None else (os.cpu_count() or 1)
-    store = a.store or f"{a.output}.parts"
-    _writable(a.output)
-    out = Path(a.output)
-    # the output is locked (a second sweep writing it says it is busy); the runner locks the store
-    with lock(out.with_name(f".{out.name}.lock"), f"output {out}"):
+    from .files import check_writable
+
+    out = check_writable(a.output)  # where the write goes (a symlink's target), before any work
+    store = a.store or f"{out}.parts"
+    # the output is locked (a second sweep writing it says it is busy; the lock file goes with the sweep);
+    # the runner locks the store
+    with lock(out.with_name(f".{out.name}.lock"), f"output {out}", remove=True):
         try:
             ds = sweep(
                 grid,
@@ -302,7 +346,7 @@ def _cmd_sweep(a) -> int:
                 params=params,
                 Q=Q,
                 p=p,
-                branch=a.branch,
+                branch=_branch(a, kind == "trace" or p is not None or "p" in grid),
                 trace_kwargs=trace_kwargs,
                 jobs=jobs,
                 scheduler=a.scheduler,
@@ -315,8 +359,8 @@ def _cmd_sweep(a) -> int:
             print(f"ektdae: finished points are kept in {store}; rerun with --resume to continue", file=sys.stderr)
             raise
         write_netcdf(ds, a.output)
-    print(sweep_summary(ds))
-    print(f"wrote {a.output} (finished points in {store})")
+    _report(sweep_summary(ds))
+    _report(f"wrote {a.output} (finished points in {store})")
     if int(ds["failed"].sum()) == ds["failed"].size:
         print("ektdae: no solution: every point of the sweep failed", file=sys.stderr)
         return 3
@@ -327,13 +371,13 @@ def _cmd_compare(a) -> int:
     from .compare import format_comparison, load_cases, parse_selection, plot_overlay
 
     select = parse_selection(a.select or [])
+    _writable(a.output)
     cases = [case for spec in a.files for case in load_cases(spec, select)]
     if len(cases) < 2:
         raise ValueError(f"nothing to compare: {' '.join(a.files)} gives one case; give two or more")
     print(format_comparison(cases))
     if a.output:
-        plot_overlay(cases, a.output)
-        print(f"wrote {a.output}")
+        _report(f"wrote {plot_overlay(cases, a.output)}")
     return 0
 
 
@@ -356,7 +400,11 @@ def _add_compare(sub) -> None:
 def _cmd_export(a) -> int:
     from .compare import export_csv
 
-    print(f"wrote {export_csv(a.file, a.output, scalars_only=a.scalars)}")
+    if a.output and a.output != "-":
+        _writable(a.output)
+    path = export_csv(a.file, a.output, scalars_only=a.scalars)
+    if path is not None:  # "-": the CSV went to standard output, alone
+        _report(f"wrote {path}")
     return 0
 
 
@@ -372,8 +420,120 @@ def _add_export(sub) -> None:
     e.add_argument("file", metavar="FILE[:SEL]")
     e.add_argument("--csv", action="store_true", required=True, help="write CSV (the one format for now)")
     e.add_argument("--scalars", action="store_true", help="one row per member: parameters and scalars only")
-    e.add_argument("-o", "--output", help="CSV to write (default: FILE.csv, or FILE.scalars.csv, beside FILE)")
+    e.add_argument(
+        "-o", "--output", help="CSV to write, - for standard output (default: FILE.csv or FILE.scalars.csv, by FILE)"
+    )
     e.set_defaults(func=_cmd_export)
+
+
+def _add_solve(sub) -> None:
+    s = sub.add_parser("solve", help="one steady solution for a flow rate Q or wall pressure p")
+    s.add_argument("--R", type=float, required=True, help="half width of the chute, in particle diameters")
+    s.add_argument("--Q", type=float, help="total volume flow rate over the half width")
+    s.add_argument("--p", type=float, help="wall pressure (instead of --Q)")
+    s.add_argument("--branch", choices=("high", "low"), help="solution branch for given Q (default high)")
+    s.add_argument("-o", "--output", help="write the Dataset to this netCDF file")
+    _params_args(s)
+    s.set_defaults(func=_cmd_solve)
+
+
+def _add_info(sub) -> None:
+    i = sub.add_parser("info", help="print the summary of a result file")
+    i.add_argument("file")
+    i.set_defaults(func=_cmd_info)
+
+
+def _add_check(sub) -> None:
+    c = sub.add_parser("check", help="verify a solve result from what it holds (exit 3 naming what fails)")
+    c.add_argument("file")
+    c.add_argument("--no-integrate", action="store_true", help="skip re-integrating the shooting equations")
+    c.set_defaults(func=_cmd_check)
+
+
+def _add_plot(sub) -> None:
+    p = sub.add_parser("plot", help="draw a result file")
+    p.add_argument("file")
+    p.add_argument("-o", "--output", help="PNG to write (default: beside the file)")
+    p.set_defaults(func=_cmd_plot)
+
+
+def _add_figures(sub) -> None:
+    f = sub.add_parser("figures", help="regenerate the paper's figures and outputs/REPORT.md")
+    f.add_argument("--out", default="outputs", help="output folder (default outputs/)")
+    f.add_argument("--only", help="comma-separated figure numbers, e.g. 2,10")
+    f.add_argument("--quick", action="store_true", help="coarser traces (fewer points), for tests and previews")
+    f.add_argument("--main", action="store_true", help="the main job: figures 2, 5 and 10 with REPORT.md")
+    f.add_argument("--jobs", type=int, default=None, help="parallel processes (default: the core count)")
+    f.set_defaults(func=_cmd_figures)
+
+
+def _add_trace(sub) -> None:
+    t = sub.add_parser("trace", help="follow the whole family of solutions of one chute (fold, bed onset)")
+    t.add_argument("--R", type=float, required=True, help="half width of the chute, in particle diameters")
+    t.add_argument("--p-start", type=float, help="wall pressure of the first (dilute) point (default 0.1 R)")
+    t.add_argument("--max-points", type=int, help="largest number of points along the family (default 400)")
+    t.add_argument("--step", type=float, help="largest continuation step in ln p or ln Q (default 0.045)")
+    t.add_argument("-o", "--output", help="write the Dataset to this netCDF file")
+    _params_args(t)
+    t.set_defaults(func=_cmd_trace)
+
+
+def _add_sweep(sub) -> None:
+    from dataclasses import fields
+
+    from .params import Params
+
+    w = sub.add_parser(
+        "sweep",
+        help="traces or solves over a grid of parameters (resumable; local processes or Dask)",
+        description="Comma lists (e.g. --R 10,12,14,16) are swept dimensions; single values are fixed. "
+        "Each finished point is written to OUTPUT.parts/ at once, so an interrupted sweep continues with --resume.",
+    )
+    w.add_argument("--R", required=True, help="half widths, comma-separated (e.g. 10,12,14,16)")
+    w.add_argument("--Q", help="flow rates (kind solve)")
+    w.add_argument("--p", help="wall pressures (kind solve)")
+    g = w.add_argument_group("material and wall parameters, comma lists (defaults: the paper's)")
+    for fld in fields(Params):
+        follows = "; nu_c follows mu" if fld.name == "mu" else ""
+        g.add_argument(
+            f"--{fld.name.replace('_', '-')}",
+            help=f"{_PARAM_HELP[fld.name]}: a comma list (default {_default_text(fld.name, fld.default)}{follows})",
+        )
+    w.add_argument("--kind", choices=("trace", "solve"), help="default: solve if --Q or --p is given, else trace")
+    w.add_argument("--branch", choices=("high", "low"), help="solution branch for given Q (default high)")
+    w.add_argument("--p-start", type=float, help="traces: wall pressure of the first point (default 0.1 R)")
+    w.add_argument("--max-points", type=int, help="traces: largest number of points (default 400)")
+    w.add_argument("--step", type=float, help="traces: largest continuation step in ln p or ln Q (default 0.045)")
+    w.add_argument("--jobs", type=int, help="local worker processes (default: the core count)")
+    w.add_argument("--scheduler", help="address of a dask.distributed scheduler (tcp://...) instead of local processes")
+    w.add_argument("--resume", action="store_true", help="reuse the finished points in OUTPUT.parts/")
+    w.add_argument("--retry-failed", action="store_true", help="with --resume: compute the failed points again")
+    w.add_argument("--store", help="directory of the finished points (default OUTPUT.parts)")
+    w.add_argument("-o", "--output", required=True, help="netCDF file of the combined sweep")
+    w.set_defaults(func=_cmd_sweep)
+
+
+def _add_validate(sub) -> None:
+    v = sub.add_parser("validate", help="compare ektdae with public DEM data (vescovi2014: plane shear)")
+    v.add_argument("case", choices=("vescovi2014",), help="vescovi2014: plane shear, Vescovi et al. (2014)")
+    v.add_argument("--out", default="outputs", help="folder for the figure, the netCDF files and the table")
+    v.set_defaults(func=_cmd_validate)  # ektdae/paper/validation.py
+
+
+#: The subcommands in the order of `ektdae --help`: each function adds its parser (with `set_defaults(func=
+#: _cmd_...)`). A new subcommand is one such function appended here.
+COMMANDS = [
+    _add_solve,
+    _add_info,
+    _add_check,
+    _add_plot,
+    _add_figures,
+    _add_trace,
+    _add_sweep,
+    _add_compare,
+    _add_export,
+    _add_validate,
+]
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -386,77 +546,8 @@ def build_parser() -> argparse.ArgumentParser:
     common.add_argument("-v", "--verbose", action="count", default=0, help="diagnostics on stderr (-vv: more)")
     common.add_argument("--quiet", action="store_true", help="no progress bar, warnings and errors only")
     sub = ap.add_subparsers(dest="command", required=True, parser_class=_subparser(common))
-
-    s = sub.add_parser("solve", help="one steady solution for a flow rate Q or wall pressure p")
-    s.add_argument("--R", type=float, required=True, help="half width of the chute, in particle diameters")
-    s.add_argument("--Q", type=float, help="total volume flow rate over the half width")
-    s.add_argument("--p", type=float, help="wall pressure (instead of --Q)")
-    s.add_argument("--branch", choices=("high", "low"), default="high", help="solution branch for given Q")
-    s.add_argument("-o", "--output", help="write the Dataset to this netCDF file")
-    _params_args(s)
-    s.set_defaults(func=_cmd_solve)
-
-    i = sub.add_parser("info", help="print the summary of a result file")
-    i.add_argument("file")
-    i.set_defaults(func=_cmd_info)
-
-    c = sub.add_parser("check", help="verify a solve result from what it holds (exit 3 naming what fails)")
-    c.add_argument("file")
-    c.add_argument("--no-integrate", action="store_true", help="skip re-integrating the shooting equations")
-    c.set_defaults(func=_cmd_check)
-
-    p = sub.add_parser("plot", help="draw a result file")
-    p.add_argument("file")
-    p.add_argument("-o", "--output", help="PNG to write (default: beside the file)")
-    p.set_defaults(func=_cmd_plot)
-
-    f = sub.add_parser("figures", help="regenerate the paper's figures and outputs/REPORT.md")
-    f.add_argument("--out", default="outputs", help="output folder (default outputs/)")
-    f.add_argument("--only", help="comma-separated figure numbers, e.g. 2,10")
-    f.add_argument("--quick", action="store_true", help="coarser traces (fewer points), for tests and previews")
-    f.add_argument("--main", action="store_true", help="the main job: figures 2, 5 and 10 with REPORT.md")
-    f.add_argument("--jobs", type=int, default=None, help="parallel processes (default: the core count)")
-    f.set_defaults(func=_cmd_figures)
-
-    t = sub.add_parser("trace", help="follow the whole family of solutions of one chute (fold, bed onset)")
-    t.add_argument("--R", type=float, required=True, help="half width of the chute, in particle diameters")
-    t.add_argument("--p-start", type=float, help="wall pressure of the first (dilute) point (default 0.1 R)")
-    t.add_argument("--max-points", type=int, help="largest number of points along the family (default 400)")
-    t.add_argument("--step", type=float, help="largest continuation step in ln p or ln Q (default 0.045)")
-    t.add_argument("-o", "--output", help="write the Dataset to this netCDF file")
-    _params_args(t)
-    t.set_defaults(func=_cmd_trace)
-
-    w = sub.add_parser(
-        "sweep",
-        help="traces or solves over a grid of parameters (resumable; local processes or Dask)",
-        description="Comma lists (e.g. --R 10,12,14,16) are swept dimensions; single values are fixed. "
-        "Each finished point is written to OUTPUT.parts/ at once, so an interrupted sweep continues with --resume.",
-    )
-    w.add_argument("--R", required=True, help="half widths, comma-separated (e.g. 10,12,14,16)")
-    w.add_argument("--Q", help="flow rates (kind solve)")
-    w.add_argument("--p", help="wall pressures (kind solve)")
-    g = w.add_argument_group("material and wall parameters, comma lists (defaults: the paper's)")
-    g.add_argument("--e-n", help="normal coefficients of restitution (default 0.85)")
-    g.add_argument("--mu", help="friction coefficients (default 0.15; nu_c follows mu)")
-    g.add_argument("--k-n", help="dimensionless stiffnesses (default 3e6)")
-    g.add_argument("--theta", help="bumpiness in radians (default pi/5)")
-    g.add_argument("--nu-c", help="critical volume fractions (default from mu)")
-    g.add_argument("--eps-i", help="interface offsets (default 1e-5)")
-    g.add_argument("--model", help="closure variants, comma-separated (default ekt; e.g. ekt,kt)")
-    w.add_argument("--kind", choices=("trace", "solve"), help="default: solve if --Q or --p is given, else trace")
-    w.add_argument("--branch", choices=("high", "low"), default="high", help="solution branch for given Q")
-    w.add_argument("--p-start", type=float, help="traces: wall pressure of the first point (default 0.1 R)")
-    w.add_argument("--max-points", type=int, help="traces: largest number of points (default 400)")
-    w.add_argument("--jobs", type=int, help="local worker processes (default: the core count)")
-    w.add_argument("--scheduler", help="address of a dask.distributed scheduler (tcp://...) instead of local processes")
-    w.add_argument("--resume", action="store_true", help="reuse the finished points in OUTPUT.parts/")
-    w.add_argument("--retry-failed", action="store_true", help="with --resume: compute the failed points again")
-    w.add_argument("--store", help="directory of the finished points (default OUTPUT.parts)")
-    w.add_argument("-o", "--output", required=True, help="netCDF file of the combined sweep")
-    w.set_defaults(func=_cmd_sweep)
-    _add_compare(sub)
-    _add_export(sub)
+    for add in COMMANDS:
+        add(sub)
     return ap
 
 
@@ -471,25 +562,26 @@ def _subparser(common: argparse.ArgumentParser) -> type[argparse.ArgumentParser]
     return Sub
 
 
-def _one_line(exc: BaseException) -> str:
-    return " ".join(str(exc).split())
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     ap = build_parser()
     a = ap.parse_args(argv)
     from .errors import SolveError
     from .progress import configure_logging
-    from .runner import Busy
+    from .runner import Busy, one_line
 
     configure_logging(a.verbose, a.quiet)
+    _QUIET["on"] = bool(a.quiet)
     try:
         return int(a.func(a) or 0)
+    except BrokenPipeError:  # before OSError, of which it is one
+        # the reader of stdout went away (`ektdae export f.nc --csv -o - | head`): stop quietly, as cat does
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
     except SolveError as exc:
-        print(f"ektdae: no solution: {_one_line(exc)}", file=sys.stderr)
+        print(f"ektdae: no solution: {one_line(exc)}", file=sys.stderr)
         return 3
     except (ValueError, OSError, NotImplementedError, Busy) as exc:
-        print(f"ektdae: error: {_one_line(exc)}", file=sys.stderr)
+        print(f"ektdae: error: {one_line(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("ektdae: interrupted", file=sys.stderr)

@@ -7,25 +7,37 @@ the Dataset (`solution`); verify the Dataset (`check`).
 
 from __future__ import annotations
 
-import json
 import math
 import time
 
 import numpy as np
 import xarray as xr
 
+from .branches import nearest_fold, side_of_fold
 from .check import check
+from .dataset import stored_solution
 from .errors import REASONS, SolveError
 from .guess import single_shoot_given_p
 from .inputs import BRANCHES, check_segments, check_solve_inputs
 from .integrate import load_callbacks
 from .newton import NewtonResult, newton_warm
 from .params import Params
+from .plane_shear import GEOMETRY as PLANE_SHEAR
+from .plane_shear import solve_plane_shear
 from .scan import single_shot_for_Q
-from .shooting import Condition, ShootingProblem, pressure_tangent, problem
+from .shooting import Condition, Evaluation, ShootingProblem, problem
 from .solution import N_OUT, build_dataset
 from .tolerances import GUESS_TOL, Tolerances
-from .walk import newton_from_shot, past_onset, reach_flow_rate
+from .walk import (
+    FamilyPoint,
+    newton_from_shot,
+    past_onset,
+    point_of,
+    reach_flow_rate,
+    solve_given_p,
+    start_pressure,
+    step,
+)
 
 P_GIVEN = "n/a (p given)"
 
@@ -44,17 +56,23 @@ def _check_inputs(params, guess, tol) -> None:
 
 
 def solve(
-    R: float,
+    R: float | None = None,
     Q: float | None = None,
     p: float | None = None,
     params: Params | None = None,
     branch: str = "high",
     *,
     guess: xr.Dataset | None = None,
-    segments: tuple[int, int] | None = None,
+    segments: tuple[int, int] | int | None = None,
     tol: Tolerances | None = None,
+    geometry: str = "chute",
+    **geometry_args,
 ) -> xr.Dataset:
     """Steady, fully developed chute flow of half width R for a flow rate Q or a wall pressure p.
+
+    With ``geometry="plane-shear"``, steady plane shear without gravity instead:
+    ``solve(geometry="plane-shear", H=..., nu_mean=..., params=..., wall=..., segments=..., tol=...)``,
+    see `ektdae.plane_shear.solve_plane_shear` (R, Q, p, branch and guess belong to the chute).
 
     Parameters
     ----------
@@ -99,6 +117,9 @@ def solve(
     >>> abs(float(ds2.p) / 2.0 - 1) < 1e-7
     True
     """
+    if geometry != "chute" or geometry_args:
+        chute_args = {"R": R, "Q": Q, "p": p, "guess": guess, "branch": None if branch == "high" else branch}
+        return _other_geometry(geometry, params, segments, tol, geometry_args, chute_args)
     params = Params() if params is None else params
     tol = Tolerances() if tol is None else tol
     R, given, value, branch = check_solve_inputs(R, Q, p, branch)
@@ -113,6 +134,25 @@ def solve(
             f"numeric failure for R = {R:g}, {condition.kind} = {condition.value:g}: {type(exc).__name__}: {exc}",
             reason="numeric_failure",
         ) from exc
+
+
+def _other_geometry(geometry, params, segments, tol, geometry_args, chute_args) -> xr.Dataset:
+    """ektdae.solve for a geometry other than the chute: plane shear (ektdae.plane_shear)."""
+    if geometry == "chute":
+        raise ValueError(
+            f"{', '.join(geometry_args)}: not arguments of the chute (H, nu_mean and wall are those of "
+            f"geometry={PLANE_SHEAR!r})"
+        )
+    if geometry != PLANE_SHEAR:
+        raise ValueError(f"geometry = {geometry!r} must be 'chute' or {PLANE_SHEAR!r}")
+    given = [k for k, v in chute_args.items() if v is not None]
+    if given:
+        raise ValueError(f"{', '.join(given)}: arguments of the chute, not of geometry={PLANE_SHEAR!r}")
+    unknown = sorted(set(geometry_args) - {"H", "nu_mean", "wall"})
+    if unknown or not {"H", "nu_mean"} <= set(geometry_args):
+        raise ValueError(f"geometry={PLANE_SHEAR!r} takes H, nu_mean and optionally wall; got {sorted(geometry_args)}")
+    more = {} if segments is None else {"segments": segments}
+    return solve_plane_shear(params=params, tol=tol, **geometry_args, **more)
 
 
 def _solve(R, condition, params, branch, guess, segments, tol, t0) -> xr.Dataset:
@@ -133,29 +173,38 @@ def _solve(R, condition, params, branch, guess, segments, tol, t0) -> xr.Dataset
     return ds
 
 
-def _slope(nr: NewtonResult, ev=None):
-    """The tangent dX/dlnp at a converged solution and d ln Q / d ln p there (None, NaN where the
-    Jacobian, given or evaluated here, cannot be had)."""
-    if ev is None:
+def _point(nr: NewtonResult, ev: Evaluation | None = None) -> FamilyPoint:
+    """A converged solution with its tangent dX/dlnp (from ev, the Jacobian at nr.X, else evaluated here)."""
+    if ev is None or ev.J is None:
         ev = nr.system.evaluate(nr.X, jac=True)
     if ev.failure is not None:
-        return None, math.nan
-    try:
-        return pressure_tangent(ev)
-    except np.linalg.LinAlgError:
-        return None, math.nan
+        raise SolveError(f"the Jacobian at the solution failed: {ev.failure}", reason="no_convergence")
+    return point_of(nr, ev)
 
 
-def _branch_of(slope: float, found: str | None) -> str:
-    """The branch label a solution has earned: where it was found (the scan's side of the fold, or the
-    walk's branch), confirmed by the local slope."""
-    if found == "low" and not slope > 0:
-        # before the fold Q rises with p: a non-positive slope is not on the dilute branch
+def _labelled(point: FamilyPoint, condition: Condition, params, tol, asked: str):
+    """(nr, tangent, slope, label) for a converged solution (point.nr): the label its side of the fold on the family
+    earned (`branches.side_of_fold`), or P_GIVEN. Where the asked-for high solution lies just past the fold
+    from the low one found, it is reached from the walk's first point past the fold.
+
+    Raises SolveError(reason="wrong_branch") where the solution is not on the branch asked for.
+    """
+    nr = point.nr
+    if condition.kind == "p":
+        return nr, point.tangent, point.slope, P_GIVEN
+    side = side_of_fold(point, params)
+    if side.branch != asked and asked == "high" and side.crossed is not None:
+        # the walk crossed the fold with p increasing: the high solution for Q is near its first point past it
+        high = step(side.crossed, condition, params, tol, n_out=N_OUT)
+        if high is not None and high.slope < 0:
+            return high.nr, high.tangent, high.slope, "high"
+    if side.branch != asked:
         raise SolveError(
-            f"the solution found has d ln Q / d ln p = {slope:.3g} <= 0: it is not on the low branch",
+            f"the solution found for Q = {condition.value:g} (p = {math.exp(point.lnP):.6g}, d ln Q / d ln p = "
+            f"{point.slope:.3g}) lies on the {side.branch} branch of its family, not the {asked} one asked for",
             reason="wrong_branch",
         )
-    return found
+    return nr, point.tangent, point.slope, side.branch
 
 
 #: attrs["start"]: where Newton started
@@ -171,16 +220,21 @@ def _cold_start(R, condition: Condition, params, tol, segments, branch):
     if condition.kind == "p":
         shot = single_shoot_given_p(condition.value, R, params, GUESS_TOL)
         nr = newton_from_shot(shot, R, condition, params, tol, segments)
-        scanned, start = None, START_COLD_P
+        start = START_COLD_P
     else:
         try:
             walked = reach_flow_rate(condition.value, R, params, tol, segments, branch, n_out=N_OUT)
         except (SolveError, ArithmeticError, ValueError, np.linalg.LinAlgError):
             walked = None  # the walk is a shortcut: whatever stops it, the scan below decides
         if walked is not None and walked.nr is not None:
-            # the walk returns only a solution for this Q with the slope sign of the branch asked for
-            return walked.nr, walked.tangent, walked.dlnQ_dlnp, _branch_of(walked.dlnQ_dlnp, branch), START_WALK
-        nr, scanned = _scan_start(R, condition, params, tol, segments, branch)
+            try:
+                return (*_labelled(walked, condition, params, tol, branch), START_WALK)
+            except SolveError as exc:
+                if exc.reason != "wrong_branch":
+                    raise
+        else:
+            _refuse_above_the_fold(R, condition.value, params, tol, segments)
+        nr, _ = _scan_start(R, condition, params, tol, segments, branch)
         start = START_SCAN
     if not nr.success:
         raise SolveError(
@@ -189,15 +243,28 @@ def _cold_start(R, condition: Condition, params, tol, segments, branch):
             reason="no_convergence",
             residual=nr.residual,
         )
-    tangent, slope = _slope(nr)
-    label = P_GIVEN if condition.kind == "p" else _branch_of(slope, scanned)
-    if condition.kind == "Q" and label != branch:
+    return (*_labelled(_point(nr), condition, params, tol, branch), start)
+
+
+#: A flow rate is refused as above Q_max only this far above the bound on the fold's Q (integration noise
+#: of the walk at WALK_TOL is ~1e-7 relative).
+ABOVE_MAX_RTOL = 1e-5
+
+
+def _refuse_above_the_fold(R, Q, params, tol, segments) -> None:
+    """Before the scan (5-25 s to refuse a Q above Q_max): the fold located from a solve on the low side
+    (`branches.nearest_fold`, ~1-2 s), and SolveError("above_max_flow_rate") where Q is above its bound
+    on Q_max. Whatever stops that walk leaves the decision to the scan."""
+    try:
+        fold = nearest_fold(solve_given_p(start_pressure(R, params, "low"), R, params, tol, segments), params)
+    except (SolveError, ArithmeticError, ValueError, np.linalg.LinAlgError):
+        return
+    if Q > fold.Q_upper * (1 + ABOVE_MAX_RTOL):
         raise SolveError(
-            f"no solution with Q = {condition.value:g} on the {branch} branch for R = {R:g}: the scan of Q(p) "
-            f"found one on the {label} branch only",
-            reason="wrong_branch",
+            f"Q = {Q:g} is above the maximum steady flow rate Q_max = {fold.Q:.6g} (the fold at p = {fold.p:.6g}) "
+            f"for R = {R:g} (e_n = {params.e_n}, mu = {params.mu}, k_n = {params.k_n:g}): no steady solution exists",
+            reason="above_max_flow_rate",
         )
-    return nr, tangent, slope, label, start
 
 
 def _scan_start(R, condition: Condition, params, tol, segments, branch) -> tuple[NewtonResult, str]:
@@ -226,42 +293,32 @@ def _scan_start(R, condition: Condition, params, tol, segments, branch) -> tuple
 def _warm_start(guess: xr.Dataset, R, condition: Condition, params, tol, segments, asked: str):
     """Newton from a previous result, predicted along its tangent; None (start cold) unless it converges
     on the branch asked for."""
-    a = guess.attrs
     try:
-        X = np.asarray(a["shooting_unknowns"], dtype=float)
-        scales = np.asarray(a["state_scales"], dtype=float)
-        has_bed = bool(int(a["has_bed"]))
-        gm = json.loads(a["segments"]) if isinstance(a["segments"], str) else list(a["segments"])
-        g_branch = str(a.get("branch", ""))
-        g_slope = float(guess["dlnQ_dlnp"]) if "dlnQ_dlnp" in guess else math.nan
-        g_lnP, g_lnQ = math.log(float(guess["p"])), math.log(float(guess["Q"]))
-        tangent = np.asarray(a["shooting_tangent"], dtype=float) if "shooting_tangent" in a else None
+        g = stored_solution(guess)
     except (KeyError, TypeError, ValueError):
         return None
-    if float(a.get("R", -1)) != R or tuple(gm) != tuple(segments):
+    if g.R != R or g.segments != tuple(segments):
         return None
-    if asked in BRANCHES and g_branch in BRANCHES and g_branch != asked:
+    if asked in BRANCHES and g.branch in BRANCHES and g.branch != asked:
         return None  # a result on the other branch: never a start for this one
-    prob: ShootingProblem = problem(R, has_bed, condition, segments)
+    prob: ShootingProblem = problem(R, g.has_bed, condition, segments)
+    X, scales, tangent = g.unknowns, g.scales, g.tangent
     if len(X) != prob.n or (tangent is not None and len(tangent) != prob.n):
         return None
-    if tangent is not None and math.isfinite(g_slope):
+    if tangent is not None and math.isfinite(g.slope):
         if condition.kind == "p":
-            d = math.log(condition.value) - g_lnP
+            d = math.log(condition.value) - math.log(g.p)
         else:
-            d = (math.log(condition.value) - g_lnQ) / g_slope if g_slope != 0 else 0.0
+            d = (math.log(condition.value) - math.log(g.Q)) / g.slope if g.slope != 0 else 0.0
         if abs(d) < 0.5:  # predict along the family only for a neighbour
             X = X + d * tangent
     nr, ev = newton_warm(prob, X, params, tol, scales, n_out=N_OUT)
     if not nr.success or ev is None or past_onset(prob, nr.X, params):
         return None  # past the onset a cold start finds the solution with a bed
-    tangent, slope = _slope(nr, ev)
-    if condition.kind == "p":
-        return nr, tangent, slope, P_GIVEN, START_WARM
-    # the same branch as the guess: the slope keeps its sign between neighbours; the low branch rises
-    same_side = math.isfinite(g_slope) and math.isfinite(slope) and (g_slope > 0) == (slope > 0)
-    if asked == "low" and not slope > 0:
-        return None
-    if not same_side and not (g_branch == P_GIVEN and (slope > 0) == (asked == "low")):
-        return None
-    return nr, tangent, slope, asked, START_WARM
+    try:
+        # whatever the guess's label, the solution's own side of the fold decides
+        return (*_labelled(_point(nr, ev), condition, params, tol, asked), START_WARM)
+    except SolveError as exc:
+        if exc.reason == "wrong_branch":
+            return None  # on the other branch: never a start for this one
+        raise

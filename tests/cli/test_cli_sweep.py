@@ -17,11 +17,11 @@ def run_cli(*args: str, **kw) -> subprocess.CompletedProcess:
 
 def test_cli_trace_writes_a_file(tmp_path):
     out = tmp_path / "curve.nc"
-    proc = run_cli("trace", "--R", "12", "--max-points", "3", "--quiet", "-o", str(out))
+    proc = run_cli("trace", "--R", "12", "--max-points", "3", "-o", str(out))
     assert proc.returncode == 0, proc.stderr
     for word in ("trace: R = 12, 3 points", "fold:", "bed onset:", "stopped: max_points"):
         assert word in proc.stdout
-    assert proc.stderr == ""
+    assert proc.stderr == ""  # no progress bar where stderr is not a terminal
     ds = ektdae.open_dataset(out)
     assert ds.attrs["ektdae_kind"] == "trace" and ds.sizes["point"] == 3
 

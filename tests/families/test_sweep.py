@@ -122,7 +122,7 @@ def test_resume_after_interruption_recomputes_nothing_finished(tmp_path):
     # without --resume the store is refused
     again = run_cli(*args)
     assert again.returncode == 2 and "--resume" in again.stderr and again.stderr.count("\n") == 1
-    resumed = run_cli(*args, "--resume")
+    resumed = run_cli(*(x for x in args if x != "--quiet"), "--resume")  # --quiet would not print the summary
     assert resumed.returncode == 0, resumed.stderr
     assert f"reused: {len(finished)} " in resumed.stdout
     for name, mtime in finished.items():

@@ -63,7 +63,7 @@ def test_generation_is_deterministic_and_equals_the_committed_kernels(generation
     and it is the committed folder's, file for file."""
     texts = generations["texts"]
     for seed in SEEDS:
-        assert "wrote 20 files" in generations["runs"][seed].stdout
+        assert "wrote 24 files" in generations["runs"][seed].stdout
     assert texts[SEEDS[0]] == texts[SEEDS[1]]
     committed = {f.relative_to(GENERATED).as_posix(): f.read_text() for f in sorted(GENERATED.rglob("*.py"))}
     assert texts[SEEDS[0]] == committed
@@ -78,9 +78,9 @@ def built(generations, monkeypatch):
 
 def test_committed_kernels_are_up_to_date(built, capsys):
     """--check covers the paper's model and every closure variant (symbolic/variants.py): the registry, then
-    1 bed, 4 collisional (johnson-jackson changes only the wall), 6 wall and 8 closures modules."""
+    1 bed, 4 collisional (johnson-jackson changes only the wall), 6 wall, 8 closures and 4 plane_shear modules."""
     assert generate.main(["--check"]) == 0
-    assert "up to date (20 files, 19 kernel modules for 8 models)" in capsys.readouterr().out
+    assert "up to date (24 files, 23 kernel modules for 8 models)" in capsys.readouterr().out
 
 
 @pytest.fixture

@@ -101,7 +101,7 @@ def test_the_walk_gives_up_past_the_fold_and_the_scan_names_q_max(monkeypatch):
         ektdae.solve(14, Q=5000.0, branch="low")
     assert walked == [None]
     assert info.value.reason == "above_max_flow_rate"
-    Q_max = float(re.search(r"Q_max ~ ([0-9.eE+-]+)", str(info.value)).group(1))
+    Q_max = float(re.search(r"Q_max [~=] ([0-9.eE+-]+)", str(info.value)).group(1))
     assert 150.0 < Q_max < 5000.0  # R = 14 reaches Q = 150 on both branches (the fixtures)
 
 

@@ -5,6 +5,10 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
+# the suite on every core (pytest-xdist): a file stays on one worker with its module fixtures, and the files
+# go out in collection order (tests/conftest.py puts the longest first), not sorted by their number of tests
+PYTEST_ARGS ?= -n auto --dist loadfile --no-loadscope-reorder
+
 .PHONY: run test generate check main lint bench docs clean
 
 $(STAMP): pyproject.toml
@@ -22,7 +26,7 @@ main: $(STAMP)
 test: $(STAMP)
 	$(PY) -m symbolic.generate --check
 	$(PY) -m ruff check .
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q $(PYTEST_ARGS)
 
 generate: $(STAMP)
 	$(PY) -m symbolic.generate

@@ -17,12 +17,14 @@ from .branches import nearest_fold, side_of_fold
 from .check import check
 from .dataset import stored_solution
 from .errors import REASONS, SolveError
-from .guess import single_shoot_given_p, single_shot_for_Q
+from .guess import single_shoot_given_p
 from .inputs import BRANCHES, check_segments, check_solve_inputs
+from .integrate import load_callbacks
 from .newton import NewtonResult, newton_warm
 from .params import Params
 from .plane_shear import GEOMETRY as PLANE_SHEAR
 from .plane_shear import solve_plane_shear
+from .scan import single_shot_for_Q
 from .shooting import Condition, Evaluation, ShootingProblem, problem
 from .solution import N_OUT, build_dataset
 from .tolerances import GUESS_TOL, Tolerances
@@ -38,6 +40,10 @@ from .walk import (
 )
 
 P_GIVEN = "n/a (p given)"
+
+# numba's start and the default model's compiled callbacks belong to the import of the solver, not to the
+# first solve: a process that imports it solves (`import ektdae` and `ektdae --help` do not import it)
+load_callbacks(Params())
 
 
 def _check_inputs(params, guess, tol) -> None:

@@ -13,11 +13,11 @@ from ektdae.integrate import (
     COLLISIONAL,
     REGIONS,
     SegmentTask,
-    _userdata,
     compile_region,
     consistent_start,
     integrate_segments,
     region_kernels,
+    userdata,
 )
 
 PRM = Params()
@@ -74,7 +74,7 @@ def test_watched_run_keeps_the_guard_minima_and_skips_root_finding():
     y = task.Y0.copy()
     y.setflags(write=False)
     for watch, size in ((True, len(REGIONS[COLLISIONAL].event_names)), (False, 0)):
-        ud = _userdata(COLLISIONAL, task.pressure, PRM, True, watch=watch)
+        ud = userdata(COLLISIONAL, task.pressure, PRM, True, watch=watch)
         cb.residual(0.0, y, y, np.zeros(6), ud)
         assert ud[2].size == size and np.all(np.isfinite(ud[2]))
         if watch:
@@ -136,7 +136,7 @@ def test_sensitivities_by_pieces_across_a_stall_agree_with_difference_quotients(
     assert not stalled.success and "max_num_steps" in stalled.reason
     assert S is not None and S.shape == (6, len(sg.start) + 1)
     # ... and its sensitivities by pieces are those of difference quotients of the whole segment
-    _, S_dq = system._difference_quotients(sg)
+    _, S_dq = system._quotients(sg.region, sg.start, sg.pressure, sg.y_a, sg.y_b)  # of the whole segment
     for j in range(S.shape[1]):
         scale = np.max(np.abs(S_dq[:, j]))
         assert np.max(np.abs(S[:, j] - S_dq[:, j])) <= 1e-3 * scale, j

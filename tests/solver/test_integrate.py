@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import os
+import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
 
@@ -16,13 +18,13 @@ from ektdae.integrate import (
     COLLISIONAL,
     REGIONS,
     SegmentTask,
-    _userdata,
     compile_region,
     consistent_start,
     integrate_segment,
     integrate_segments,
     kernel_cache_dir,
     region_kernels,
+    userdata,
 )
 from ektdae.interface import interface_pressures, interface_w
 
@@ -97,9 +99,15 @@ def test_sundials_output_is_captured(capfd):
 
 
 def test_max_num_steps_honoured_on_default_output():
+    """Five steps do not reach the wall: the run stops for its budget, after about five residual calls,
+    where the default budget integrates the same segment to the end."""
     Y0, lnP = ordinary_collisional_start()
     r = integrate_segment(COLLISIONAL, Y0, 0.0, R, lnP, PRM, events=False, max_num_steps=5)
     assert not r.success
+    assert "max_num_steps" in r.reason
+    assert r.y[-1] < R and r.nfev <= 20
+    full = integrate_segment(COLLISIONAL, Y0, 0.0, R, lnP, PRM, events=False)
+    assert full.success and full.reason == "end" and full.y[-1] == R and full.nfev > 20
 
 
 def test_fresh_ida_per_integration():
@@ -215,7 +223,7 @@ def test_compiled_callbacks_equal_the_python_kernels(region):
         for n_sens in (0, 6):
             y = _readonly(np.concatenate([Y, rng.normal(size=6 * n_sens)]))
             yp = _readonly(rng.normal(size=y.size))
-            ud = _userdata(region, pressure, PRM, True)
+            ud = userdata(region, pressure, PRM, True)
             res = np.zeros(y.size)
             cb.residual(0.0, y, yp, res, ud)
             JJ = np.zeros((y.size, y.size))
@@ -339,3 +347,27 @@ def test_kernel_cache_dir_honours_the_environment_and_falls_back(tmp_path, monke
     monkeypatch.setenv("EKTDAE_CACHE_DIR", str(blocked / "sub"))
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
     assert kernel_cache_dir() == tmp_path / "xdg" / "ektdae"
+
+
+_COMPILE_BED = """
+import sys
+from ektdae import integrate as ig
+from ektdae.params import Params
+cb = ig.compile_region(ig.region_kernels(ig.BED, Params()), ig.BED)
+hits = sum(sum(f.stats.cache_hits.values()) for f in (cb.residual, cb.jacobian, cb.events, cb.extras_rows))
+print(hits)
+"""
+
+
+def test_processes_compiling_into_one_fresh_cache_compile_once(tmp_path):
+    """Two processes that start at once on an empty kernel cache (pytest-xdist workers on a fresh clone):
+    one compiles while the other waits on the lock, then loads the four callbacks from numba's cache."""
+    env = {**os.environ, "EKTDAE_CACHE_DIR": str(tmp_path)}
+    procs = [
+        subprocess.Popen([sys.executable, "-c", _COMPILE_BED], env=env, stdout=subprocess.PIPE, text=True)
+        for _ in range(2)
+    ]
+    hits = sorted(int(p.communicate(timeout=900)[0]) for p in procs)
+    assert [p.returncode for p in procs] == [0, 0]
+    assert hits == [0, 4]
+    assert len(list(tmp_path.glob("ektdae_jit_bed_bed_*.py"))) == 1

@@ -27,7 +27,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from .dataset import N_R, PROFILES, SCALARS, open_dataset, value_text
+from .dataset import N_R, PROFILES, SCALARS, open_dataset, value_text, without_solver_state
 from .files import write_text
 from .params import Params, canonical_model
 
@@ -147,7 +147,7 @@ def read_result(path: str | Path) -> xr.Dataset:
             magic = f.read(4)
         if not magic.startswith(NETCDF_MAGIC):
             raise ValueError(f"{path} is not a netCDF file")
-    return open_dataset(path)
+    return without_solver_state(open_dataset(path))
 
 
 def _select(ds: xr.Dataset, selection: Mapping[str, str], path: Path) -> xr.Dataset:
@@ -244,6 +244,7 @@ def members(ds: xr.Dataset) -> Iterable[tuple[dict[str, Any], xr.Dataset]]:
     >>> [at for at, _ in members(tr)]
     [{'point': 0}, {'point': 1}, {'point': 2}]
     """
+    ds = without_solver_state(ds)
     dims = _member_dims(ds)
     for idx in itertools.product(*(range(ds.sizes[d]) for d in dims)):
         member = ds.isel(dict(zip(dims, idx, strict=True)))
@@ -487,6 +488,7 @@ def to_table(ds: xr.Dataset, scalars_only: bool = False) -> pd.DataFrame:
     >>> to_table(ds, scalars_only=True)[["R", "p"]].round(9).to_dict("records")
     [{'R': 5.0, 'p': 2.0}]
     """
+    ds = without_solver_state(ds)
     mdims = _member_dims(ds)
     pdim = next((d for d in PROFILE_DIMS if d in ds.dims), None)
     profile_vars = [str(k) for k in ds.data_vars if pdim is not None and pdim in ds[k].dims]

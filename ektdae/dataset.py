@@ -35,6 +35,15 @@ KIND_TRACE = "trace"
 KIND_SWEEP = "sweep"
 KIND_PLANE_SHEAR = "plane-shear"  # a solution of the plane-shear geometry (ektdae.plane_shear)
 KIND_STABILITY = "stability"  # ektdae.stability (the kind's name is also ektdae.stability.api.KIND_STABILITY)
+#: The dimensions of a trace's solver state per point (its shooting unknowns, tangent and residual scales, from
+#: which ektdae.stability re-integrates each point): not cases of a comparison, an export or a sweep.
+SOLVER_STATE_DIMS = ("unknown", "state")
+
+
+def without_solver_state(ds: xr.Dataset) -> xr.Dataset:
+    """The Dataset without the variables on SOLVER_STATE_DIMS (what comparisons, exports and sweeps read)."""
+    names = [n for n, v in ds.variables.items() if set(v.dims) & set(SOLVER_STATE_DIMS)]
+    return ds.drop_vars(names)
 
 #: name -> (units, long_name). Units are those of the scaling by d, rho_s and g (docs/model.md).
 VARIABLES: dict[str, tuple[str, str]] = {

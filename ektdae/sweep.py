@@ -40,6 +40,7 @@ from .dataset import (
     param_attrs,
     profiles_on_r,
     value_text,
+    without_solver_state,
 )
 from .params import Params, canonical_model, with_followers
 from .progress import logger
@@ -222,7 +223,7 @@ def _combine_solve(grid, results: list[tuple[tuple[int, ...], Outcome]], shape) 
 
 def _combine_trace(grid, results: list[tuple[tuple[int, ...], Outcome]], shape) -> dict[str, Any]:
     dims = tuple(grid)
-    oks = [(idx, res.ds) for idx, res in results if res.ok]
+    oks = [(idx, without_solver_state(res.ds)) for idx, res in results if res.ok]  # per-point solver state: not swept
     n_max = max((ds.sizes["point"] for _, ds in oks), default=0)
     data: dict[str, Any] = {}
     templates: dict[str, xr.DataArray] = {}

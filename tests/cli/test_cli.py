@@ -26,7 +26,7 @@ def solved(tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess]:
     return out, proc
 
 
-COMMANDS = ("solve", "info", "check", "plot", "figures", "trace", "sweep", "compare", "export")
+COMMANDS = ("solve", "info", "check", "plot", "figures", "trace", "sweep", "compare", "export", "validate", "stability")
 
 
 def test_help_lists_the_commands():

@@ -63,7 +63,7 @@ def test_generation_is_deterministic_and_equals_the_committed_kernels(generation
     and it is the committed folder's, file for file."""
     texts = generations["texts"]
     for seed in SEEDS:
-        assert "wrote 24 files" in generations["runs"][seed].stdout
+        assert "wrote 37 files" in generations["runs"][seed].stdout
     assert texts[SEEDS[0]] == texts[SEEDS[1]]
     committed = {f.relative_to(GENERATED).as_posix(): f.read_text() for f in sorted(GENERATED.rglob("*.py"))}
     assert texts[SEEDS[0]] == committed

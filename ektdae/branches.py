@@ -106,6 +106,7 @@ def side_of_fold(point: FamilyPoint, params: Params, tol: Tolerances = WALK_TOL)
         )
     if s < 0:
         return Side("high", None, 0)
+    start = point
     for taken in range(1, MAX_STEPS + 1):
         kind = "p" if abs(point.slope) <= STEEP else "Q"
         h = _step_size(point.slope, kind)
@@ -116,6 +117,12 @@ def side_of_fold(point: FamilyPoint, params: Params, tol: Tolerances = WALK_TOL)
                 break
             nxt, h = None, h / 2
         if nxt is None:
+            # the family cannot be followed further towards higher Q (often: the bed's surface meets the
+            # singular line of (3.11)): the solution is low if it is joined to the dilute end with Q and p
+            # rising together, which is the definition of the low branch
+            dilute = _joined_to_dilute_end(start, params, tol)
+            if dilute is not None:
+                return Side("low", None, taken + dilute)
             break
         if nxt.slope <= 0:
             return Side("low" if kind == "p" else "high", nxt, taken)
@@ -125,6 +132,32 @@ def side_of_fold(point: FamilyPoint, params: Params, tol: Tolerances = WALK_TOL)
         f"found no turning point of the family",
         reason="wrong_branch",
     )
+
+
+#: The dilute end of a family, as a trace starts it (families.P_START): p = DILUTE_END x R.
+DILUTE_END = 0.1
+
+
+def _joined_to_dilute_end(point: FamilyPoint, params: Params, tol: Tolerances) -> int | None:
+    """Steps in ln p from point down to the dilute end (p <= DILUTE_END R) along which d ln Q / d ln p stays
+    positive and at most STEEP (so p is a regular parameter and no turning point is passed); None where a
+    step fails or the slope leaves that range."""
+    for taken in range(MAX_STEPS + 1):
+        if math.exp(point.lnP) <= DILUTE_END * point.problem.R:
+            return taken
+        if not (0.0 < point.slope <= STEEP) or taken == MAX_STEPS:
+            return None
+        h = -min(MAX_STEP_LNP, point.lnP - math.log(DILUTE_END * point.problem.R))
+        nxt = None
+        for _ in range(MAX_HALVINGS + 1):
+            nxt = _next(point, "p", h, params, tol)
+            if nxt is not None and math.isfinite(nxt.slope):
+                break
+            nxt, h = None, h / 2
+        if nxt is None:
+            return None
+        point = nxt
+    return None
 
 
 #: The fold is bracketed in ln p to this width (the bound on Q_max below is then ~1e-5 above the maximum).

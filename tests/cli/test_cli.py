@@ -20,17 +20,18 @@ def run(*args: str) -> subprocess.CompletedProcess:
 
 
 @pytest.fixture(scope="module")
-def solved(tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess]:
+def solved(tmp_path_factory, cli):
     out = tmp_path_factory.mktemp("cli") / "out.nc"
-    proc = run("solve", "--R", "14", "--p", "20", "-o", str(out))
+    proc = cli("solve", "--R", "14", "--p", "20", "-o", str(out), cwd=ROOT)
     return out, proc
 
 
 COMMANDS = ("solve", "info", "check", "plot", "figures", "trace", "sweep", "compare", "export", "validate", "stability")
 
 
-def test_help_lists_the_commands():
-    """Exactly the commands there are, in the usage line and each with its summary line."""
+def test_help_lists_the_commands(cli):
+    """Exactly the commands there are, in the usage line and each with its summary line (the top-level help
+    from a fresh process, with nothing on stderr; the commands' helps from the same parser in this one)."""
     proc = run("--help")
     assert proc.returncode == 0 and proc.stderr == ""
     listed = re.findall(r"\{([a-z,]+)\}", proc.stdout)
@@ -38,7 +39,7 @@ def test_help_lists_the_commands():
     described = dict(re.findall(r"^    ([a-z]+) +(\S.*)$", proc.stdout, flags=re.M))
     assert tuple(described) == COMMANDS
     for cmd in COMMANDS:
-        sub = run(cmd, "--help")
+        sub = cli(cmd, "--help", cwd=ROOT)
         assert sub.returncode == 0 and sub.stdout.startswith(f"usage: ektdae {cmd}"), cmd
 
 
@@ -52,9 +53,9 @@ def test_solve_prints_a_summary_and_writes_the_file(solved):
     assert int(ds.has_bed) == 1
 
 
-def test_info_prints_the_same_summary(solved):
+def test_info_prints_the_same_summary(solved, cli):
     out, proc = solved
-    info = run("info", str(out))
+    info = cli("info", str(out), cwd=ROOT)
     assert info.returncode == 0
     assert info.stdout.strip().splitlines()[2:] == proc.stdout.strip().splitlines()[2:-1]
 
@@ -80,12 +81,12 @@ def test_plot_writes_a_png_of_the_profiles(solved, tmp_path):
         assert list(line.get_ydata()) == list(ds[name].values[bed])
 
 
-def test_plot_of_a_foreign_netcdf_fails_in_one_line(tmp_path):
+def test_plot_of_a_foreign_netcdf_fails_in_one_line(tmp_path, cli):
     import xarray as xr
 
     path = tmp_path / "foreign.nc"
     xr.Dataset({"a": ("x", [1.0, 2.0])}).to_netcdf(path)
-    proc = run("plot", str(path))
+    proc = cli("plot", str(path), cwd=ROOT)
     assert proc.returncode == 2
     assert len(proc.stderr.strip().splitlines()) == 1
     assert "not an ektdae result" in proc.stderr
@@ -100,15 +101,15 @@ def test_plot_of_a_foreign_netcdf_fails_in_one_line(tmp_path):
         ("info", "/nonexistent/file.nc"),
     ],
 )
-def test_bad_arguments_exit_non_zero_with_one_line(args):
-    proc = run(*args)
+def test_bad_arguments_exit_non_zero_with_one_line(args, cli):
+    proc = cli(*args, cwd=ROOT)
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("ektdae: error:")
 
 
-def test_flow_rate_above_the_maximum_exits_with_one_line():
-    proc = run("solve", "--R", "14", "--Q", "5000")
+def test_flow_rate_above_the_maximum_exits_with_one_line(cli):
+    proc = cli("solve", "--R", "14", "--Q", "5000", cwd=ROOT)
     assert proc.returncode == 3
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "maximum" in lines[0]

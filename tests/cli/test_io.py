@@ -117,7 +117,7 @@ def test_check_writable(tmp_path):
 
 
 @pytest.mark.parametrize("case", ["missing folder", "a folder", "no permission"])
-def test_cli_checks_the_output_before_solving(tmp_path, case):
+def test_cli_checks_the_output_before_solving(tmp_path, case, cli):
     if case == "missing folder":
         out = tmp_path / "nodir" / "x.nc"
     elif case == "a folder":
@@ -131,28 +131,28 @@ def test_cli_checks_the_output_before_solving(tmp_path, case):
         ro.chmod(0o500)
         out = ro / "x.nc"
     # a flow rate far above the maximum would fail the solve (exit 3): exit 2 shows the output was checked first
-    proc = run("solve", "--R", "5", "--Q", "1e6", "-o", str(out))
+    proc = cli("solve", "--R", "5", "--Q", "1e6", "-o", str(out))
     line = one_error_line(proc, 2)
     assert line.startswith("ektdae: error: cannot write") and str(out) in line
     assert proc.stdout == ""
 
 
 @pytest.mark.parametrize("cmd", [("trace", "--R", "5"), ("sweep", "--R", "5,6", "--p", "2")])
-def test_cli_long_commands_check_the_output_first(tmp_path, cmd):
-    proc = run(*cmd, "-o", str(tmp_path / "nodir" / "x.nc"))
+def test_cli_long_commands_check_the_output_first(tmp_path, cmd, cli):
+    proc = cli(*cmd, "-o", str(tmp_path / "nodir" / "x.nc"))
     assert "no such folder" in one_error_line(proc, 2)
 
 
-def test_cli_plot_checks_its_output(solved, tmp_path):
+def test_cli_plot_checks_its_output(solved, tmp_path, cli):
     path = write_netcdf(solved, tmp_path / "s.nc")
-    proc = run("plot", str(path), "-o", str(tmp_path / "nodir" / "s.png"))
+    proc = cli("plot", str(path), "-o", str(tmp_path / "nodir" / "s.png"))
     assert "no such folder" in one_error_line(proc, 2)
 
 
-def test_cli_figures_into_a_file_is_refused(tmp_path):
+def test_cli_figures_into_a_file_is_refused(tmp_path, cli):
     f = tmp_path / "afile"
     f.write_text("")
-    proc = run("figures", "--only", "2", "--out", str(f))
+    proc = cli("figures", "--only", "2", "--out", str(f))
     assert "not a folder" in one_error_line(proc, 2)
 
 
@@ -160,7 +160,7 @@ def test_cli_figures_into_a_file_is_refused(tmp_path):
 
 
 @pytest.mark.parametrize("kind", ["solve", "trace", "sweep"])
-def test_a_result_without_its_variables_is_refused_in_one_line(tmp_path, kind):
+def test_a_result_without_its_variables_is_refused_in_one_line(tmp_path, kind, cli):
     path = tmp_path / f"{kind}.nc"
     xr.Dataset({"nu": ("y", [0.1, 0.2])}, attrs={"ektdae_kind": kind, "R": 5.0}).to_netcdf(path)
     with pytest.raises(ValueError, match=f"ektdae {kind} result without its variables") as err:
@@ -168,7 +168,7 @@ def test_a_result_without_its_variables_is_refused_in_one_line(tmp_path, kind):
     needed = REQUIRED[kind][0]
     assert all(name in str(err.value) for name in needed if name != "nu")
     for cmd in ("info", "plot"):
-        line = one_error_line(run(cmd, str(path)))
+        line = one_error_line(cli(cmd, str(path)))
         assert line.startswith("ektdae: error:") and "without its variables" in line
 
 
@@ -178,26 +178,26 @@ def test_a_solve_missing_one_variable_names_it(solved, tmp_path):
         ektdae.open_dataset(path)
 
 
-def test_a_truncated_file_is_refused_in_one_line(solved, tmp_path):
+def test_a_truncated_file_is_refused_in_one_line(solved, tmp_path, cli):
     path = write_netcdf(solved, tmp_path / "s.nc")
     data = path.read_bytes()
     path.write_bytes(data[: len(data) // 3])
-    line = one_error_line(run("info", str(path)))
+    line = one_error_line(cli("info", str(path)))
     assert "not a readable netCDF file" in line
 
 
-def test_an_unknown_kind_is_refused(tmp_path):
+def test_an_unknown_kind_is_refused(tmp_path, cli):
     path = tmp_path / "x.nc"
     xr.Dataset({"a": ("x", [1.0])}, attrs={"ektdae_kind": "banana"}).to_netcdf(path)
-    assert "unknown ektdae_kind" in one_error_line(run("info", str(path)))
+    assert "unknown ektdae_kind" in one_error_line(cli("info", str(path)))
 
 
-def test_cli_trace_takes_its_step_and_refuses_a_bad_one(tmp_path):
+def test_cli_trace_takes_its_step_and_refuses_a_bad_one(tmp_path, cli):
     out = tmp_path / "t.nc"
-    proc = run("trace", "--R", "5", "--max-points", "3", "--step", "0.1", "-o", str(out), "--quiet")
+    proc = cli("trace", "--R", "5", "--max-points", "3", "--step", "0.1", "-o", str(out), "--quiet")
     assert proc.returncode == 0, proc.stderr
     assert ektdae.open_dataset(out).sizes["point"] == 3
-    assert "--step 0.0 must be in (0, 1]" in one_error_line(run("trace", "--R", "5", "--step", "0"), 2)
+    assert "--step 0.0 must be in (0, 1]" in one_error_line(cli("trace", "--R", "5", "--step", "0"), 2)
 
 
 def test_ctrl_c_during_a_write_takes_effect_once_the_file_is_complete(solved, tmp_path, monkeypatch):

@@ -31,25 +31,25 @@ def refused(proc: subprocess.CompletedProcess, *words: str) -> str:
 
 
 @pytest.mark.parametrize("value", ["-1", "0"])
-def test_trace_p_start_must_be_positive(value, tmp_path):
-    refused(run("trace", "--R", "5", "--p-start", value, cwd=tmp_path), "p_start", "must be positive")
+def test_trace_p_start_must_be_positive(value, tmp_path, cli):
+    refused(cli("trace", "--R", "5", "--p-start", value, cwd=tmp_path), "p_start", "must be positive")
 
 
-def test_the_whole_sweep_grid_is_validated_first(tmp_path):
+def test_the_whole_sweep_grid_is_validated_first(tmp_path, cli):
     t0 = time.perf_counter()
-    line = refused(run("sweep", "--R", "5", "--p", "2", "--e-n", "0.8,1.2", "-o", "s.nc", cwd=tmp_path), "e_n")
+    line = refused(cli("sweep", "--R", "5", "--p", "2", "--e-n", "0.8,1.2", "-o", "s.nc", cwd=tmp_path), "e_n")
     assert "1.2" in line and time.perf_counter() - t0 < 30
     assert list(tmp_path.iterdir()) == []
 
 
-def test_retry_failed_needs_resume(tmp_path):
-    refused(run("sweep", "--R", "5,6", "--p", "2", "--retry-failed", "-o", "s.nc", cwd=tmp_path), "--resume")
+def test_retry_failed_needs_resume(tmp_path, cli):
+    refused(cli("sweep", "--R", "5,6", "--p", "2", "--retry-failed", "-o", "s.nc", cwd=tmp_path), "--resume")
     assert list(tmp_path.iterdir()) == []
 
 
 @pytest.mark.parametrize("cmd", ["solve", "sweep"])
-def test_branch_with_a_given_p_is_refused(cmd, tmp_path):
-    refused(run(cmd, "--R", "5", "--p", "2", "--branch", "low", "-o", "x.nc", cwd=tmp_path), "--branch")
+def test_branch_with_a_given_p_is_refused(cmd, tmp_path, cli):
+    refused(cli(cmd, "--R", "5", "--p", "2", "--branch", "low", "-o", "x.nc", cwd=tmp_path), "--branch")
 
 
 def test_an_unreachable_scheduler_leaves_nothing(tmp_path):
@@ -58,16 +58,16 @@ def test_an_unreachable_scheduler_leaves_nothing(tmp_path):
     assert list(tmp_path.iterdir()) == []  # no s.nc.parts/, no lock file
 
 
-def test_quiet_prints_nothing_and_info_names_the_model(tmp_path):
-    proc = run("solve", "--R", "5", "--p", "2", "--model", "kt", "--quiet", "-o", "kt.nc", cwd=tmp_path)
+def test_quiet_prints_nothing_and_info_names_the_model(tmp_path, cli):
+    proc = cli("solve", "--R", "5", "--p", "2", "--model", "kt", "--quiet", "-o", "kt.nc", cwd=tmp_path)
     assert proc.returncode == 0 and proc.stdout == "" and proc.stderr == "", (proc.stdout, proc.stderr)
-    info = run("info", "kt.nc", cwd=tmp_path)
+    info = cli("info", "kt.nc", cwd=tmp_path)
     assert info.returncode == 0 and "model = kt" in info.stdout, info.stdout
 
 
-def test_a_reader_that_goes_away_stops_the_output_quietly(tmp_path):
+def test_a_reader_that_goes_away_stops_the_output_quietly(tmp_path, cli):
     """Found beyond the issue: `ektdae export f.nc --csv -o - | head` said "error: [Errno 32] Broken pipe"."""
-    assert run("solve", "--R", "5", "--p", "2", "--quiet", "-o", "a.nc", cwd=tmp_path).returncode == 0
+    assert cli("solve", "--R", "5", "--p", "2", "--quiet", "-o", "a.nc", cwd=tmp_path).returncode == 0
     r, w = os.pipe()
     os.close(r)  # the reader is gone before the first line
     proc = subprocess.run(
@@ -78,8 +78,8 @@ def test_a_reader_that_goes_away_stops_the_output_quietly(tmp_path):
     assert proc.returncode == 141 and proc.stderr == "", proc.stderr
 
 
-def test_a_symlink_that_loops_is_refused(tmp_path):
+def test_a_symlink_that_loops_is_refused(tmp_path, cli):
     """Found beyond the issue: a link to itself cannot be followed; it was replaced by a regular file."""
     (tmp_path / "loop").symlink_to("loop")
-    refused(run("solve", "--R", "5", "--p", "2", "-o", "loop", cwd=tmp_path), "symbolic link that loops")
+    refused(cli("solve", "--R", "5", "--p", "2", "-o", "loop", cwd=tmp_path), "symbolic link that loops")
     assert (tmp_path / "loop").is_symlink()

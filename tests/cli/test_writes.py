@@ -69,24 +69,24 @@ def test_a_folder_is_refused(tmp_path):
 
 
 @pytest.mark.parametrize("writer", ["solve", "plot", "compare", "export"])
-def test_a_symlink_is_followed(writer, solved, tmp_path):
+def test_a_symlink_is_followed(writer, solved, tmp_path, cli):
     suffix = {"solve": ".nc", "plot": ".png", "compare": ".png", "export": ".csv"}[writer]
     target = tmp_path / f"target{suffix}"
     target.write_text("old")
     link = tmp_path / f"link{suffix}"
     link.symlink_to(target)
-    proc = run(*WRITERS[writer](solved), str(link), cwd=tmp_path)
+    proc = cli(*WRITERS[writer](solved), str(link), cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert link.is_symlink() and link.resolve() == target.resolve()
     assert target.read_bytes() != b"old" and target.stat().st_size > 100
     assert sorted(p.name for p in tmp_path.iterdir()) == [link.name, target.name]
 
 
-def test_a_sweep_through_a_symlink_and_no_lock_left(tmp_path):
+def test_a_sweep_through_a_symlink_and_no_lock_left(tmp_path, cli):
     target = tmp_path / "real.nc"
     link = tmp_path / "link.nc"
     link.symlink_to(target)
-    proc = run("sweep", "--R", "5,6", "--p", "2", "--jobs", "1", "--quiet", "-o", str(link), cwd=tmp_path)
+    proc = cli("sweep", "--R", "5,6", "--p", "2", "--jobs", "1", "--quiet", "-o", str(link), cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert link.is_symlink() and ektdae.open_dataset(target).sizes["R"] == 2
     left = sorted(p.name for p in tmp_path.iterdir())
@@ -101,16 +101,16 @@ def test_a_long_file_name(n, tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == [name]
 
 
-def test_export_to_standard_output(solved, tmp_path):
-    proc = run("export", str(solved), "--csv", "--scalars", "-o", "-", cwd=tmp_path)
+def test_export_to_standard_output(solved, tmp_path, cli):
+    proc = cli("export", str(solved), "--csv", "--scalars", "-o", "-", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert list(tmp_path.iterdir()) == []  # no file named "-"
     header, row = proc.stdout.strip().splitlines()
     assert "p" in header.split(",") and "Q" in header.split(",") and "wrote" not in proc.stdout
 
 
-def test_compare_prints_the_name_it_wrote(solved, tmp_path):
-    proc = run("compare", str(solved), str(solved), "-o", "cmpout", cwd=tmp_path)
+def test_compare_prints_the_name_it_wrote(solved, tmp_path, cli):
+    proc = cli("compare", str(solved), str(solved), "-o", "cmpout", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip().splitlines()[-1] == "wrote cmpout"
     assert (tmp_path / "cmpout").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -3,8 +3,6 @@ one-line refusals of files that are not ektdae results."""
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -149,10 +147,10 @@ def _text(tmp_path: Path) -> Path:
     ids=["not-netcdf", "netcdf-not-ektdae", "missing"],
 )
 @pytest.mark.parametrize("command", ["compare", "export"])
-def test_bad_files_are_refused_in_one_line(results, tmp_path, bad, message, command):
+def test_bad_files_are_refused_in_one_line(results, tmp_path, bad, message, command, cli):
     path = bad(tmp_path)
     args = ["compare", str(results["a"]), str(path)] if command == "compare" else ["export", str(path), "--csv"]
-    proc = subprocess.run([sys.executable, "-m", "ektdae", *args], capture_output=True, text=True, cwd=ROOT)
+    proc = cli(*args, cwd=ROOT)
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("ektdae: error:") and message in lines[0], proc.stderr
@@ -207,17 +205,13 @@ def test_export_scalars_one_row_per_member(results, tmp_path, capsys):
     assert "nu" not in table.columns
 
 
-def test_export_needs_a_format(results):
-    proc = subprocess.run(
-        [sys.executable, "-m", "ektdae", "export", str(results["a"])], capture_output=True, text=True, cwd=ROOT
-    )
+def test_export_needs_a_format(results, cli):
+    proc = cli("export", str(results["a"]), cwd=ROOT)
     assert proc.returncode == 2 and "--csv" in proc.stderr
 
 
-def test_help_documents_the_selection_syntax():
-    proc = subprocess.run(
-        [sys.executable, "-m", "ektdae", "compare", "--help"], capture_output=True, text=True, cwd=ROOT
-    )
+def test_help_documents_the_selection_syntax(cli):
+    proc = cli("compare", "--help", cwd=ROOT)
     assert proc.returncode == 0
     for text in ("point=3", "point=fold", "R=12", "--select", "-o"):
         assert text in proc.stdout

@@ -15,13 +15,17 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-#: the longest files, longest first (process time of their tests, docs/performance.md)
+#: the longest files, longest first (process time of their tests and their child processes on a fresh clone,
+#: docs/performance.md, 2026-12-18); the SymPy generations of test_generate run as two processes at once
 LONGEST_FIRST = (
-    "tests/families/test_sweep.py",
     "tests/variants/test_variant_solves.py",
-    "tests/unit/test_generate.py",
-    "tests/eco/test_packaging.py",
     "tests/property/test_solve_anywhere.py",
+    "tests/unit/test_generate.py",
+    "tests/eco/test_readme_examples.py",
+    "tests/families/test_sweep.py",
+    "tests/property/test_branch_labels.py",
+    "tests/eco/test_packaging.py",
+    "tests/stability/test_stability_variants.py",
     "tests/families/test_trace.py",
     "tests/solver/test_engine_paths.py",
 )

@@ -30,9 +30,10 @@ from dataclasses import dataclass
 
 from .errors import SolveError
 from .params import Params
+from .point import FamilyPoint
 from .shooting import Condition
 from .tolerances import Tolerances
-from .walk import STEEP, FamilyPoint, solve_given_p, step
+from .walk import STEEP, solve_given_p, step
 
 #: The largest step of the walk: in ln p (where the slope is at most STEEP) or in ln Q (where steeper).
 MAX_STEP_LNP = 0.3
@@ -87,19 +88,19 @@ def _next(point: FamilyPoint, kind: str, h: float, params: Params, tol: Toleranc
         )
     except SolveError:
         return None
-    predicted = point.lnQ + point.slope * h
-    if abs(cold.lnQ - predicted) <= CONTINUITY * abs(point.slope * h) + CONTINUITY_OFFSET:
+    predicted = point.lnQ + point.dlnQ_dlnp * h
+    if abs(cold.lnQ - predicted) <= CONTINUITY * abs(point.dlnQ_dlnp * h) + CONTINUITY_OFFSET:
         return cold
     return None
 
 
 def side_of_fold(point: FamilyPoint, params: Params, tol: Tolerances = WALK_TOL) -> Side:
-    """The branch of a converged solution with its tangent (`walk.FamilyPoint`), verified on its family.
+    """The branch of a converged solution with its tangent (`point.FamilyPoint`), verified on its family.
 
     Raises SolveError(reason="wrong_branch") where the side cannot be established (a singular slope,
     or a walk that does not get to a turning point).
     """
-    s = point.slope
+    s = point.dlnQ_dlnp
     if not math.isfinite(s) or s == 0.0:
         raise SolveError(
             f"the branch cannot be verified: d ln Q / d ln p = {s!r} at the solution", reason="wrong_branch"
@@ -108,12 +109,12 @@ def side_of_fold(point: FamilyPoint, params: Params, tol: Tolerances = WALK_TOL)
         return Side("high", None, 0)
     start = point
     for taken in range(1, MAX_STEPS + 1):
-        kind = "p" if abs(point.slope) <= STEEP else "Q"
-        h = _step_size(point.slope, kind)
+        kind = "p" if abs(point.dlnQ_dlnp) <= STEEP else "Q"
+        h = _step_size(point.dlnQ_dlnp, kind)
         nxt = None
         for _ in range(MAX_HALVINGS + 1):
             nxt = _next(point, kind, h, params, tol)
-            if nxt is not None and math.isfinite(nxt.slope):
+            if nxt is not None and math.isfinite(nxt.dlnQ_dlnp):
                 break
             nxt, h = None, h / 2
         if nxt is None:
@@ -124,7 +125,7 @@ def side_of_fold(point: FamilyPoint, params: Params, tol: Tolerances = WALK_TOL)
             if dilute is not None:
                 return Side("low", None, taken + dilute)
             break
-        if nxt.slope <= 0:
+        if nxt.dlnQ_dlnp <= 0:
             return Side("low" if kind == "p" else "high", nxt, taken)
         point = nxt
     raise SolveError(
@@ -145,13 +146,13 @@ def _joined_to_dilute_end(point: FamilyPoint, params: Params, tol: Tolerances) -
     for taken in range(MAX_STEPS + 1):
         if math.exp(point.lnP) <= DILUTE_END * point.problem.R:
             return taken
-        if not (0.0 < point.slope <= STEEP) or taken == MAX_STEPS:
+        if not (0.0 < point.dlnQ_dlnp <= STEEP) or taken == MAX_STEPS:
             return None
         h = -min(MAX_STEP_LNP, point.lnP - math.log(DILUTE_END * point.problem.R))
         nxt = None
         for _ in range(MAX_HALVINGS + 1):
             nxt = _next(point, "p", h, params, tol)
-            if nxt is not None and math.isfinite(nxt.slope):
+            if nxt is not None and math.isfinite(nxt.dlnQ_dlnp):
                 break
             nxt, h = None, h / 2
         if nxt is None:
@@ -178,7 +179,7 @@ class Fold:
 def _halving_step(point: FamilyPoint, kind: str, h: float, params: Params, tol: Tolerances) -> FamilyPoint:
     for _ in range(MAX_HALVINGS + 1):
         nxt = _next(point, kind, h, params, tol)
-        if nxt is not None and math.isfinite(nxt.slope) and nxt.slope != 0.0:
+        if nxt is not None and math.isfinite(nxt.dlnQ_dlnp) and nxt.dlnQ_dlnp != 0.0:
             return nxt
         h /= 2
     raise SolveError(f"the walk along the family stopped at p = {math.exp(point.lnP):.6g}", reason="no_convergence")
@@ -193,11 +194,11 @@ def nearest_fold(point: FamilyPoint, params: Params, tol: Tolerances = WALK_TOL)
     Raises SolveError where the walk stops.
     """
     for _ in range(MAX_STEPS):
-        s = point.slope
+        s = point.dlnQ_dlnp
         kind = "p" if abs(s) <= STEEP else "Q"
         h = _step_size(s, kind) * (math.copysign(1.0, s) if kind == "p" else 1.0)
         nxt = _halving_step(point, kind, h, params, tol)
-        if kind == "p" and (nxt.slope > 0) != (s > 0):
+        if kind == "p" and (nxt.dlnQ_dlnp > 0) != (s > 0):
             return _bracketed(point, nxt, params, tol)
         point = nxt
     raise SolveError("no maximum of Q found along the family", reason="no_convergence")
@@ -209,16 +210,16 @@ def _bracketed(a: FamilyPoint, b: FamilyPoint, params: Params, tol: Tolerances) 
         width = b.lnP - a.lnP
         if abs(width) <= FOLD_XTOL:
             break
-        x = a.lnP - a.slope * width / (b.slope - a.slope)
+        x = a.lnP - a.dlnQ_dlnp * width / (b.dlnQ_dlnp - a.dlnQ_dlnp)
         x = min(max(x, a.lnP + 0.1 * width if width > 0 else a.lnP + 0.9 * width),
                 a.lnP + 0.9 * width if width > 0 else a.lnP + 0.1 * width)  # fmt: skip
         near = a if abs(x - a.lnP) <= abs(x - b.lnP) else b
         m = _halving_step(near, "p", x - near.lnP, params, tol)
-        if (m.slope > 0) == (a.slope > 0):
+        if (m.dlnQ_dlnp > 0) == (a.dlnQ_dlnp > 0):
             a = m
         else:
             b = m
     d = abs(b.lnP - a.lnP)
     best = a if a.lnQ >= b.lnQ else b
-    upper = min(a.lnQ + abs(a.slope) * d, b.lnQ + abs(b.slope) * d)
+    upper = min(a.lnQ + abs(a.dlnQ_dlnp) * d, b.lnQ + abs(b.dlnQ_dlnp) * d)
     return Fold(math.exp(best.lnP), math.exp(best.lnQ), math.exp(max(upper, best.lnQ)))

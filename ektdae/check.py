@@ -31,10 +31,10 @@ from .dataset import VARIABLES, params_of, stored_solution
 from .errors import SolveError
 from .integrate import BED, COLLISIONAL, bed_pressure_at_surface, compile_region, region_kernels
 from .params import Params
-from .shooting import Condition, ShootingSystem, pressure_tangent, problem
+from .point import FamilyPoint
+from .shooting import Condition, ShootingSystem, problem
 from .state import N_STATE, State
 from .tolerances import Tolerances
-from .walk import FamilyPoint
 from .walls import wall_quantities, wall_residuals
 
 #: Relative tolerance of identities that rest on quadrature of the stored profiles (Simpson's rule).
@@ -291,18 +291,17 @@ def _check_slope_and_branch(ds, prm: Params, system: ShootingSystem, X, failures
     if ev.failure is not None:
         failures.append(f"the Jacobian at the stored unknowns failed: {ev.failure}")
         return
-    try:
-        tangent, slope = pressure_tangent(ev)
-    except np.linalg.LinAlgError:
+    point = FamilyPoint.at(system.problem, X, system.scales, ev)
+    if point.tangent is None:
         failures.append("the Jacobian at the stored unknowns is singular: no slope along the family")
         return
+    slope = point.dlnQ_dlnp
     stored = float(ds["dlnQ_dlnp"])
     if not math.isclose(stored, slope, rel_tol=SLOPE_RTOL, abs_tol=1e-6):
         failures.append(f"stored d ln Q / d ln p = {stored:.6g}, the Jacobian gives {slope:.6g}")
     branch = str(ds.attrs["branch"])
     if not verify or branch not in ("low", "high"):
         return
-    point = FamilyPoint(system.problem, X, system.scales, tangent, slope, float(ev.lnP), math.log(ev.Q))
     try:
         side = side_of_fold(point, prm).branch
     except SolveError as exc:

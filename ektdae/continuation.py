@@ -1,68 +1,25 @@
-"""Continuation along one family of steady solutions: a converged point with its tangent, the corrector from
-a neighbour (chord with an extrapolated Jacobian, or exact Newton), the cubic predictor, and the refinement
-of the fold (dQ/dlnp = 0) and of the bed onset. `families.trace` drives it.
+"""Continuation along one family of steady solutions: the corrector from a neighbour (chord with an
+extrapolated Jacobian, or exact Newton) of the cubic prediction through a point and the one before it
+(`point.FamilyPoint.predict`), and the refinement of the fold (dQ/dlnp = 0) and of the bed onset.
+`families.trace` drives it.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
-from functools import cached_property
 
 import numpy as np
 from scipy import optimize
 
 from .errors import SolveError
-from .guess import initial_unknowns, profile_scales, single_shoot_given_p, state_scales
-from .newton import NewtonResult, newton_chord, newton_exact
+from .guess import initial_unknowns, single_shoot_given_p, state_scales
+from .newton import newton_chord, newton_exact
 from .params import Params
-from .shooting import Condition, Evaluation, ShootingProblem, pressure_tangent, problem
+from .point import SAME_POINT_LNP, FamilyPoint
+from .shooting import Condition, ShootingProblem, problem
 from .solution import N_OUT
 from .tolerances import GUESS_TOL, Tolerances
-
-
-@dataclass
-class Point:
-    """One converged member of the family with the tangent dX/dlnP there."""
-
-    problem: ShootingProblem
-    X: np.ndarray
-    scales: np.ndarray  # the residual scales it was solved with (its Jacobian's rows are scaled by them)
-    nr: NewtonResult
-    ev: Evaluation
-    lnP: float
-    Q: float
-    tangent: np.ndarray  # dX/dlnP
-    dlnQ_dlnp: float
-
-    @property
-    def has_bed(self) -> bool:
-        return self.problem.has_bed
-
-    @cached_property
-    def own_scales(self) -> np.ndarray:
-        """Residual scales from this point's own states, for the next points of the family.
-
-        A family's states change by orders of magnitude (z = q/T from ~1 in dilute flow to ~300 in
-        dense flow at R = 20): with the scales of a dilute start, a dense point's continuity residual in
-        z was absolute, its integration noise ~3e-9 against root_tol 5e-9, and the corrector stalled.
-        """
-        return profile_scales(self.ev.segments)
-
-    def jacobian_in(self, scales: np.ndarray) -> np.ndarray:
-        """This point's shooting Jacobian with its residual rows divided by other scales."""
-        lay = self.problem.unknowns
-        return self.ev.J * (lay.residual_divisors(self.scales) / lay.residual_divisors(scales))[:, None]
-
-    @property
-    def x0(self) -> float:
-        """ln(nu_c - nu(0)) of a fully collisional point."""
-        return float(self.X[self.problem.unknowns.index("x0")])
-
-    @property
-    def h2(self) -> float:
-        return float(self.X[self.problem.unknowns.index("h2")]) if self.has_bed else 0.0
 
 
 class Tracer:
@@ -74,7 +31,7 @@ class Tracer:
         self.m_bed, self.m_coll = segments
         self.log = log
         self.corrections = 0
-        self.previous: dict[int, Point] = {}  # id(point) -> the point before it on the family
+        self.previous: dict[int, FamilyPoint] = {}  # id(point) -> the point before it on the family
 
     def problem(self, has_bed: bool, kind: str, value: float = math.nan) -> ShootingProblem:
         return problem(self.R, has_bed, Condition(kind, value), (self.m_bed, self.m_coll))
@@ -84,9 +41,9 @@ class Tracer:
         prob: ShootingProblem,
         X0: np.ndarray,
         scales: np.ndarray,
-        base: Point | None = None,
+        base: FamilyPoint | None = None,
         lnP: float | None = None,
-    ) -> Point | None:
+    ) -> FamilyPoint | None:
         """Correct the prediction X0 (at wall pressure ~exp(lnP)) onto the family: quasi-Newton from base."""
         if base is not None and base.has_bed == prob.has_bed:
             # chord iterations on the neighbour's Jacobian, its last row made this problem's condition
@@ -98,17 +55,17 @@ class Tracer:
                 J0[-1] = dQ / prob.condition.value
             else:
                 J0[-1] = np.eye(len(J0))[prob.unknowns.index("x0")]
-            nr, ev = newton_chord(prob, X0, J0, self.params, self.tol, scales, n_out=N_OUT)
+            nr = newton_chord(prob, X0, J0, self.params, self.tol, scales, n_out=N_OUT)
         else:
-            nr, ev = newton_exact(prob, X0, self.params, self.tol, scales)
+            nr = newton_exact(prob, X0, self.params, self.tol, scales)
         self.corrections += 1
-        if not nr.success or ev is None or ev.failure is not None:
+        if not nr.success or nr.jacobian is None:
             return None
-        t, d = pressure_tangent(ev)
-        return Point(prob, nr.X, scales, nr, ev, ev.lnP, ev.Q, t, d)
+        point = FamilyPoint.of(nr)
+        return point if point.tangent is not None else None  # singular there: no tangent to continue along
 
     def _jacobian_at(
-        self, base: Point, lnP: float | None, scales: np.ndarray
+        self, base: FamilyPoint, lnP: float | None, scales: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The shooting Jacobian (rows scaled by scales; and d lnP/dX, dQ/dX) at lnP, extrapolated from
         base and the point before it.
@@ -123,14 +80,14 @@ class Tracer:
             or prev is None
             or prev.has_bed != base.has_bed
             or prev.ev.J.shape != J.shape
-            or abs(base.lnP - prev.lnP) < 1e-12
+            or abs(base.lnP - prev.lnP) < SAME_POINT_LNP
         ):
             return J, dlnP, dQ
         c = (lnP - base.lnP) / (base.lnP - prev.lnP)
         J_prev = prev.jacobian_in(scales)
         return J + c * (J - J_prev), dlnP + c * (dlnP - prev.ev.dlnP), dQ + c * (dQ - prev.ev.dQ)
 
-    def cold(self, P: float, hint=None) -> Point:
+    def cold(self, P: float, hint=None) -> FamilyPoint:
         shot = single_shoot_given_p(P, self.R, self.params, GUESS_TOL, hint=hint)
         prob = self.problem(shot.has_bed, "p", P)
         X0 = initial_unknowns(prob, shot, self.params, self.tol)
@@ -139,52 +96,33 @@ class Tracer:
             raise SolveError(f"trace: no converged solution at p = {P:.6g} for R = {self.R:g}", reason="no_convergence")
         return pt
 
-    def at_p(self, base: Point, lnP: float) -> Point | None:
+    def _predict(self, base: FamilyPoint, lnP: float) -> np.ndarray:
+        """The cubic predictor through base and the point before it on the family (`FamilyPoint.predict`)."""
+        return base.predict(lnP - base.lnP, self.previous.get(id(base)))
+
+    def at_p(self, base: FamilyPoint, lnP: float) -> FamilyPoint | None:
         X0 = self._predict(base, lnP)
         return self.point(self.problem(base.has_bed, "p", math.exp(lnP)), X0, base.own_scales, base, lnP)
 
-    def at_Q(self, base: Point, lnQ: float) -> Point | None:
-        dlnP = (lnQ - math.log(base.Q)) / base.dlnQ_dlnp
-        X0 = self._predict(base, base.lnP + dlnP)
-        return self.point(self.problem(base.has_bed, "Q", math.exp(lnQ)), X0, base.own_scales, base, base.lnP + dlnP)
+    def at_Q(self, base: FamilyPoint, lnQ: float) -> FamilyPoint | None:
+        lnP = base.lnP + base.dlnp_to_lnQ(lnQ)
+        X0 = self._predict(base, lnP)
+        return self.point(self.problem(base.has_bed, "Q", math.exp(lnQ)), X0, base.own_scales, base, lnP)
 
-    def _predict(self, base: Point, lnP: float) -> np.ndarray:
-        """Third-order predictor: the cubic through base and the point before it with their tangents.
-
-        (Hermite extrapolation in ln p; the tangent alone where there is no previous point of the same
-        kind.) Its error, ~1e-6 of the scaled residual at steps of 0.05, leaves the corrector two
-        quasi-Newton steps (docs/performance.md).
-        """
-        d = lnP - base.lnP
-        prev = self.previous.get(id(base))
-        if prev is None or prev.has_bed != base.has_bed or prev.X.shape != base.X.shape:
-            return base.X + d * base.tangent
-        h = base.lnP - prev.lnP
-        if abs(h) < 1e-12:
-            return base.X + d * base.tangent
-        t = 1.0 + d / h  # position on the interval [prev, base] = [0, 1]
-        h00, h10 = 2 * t**3 - 3 * t**2 + 1, t**3 - 2 * t**2 + t
-        h01, h11 = -2 * t**3 + 3 * t**2, t**3 - t**2
-        return h00 * prev.X + h10 * h * prev.tangent + h01 * base.X + h11 * h * base.tangent
-
-    def at_x0(self, base: Point, x0: float) -> Point | None:
+    def at_x0(self, base: FamilyPoint, x0: float) -> FamilyPoint | None:
         """A fully collisional point with the centreline at x0 = ln(nu_c - nu(0)) (p free)."""
-        i = base.problem.unknowns.index("x0")
-        dlnP = (x0 - base.x0) / base.tangent[i] if base.tangent[i] != 0 else 0.0
-        X0 = self._predict(base, base.lnP + dlnP)
-        return self.point(self.problem(False, "x0", x0), X0, base.own_scales, base, base.lnP + dlnP)
+        lnP = base.lnP + base.dlnp_to_x0(x0)
+        X0 = self._predict(base, lnP)
+        return self.point(self.problem(False, "x0", x0), X0, base.own_scales, base, lnP)
 
-    def onset(self, base: Point) -> Point | None:
+    def onset(self, base: FamilyPoint) -> FamilyPoint | None:
         """The bed onset from a fully collisional point: nu(0) = nu_c - eps_i with p free."""
-        target = math.log(self.params.eps_i)
-        i = base.problem.unknowns.index("x0")
-        dlnP = (target - base.x0) / base.tangent[i] if base.tangent[i] != 0 else 0.0
-        X0 = base.X + dlnP * base.tangent
+        X0 = base.predict(base.dlnp_to_x0(math.log(self.params.eps_i)))  # along the tangent alone
         return self.point(self.problem(False, "onset"), X0, base.own_scales, base)
 
-    def fold(self, a: Point, b: Point) -> Point | None:
+    def fold(self, a: FamilyPoint, b: FamilyPoint) -> FamilyPoint | None:
         """dQ/dlnP = 0 between two points where it changes sign (brentq on the exact derivative)."""
-        cache: dict[float, Point] = {}
+        cache: dict[float, FamilyPoint] = {}
 
         def g(lnP: float) -> float:
             # predict from the nearest point found so far: the chord corrector then takes few steps
@@ -205,7 +143,7 @@ class Tracer:
         return cache.get(lnP) or self.at_p(a, lnP)
 
 
-def onset_by_bisection(tr: Tracer, below: Point, above: Point, rtol: float = 1e-7) -> Point | None:
+def onset_by_bisection(tr: Tracer, below: FamilyPoint, above: FamilyPoint, rtol: float = 1e-7) -> FamilyPoint | None:
     """The bed onset between a fully collisional point and one with a bed, by bisection in ln p."""
     lo, hi = below, above
     while hi.lnP - lo.lnP > rtol:
@@ -222,7 +160,7 @@ def onset_by_bisection(tr: Tracer, below: Point, above: Point, rtol: float = 1e-
     return tr.onset(lo) or lo
 
 
-def fold_past_onset(tr: Tracer, onset: Point, started: Point) -> Point | None:
+def fold_past_onset(tr: Tracer, onset: FamilyPoint, started: FamilyPoint) -> FamilyPoint | None:
     """The fold between the bed onset and the first point with a bed: refined on the bed branch."""
     for frac in (1e-5, 1e-4):
         P = math.exp(onset.lnP) * (1.0 + frac)

@@ -292,7 +292,7 @@ class StoredSolution:
     root_tol: float
     p: float
     Q: float
-    slope: float
+    dlnQ_dlnp: float
 
 
 def stored_solution(ds: xr.Dataset) -> StoredSolution:
@@ -315,7 +315,7 @@ def stored_solution(ds: xr.Dataset) -> StoredSolution:
         root_tol=float(a["root_tol"]),
         p=float(ds["p"]),
         Q=float(ds["Q"]),
-        slope=float(ds["dlnQ_dlnp"]) if "dlnQ_dlnp" in ds else float("nan"),
+        dlnQ_dlnp=float(ds["dlnQ_dlnp"]) if "dlnQ_dlnp" in ds else float("nan"),
     )
 
 

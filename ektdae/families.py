@@ -17,7 +17,7 @@ import numpy as np
 import xarray as xr
 
 from .check import check
-from .continuation import Point, Tracer, fold_past_onset, onset_by_bisection
+from .continuation import Tracer, fold_past_onset, onset_by_bisection
 from .dataset import (
     KIND_TRACE,
     PROFILES,
@@ -33,6 +33,7 @@ from .dataset import (
 from .errors import SolveError
 from .inputs import check_R, check_segments
 from .params import Params
+from .point import FamilyPoint
 from .progress import bar, logger
 from .solution import build_dataset
 from .tolerances import Tolerances
@@ -162,10 +163,10 @@ class _Family:
     """What the continuation loop has found so far: the points in family order, the fold and onset, the
     next step, the failures in a row, and why it stopped."""
 
-    points: list[Point]
+    points: list[FamilyPoint]
     h: float
-    fold: Point | None = None
-    onset: Point | None = None
+    fold: FamilyPoint | None = None
+    onset: FamilyPoint | None = None
     failures: int = 0
     stop_reason: str = "max_points"
 
@@ -212,7 +213,7 @@ def _padded(v: np.ndarray, width: int) -> np.ndarray:
     return out
 
 
-def _towards_onset(tr: Tracer, params: Params, fam: _Family, cur: Point, use_Q: bool) -> str | None:
+def _towards_onset(tr: Tracer, params: Params, fam: _Family, cur: FamilyPoint, use_Q: bool) -> str | None:
     """Before a step from a fully collisional point: locate the bed onset where the step would cross it
     (or steps fail on the dense side of the fold, where the centreline approaching nu_c makes the no-bed
     corrector stiff), then start the branch with a bed. _NEXT or _STOP where it decided the iteration,
@@ -250,7 +251,7 @@ def _towards_onset(tr: Tracer, params: Params, fam: _Family, cur: Point, use_Q: 
     return _start_bed_branch(tr, fam)
 
 
-def _add_onset(tr: Tracer, fam: _Family, cur: Point, onset: Point, message: str) -> None:
+def _add_onset(tr: Tracer, fam: _Family, cur: FamilyPoint, onset: FamilyPoint, message: str) -> None:
     """Record the onset found from cur, and the fold first where it lies between them."""
     tr.log(message)
     if fam.fold is None and cur.dlnQ_dlnp > 0 >= onset.dlnQ_dlnp:
@@ -286,7 +287,7 @@ def _start_bed_branch(tr: Tracer, fam: _Family) -> str:
     return _NEXT
 
 
-def _step(tr: Tracer, fam: _Family, cur: Point, use_Q: bool) -> Point | None:
+def _step(tr: Tracer, fam: _Family, cur: FamilyPoint, use_Q: bool) -> FamilyPoint | None:
     """The next point of the family from cur by continuation (a cold solve after repeated failures)."""
     h = fam.h
     if use_Q:
@@ -310,7 +311,7 @@ def _step(tr: Tracer, fam: _Family, cur: Point, use_Q: bool) -> Point | None:
     return nxt
 
 
-def _accept(tr: Tracer, fam: _Family, cur: Point, nxt: Point, step: float, pb) -> None:
+def _accept(tr: Tracer, fam: _Family, cur: FamilyPoint, nxt: FamilyPoint, step: float, pb) -> None:
     """Add a converged step to the family (the fold first where the slope changed sign) and size the next."""
     fam.failures = 0
     tr.previous[id(nxt)] = cur
@@ -330,7 +331,7 @@ def _accept(tr: Tracer, fam: _Family, cur: Point, nxt: Point, step: float, pb) -
     pb.set_postfix_str(f"p={math.exp(nxt.lnP):.4g} Q={nxt.Q:.4g}")
 
 
-def _trace_dataset(tr: Tracer, points: list[Point], fold, onset, stop_reason: str, wall: float) -> xr.Dataset:
+def _trace_dataset(tr: Tracer, points: list[FamilyPoint], fold, onset, stop_reason: str, wall: float) -> xr.Dataset:
     # continuation order: along the family from the dilute end (neither p nor Q need be monotone)
     allpts = list({id(p): p for p in points}.values())
     p_fold = math.exp(fold.lnP) if fold is not None else math.nan
@@ -339,7 +340,7 @@ def _trace_dataset(tr: Tracer, points: list[Point], fold, onset, stop_reason: st
     profiles: dict[str, list] = {k: [] for k in PROFILES}
     regions = []
     for pt in allpts:
-        ds = build_dataset(pt.nr, tr.params, tr.tol, "n/a (trace point)", 0.0, slope=pt.dlnQ_dlnp)
+        ds = build_dataset(pt.nr, tr.params, tr.tol, "n/a (trace point)", 0.0, dlnQ_dlnp=pt.dlnQ_dlnp)
         check(ds, reintegrate=False)  # every point is verified like a solve (build_dataset re-integrated it)
         rows.append({k: float(ds[k]) for k in SCALARS})
         on_r = profiles_on_r(ds, r)

@@ -24,8 +24,11 @@ class NewtonResult:
     message: str  # why it was accepted, or why not
     success: bool
     system: ShootingSystem
-    #: the plain evaluation at X with dense output, where the driver made it (`newton_warm`'s n_out)
+    #: the plain evaluation at X with dense output, where the driver made it (the drivers' n_out)
     evaluation: Evaluation | None = None
+    #: the evaluation with the Jacobian at X, where the driver made one (the tangent there:
+    #: `point.FamilyPoint.of`); `newton` (MINPACK) makes none at its solution
+    jacobian: Evaluation | None = None
 
 
 #: A converged iterate whose residual is above root_tol / POLISH gets one more step (kept if it is better):
@@ -59,6 +62,20 @@ def broyden_update(H: np.ndarray, step: np.ndarray, dF: np.ndarray) -> np.ndarra
     if abs(denom) > DEGENERATE:
         H = H + np.outer(step - HdF, step @ H) / denom
     return H
+
+
+def _inverse(J: np.ndarray) -> np.ndarray | None:
+    """The inverse of a Jacobian for Broyden's iterations; None where it is singular or not finite.
+
+    numpy's inv, not scipy's lu_solve against the identity: that multi-column solve woke scipy's OpenBLAS
+    threads, which then spin and took a second core (trace R=12: 10.1 s of process time for 7.1 s of wall
+    time).
+    """
+    try:
+        H = np.linalg.inv(J)
+    except (np.linalg.LinAlgError, ValueError):
+        return None
+    return H if np.all(np.isfinite(H)) else None
 
 
 def _accepted(driver: str, residual: float, tol: Tolerances) -> str:
@@ -144,6 +161,10 @@ def newton(prob: ShootingProblem, X0: np.ndarray, params: Params, tol: Tolerance
     return NewtonResult(X, res, count["nj"], count["n"], msg, ok, system)
 
 
+#: `newton_exact` halves a step that does not decrease the residual down to this fraction of a full step.
+MIN_DAMPING = 1e-3
+
+
 def newton_exact(
     prob: ShootingProblem,
     X0: np.ndarray,
@@ -152,12 +173,12 @@ def newton_exact(
     scales: np.ndarray,
     max_iter: int = 12,
     fallback: bool = True,
-) -> tuple[NewtonResult, Evaluation | None]:
+) -> NewtonResult:
     """Damped Newton with the exact Jacobian (used by continuation, where the predictor is close).
 
     Convergence is judged on plain evaluations (the state integrated alone): the integration that
     carries the variational equations steps differently and its state is not the reference.
-    Returns the result and the Jacobian evaluation at the solution (for the next tangent). With
+    The result carries the Jacobian evaluation at the solution (for the next tangent). With
     fallback, `newton` (scipy.optimize.root) takes over when the plain iteration does not converge;
     without, the best iterate is returned unconverged (a warm start then starts cold).
     """
@@ -166,7 +187,6 @@ def newton_exact(
     plain = system.evaluate(X, jac=False)
     n_jac, n_fun = 0, 1
     norm = plain.max_residual
-    ev: Evaluation | None = None
     for _ in range(max_iter):
         if plain.failure is not None:
             break
@@ -175,14 +195,14 @@ def newton_exact(
         if ev.failure is not None:
             break
         if norm < tol.root_tol:
-            return NewtonResult(X, norm, n_jac, n_fun, _accepted("Newton", norm, tol), True, system), ev
+            return NewtonResult(X, norm, n_jac, n_fun, _accepted("Newton", norm, tol), True, system, jacobian=ev)
         try:
             dX = np.linalg.solve(ev.J, -plain.F)
         except np.linalg.LinAlgError:
             break
         lam = 1.0
         accepted = False
-        while lam > 1e-3:
+        while lam > MIN_DAMPING:
             Xn = X + lam * dX
             evn = system.evaluate(Xn, jac=False)
             n_fun += 1
@@ -197,12 +217,31 @@ def newton_exact(
         ev = system.evaluate(X, jac=True)
         n_jac += 1
         if ev.failure is None:
-            return NewtonResult(X, norm, n_jac, n_fun, _accepted("Newton", norm, tol), True, system), ev
+            return NewtonResult(X, norm, n_jac, n_fun, _accepted("Newton", norm, tol), True, system, jacobian=ev)
     if not fallback:
-        return NewtonResult(X, norm, n_jac, n_fun, f"not converged (Newton): residual {norm:.3g}", False, system), None
+        return NewtonResult(X, norm, n_jac, n_fun, f"not converged (Newton): residual {norm:.3g}", False, system)
     nr = newton(prob, X0, params, tol, scales)
-    ev = nr.system.evaluate(nr.X, jac=True) if nr.success else None
-    return nr, ev
+    if nr.success:
+        ev = nr.system.evaluate(nr.X, jac=True)
+        nr.jacobian = ev if ev.failure is None else None
+    return nr
+
+
+#: A quasi-Newton step that leaves more than CHORD_SLOW (`newton_chord`) or STALLED (`newton_warm`) of the
+#: residual has stopped contracting. The chord starts from a cubic predictor with an extrapolated
+#: Jacobian (residuals ~1e-6, steps contracting ~10x) and hands a slow iteration to `newton_exact`; the
+#: warm driver starts from a predictor up to a step of the walk away and takes a fresh exact Jacobian.
+CHORD_SLOW = 0.7
+STALLED = 0.25
+#: The chord's residual at the integration noise: below NOISE_FLOOR x root_tol a step that does not
+#: contract is retried FLOOR_STEPS times on the current inverse before the exact Newton takes over.
+NOISE_FLOOR = 10.0
+FLOOR_STEPS = 2
+#: `newton_warm` judges convergence at its predictor on a plain integration where the Jacobian's own
+#: residual there is below NOISE_JUDGE x root_tol (the two integrations differ by ~1e-9).
+NOISE_JUDGE = 100
+#: `newton_warm` backtracks on the plain residual by halving down to this fraction of a full step.
+MIN_BACKTRACK = 0.2
 
 
 def newton_chord(
@@ -214,7 +253,7 @@ def newton_chord(
     scales: np.ndarray,
     max_iter: int = 10,
     n_out: int | None = None,
-) -> tuple[NewtonResult, Evaluation | None]:
+) -> NewtonResult:
     """Quasi-Newton iterations from a given Jacobian (a neighbour's), then the exact Jacobian at the solution.
 
     Each iteration costs one residual evaluation without sensitivities. The neighbour's inverse Jacobian
@@ -223,19 +262,13 @@ def newton_chord(
     it. Falls back to `newton_exact` when it does not contract. With n_out, an evaluation after a step
     from a residual below NEAR x root_tol is made with n_out output points, and is the result's
     `evaluation` if it converges (as in `newton_warm`: the Dataset then needs no re-integration).
+    Its residual_evaluations count the integration with the Jacobian at the solution too (the trace's
+    step-effort table, `families.STEP_GROWTH`, was measured on that count).
     """
     system = ShootingSystem(prob, params, tol, scales)
     X = np.array(X0, dtype=float)
-    if not np.all(np.isfinite(J0)):
-        return newton_exact(prob, X0, params, tol, scales)
-    try:
-        # the inverse of the neighbour's Jacobian. numpy's inv, not scipy's lu_solve against the identity:
-        # that multi-column solve woke scipy's OpenBLAS threads, which then spin and took a second core
-        # (trace R=12: 10.1 s of process time for 7.1 s of wall time)
-        H = np.linalg.inv(J0)
-    except (np.linalg.LinAlgError, ValueError):
-        return newton_exact(prob, X0, params, tol, scales)
-    if not np.all(np.isfinite(H)):
+    H = _inverse(J0) if np.all(np.isfinite(J0)) else None
+    if H is None:
         return newton_exact(prob, X0, params, tol, scales)
     norm_prev = math.inf
     n_fun = floor_steps = 0
@@ -251,10 +284,10 @@ def newton_chord(
             evj = system.evaluate(X, jac=True)
             if evj.failure is None:
                 done = _accepted("Broyden", norm, tol)
-                return NewtonResult(X, norm, 1, n_fun + 1, done, True, system, ev if dense else None), evj
+                return NewtonResult(X, norm, 1, n_fun + 1, done, True, system, ev if dense else None, evj)
             break
-        if norm > 0.7 * norm_prev:
-            if norm < 10.0 * tol.root_tol and floor_steps < 2:
+        if norm > CHORD_SLOW * norm_prev:
+            if norm < NOISE_FLOOR * tol.root_tol and floor_steps < FLOOR_STEPS:
                 # at the integration noise (~1e-9 in the dense flows of wide chutes): the residual no
                 # longer contracts but is close. A chord step on the current H samples it again at a
                 # fraction of the exact Newton's cost; no Broyden update from noise
@@ -279,7 +312,7 @@ def newton_warm(
     scales: np.ndarray,
     max_iter: int = 10,
     n_out: int | None = None,
-) -> tuple[NewtonResult, Evaluation | None]:
+) -> NewtonResult:
     """Newton from a predictor (a neighbour's solution moved along its tangent): the exact Jacobian at
     the predictor, Broyden's ("good") updates of its inverse after every step, a fresh exact Jacobian
     where they stop contracting, and the exact Jacobian at the solution (for the tangent there). No
@@ -296,91 +329,131 @@ def newton_warm(
     profiles then need no re-integration (the same integration, whose end states do not depend on the
     output points).
     """
-    system = ShootingSystem(prob, params, tol, scales)
-    # far from the solution a residual needs no 1e-9 accuracy: integrate there at LOOSE x rtol and atol
-    # (noise ~1e-7 against residuals above 1e-4; ~0.65x the time). Convergence is judged at tol.
-    loose = ShootingSystem(prob, params, replace(tol, rtol=tol.rtol * LOOSE, atol=tol.atol * LOOSE), scales)
-    X = np.array(X0, dtype=float)
-    n_jac = n_fun = 0
-    norm = math.inf
-    dense: Evaluation | None = None  # the plain evaluation at X, if it was made with n_out
+    return _WarmNewton(prob, X0, params, tol, scales, max_iter, n_out).run()
 
-    def result(ok: bool, message: str) -> NewtonResult:
+
+class _WarmNewton:
+    """The state of one `newton_warm` iteration: the iterate X, its plain residual F and norm, the inverse
+    Jacobian H (exact, or updated since; None: take a fresh one) and what it cost."""
+
+    def __init__(self, prob, X0, params: Params, tol: Tolerances, scales, max_iter: int, n_out: int | None):
+        self.tol, self.max_iter, self.n_out = tol, max_iter, n_out
+        self.system = ShootingSystem(prob, params, tol, scales)
+        # far from the solution a residual needs no 1e-9 accuracy: integrate there at LOOSE x rtol and atol
+        # (noise ~1e-7 against residuals above 1e-4; ~0.65x the time). Convergence is judged at tol.
+        self.loose = ShootingSystem(prob, params, replace(tol, rtol=tol.rtol * LOOSE, atol=tol.atol * LOOSE), scales)
+        self.X = np.array(X0, dtype=float)
+        self.F: np.ndarray | None = None  # the plain residual at X, once known
+        self.H: np.ndarray | None = None
+        self.norm = math.inf
+        self.n_jac = self.n_fun = 0
+        self.dense: Evaluation | None = None  # the plain evaluation at X, if it was made with n_out
+
+    def run(self) -> NewtonResult:
+        """Steps until converged, or max_iter plain evaluations."""
+        while self.n_fun < self.max_iter:
+            done = self._fresh_jacobian() if self.H is None else None
+            if done is None:
+                done = self._step()
+            if done is not None:
+                return done
+        return self._result(False, f"not converged (Broyden): {self.n_fun} residual evaluations")
+
+    def _result(self, ok: bool, message: str, jacobian: Evaluation | None = None) -> NewtonResult:
+        system, loose = self.system, self.loose
         system.n_integrations += loose.n_integrations  # the work of both, on the one system reported
         system.nfev += loose.nfev
         loose.n_integrations = loose.nfev = 0
-        return NewtonResult(X, norm, n_jac, n_fun, message, ok, system, dense if ok else None)
+        dense = self.dense if ok else None
+        return NewtonResult(self.X, self.norm, self.n_jac, self.n_fun, message, ok, system, dense, jacobian)
 
-    def plain(Xn: np.ndarray, full_step: bool) -> Evaluation:
-        nonlocal n_fun
-        n_fun += 1
-        if norm > FAR * tol.rtol:
-            return loose.evaluate(Xn, jac=False)
-        return system.evaluate(Xn, jac=False, n_out=n_out if full_step and norm < NEAR * tol.root_tol else None)
+    def _plain(self, Xn: np.ndarray, full_step: bool) -> Evaluation:
+        """The residual at Xn without sensitivities: loose while far, with n_out output points where a full
+        step from near the solution may well converge."""
+        self.n_fun += 1
+        if self.norm > FAR * self.tol.rtol:
+            return self.loose.evaluate(Xn, jac=False)
+        near = full_step and self.norm < NEAR * self.tol.root_tol
+        return self.system.evaluate(Xn, jac=False, n_out=self.n_out if near else None)
 
-    def made_dense(ev: Evaluation) -> Evaluation | None:
+    def _made_dense(self, ev: Evaluation) -> Evaluation | None:
+        n_out = self.n_out
         return ev if n_out and ev.failure is None and len(ev.segments[-1].y) == n_out else None
 
-    def converged() -> tuple[NewtonResult, Evaluation | None]:
-        nonlocal n_jac
-        evj = system.evaluate(X, jac=True)
-        n_jac += 1
-        if evj.failure is not None:
-            return result(False, f"not converged (Broyden): the Jacobian at the solution: {evj.failure}"), None
-        return result(True, _accepted("Broyden", norm, tol)), evj
+    def _fresh_jacobian(self) -> NewtonResult | None:
+        """The exact Jacobian at X and its inverse H (at the predictor: the residual there, too). A result
+        where that ends the iteration, else None."""
+        ev = self.system.evaluate(self.X, jac=True)  # at LOOSE it took nearly as long (the variational columns)
+        self.n_jac += 1
+        if ev.failure is not None:
+            return self._result(False, f"not converged (Broyden): {ev.failure}")
+        self.H = _inverse(ev.J)
+        if self.H is None:
+            return self._result(False, "not converged (Broyden): singular Jacobian")
+        return self._residual_at_predictor(ev) if self.F is None else None
 
-    F: np.ndarray | None = None  # the plain residual at X, once known
-    H: np.ndarray | None = None  # the inverse Jacobian (exact, or updated since)
-    ratio = 1.0  # the last contraction of the residual
-    while n_fun < max_iter:
-        if H is None:  # an exact Jacobian at X
-            ev = system.evaluate(X, jac=True)  # at LOOSE it took nearly as long (the variational columns)
-            n_jac += 1
-            if ev.failure is not None:
-                return result(False, f"not converged (Broyden): {ev.failure}"), None
-            try:
-                H = np.linalg.inv(ev.J)  # numpy's inv, not scipy's multi-column solve: see newton_chord
-            except np.linalg.LinAlgError:
-                H = None
-            if H is None or not np.all(np.isfinite(H)):
-                return result(False, "not converged (Broyden): singular Jacobian"), None
-            if F is None:
-                norm = ev.max_residual
-                if norm < 100 * tol.root_tol:  # near the integration noise: judge on a plain integration
-                    first = plain(X, True)
-                    if first.failure is not None:
-                        return result(False, f"not converged (Broyden): {first.failure}"), None
-                    F, norm = first.F, first.max_residual
-                    dense = made_dense(first)
-                    if norm < tol.root_tol:
-                        return result(True, _accepted("Broyden", norm, tol)), ev
-                else:
-                    F = ev.F
-        dX = -(H @ F)
+    def _residual_at_predictor(self, ev: Evaluation) -> NewtonResult | None:
+        """F at the predictor: the Jacobian's own residual, or near the integration noise a plain one (which
+        may already be converged)."""
+        self.norm = ev.max_residual
+        if not self.norm < NOISE_JUDGE * self.tol.root_tol:
+            self.F = ev.F
+            return None
+        first = self._plain(self.X, True)
+        if first.failure is not None:
+            return self._result(False, f"not converged (Broyden): {first.failure}")
+        self.F, self.norm = first.F, first.max_residual
+        self.dense = self._made_dense(first)
+        if self.norm < self.tol.root_tol:
+            return self._result(True, _accepted("Broyden", self.norm, self.tol), jacobian=ev)
+        return None
+
+    def _step(self) -> NewtonResult | None:
+        """One step along -H F, backtracked; then converged, a fresh Jacobian (stalled), or Broyden's update."""
+        moved = self._backtracked(-(self.H @ self.F))
+        if moved is None:
+            return self._result(False, "not converged (Broyden): no decrease of the residual")
+        Xn, evn = moved
+        step, dF = Xn - self.X, evn.F - self.F
+        ratio = evn.max_residual / self.norm
+        self.X, self.F, self.norm = Xn, evn.F, evn.max_residual
+        self.dense = self._made_dense(evn)
+        root_tol = self.tol.root_tol
+        if self.norm < root_tol and (self.norm <= root_tol / POLISH or ratio > STALLED):
+            return self._at_solution()
+        if ratio > STALLED:
+            self.H = None  # Broyden's updates stopped contracting: a fresh Jacobian here
+            return None
+        self.H = broyden_update(self.H, step, dF)
+        if self.norm < root_tol:  # converged, but not to the noise: one more step (POLISH), kept if better
+            self._polish()
+            return self._at_solution()
+        return None
+
+    def _backtracked(self, dX: np.ndarray) -> tuple[np.ndarray, Evaluation] | None:
+        """X + lam dX with the largest lam = 1, 1/2, ... that decreases the plain residual (a far predictor
+        can overshoot with a full step); None below MIN_BACKTRACK or past max_iter."""
         lam = 1.0
-        while True:  # backtrack on the plain residual: a far predictor can overshoot with a full step
-            Xn = X + lam * dX
-            evn = plain(Xn, lam == 1.0)
-            if evn.failure is None and evn.max_residual < norm:
-                break
-            if lam < 0.2 or n_fun >= max_iter:
-                return result(False, "not converged (Broyden): no decrease of the residual"), None
+        while True:
+            Xn = self.X + lam * dX
+            evn = self._plain(Xn, lam == 1.0)
+            if evn.failure is None and evn.max_residual < self.norm:
+                return Xn, evn
+            if lam < MIN_BACKTRACK or self.n_fun >= self.max_iter:
+                return None
             lam *= 0.5
-        step, dF = Xn - X, evn.F - F
-        ratio = evn.max_residual / norm
-        X, F, norm = Xn, evn.F, evn.max_residual
-        dense = made_dense(evn)
-        if norm < tol.root_tol and (norm <= tol.root_tol / POLISH or ratio > 0.25):
-            return converged()
-        if ratio > 0.25:
-            H = None  # Broyden's updates stopped contracting: a fresh Jacobian here
-            continue
-        H = broyden_update(H, step, dF)
-        if norm < tol.root_tol:  # converged, but not to the noise: one more step (POLISH), kept if better
-            Xn = X - H @ F
-            evn = plain(Xn, True)
-            if evn.failure is None and evn.max_residual < norm:
-                X, norm = Xn, evn.max_residual
-                dense = made_dense(evn)
-            return converged()
-    return result(False, f"not converged (Broyden): {n_fun} residual evaluations"), None
+
+    def _polish(self) -> None:
+        Xn = self.X - self.H @ self.F
+        evn = self._plain(Xn, True)
+        if evn.failure is None and evn.max_residual < self.norm:
+            self.X, self.norm = Xn, evn.max_residual
+            self.dense = self._made_dense(evn)
+
+    def _at_solution(self) -> NewtonResult:
+        """The exact Jacobian at the converged X (for the tangent there)."""
+        evj = self.system.evaluate(self.X, jac=True)
+        self.n_jac += 1
+        if evj.failure is not None:
+            return self._result(False, f"not converged (Broyden): the Jacobian at the solution: {evj.failure}")
+        return self._result(True, _accepted("Broyden", self.norm, self.tol), jacobian=evj)

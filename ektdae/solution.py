@@ -80,12 +80,12 @@ def build_dataset(
     branch: str,
     wall_time: float,
     *,
-    slope: float = math.nan,
+    dlnQ_dlnp: float = math.nan,
 ) -> xr.Dataset:
     """Dense profiles of a converged shooting solution as a labelled Dataset.
 
-    branch is what the solution was verified to be ("low", "high", or "n/a (p given)"); slope is
-    d ln Q / d ln p at the solution (NaN where it was not computed).
+    branch is what the solution was verified to be ("low", "high", or "n/a (p given)"); dlnQ_dlnp
+    is d ln Q / d ln p at the solution (NaN where it was not computed).
     """
     ev = _dense_evaluation(nr)
     profs = [_segment_profile(sg, params) for sg in ev.segments]
@@ -93,7 +93,7 @@ def build_dataset(
     for pr in profs:
         pr["shear_work"] = pr["s"] * pr["du"]
     scalars = _scalars(nr, ev, profs, regions, params)
-    scalars["dlnQ_dlnp"] = float(slope)
+    scalars["dlnQ_dlnp"] = float(dlnQ_dlnp)
     prof = _one_profile(profs, regions)
     R = nr.system.problem.R
     y = prof["y"]

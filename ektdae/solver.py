@@ -24,20 +24,12 @@ from .newton import NewtonResult, newton_warm
 from .params import Params
 from .plane_shear import GEOMETRY as PLANE_SHEAR
 from .plane_shear import solve_plane_shear
+from .point import FamilyPoint
 from .scan import single_shot_for_Q
-from .shooting import Condition, Evaluation, ShootingProblem, problem
+from .shooting import Condition, ShootingProblem, problem
 from .solution import N_OUT, build_dataset
 from .tolerances import GUESS_TOL, Tolerances
-from .walk import (
-    FamilyPoint,
-    newton_from_shot,
-    past_onset,
-    point_of,
-    reach_flow_rate,
-    solve_given_p,
-    start_pressure,
-    step,
-)
+from .walk import newton_from_shot, past_onset, reach_flow_rate, solve_given_p, start_pressure, step
 
 P_GIVEN = "n/a (p given)"
 
@@ -162,10 +154,10 @@ def _solve(R, condition, params, branch, guess, segments, tol, t0) -> xr.Dataset
         found = _warm_start(guess, R, condition, params, tol, segments, asked)
     if found is None:
         found = _cold_start(R, condition, params, tol, segments, branch)
-    nr, tangent, slope, label, start = found
-    ds = build_dataset(nr, params, tol, label, time.perf_counter() - t0, slope=slope)
-    if tangent is not None:
-        ds.attrs["shooting_tangent"] = np.asarray(tangent, dtype=float)
+    point, label, start = found
+    ds = build_dataset(point.nr, params, tol, label, time.perf_counter() - t0, dlnQ_dlnp=point.dlnQ_dlnp)
+    if point.tangent is not None:
+        ds.attrs["shooting_tangent"] = np.asarray(point.tangent, dtype=float)
     ds.attrs["start"] = start
     # build_dataset has just re-integrated the solution at X (its residual_max); the rest of the checks
     # read the Dataset. `ektdae check FILE` re-integrates from scratch.
@@ -173,38 +165,38 @@ def _solve(R, condition, params, branch, guess, segments, tol, t0) -> xr.Dataset
     return ds
 
 
-def _point(nr: NewtonResult, ev: Evaluation | None = None) -> FamilyPoint:
-    """A converged solution with its tangent dX/dlnp (from ev, the Jacobian at nr.X, else evaluated here)."""
-    if ev is None or ev.J is None:
+def _point(nr: NewtonResult) -> FamilyPoint:
+    """A converged solution with its tangent dX/dlnp (from the driver's Jacobian at nr.X, else evaluated here)."""
+    if nr.jacobian is None:
         ev = nr.system.evaluate(nr.X, jac=True)
-    if ev.failure is not None:
-        raise SolveError(f"the Jacobian at the solution failed: {ev.failure}", reason="no_convergence")
-    return point_of(nr, ev)
+        if ev.failure is not None:
+            raise SolveError(f"the Jacobian at the solution failed: {ev.failure}", reason="no_convergence")
+        nr.jacobian = ev
+    return FamilyPoint.of(nr)
 
 
-def _labelled(point: FamilyPoint, condition: Condition, params, tol, asked: str):
-    """(nr, tangent, slope, label) for a converged solution (point.nr): the label its side of the fold on the family
-    earned (`branches.side_of_fold`), or P_GIVEN. Where the asked-for high solution lies just past the fold
-    from the low one found, it is reached from the walk's first point past the fold.
+def _labelled(point: FamilyPoint, condition: Condition, params, tol, asked: str) -> tuple[FamilyPoint, str]:
+    """(point, label) for a converged solution: the label its side of the fold on the family earned
+    (`branches.side_of_fold`), or P_GIVEN. Where the asked-for high solution lies just past the fold from the
+    low one found, it is reached from the walk's first point past the fold (and is the point returned).
 
     Raises SolveError(reason="wrong_branch") where the solution is not on the branch asked for.
     """
-    nr = point.nr
     if condition.kind == "p":
-        return nr, point.tangent, point.slope, P_GIVEN
+        return point, P_GIVEN
     side = side_of_fold(point, params)
     if side.branch != asked and asked == "high" and side.crossed is not None:
         # the walk crossed the fold with p increasing: the high solution for Q is near its first point past it
         high = step(side.crossed, condition, params, tol, n_out=N_OUT)
-        if high is not None and high.slope < 0:
-            return high.nr, high.tangent, high.slope, "high"
+        if high is not None and high.dlnQ_dlnp < 0:
+            return high, "high"
     if side.branch != asked:
         raise SolveError(
             f"the solution found for Q = {condition.value:g} (p = {math.exp(point.lnP):.6g}, d ln Q / d ln p = "
-            f"{point.slope:.3g}) lies on the {side.branch} branch of its family, not the {asked} one asked for",
+            f"{point.dlnQ_dlnp:.3g}) lies on the {side.branch} branch of its family, not the {asked} one asked for",
             reason="wrong_branch",
         )
-    return nr, point.tangent, point.slope, side.branch
+    return point, side.branch
 
 
 #: attrs["start"]: where Newton started
@@ -290,6 +282,11 @@ def _scan_start(R, condition: Condition, params, tol, segments, branch) -> tuple
     return nr, start.branch
 
 
+#: A guess is predicted along its tangent only where the solution asked for lies within this distance in
+#: ln p (to first order): a neighbour on the family. Further off, Newton starts from the guess itself.
+WARM_NEIGHBOUR = 0.5
+
+
 def _warm_start(guess: xr.Dataset, R, condition: Condition, params, tol, segments, asked: str):
     """Newton from a previous result, predicted along its tangent; None (start cold) unless it converges
     on the branch asked for."""
@@ -302,22 +299,20 @@ def _warm_start(guess: xr.Dataset, R, condition: Condition, params, tol, segment
     if asked in BRANCHES and g.branch in BRANCHES and g.branch != asked:
         return None  # a result on the other branch: never a start for this one
     prob: ShootingProblem = problem(R, g.has_bed, condition, segments)
-    X, scales, tangent = g.unknowns, g.scales, g.tangent
-    if len(X) != prob.n or (tangent is not None and len(tangent) != prob.n):
+    if len(g.unknowns) != prob.n or (g.tangent is not None and len(g.tangent) != prob.n):
         return None
-    if tangent is not None and math.isfinite(g.slope):
-        if condition.kind == "p":
-            d = math.log(condition.value) - math.log(g.p)
-        else:
-            d = (math.log(condition.value) - math.log(g.Q)) / g.slope if g.slope != 0 else 0.0
-        if abs(d) < 0.5:  # predict along the family only for a neighbour
-            X = X + d * tangent
-    nr, ev = newton_warm(prob, X, params, tol, scales, n_out=N_OUT)
-    if not nr.success or ev is None or past_onset(prob, nr.X, params):
+    stored = FamilyPoint.stored(g, prob)
+    X = stored.X
+    if stored.can_predict:
+        d = stored.dlnp_to(condition)
+        if abs(d) < WARM_NEIGHBOUR:  # predict along the family only for a neighbour
+            X = stored.predict(d)
+    nr = newton_warm(prob, X, params, tol, stored.scales, n_out=N_OUT)
+    if not nr.success or nr.jacobian is None or past_onset(prob, nr.X, params):
         return None  # past the onset a cold start finds the solution with a bed
     try:
         # whatever the guess's label, the solution's own side of the fold decides
-        return (*_labelled(_point(nr, ev), condition, params, tol, asked), START_WARM)
+        return (*_labelled(_point(nr), condition, params, tol, asked), START_WARM)
     except SolveError as exc:
         if exc.reason == "wrong_branch":
             return None  # on the other branch: never a start for this one

@@ -15,7 +15,6 @@ which also says why (e.g. a Q above Q_max).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -23,7 +22,8 @@ from .errors import SolveError
 from .guess import SingleShot, initial_unknowns, single_shoot_given_p, state_scales
 from .newton import NewtonResult, newton, newton_warm
 from .params import Params
-from .shooting import Condition, Evaluation, ShootingProblem, pressure_tangent, problem
+from .point import FamilyPoint
+from .shooting import Condition, ShootingProblem, problem
 from .tolerances import GUESS_TOL, Tolerances
 
 #: Where the walk to a flow rate starts, as p / (R nu_c): mid-way up the dilute branch, and on the dense
@@ -50,36 +50,6 @@ MAX_WALK_STEPS = 10
 MAX_COLD_SOLVES = 2
 
 
-@dataclass(frozen=True)
-class FamilyPoint:
-    """A converged solution of one shooting problem with its tangent dX/dlnp and slope d ln Q / d ln p."""
-
-    problem: ShootingProblem
-    X: np.ndarray
-    scales: np.ndarray
-    tangent: np.ndarray | None
-    dlnQ_dlnp: float  # d ln Q / d ln p
-    lnP: float
-    lnQ: float
-    nr: NewtonResult | None = None  # how it was solved (None for a point read from a Dataset)
-
-    @property
-    def slope(self) -> float:
-        """The former name of dlnQ_dlnp, kept only until code written against it (main's branches.py at the
-        time of the rename) reads dlnQ_dlnp."""
-        return self.dlnQ_dlnp
-
-
-def point_of(nr: NewtonResult, ev: Evaluation) -> FamilyPoint:
-    """A converged result with the tangent from its Jacobian evaluation ev (at nr.X); NaN slope if singular."""
-    try:
-        tangent, slope = pressure_tangent(ev)
-    except np.linalg.LinAlgError:
-        tangent, slope = None, math.nan
-    sy = nr.system
-    return FamilyPoint(sy.problem, nr.X, sy.scales, tangent, slope, float(ev.lnP), math.log(ev.Q), nr)
-
-
 def newton_from_shot(
     shot: SingleShot, R: float, condition: Condition, params: Params, tol: Tolerances, segments: tuple[int, int]
 ) -> NewtonResult:
@@ -101,14 +71,8 @@ def solve_given_p(P: float, R: float, params: Params, tol: Tolerances, segments:
     ev = nr.system.evaluate(nr.X, jac=True)
     if ev.failure is not None:
         raise SolveError(f"the Jacobian at p = {P:.6g} failed: {ev.failure}", reason="no_convergence")
-    return point_of(nr, ev)
-
-
-def predicted_dlnp(point: FamilyPoint, condition: Condition) -> float:
-    """How far in ln p the solution for condition ("p" or "Q") lies from point, to first order."""
-    if condition.kind == "p":
-        return math.log(condition.value) - point.lnP
-    return (math.log(condition.value) - point.lnQ) / point.dlnQ_dlnp
+    nr.jacobian = ev
+    return FamilyPoint.of(nr)
 
 
 def past_onset(prob: ShootingProblem, X: np.ndarray, params: Params) -> bool:
@@ -132,16 +96,14 @@ def step(
     None where Newton does not converge, the prediction is not finite, or the solution lies past the bed
     onset in the layout without a bed (`past_onset`).
     """
-    X = point.X
-    if point.tangent is not None and math.isfinite(point.dlnQ_dlnp):
-        X = X + predicted_dlnp(point, condition) * point.tangent
+    X = point.predict(point.dlnp_to(condition)) if point.can_predict else point.X
     if not np.all(np.isfinite(X)):
         return None
     prob = point.problem.with_condition(condition)
-    nr, ev = newton_warm(prob, X, params, tol, point.scales, max_iter=max_iter, n_out=n_out)
-    if not nr.success or ev is None or past_onset(nr.system.problem, nr.X, params):
+    nr = newton_warm(prob, X, params, tol, point.scales, max_iter=max_iter, n_out=n_out)
+    if not nr.success or nr.jacobian is None or past_onset(nr.system.problem, nr.X, params):
         return None
-    return point_of(nr, ev)
+    return FamilyPoint.of(nr)
 
 
 def start_pressure(R: float, params: Params, branch: str) -> float:

@@ -4,11 +4,8 @@ same family locates, and `ektdae.check` verifies their labels."""
 
 from __future__ import annotations
 
-import json
-import math
 import os
 
-import numpy as np
 import pytest
 from hypothesis import HealthCheck, Phase, given, settings
 from hypothesis import strategies as st
@@ -16,8 +13,9 @@ from hypothesis import strategies as st
 import ektdae
 from ektdae import Params
 from ektdae.branches import nearest_fold
+from ektdae.dataset import stored_solution
+from ektdae.point import FamilyPoint
 from ektdae.shooting import Condition, problem
-from ektdae.walk import FamilyPoint
 
 N_EXAMPLES = int(os.environ.get("EKTDAE_LABEL_EXAMPLES", "2"))  # each costs a coarse trace and two solves
 
@@ -65,13 +63,8 @@ def test_both_labels_near_the_fold_match_the_family(c):
 
 def _point(ds):
     """The solution of a Dataset as a point on its family (its unknowns, tangent and slope)."""
-    a = ds.attrs
-    segments = json.loads(a["segments"])
-    prob = problem(float(a["R"]), bool(int(a["has_bed"])), Condition("Q", float(ds.Q)), tuple(segments))
-    X = np.asarray(a["shooting_unknowns"], dtype=float)
-    tangent = np.asarray(a["shooting_tangent"], dtype=float)
-    scales = np.asarray(a["state_scales"], dtype=float)
-    return FamilyPoint(prob, X, scales, tangent, float(ds.dlnQ_dlnp), math.log(float(ds.p)), math.log(float(ds.Q)))
+    g = stored_solution(ds)
+    return FamilyPoint.stored(g, problem(g.R, g.has_bed, Condition("Q", g.Q), g.segments))
 
 
 @pytest.mark.slow

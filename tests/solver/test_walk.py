@@ -138,8 +138,9 @@ def neighbour():
 def test_newton_warm_needs_two_jacobians_for_a_neighbour(neighbour):
     prob, X, scales = neighbour
     prm, tol = Params(), Tolerances()
-    nr, ev = newton_warm(prob, X, prm, tol, scales, n_out=N_OUT)
-    ref, _ = newton_exact(prob, X, prm, tol, scales, fallback=False)
+    nr = newton_warm(prob, X, prm, tol, scales, n_out=N_OUT)
+    ref = newton_exact(prob, X, prm, tol, scales, fallback=False)
+    ev = nr.jacobian
     assert nr.success and ref.success and ev is not None
     assert nr.jacobian_evaluations == 2 < ref.jacobian_evaluations
     assert nr.residual < tol.root_tol
@@ -151,7 +152,7 @@ def test_newton_warm_needs_two_jacobians_for_a_neighbour(neighbour):
 def test_newton_warm_hands_over_the_evaluation_that_judged_convergence(neighbour):
     """The Dataset's profiles reuse it: the same integration as a re-integration with dense output."""
     prob, X, scales = neighbour
-    nr, _ = newton_warm(prob, X, Params(), Tolerances(), scales, n_out=N_OUT)
+    nr = newton_warm(prob, X, Params(), Tolerances(), scales, n_out=N_OUT)
     assert nr.evaluation is not None and len(nr.evaluation.segments[0].y) == N_OUT
     again = ShootingSystem(prob, Params(), Tolerances(), scales).evaluate(nr.X, jac=False, n_out=N_OUT)
     np.testing.assert_array_equal(nr.evaluation.F, again.F)

@@ -49,7 +49,7 @@ def shoot_collisional(x0: float, P: float, R: float, params: Params, tol: Tolera
     """Integrate a fully collisional flow from the centreline for nu(0) = nu_c - exp(x0) and pressure P."""
     lnP = math.log(P)
     Y0 = consistent_start(COLLISIONAL, np.array([x0, 0.0, 0.0, 0.0, 0.0]), lnP, params)
-    r = integrate_segment(COLLISIONAL, Y0, 0.0, R, lnP, params, rtol=tol.rtol, atol=tol.atol, max_num_steps=PROBE_STEPS)
+    r = integrate_segment(COLLISIONAL, Y0, 0.0, R, lnP, params, tol=tol, max_num_steps=PROBE_STEPS)
     return _finish(False, P, [r], params)
 
 
@@ -57,7 +57,7 @@ def shoot_bed(lw0: float, lw_i: float, R: float, params: Params, tol: Tolerances
     """Integrate a bed from the centreline (w(0) = exp(lw0)) to its surface, then the collisional flow."""
     lnP, _, P_bed = interface_pressures(lw_i, params)
     Y0 = consistent_start(BED, np.array([0.0, 0.0, 0.0, lw0, 0.0]), P_bed, params)
-    rb = integrate_segment(BED, Y0, 0.0, R, P_bed, params, rtol=tol.rtol, atol=tol.atol, max_num_steps=PROBE_STEPS)
+    rb = integrate_segment(BED, Y0, 0.0, R, P_bed, params, tol=tol, max_num_steps=PROBE_STEPS)
     if not rb.success:
         return SingleShot(True, math.exp(lnP), None, f"bed: {rb.reason}", [rb], lw_i=lw_i)
     if not rb.stopped_by_event:
@@ -66,7 +66,7 @@ def shoot_bed(lw0: float, lw_i: float, R: float, params: Params, tol: Tolerances
     eb = rb.end
     start = np.array([math.log(params.eps_i), eb[State.S], eb[State.U], eb[State.Z], eb[State.I]])
     Yc = consistent_start(COLLISIONAL, start, lnP, params)
-    rc = integrate_segment(COLLISIONAL, Yc, h2, R, lnP, params, rtol=tol.rtol, atol=tol.atol, max_num_steps=PROBE_STEPS)
+    rc = integrate_segment(COLLISIONAL, Yc, h2, R, lnP, params, tol=tol, max_num_steps=PROBE_STEPS)
     out = _finish(True, math.exp(lnP), [rb, rc], params)
     out.h2 = h2
     out.lw_i = lw_i
@@ -291,7 +291,7 @@ def initial_unknowns(prob: ShootingProblem, s: SingleShot, params: Params, tol: 
     for join in lay.joins:
         sg = system.segments(X)[join.segment]
         t = system.task(sg, events=True)
-        r = integrate_segment(t.region, t.Y0, t.y_a, t.y_b, t.pressure, params, rtol=tol.rtol, atol=tol.atol)
+        r = integrate_segment(t.region, t.Y0, t.y_a, t.y_b, t.pressure, params, tol=tol)
         if not r.success:
             raise SolveError(f"initial guess failed: {sg.region}: {r.reason}", reason="guess_failed")
         X[join.unknowns] = r.end[list(join.components)]

@@ -47,6 +47,7 @@ from .regions import (
     start_with_sensitivities,
 )
 from .state import N_STATE, State
+from .tolerances import Tolerances
 
 # the names this module has always offered (its callers and tests import them from here)
 __all__ = [
@@ -59,6 +60,7 @@ __all__ = [
     "REGIONS",
     "SINGULAR_RATIO_MIN",
     "CompiledRegion",
+    "IntegrationOptions",
     "RegionSpec",
     "SegmentResult",
     "Stop",
@@ -94,6 +96,39 @@ class Stop(enum.Enum):
     EVENT = "event"
     FAILURE = "failure"
     NOT_COMPLETED = "not completed"
+
+
+@dataclass(frozen=True)
+class IntegrationOptions:
+    """How accurately and where an IDA run integrates: its tolerances (from a `Tolerances`), its output points
+    (n_out uniform ones, or the positions y_out; else three) and its step budget per output interval."""
+
+    rtol: float
+    atol: float
+    sens_atol: float
+    n_out: int | None = None
+    y_out: np.ndarray | None = None
+    max_num_steps: int = MAX_NUM_STEPS
+
+    @classmethod
+    def of(
+        cls,
+        tol: Tolerances | None = None,
+        *,
+        rtol: float | None = None,
+        atol: float | None = None,
+        sens_atol: float | None = None,
+        **where,
+    ) -> IntegrationOptions:
+        """The options of tol (default `Tolerances()`), its numbers replaced where rtol, atol or sens_atol are
+        given; where: n_out, y_out, max_num_steps."""
+        tol = Tolerances() if tol is None else tol
+        return cls(
+            tol.rtol if rtol is None else rtol,
+            tol.atol if atol is None else atol,
+            tol.sens_atol if sens_atol is None else sens_atol,
+            **where,
+        )
 
 
 @dataclass
@@ -149,17 +184,20 @@ def integrate_segment(
     *,
     sensitivities: bool = False,
     pressure_column: bool = True,
-    rtol: float = 1e-9,
-    atol: float = 1e-12,
+    tol: Tolerances | None = None,
+    rtol: float | None = None,
+    atol: float | None = None,
     n_out: int | None = None,
     events: bool = True,
     max_num_steps: int = MAX_NUM_STEPS,
-    sens_atol: float = 1e-6,
+    sens_atol: float | None = None,
     y_out: np.ndarray | None = None,
 ) -> SegmentResult:
     """Integrate one region from y_a to y_b starting from the consistent state Y0.
 
-    y_out: the output positions (increasing, from y_a to y_b) instead of n_out uniform ones.
+    tol: the tolerances (default `Tolerances()`, those of a solve); rtol, atol, sens_atol replace its
+    numbers where given (`IntegrationOptions.of`). y_out: the output positions (increasing, from y_a to
+    y_b) instead of n_out uniform ones.
 
     With sensitivities, the columns are d/d(differential start components) and, if pressure_column,
     d/d(pressure parameter); `sens` holds d Y(y_b) / d(those), a (6, k) matrix. sens_atol is the absolute
@@ -167,9 +205,11 @@ def integrate_segment(
     """
     task = SegmentTask(region, np.asarray(Y0, dtype=float), float(y_a), float(y_b), float(pressure), events)
     steps = min(max_num_steps, MAX_SENS_STEPS) if sensitivities else max_num_steps
+    options = IntegrationOptions.of(
+        tol, rtol=rtol, atol=atol, sens_atol=sens_atol, n_out=n_out, y_out=y_out, max_num_steps=steps
+    )
     return _integrate_blocks(
-        [task], [0], params, sensitivities, pressure_column, rtol, atol, n_out, steps, sens_atol, False,
-        y_out=y_out,
+        [task], [0], params, options, sensitivities=sensitivities, pressure_column=pressure_column, stacked=False
     )[0]
 
 
@@ -177,16 +217,12 @@ def _integrate_blocks(
     tasks: Sequence[SegmentTask],
     task_ids: Sequence[int],
     params: Params,
+    options: IntegrationOptions,
+    *,
     sensitivities: bool,
     pressure_column: bool,
-    rtol: float,
-    atol: float,
-    n_out: int | None,
-    max_num_steps: int,
-    sens_atol: float,
     stacked: bool,
     watch: bool = False,
-    y_out: np.ndarray | None = None,
 ) -> list[SegmentResult]:
     """One IDA run over tasks of one region and one events setting (one task unless stacked).
 
@@ -201,48 +237,31 @@ def _integrate_blocks(
     """
     region, events = tasks[0].region, tasks[0].events
     watch = watch and events
-    m = len(tasks)
-    starts = []
-    for task in tasks:
-        Y0 = np.asarray(task.Y0, dtype=float)
-        if not np.all(np.isfinite(Y0)):
-            return [
-                _failed(t.region, t.y_a, np.asarray(t.Y0, float), Stop.FAILURE, "non-finite start state") for t in tasks
-            ]
-        starts.append(start_with_sensitivities(region, Y0, task.pressure, params, sensitivities, pressure_column))
+    Y0s = [np.asarray(t.Y0, dtype=float) for t in tasks]
+    if not all(np.all(np.isfinite(Y0)) for Y0 in Y0s):
+        bad = "non-finite start state"
+        return [_failed(t.region, t.y_a, Y0, Stop.FAILURE, bad) for t, Y0 in zip(tasks, Y0s, strict=True)]
+    starts = [
+        start_with_sensitivities(region, Y0, t.pressure, params, sensitivities, pressure_column)
+        for t, Y0 in zip(tasks, Y0s, strict=True)
+    ]
     n_blk = starts[0][0].size  # 6 states and 6 per sensitivity column
-    n_sens = n_blk // N_STATE - 1
     lengths = np.array([t.y_b - t.y_a for t in tasks]) if stacked else np.ones(1)
     y0 = np.concatenate([y for y, _ in starts])
     yp0 = np.concatenate([yp * ell for (_, yp), ell in zip(starts, lengths, strict=True)])  # d/dt = L d/dy
     cb = compile_region(region_kernels(region, params), region)
     ud = userdata(region, [t.pressure for t in tasks], params, pressure_column, lengths, watch)
-    options = _ida_options(
-        region, m, n_blk, stacked, rtol, atol, sens_atol, max_num_steps, cb, ud, events and not watch
-    )
-    # A fresh IDA for every integration: scikit-sundae keeps event records on the events function.
-    solver = IDA(cb.residual, **options)
-    t_a, t_b = (0.0, 1.0) if stacked else (tasks[0].y_a, tasks[0].y_b)
-    # three output points, not two: with two, scikit-sundae steps in one-step mode, where max_num_steps
-    # does not bound the work; else uniform output (the kink of L = max(1, ...) in (2.9) makes clustered
-    # grids no better)
-    tspan = np.linspace(t_a, t_b, 3 if n_out is None else n_out) if y_out is None else np.asarray(y_out, float)
+    ida = _ida_options(region, len(tasks), n_blk, stacked, options, cb, ud, events and not watch)
+    sol, message, captured = _run(IDA(cb.residual, **ida), _tspan(tasks, stacked, options), y0, yp0)
     counts = ud[1]
-    with captured_stdout() as printed:
-        try:
-            sol = solver.solve(tspan, y0, yp0)
-        except Exception as exc:  # errors raised from the callbacks (non-finite residual) or invalid input
-            sol = None
-            message = f"{type(exc).__name__}: {exc}"
-    captured = "".join(printed)
     if watch and (sol is None or _guard_reached(cb, sol, ud)):
         # a guard reached zero (or a callback raised): again with root finding, to stop where the event
         # fires. A run that failed otherwise (a step budget) with every guard positive is the failure the
         # run with root finding would have had, step for step (its last state equal to rounding): it is
         # not repeated
         out = _integrate_blocks(
-            tasks, task_ids, params, sensitivities, pressure_column, rtol, atol,
-            n_out, max_num_steps, sens_atol, stacked, watch=False, y_out=y_out,
+            tasks, task_ids, params, options, sensitivities=sensitivities, pressure_column=pressure_column,
+            stacked=stacked, watch=False,
         )  # fmt: skip
         out[0].nfev += int(counts[N_RES])  # both runs' calls
         out[0].njev += int(counts[N_JAC])
@@ -250,10 +269,35 @@ def _integrate_blocks(
     if sol is None:
         out = [_failed(t.region, t.y_a, np.asarray(t.Y0, float), Stop.FAILURE, message) for t in tasks]
     else:
-        out = _block_results(tasks, task_ids, sol, lengths, stacked, n_blk, n_sens)
+        out = _block_results(tasks, task_ids, sol, lengths, stacked, n_blk, n_blk // N_STATE - 1)
     out[0].nfev, out[0].njev, out[0].nevents = (int(c) for c in counts)
     out[0].captured = captured
     return out
+
+
+def _tspan(tasks: Sequence[SegmentTask], stacked: bool, options: IntegrationOptions) -> np.ndarray:
+    """The output points of a run: in t in [0, 1] stacked, else in y.
+
+    Three output points, not two: with two, scikit-sundae steps in one-step mode, where max_num_steps does
+    not bound the work; else uniform output (the kink of L = max(1, ...) in (2.9) makes clustered grids no
+    better)."""
+    if options.y_out is not None:
+        return np.asarray(options.y_out, float)
+    t_a, t_b = (0.0, 1.0) if stacked else (tasks[0].y_a, tasks[0].y_b)
+    return np.linspace(t_a, t_b, 3 if options.n_out is None else options.n_out)
+
+
+def _run(solver: IDA, tspan: np.ndarray, y0: np.ndarray, yp0: np.ndarray):
+    """(IDA's solution or None, why it raised, what SUNDIALS printed). A fresh IDA for every integration:
+    scikit-sundae keeps event records on the events function."""
+    message = ""
+    with captured_stdout() as printed:
+        try:
+            sol = solver.solve(tspan, y0, yp0)
+        except Exception as exc:  # errors raised from the callbacks (non-finite residual) or invalid input
+            sol = None
+            message = f"{type(exc).__name__}: {exc}"
+    return sol, message, "".join(printed)
 
 
 def _ida_options(
@@ -261,10 +305,7 @@ def _ida_options(
     m: int,
     n_blk: int,
     stacked: bool,
-    rtol: float,
-    atol: float,
-    sens_atol: float,
-    max_num_steps: int,
+    options: IntegrationOptions,
     cb: CompiledRegion,
     ud: tuple,
     root_find: bool,
@@ -278,7 +319,7 @@ def _ida_options(
     # sqrt(m) times that of its own integration; tightening both tolerances by sqrt(m) keeps each
     # block's error test as strict as alone
     tighten = math.sqrt(m) if stacked else 1.0
-    rtol, atol = rtol / tighten, atol / tighten
+    rtol, atol = options.rtol / tighten, options.atol / tighten
     atol_blk = np.full(n_blk, atol)
     # x = ln(nu_c - nu) and lw = ln w are logarithms: an absolute error rtol in them is a relative error
     # rtol in nu_c - nu and w. With atol 1e-13 there, IDA's error test on lw as w passes 1 (lw = 0) sits on
@@ -287,8 +328,8 @@ def _ida_options(
     atol_blk[list(log_components)] = max(atol, rtol)
     # the sensitivity columns need ~1e-6 relative accuracy for Newton; a tight atol (1e-10) on them put
     # their round-off into the error test and multiplied the steps up to 10x (docs/performance.md)
-    atol_blk[N_STATE:] = max(atol, sens_atol)
-    options = dict(
+    atol_blk[N_STATE:] = max(atol, options.sens_atol)
+    ida = dict(
         userdata=ud,  # (parameters per block, call counters, guard minima) for the compiled callbacks
         algebraic_idx=alg,  # marks the algebraic rows (IDASetId); the start state is already consistent
         rtol=rtol,  # SUNDIALS default 1e-5 is far too loose for shooting (Tolerances in shooting.py)
@@ -296,12 +337,12 @@ def _ida_options(
         jacfn=cb.jacobian,  # exact Newton matrix from the generated d rhs / d state, not difference quotients
         # SUNDIALS default 500 is per output interval; long regions need more. With the variational
         # columns the budget is smaller: where they need more, difference quotients are cheaper
-        max_num_steps=max_num_steps,  # callers bound it (MAX_SENS_STEPS with the variational columns)
+        max_num_steps=options.max_num_steps,  # callers bound it (MAX_SENS_STEPS with the variational columns)
     )
     if m > 1:
         # the Newton matrix is block diagonal (6 x 6 blocks): a band LU with half-bandwidths 5 is exact for
         # it and linear in the number of blocks (dense LU is cubic)
-        options.update(linsolver="band", lband=N_STATE - 1, uband=N_STATE - 1)
+        ida.update(linsolver="band", lband=N_STATE - 1, uband=N_STATE - 1)
     n_ev = len(spec.event_names)
     if root_find:
         # a fresh partial per integration: scikit-sundae reads the event settings from attributes of the
@@ -309,8 +350,8 @@ def _ida_options(
         eventsfn = functools.partial(cb.events)
         eventsfn.terminal = [True] * (n_ev * m)
         eventsfn.direction = [-1] * (n_ev * m)  # the event quantities decrease through zero on failure
-        options.update(eventsfn=eventsfn, num_events=n_ev * m)
-    return options
+        ida.update(eventsfn=eventsfn, num_events=n_ev * m)
+    return ida
 
 
 def _guard_reached(cb: CompiledRegion, sol, userdata) -> bool:
@@ -383,11 +424,12 @@ def integrate_segments(
     params: Params,
     *,
     sensitivities: bool = False,
-    rtol: float = 1e-10,
-    atol: float = 1e-13,
+    tol: Tolerances | None = None,
+    rtol: float | None = None,
+    atol: float | None = None,
     n_out: int | None = None,
     stacked: bool = True,
-    sens_atol: float = 1e-6,
+    sens_atol: float | None = None,
     watch_events: bool = False,
     sens_max_steps: int = MAX_SENS_STEPS,
 ) -> list[SegmentResult]:
@@ -401,70 +443,53 @@ def integrate_segments(
     one failed. stacked=False integrates them one after the other. watch_events: the events of the
     tasks that have them are watched by the residual instead of root-found by IDA, and root-found
     only in a run where one fires (`_integrate_blocks`); the results are the same. sens_max_steps: IDA's
-    step budget per output interval with sensitivities (at most MAX_SENS_STEPS).
+    step budget per output interval with sensitivities (at most MAX_SENS_STEPS). tol, rtol, atol,
+    sens_atol: as for `integrate_segment`.
     """
     steps = min(sens_max_steps, MAX_SENS_STEPS) if sensitivities else MAX_NUM_STEPS
-    n = len(tasks)
-    results: list[SegmentResult | None] = [None] * n
-    if stacked:
-        groups: dict[tuple[str, bool], list[int]] = {}
-        for k, task in enumerate(tasks):
-            groups.setdefault((task.region, task.events), []).append(k)
-        runs = list(groups.values())
-    else:
-        runs = [[k] for k in range(n)]
+    options = IntegrationOptions.of(tol, rtol=rtol, atol=atol, sens_atol=sens_atol, n_out=n_out, max_num_steps=steps)
+    results: list[SegmentResult | None] = [None] * len(tasks)
     stopped: int | None = None
-    for ids in runs:
+    for ids in _runs(tasks, stacked):
         if stopped is not None:
             break
         group = [tasks[k] for k in ids]
         out = _integrate_blocks(
-            group, ids, params, sensitivities, True, rtol, atol, n_out, steps, sens_atol, len(ids) > 1,
+            group, ids, params, options, sensitivities=sensitivities, pressure_column=True, stacked=len(ids) > 1,
             watch=watch_events,
         )  # fmt: skip
         if len(ids) > 1 and not any(r.stopped_by_event for r in out) and not all(r.success for r in out):
-            out = [
-                integrate_segment(
-                    t.region,
-                    t.Y0,
-                    t.y_a,
-                    t.y_b,
-                    t.pressure,
-                    params,
-                    sensitivities=sensitivities,
-                    rtol=rtol,
-                    atol=atol,
-                    n_out=n_out,
-                    events=t.events,
-                    max_num_steps=steps,
-                    sens_atol=sens_atol,
-                )
-                for t in group
-            ]
+            out = [_alone(t, params, options, sensitivities) for t in group]  # to tell which one failed
         for k, r in zip(ids, out, strict=True):
             results[k] = r
             if (not r.success or r.stopped_by_event) and stopped is None and r.stop is not Stop.NOT_COMPLETED:
                 stopped = k
     for k, task in enumerate(tasks):
         if results[k] is None:
-            results[k] = _failed(
-                task.region,
-                task.y_a,
-                np.asarray(task.Y0, dtype=float),
-                Stop.NOT_COMPLETED,
-                str(stopped),
-            )
+            Y0 = np.asarray(task.Y0, dtype=float)
+            results[k] = _failed(task.region, task.y_a, Y0, Stop.NOT_COMPLETED, str(stopped))
     return results  # type: ignore[return-value]
 
 
+def _runs(tasks: Sequence[SegmentTask], stacked: bool) -> list[list[int]]:
+    """The task indices of each IDA run: stacked, one run per region and events setting (in the order the
+    groups first appear), else one per task."""
+    if not stacked:
+        return [[k] for k in range(len(tasks))]
+    groups: dict[tuple[str, bool], list[int]] = {}
+    for k, task in enumerate(tasks):
+        groups.setdefault((task.region, task.events), []).append(k)
+    return list(groups.values())
+
+
+def _alone(task: SegmentTask, params: Params, options: IntegrationOptions, sensitivities: bool) -> SegmentResult:
+    """One task of a failed stack integrated by itself (`integrate_segment` with the stack's options)."""
+    return _integrate_blocks(
+        [task], [0], params, options, sensitivities=sensitivities, pressure_column=True, stacked=False
+    )[0]
+
+
 def _failed(region: str, y_a: float, Y0: np.ndarray, stop: Stop, detail: str) -> SegmentResult:
-    return SegmentResult(
-        region=region,
-        y=np.array([y_a]),
-        Y=np.atleast_2d(Y0[:N_STATE]),
-        Yp=np.zeros((1, N_STATE)),
-        stop=stop,
-        detail=detail,
-        nfev=0,
-        njev=0,
-    )
+    """The result of a segment that did not start (or was not completed): its start state, no calls."""
+    Y = np.atleast_2d(Y0[:N_STATE])
+    return SegmentResult(region, np.array([y_a]), Y, np.zeros((1, N_STATE)), stop, detail, 0, 0)

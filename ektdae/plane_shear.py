@@ -271,7 +271,7 @@ def _evaluate(case: _Case, X: np.ndarray, jacobian: bool = True) -> tuple[np.nda
     """
     tol = case.tol
     out = integrate_segments(
-        _tasks(case, X), case.params, sensitivities=jacobian, rtol=tol.rtol, atol=tol.atol, sens_atol=tol.sens_atol
+        _tasks(case, X), case.params, sensitivities=jacobian, tol=tol
     )
     bad = [r for r in out if not r.success or r.stopped_by_event]
     if bad:
@@ -364,7 +364,7 @@ VARIABLES = {
 def _dataset(case: _Case, X: np.ndarray, residual: float, iterations: int, seconds: float) -> xr.Dataset:
     """The profiles of the converged X, re-integrated with dense output, and the scalars and attrs."""
     sp, tol = case.params, case.tol
-    out = integrate_segments(_tasks(case, X), sp, rtol=tol.rtol, atol=tol.atol, n_out=N_OUT)
+    out = integrate_segments(_tasks(case, X), sp, tol=tol, n_out=N_OUT)
     if not all(r.success and not r.stopped_by_event for r in out):
         raise SolveError("the converged plane-shear solution did not re-integrate", reason="check_failed")
     keep = [slice(None) if k == 0 else slice(1, None) for k in range(len(out))]  # joins once

@@ -302,10 +302,8 @@ class ShootingSystem:
             tasks,
             self.params,
             sensitivities=sensitivities,
-            rtol=self.tol.rtol,
-            atol=self.tol.atol,
+            tol=self.tol,
             n_out=n_out,
-            sens_atol=self.tol.sens_atol,
             # a failure event ends the evaluation as a failure: watched by the residual, root-found only
             # in the rare run where one fires (the same results at ~40 % fewer callbacks)
             watch_events=True,
@@ -321,8 +319,8 @@ class ShootingSystem:
         """One integration of a region from its differential start components (counted)."""
         Y0 = consistent_start(region, start, pressure, self.params)
         r = integrate_segment(
-            region, Y0, y_a, y_b, pressure, self.params, rtol=self.tol.rtol, atol=self.tol.atol,
-            events=region == COLLISIONAL, sensitivities=sens, sens_atol=self.tol.sens_atol,
+            region, Y0, y_a, y_b, pressure, self.params, tol=self.tol,
+            events=region == COLLISIONAL, sensitivities=sens,
             max_num_steps=self._sens_budget() if sens else MAX_NUM_STEPS,
         )  # fmt: skip
         self.n_integrations += 1

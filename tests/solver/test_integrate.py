@@ -11,7 +11,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import pytest
 
-from ektdae import Params
+from ektdae import Params, Tolerances
 from ektdae._generated import closures as cl
 from ektdae.integrate import (
     BED,
@@ -65,12 +65,12 @@ def test_collisional_event_nu_reaches_nu_c():
 def test_bed_event_bed_surface():
     Y0, P_bed = bed_start()
     assert Y0[0] > PRM.nu_c
-    r = integrate_segment(BED, Y0, 0.0, R, P_bed, PRM)
+    r = integrate_segment(BED, Y0, 0.0, R, P_bed, PRM, rtol=1e-9, atol=1e-12)
     assert r.success
     assert r.reason == "event: bed_surface"
     assert 0.0 < r.y[-1] < R
     assert r.end[0] == pytest.approx(PRM.nu_c, abs=1e-9)
-    # uniform bed pressure along the way: IDA holds nu to ~rtol (1e-9 by default), and p_bed is steep in
+    # uniform bed pressure along the way: IDA holds nu to ~rtol (1e-9 here), and p_bed is steep in
     # nu (relative slope 0.0006 k_n nu / P_bed ~ 40), so the relative pressure error is up to ~rtol * slope
     states = zip(r.Y[:, 0], r.Y[:, 4], strict=True)
     pb = [cl.pressure_bed(nu, math.exp(lw), PRM.e_n, PRM.nu_c, PRM.k_n) for nu, lw in states]
@@ -276,13 +276,18 @@ def test_integrate_segments_stacked_stop_leaves_the_others_not_completed():
         assert results[k].reason == "failure: not completed (segment 2 stopped)"
 
 
+#: The tolerances the stacking tests were written at (integrate_segments' defaults before both entry points
+#: took `Tolerances()`'s).
+AT_1E10 = Tolerances(rtol=1e-10, atol=1e-13, sens_atol=1e-6)
+
+
 def test_stacked_segments_agree_with_one_by_one():
     """Stacked (one IDA system, t scaled per segment) and one-by-one integrations agree to tolerance level."""
     tasks = [t for t in _mixed_tasks() if t.y_b < R]  # without the one that stops
     ref = integrate_segments(tasks, PRM, rtol=1e-12, atol=1e-15, stacked=False)
     for sens in (False, True):
-        one = integrate_segments(tasks, PRM, sensitivities=sens, stacked=False)
-        stacked = integrate_segments(tasks, PRM, sensitivities=sens)
+        one = integrate_segments(tasks, PRM, sensitivities=sens, stacked=False, tol=AT_1E10)
+        stacked = integrate_segments(tasks, PRM, sensitivities=sens, tol=AT_1E10)
         for a, b, r in zip(one, stacked, ref, strict=True):
             assert a.success and b.success and b.reason == "end"
             assert b.y[0] == a.y[0] and b.y[-1] == pytest.approx(a.y[-1], rel=1e-14)
@@ -301,7 +306,7 @@ def test_integrate_segments_sensitivities_match_single_integrations():
     Yo, lnPo = ordinary_collisional_start()
     Yb, P_bed = bed_start()
     tasks = [SegmentTask(BED, Yb, 0.0, 1.5, P_bed, events=False), SegmentTask(COLLISIONAL, Yo, 0.0, 7.0, lnPo)]
-    results = integrate_segments(tasks, PRM, sensitivities=True, stacked=False)
+    results = integrate_segments(tasks, PRM, sensitivities=True, stacked=False, tol=AT_1E10)
     for task, r in zip(tasks, results, strict=True):
         alone = integrate_segment(
             task.region,
@@ -311,8 +316,7 @@ def test_integrate_segments_sensitivities_match_single_integrations():
             task.pressure,
             PRM,
             sensitivities=True,
-            rtol=1e-10,
-            atol=1e-13,
+            tol=AT_1E10,
             events=task.events,
         )
         assert r.success and r.sens.shape == (6, 6)

@@ -27,7 +27,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from .dataset import N_R, PROFILES, SCALARS, open_dataset, value_text, without_solver_state
+from .dataset import N_R, PROFILES, SCALARS, SOLVER_STATE_DIMS, open_dataset, value_text
 from .files import write_text
 from .params import Params, canonical_model
 
@@ -147,7 +147,7 @@ def read_result(path: str | Path) -> xr.Dataset:
             magic = f.read(4)
         if not magic.startswith(NETCDF_MAGIC):
             raise ValueError(f"{path} is not a netCDF file")
-    return without_solver_state(open_dataset(path))
+    return open_dataset(path)
 
 
 def _select(ds: xr.Dataset, selection: Mapping[str, str], path: Path) -> xr.Dataset:
@@ -156,7 +156,7 @@ def _select(ds: xr.Dataset, selection: Mapping[str, str], path: Path) -> xr.Data
     for name, text in selection.items():
         if name in named:
             continue
-        if name not in ds.dims or name in PROFILE_DIMS:
+        if name not in _member_dims(ds):
             dims = ", ".join(_member_dims(ds)) or "none"
             raise ValueError(f"{path}: no dimension {name!r} to select (its dimensions: {dims})")
         values = ds[name].values
@@ -185,7 +185,9 @@ def _select(ds: xr.Dataset, selection: Mapping[str, str], path: Path) -> xr.Data
 
 
 def _member_dims(ds: xr.Dataset) -> list[str]:
-    return [str(d) for d in ds.dims if d not in PROFILE_DIMS]
+    """The dimensions along which a result has members: not those of its profiles, nor a trace's solver state
+    per point (`dataset.SOLVER_STATE_DIMS`: its shooting unknowns, tangent and scales, for ektdae.stability)."""
+    return [str(d) for d in ds.dims if d not in PROFILE_DIMS and d not in SOLVER_STATE_DIMS]
 
 
 def _value(ds: xr.Dataset, name: str) -> float:
@@ -244,7 +246,6 @@ def members(ds: xr.Dataset) -> Iterable[tuple[dict[str, Any], xr.Dataset]]:
     >>> [at for at, _ in members(tr)]
     [{'point': 0}, {'point': 1}, {'point': 2}]
     """
-    ds = without_solver_state(ds)
     dims = _member_dims(ds)
     for idx in itertools.product(*(range(ds.sizes[d]) for d in dims)):
         member = ds.isel(dict(zip(dims, idx, strict=True)))
@@ -289,7 +290,7 @@ def load_cases(spec: str, select: Mapping[str, str] | None = None, max_cases: in
     """
     path, own = parse_spec(spec)
     ds = read_result(path)
-    selection = {k: v for k, v in (select or {}).items() if k in ds.dims}
+    selection = {k: v for k, v in (select or {}).items() if k in ds.dims and k not in SOLVER_STATE_DIMS}
     selection.update(own)
     ds = _select(ds, selection, path)
     n = math.prod(ds.sizes[d] for d in _member_dims(ds))
@@ -488,11 +489,11 @@ def to_table(ds: xr.Dataset, scalars_only: bool = False) -> pd.DataFrame:
     >>> to_table(ds, scalars_only=True)[["R", "p"]].round(9).to_dict("records")
     [{'R': 5.0, 'p': 2.0}]
     """
-    ds = without_solver_state(ds)
     mdims = _member_dims(ds)
     pdim = next((d for d in PROFILE_DIMS if d in ds.dims), None)
     profile_vars = [str(k) for k in ds.data_vars if pdim is not None and pdim in ds[k].dims]
-    scalar_vars = [str(k) for k in ds.data_vars if k not in profile_vars]
+    solver_state = [str(k) for k in ds.data_vars if set(ds[k].dims) & set(SOLVER_STATE_DIMS)]  # not a column
+    scalar_vars = [str(k) for k in ds.data_vars if k not in profile_vars and k not in solver_state]
     rows: list[pd.DataFrame] = []
     for at, member in members(ds):
         head = dict(at)

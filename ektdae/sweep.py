@@ -29,23 +29,16 @@ import xarray as xr
 from . import inputs
 from .dataset import (
     KIND_SWEEP,
-    N_R,
-    PROFILES,
-    SCALARS,
-    VARIABLES,
-    annotate,
     base_attrs,
     clean_attrs,
-    common_r,
     param_attrs,
-    profiles_on_r,
     value_text,
-    without_solver_state,
 )
 from .params import Params, canonical_model, with_followers
 from .progress import logger
 from .runner import Job, Outcome, scheduler_name
 from .runner import run as run_jobs
+from .sweep_dataset import assembled, solution_name
 
 log = logger(__name__)
 
@@ -53,7 +46,6 @@ log = logger(__name__)
 PARAM_KEYS = tuple(f.name for f in fields(Params))
 GRID_KEYS = ("R", "Q", "p", *PARAM_KEYS)
 KINDS = ("solve", "trace")
-TRACE_SPECIALS = ("Q_max", "p_fold", "p_onset", "Q_onset")
 _TRACE_KW = ("p_start", "Q_end_fraction", "step", "max_points", "segments", "tol")
 _SOLVE_KW = ("segments", "tol")
 
@@ -178,109 +170,6 @@ def _describe(at: dict[str, float]) -> str:
     return ", ".join(f"{k}={v}" if isinstance(v, str) else f"{k}={v:g}" for k, v in at.items())
 
 
-# --- combining ------------------------------------------------------------------------------------
-
-
-def _solution_name(k: str, grid) -> str:
-    return f"{k}_solution" if k in grid else k
-
-
-def _combine_solve(grid, results: list[tuple[tuple[int, ...], Outcome]], shape) -> dict[str, Any]:
-    r = common_r()
-    dims = tuple(grid)
-    data: dict[str, Any] = {}
-    sc = {k: np.full(shape, np.nan) for k in SCALARS}
-    has_bed = np.full(shape, -1, dtype=np.int8)
-    resid = np.full(shape, np.nan)
-    wall = np.full(shape, np.nan)
-    prof = {k: np.full((*shape, N_R), np.nan) for k in PROFILES}
-    region = np.full((*shape, N_R), "", dtype=object)
-    for idx, res in results:
-        if not res.ok:
-            continue
-        ds = res.ds
-        for k in SCALARS:
-            sc[k][idx] = float(ds[k])
-        has_bed[idx] = int(ds["has_bed"])
-        resid[idx] = float(ds.attrs.get("residual_max", np.nan))
-        wall[idx] = float(ds.attrs.get("wall_time_s", np.nan))
-        pr = profiles_on_r(ds, r)
-        for k in PROFILES:
-            prof[k][idx] = pr[k]
-        region[idx] = pr["region"]
-    for k in SCALARS:
-        # a swept Q or p is a coordinate; the solution's own value (equal to it within the solver
-        # tolerance) is kept as Q_solution / p_solution
-        data[_solution_name(k, grid)] = (dims, sc[k])
-    data["has_bed"] = (dims, has_bed)
-    data["residual_max"] = (dims, resid)
-    data["wall_time_s"] = (dims, wall)
-    for k in PROFILES:
-        data[f"{k}_profile"] = ((*dims, "r"), prof[k])
-    data["region_profile"] = ((*dims, "r"), region.astype(str))
-    return {"data": data, "coords": {"r": r}}
-
-
-def _combine_trace(grid, results: list[tuple[tuple[int, ...], Outcome]], shape) -> dict[str, Any]:
-    dims = tuple(grid)
-    oks = [(idx, without_solver_state(res.ds)) for idx, res in results if res.ok]  # per-point solver state: not swept
-    n_max = max((ds.sizes["point"] for _, ds in oks), default=0)
-    data: dict[str, Any] = {}
-    templates: dict[str, xr.DataArray] = {}
-    r = None
-    for _, ds in oks:
-        if r is None and "r" in ds.coords:
-            r = ds["r"].values
-        for name, da in ds.data_vars.items():
-            templates.setdefault(name, da)
-    arrays: dict[str, np.ndarray] = {}
-    for name, da in templates.items():
-        extra = tuple(n_max if d == "point" else da.sizes[d] for d in da.dims)
-        kind = da.dtype.kind
-        if kind in "OUS":
-            arrays[name] = np.full((*shape, *extra), "", dtype=object)
-        elif kind in "iub":
-            arrays[name] = np.full((*shape, *extra), -1, dtype=np.int8 if da.dtype.itemsize == 1 else np.int64)
-        else:
-            arrays[name] = np.full((*shape, *extra), np.nan)
-    n_points = np.zeros(shape, dtype=np.int64)
-    stop = np.full(shape, "", dtype=object)
-    wall = np.full(shape, np.nan)
-    corrections = np.full(shape, -1, dtype=np.int64)
-    for idx, ds in oks:
-        n = ds.sizes["point"]
-        n_points[idx] = n
-        stop[idx] = str(ds.attrs.get("stop_reason", ""))
-        wall[idx] = float(ds.attrs.get("wall_time_s", np.nan))
-        corrections[idx] = int(ds.attrs.get("corrections", -1))
-        for name, da in ds.data_vars.items():
-            if name not in arrays:
-                continue
-            target = arrays[name][idx]
-            vals = da.values.astype(str) if da.dtype.kind in "OUS" else da.values
-            if "point" in da.dims:
-                sl = tuple(slice(0, n) if d == "point" else slice(None) for d in da.dims)
-                target[sl] = vals
-            else:
-                arrays[name][idx] = vals
-    for name, da in templates.items():
-        arr = arrays[name]
-        if arr.dtype == object:
-            arr = arr.astype(str)
-        data[name] = ((*dims, *da.dims), arr, dict(da.attrs))
-    for name in TRACE_SPECIALS:  # always present, NaN when no trace converged
-        if name not in data:
-            data[name] = (dims, np.full(shape, np.nan))
-    data["n_points"] = (dims, n_points)
-    data["stop_reason"] = (dims, stop.astype(str))
-    data["wall_time_s"] = (dims, wall)
-    data["corrections"] = (dims, corrections)
-    coords: dict[str, Any] = {"point": np.arange(n_max)}
-    if r is not None:
-        coords["r"] = r
-    return {"data": data, "coords": coords}
-
-
 # --- the API --------------------------------------------------------------------------------------
 
 
@@ -344,55 +233,48 @@ def sweep(
     g = _normalize_grid(grid)
     kwargs = _point_kwargs(g, kind, Q, p, branch, trace_kwargs, solve_kwargs)
     kwargs_json = _jsonable(kwargs)
-    if jobs is None:
-        jobs = os.cpu_count() or 1
-    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
-        raise ValueError(f"jobs = {jobs!r} must be a positive integer")
-    if retry_failed and not resume:
-        raise ValueError("retry_failed re-runs the failed points of an earlier sweep: it needs resume")
+    jobs = _checked_jobs(jobs, resume, retry_failed)
     specs = _valid_specs(g, kind, params, Q, p, branch, kwargs_json)
-    temp = store is None
-    path = Path(tempfile.mkdtemp(prefix="ektdae-sweep-")) if temp else Path(store)
-    t0 = time.perf_counter()
-    try:
-        outcomes = run_jobs(
-            [_job(s) for s in specs],
-            path,
-            workers=jobs,
-            scheduler=scheduler,
-            resume=resume,
-            retry_failed=retry_failed,
-            progress=progress,
-            desc=f"sweep of {kind}",
-        )
-    finally:
-        if temp:
-            shutil.rmtree(path, ignore_errors=True)
-    where = {
-        "store": "none (temporary)" if temp else str(path),
-        "wall_time_s": time.perf_counter() - t0,
-        "scheduler": "local processes" if scheduler is None else scheduler_name(scheduler),
-    }
-    ds = _assembled(g, kind, specs, outcomes)
+    run = dict(workers=jobs, scheduler=scheduler, resume=resume, retry_failed=retry_failed, progress=progress)
+    outcomes, where = _run_points(specs, kind, store, run)
+    ds = assembled(g, kind, specs, outcomes)
     attrs = _sweep_attrs(g, kind, params, Q, p, branch, kwargs_json)
     unique = {s["key"]: outcomes[s["key"]] for s in specs}
     ds.attrs = clean_attrs(attrs | _counts(unique.values(), len(specs), int(ds["failed"].sum())) | where)
     return ds
 
 
-def _assembled(g, kind: str, specs: list[dict[str, Any]], outcomes: dict[str, Outcome]) -> xr.Dataset:
-    """The points' outcomes as one Dataset over the grid, with failed and failure_reason."""
-    shape = tuple(len(v) for v in g.values())
-    results = []
-    for i, s in enumerate(specs):
-        idx = np.unravel_index(i, shape) if shape else ()
-        results.append((tuple(int(x) for x in idx), outcomes[s["key"]]))
-    ds = _combine(g, kind, results, shape)
-    dims = tuple(g)
-    failed, reason = _failures(results, shape)
-    ds["failed"] = (dims, failed)
-    ds["failure_reason"] = (dims, reason.astype(str))
-    return _annotate_sweep(ds, kind, dims)
+def _checked_jobs(jobs: int | None, resume: bool, retry_failed: bool) -> int:
+    """The number of local processes (default os.cpu_count()), after checking it and retry_failed."""
+    if jobs is None:
+        jobs = os.cpu_count() or 1
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise ValueError(f"jobs = {jobs!r} must be a positive integer")
+    if retry_failed and not resume:
+        raise ValueError("retry_failed re-runs the failed points of an earlier sweep: it needs resume")
+    return jobs
+
+
+def _run_points(
+    specs: list[dict[str, Any]], kind: str, store: str | os.PathLike | None, run: dict[str, Any]
+) -> tuple[dict[str, Outcome], dict[str, Any]]:
+    """Every point's outcome (`runner.run` with run's workers, scheduler, resume, retry_failed and
+    progress) in store, a temporary directory removed at the end where None; and where and how long it ran."""
+    temp = store is None
+    path = Path(tempfile.mkdtemp(prefix="ektdae-sweep-")) if temp else Path(store)
+    t0 = time.perf_counter()
+    try:
+        outcomes = run_jobs([_job(s) for s in specs], path, desc=f"sweep of {kind}", **run)
+    finally:
+        if temp:
+            shutil.rmtree(path, ignore_errors=True)
+    scheduler = run["scheduler"]
+    where = {
+        "store": "none (temporary)" if temp else str(path),
+        "wall_time_s": time.perf_counter() - t0,
+        "scheduler": "local processes" if scheduler is None else scheduler_name(scheduler),
+    }
+    return outcomes, where
 
 
 def _point_kwargs(g, kind: str, Q, p, branch: str, trace_kwargs, solve_kwargs) -> dict[str, Any]:
@@ -446,17 +328,6 @@ def _valid_specs(g, kind: str, params: Params, Q, p, branch: str, kwargs_json) -
     return specs
 
 
-def _failures(results, shape) -> tuple[np.ndarray, np.ndarray]:
-    """failed (1/0) and failure_reason ("reason: message") over the grid."""
-    failed = np.zeros(shape, dtype=np.int8)
-    reason = np.full(shape, "", dtype=object)
-    for idx, res in results:
-        if not res.ok:
-            failed[idx] = 1
-            reason[idx] = f"{res.reason}: {res.message}"
-    return failed, reason
-
-
 def _counts(unique: Iterable[Outcome], n_points: int, n_failed: int) -> dict[str, int]:
     """How many points were computed now and how many reused from the store."""
     outcomes = list(unique)
@@ -488,24 +359,6 @@ def _sweep_attrs(g, kind: str, params: Params, Q, p, branch: str, kwargs_json) -
         }
     )
     return attrs
-
-
-def _annotate_sweep(ds: xr.Dataset, kind: str, dims: tuple[str, ...]) -> xr.Dataset:
-    """Units and long names from the one schema; a given (swept) Q or p of a solve sweep says so."""
-    for k in ("Q", "p"):
-        if kind == "solve" and k in ds.coords:
-            units, long_name = VARIABLES[k]
-            ds[k].attrs.update(units=units, long_name=f"given {long_name} (swept)")
-    return annotate(ds, swept=dims)
-
-
-def _combine(grid: dict[str, list[float]], kind: str, results: Iterable, shape: tuple[int, ...]) -> xr.Dataset:
-    """One Dataset over the grid from the (index, Outcome) of every point."""
-    results = list(results)
-    parts = _combine_solve(grid, results, shape) if kind == "solve" else _combine_trace(grid, results, shape)
-    coords = {k: (k, np.asarray(v, dtype=str if k == "model" else float)) for k, v in grid.items()}
-    coords.update(parts["coords"])
-    return xr.Dataset(parts["data"], coords=coords)
 
 
 def sweep_summary(ds: xr.Dataset) -> str:
@@ -542,7 +395,7 @@ def sweep_summary(ds: xr.Dataset) -> str:
                 f"  {at}: {fold}, {onset}; {int(c['n_points'])} points (stopped: {str(c['stop_reason'].values)})"
             )
         else:
-            pv, qv = float(c[_solution_name("p", dims)]), float(c[_solution_name("Q", dims)])
+            pv, qv = float(c[solution_name("p", dims)]), float(c[solution_name("Q", dims)])
             lines.append(
                 f"  {at}: p = {pv:.6g}, Q = {qv:.6g}, h2 = {float(c['h2']):.6g}, nu_bar = {float(c['nu_bar']):.6g}"
             )

@@ -18,7 +18,8 @@ import xarray as xr
 
 import ektdae
 from ektdae.runner import Outcome
-from ektdae.sweep import _combine, sweep_summary
+from ektdae.sweep import sweep_summary
+from ektdae.sweep_dataset import combine
 
 # solves at a given wall pressure, about a second each
 GRID = {"R": [5.0, 6.0], "p": [2.0, 4.0]}
@@ -159,7 +160,7 @@ def test_traces_of_different_lengths_are_padded_with_nan():
     short = ektdae.trace(10.0, max_points=2)
     long = ektdae.trace(10.0, max_points=3)
     results = [((0,), Outcome(True, short)), ((1,), Outcome(True, long))]
-    ds = _combine({"k_n": [1.0, 2.0]}, "trace", results, (2,))
+    ds = combine({"k_n": [1.0, 2.0]}, "trace", results, (2,))
     assert ds.sizes["point"] == 3
     assert list(ds["n_points"].values) == [2, 3]
     assert np.isnan(ds["Q"].values[0, 2]) and np.isfinite(ds["Q"].values[1]).all()

@@ -82,6 +82,15 @@ def _accepted(driver: str, residual: float, tol: Tolerances) -> str:
     return f"converged ({driver}): max scaled residual {residual:.3g} < root_tol {tol.root_tol:g}"
 
 
+#: `newton`: the residual MINPACK is given for a failed evaluation (it then shortens its step); MINPACK's
+#: budget of evaluations; its xtol, far below the residual tolerance (convergence is judged by the residual,
+#: not by MINPACK); and the plain Newton steps from the best iterate where hybrj stalls.
+FAILED_RESIDUAL = 1e3
+MAXFEV = 100
+XTOL = 1e-14
+STALL_STEPS = 6
+
+
 class _Converged(Exception):
     """Raised from inside MINPACK's callbacks once an evaluation meets root_tol: stop there."""
 
@@ -97,7 +106,6 @@ def newton(prob: ShootingProblem, X0: np.ndarray, params: Params, tol: Tolerance
     """
     system = ShootingSystem(prob, params, tol, scales)
     count = {"n": 0, "nj": 0, "best": math.inf, "bestX": np.array(X0, dtype=float)}
-    big = 1e3  # residual returned for a failed evaluation: MINPACK then shortens its step
     # scipy checks fun and jac at X0 before MINPACK evaluates both there again: answer repeats from here
     last: dict[bool, tuple[bytes, np.ndarray]] = {}
 
@@ -107,7 +115,7 @@ def newton(prob: ShootingProblem, X0: np.ndarray, params: Params, tol: Tolerance
             return last[False][1].copy()
         count["n"] += 1
         ev = system.evaluate(X, jac=False)
-        F = np.full(system.n, big) if ev.failure is not None else ev.F
+        F = np.full(system.n, FAILED_RESIDUAL) if ev.failure is not None else ev.F
         last[False] = (key, F)
         if ev.failure is None:
             norm = ev.max_residual
@@ -130,13 +138,12 @@ def newton(prob: ShootingProblem, X0: np.ndarray, params: Params, tol: Tolerance
     driver = "hybrj"
     message = ""
     try:
-        # xtol far below the residual tolerance: convergence is judged by the residual, not by MINPACK
-        sol = optimize.root(fun, X0, jac=jac, method="hybr", options={"xtol": 1e-14, "maxfev": 100})
+        sol = optimize.root(fun, X0, jac=jac, method="hybr", options={"xtol": XTOL, "maxfev": MAXFEV})
         message = str(sol.message).strip()
         if count["best"] >= tol.root_tol:
             driver = "hybrj + Newton"
             X = count["bestX"]
-            for _ in range(6):
+            for _ in range(STALL_STEPS):
                 J = jac(X)
                 try:
                     X = X + np.linalg.solve(J, -fun(X))

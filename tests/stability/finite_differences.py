@@ -138,8 +138,11 @@ def arg_list(args: dict, i=slice(None)) -> list:
 class Region:
     """One piece's grids, base state and the offsets of its unknowns.
 
-    `centres` are the points of nu: the cell centres, and for the collisional flow above a bed also the bed
-    surface itself (nu there is fixed by the surface's definition).
+    `centres` are the points of nu: the cell centres; for the collisional flow above a bed the bed surface
+    itself (nu there is fixed by the surface's definition) in place of the first cell's centre. With both,
+    the M + 1 values of nu would meet only M - 1 rows of the y momentum balance: a second null direction of
+    the discrete pressure gradient, a pressure jump between the surface and the first interior node, which
+    was an exactly neutral spurious mode of every parity at k = 0 (docs/stability-checks.md).
     """
 
     name: str
@@ -175,8 +178,8 @@ class Region:
 def region(name: str, a: float, b: float, M: int, states, params, offset: int, nu_at_start: bool = False) -> Region:
     nodes = np.linspace(a, b, M + 1)
     centres = 0.5 * (nodes[1:] + nodes[:-1])
-    if nu_at_start:
-        centres = np.concatenate([[a], centres])
+    if nu_at_start:  # the surface instead of the first centre: M values of nu for M - 1 interior rows
+        centres = np.concatenate([[a], centres[1:]])
     # the end points take the closures of their own piece: their state is read just inside it (a piece ends
     # where a closure switches, and the tractions there hold partial derivatives that jump)
     inside = nodes.copy()

@@ -6,7 +6,7 @@ staggered finite-difference grid, the boundary and join conditions kept as algeb
 that IDA integrates (finite_differences.py). The exponents of the modes that make up the late snapshots
 (dynamic mode decomposition) must match the least stable eigenvalue of `ektdae.stability` (Chebyshev
 collocation) to 1e-3 relative. The grids are moderate: the finite-difference eigenvalues differ from the
-Chebyshev ones by ~1e-5 to 1e-4 relative there (docs/stability.md, "Check 4").
+Chebyshev ones by ~1e-5 to 4e-4 relative there (docs/stability.md, "Check 4").
 """
 
 from __future__ import annotations
@@ -19,19 +19,18 @@ import ektdae
 from ektdae.stability import stability
 
 R, Q = 14.0, 150.0
-#: Cells over the half width: enough for 1e-4 on the rates measured below, and a few seconds of IDA.
-CELLS = 120
 RELATIVE = 1e-3
-#: The case of each branch: the wavenumber, the parity and the time window (after the faster modes have
-#: decayed by e^-15 or more) where the snapshots are taken.
+#: The case of each branch: the wavenumber, the parity, the cells over the half width and the time window
+#: (after the faster modes have decayed by e^-15 or more) where the snapshots are taken. The cells: the
+#: grid's own eigenvalue within 1e-4 (low) and 4.4e-4 (high: its small growth rate converges like the
+#: grid spacing squared, 1.2e-3 off at 120 cells) of the Chebyshev one, for a couple of seconds of IDA.
 CASES = {
-    "low": dict(k=0.0, parity="antisymmetric", t=(60.0, 64.0)),
-    "high": dict(k=0.0, parity="antisymmetric", t=(40.0, 44.0)),
+    "low": dict(k=0.0, parity="antisymmetric", cells=120, t=(60.0, 64.0)),
+    "high": dict(k=0.0, parity="antisymmetric", cells=200, t=(40.0, 44.0)),
 }
 SNAPSHOTS = 9
 #: Modes kept in the decomposition of the snapshots: the leading pair (k = 0: sigma and its conjugate) and
-#: the next slowest (the low branch's real mode at -0.154; on the high branch a neutral mode that this
-#: discretisation has and the Chebyshev core has not: docs/stability.md, "Check 4").
+#: the next slowest (a real mode: -0.154 on the low branch, -0.566 on the high one).
 RANK = 3
 
 
@@ -53,7 +52,7 @@ def test_time_integration_follows_the_leading_eigenvalue(case):
     c = CASES[branch]
     st = stability(ds, k=[c["k"]], parity=c["parity"], check=False)
     sigma = complex(float(st.growth_rate[0, 0]), float(st.frequency[0, 0]))
-    asm = fd.chute(ds, CELLS, c["k"], c["parity"])
+    asm = fd.chute(ds, c["cells"], c["k"], c["parity"])
     times = np.linspace(*c["t"], SNAPSHOTS)
     X = fd.integrate(asm, _random_perturbation(asm.size, seed=17), times)
     rates = fd.dmd_rates(X, times[1] - times[0], RANK)

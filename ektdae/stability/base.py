@@ -159,6 +159,8 @@ def states_at(system: ShootingSystem, X: np.ndarray, region: str, y: np.ndarray)
             continue
         pts = np.clip(y[inside], sg.y_a, sg.y_b)
         y_out = np.unique(np.concatenate([[sg.y_a], pts, [sg.y_b]]))
+        if len(y_out) == 2:  # IDA given two output times returns its internal steps, not the two ends
+            y_out = np.array([sg.y_a, 0.5 * (sg.y_a + sg.y_b), sg.y_b])
         Y0 = consistent_start(sg.region, sg.start, sg.pressure, system.params)
         res = integrate_segment(
             sg.region, Y0, sg.y_a, sg.y_b, sg.pressure, system.params, rtol=system.tol.rtol, atol=system.tol.atol,

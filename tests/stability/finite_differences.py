@@ -324,6 +324,20 @@ def smooth_join(asm: Assembly, lo: Region, hi: Region) -> None:
         asm.put(hi.row(eq, 0), t_lo[q] - t_hi[q])
 
 
+_PIECES: dict = {}
+
+
+def _pieces(ds) -> list[tuple[str, float, float]]:
+    """(region, start, end) of each piece of the base state (where no closure switches), once per Dataset."""
+    from ektdae.stability import base as sb
+
+    key = id(ds)
+    if key not in _PIECES:
+        base = sb.base_state(sb.steady_of(ds), 8)  # only for where its pieces end
+        _PIECES[key] = (ds, [(rb.region, rb.grid.a, rb.grid.b) for rb in base.regions])
+    return _PIECES[key][1]
+
+
 def chute(ds, cells: int, k: float, parity: str) -> Assembly:
     """The DAE of a solve Dataset: each piece of the base state (where no closure switches) on its own grid,
     about `cells` cells over the half width."""
@@ -331,18 +345,16 @@ def chute(ds, cells: int, k: float, parity: str) -> Assembly:
 
     steady = sb.steady_of(ds)
     system, X = steady.system(), steady.X
-    base = sb.base_state(steady, 8)  # only for where its pieces end
-    params = base.params
+    params = system.params
 
     def states(region, y):
         return sb.states_at(system, X, region, y)
 
     regions, offset = [], 0
-    for rb in base.regions:
-        a, b = rb.grid.a, rb.grid.b
-        M = max(2 * WIDTH, round(cells * (b - a) / base.R))
-        above_bed = bool(regions) and regions[-1].name != rb.region
-        rg = region(rb.region, a, b, M, states, params, offset, nu_at_start=above_bed)
+    for name, a, b in _pieces(ds):
+        M = max(2 * WIDTH, round(cells * (b - a) / steady.R))
+        above_bed = bool(regions) and regions[-1].name != name
+        rg = region(name, a, b, M, states, params, offset, nu_at_start=above_bed)
         regions.append(rg)
         offset += rg.size
     return assemble(regions, params, k, parity)
@@ -453,6 +465,26 @@ def integrate(asm: Assembly, x0: np.ndarray, times: np.ndarray, rtol: float = 1e
     Y = np.empty_like(sol.y[1:])
     Y[:, re_im] = sol.y[1:]
     return Y[:, :n] + 1j * Y[:, n:]
+
+
+def eigenvalues(asm: Assembly) -> np.ndarray:
+    """The eigenvalues of the DAE B x' = A x (least stable first): the unknowns that no time derivative
+    reaches eliminated through the algebraic rows; what is left, B_free z' = A_r z, has B_free diagonal
+    (the coefficients of sigma at the points themselves), a standard eigenproblem on one BLAS thread."""
+    from threadpoolctl import threadpool_limits
+
+    n = asm.size
+    A, B = asm.A, asm.B
+    alg = np.array(sorted(asm.algebraic))
+    fixed = np.nonzero(~np.any(B != 0, axis=0))[0]
+    free = np.setdiff1d(np.arange(n), fixed)
+    rows = np.setdiff1d(np.arange(n), alg)
+    P = np.zeros((n, len(free)), dtype=complex)
+    P[free, np.arange(len(free))] = 1.0
+    P[fixed] = -np.linalg.solve(A[np.ix_(alg, fixed)], A[np.ix_(alg, free)])
+    with threadpool_limits(limits=1, user_api="blas"):
+        sigma = np.linalg.eigvals(np.linalg.solve(B[np.ix_(rows, free)], A[rows] @ P))
+    return sigma[np.argsort(-sigma.real)]
 
 
 def dmd_rates(snapshots: np.ndarray, dt: float, rank: int) -> np.ndarray:

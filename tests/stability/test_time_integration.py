@@ -34,10 +34,30 @@ SNAPSHOTS = 9
 RANK = 3
 
 
+_SOLVED: dict = {}
+
+
+def _solved(branch: str):
+    if branch not in _SOLVED:
+        _SOLVED[branch] = ektdae.solve(R, Q=Q, branch=branch)
+    return _SOLVED[branch]
+
+
+_SPECTRA: dict = {}
+
+
+def _spectrum(branch: str, parity: str) -> np.ndarray:
+    """The Chebyshev eigenvalues at k = 0 of one branch and parity (default n), least stable first."""
+    if (branch, parity) not in _SPECTRA:
+        st = stability(_solved(branch), k=[0.0], parity=parity, modes=4, functions=0, check=False)
+        _SPECTRA[branch, parity] = st.growth_rate.values[0] + 1j * st.frequency.values[0]
+    return _SPECTRA[branch, parity]
+
+
 @pytest.fixture(scope="module", params=sorted(CASES))
 def case(request):
     branch = request.param
-    ds = ektdae.solve(R, Q=Q, branch=branch)
+    ds = _solved(branch)
     assert bool(ds["has_bed"]) == (branch == "high")
     return branch, ds
 
@@ -50,8 +70,8 @@ def _random_perturbation(size: int, seed: int) -> np.ndarray:
 def test_time_integration_follows_the_leading_eigenvalue(case):
     branch, ds = case
     c = CASES[branch]
-    st = stability(ds, k=[c["k"]], parity=c["parity"], check=False)
-    sigma = complex(float(st.growth_rate[0, 0]), float(st.frequency[0, 0]))
+    assert c["k"] == 0.0
+    sigma = complex(_spectrum(branch, c["parity"])[0])
     asm = fd.chute(ds, c["cells"], c["k"], c["parity"])
     times = np.linspace(*c["t"], SNAPSHOTS)
     X = fd.integrate(asm, _random_perturbation(asm.size, seed=17), times)
@@ -71,3 +91,23 @@ def test_the_decomposition_detects_a_wrong_rate():
     rates = fd.dmd_rates(X, t[1] - t[0], 2)
     assert abs(rates[0] - s1) < 1e-10 and abs(rates[1] - s2) < 1e-10
     assert abs(rates[0].real - 1.01 * s1.real) > RELATIVE * abs(s1.real)
+
+
+#: |sigma| below which an eigenvalue at k = 0 counts as neutral (the next ones are 0.0079 +- 1.66i and -0.108).
+NEUTRAL = 1e-6
+
+
+@pytest.mark.parametrize("parity", ["symmetric", "antisymmetric"])
+def test_both_discretisations_have_the_same_neutral_modes_with_a_bed(parity):
+    """At k = 0 a neutral mode is a neighbouring steady solution: the mass mode (symmetric) and nothing else
+    (the family has one parameter; docs/stability-checks.md). The finite-difference grid had one more per
+    parity (a spurious pressure mode above the bed surface) before nu at the surface replaced the first
+    cell centre there; this holds the two discretisations to the same count, on a coarse grid."""
+    ds = _solved("high")
+    fd_sigma = fd.eigenvalues(fd.chute(ds, 60, 0.0, parity))
+    cheb = _spectrum("high", parity)
+    expected = 1 if parity == "symmetric" else 0
+    assert np.sum(np.abs(cheb) < NEUTRAL) == expected, cheb
+    assert np.sum(np.abs(fd_sigma) < NEUTRAL) == expected, fd_sigma[:4]
+    first = cheb[np.abs(cheb) >= NEUTRAL][0]  # and the next mode is the same one, to the coarse grid's error
+    assert np.min(np.abs(fd_sigma - first)) < 1e-3 * abs(first)

@@ -54,6 +54,18 @@ def _tangent_profiles(ds, nodes):
     return (out[0] - out[1]) / (2 * h)
 
 
+def test_the_base_state_at_a_segment_end_alone_is_that_end(low_no_bed):
+    """A segment asked for its end point only (IDA given two output times returns its internal steps)."""
+    steady = steady_of(low_no_bed)
+    R = steady.R
+    join = R * 3 / 4  # the start of the last collisional segment (4 of them, no bed)
+    dense = base_at(steady, steady.X, "collisional", np.linspace(0.0, R, 57))  # joins among the points
+    alone = [base_at(steady, steady.X, "collisional", np.array(y)) for y in ([R], [join], [R / 2, R])]
+    assert np.allclose(alone[0][0], dense[-1], rtol=1e-9) and np.isclose(alone[0][0][5], float(low_no_bed["Q"]))
+    assert np.allclose(alone[1][0], dense[42], rtol=1e-9)
+    assert np.allclose(alone[2], dense[[28, -1]], rtol=1e-9)
+
+
 def test_mass_mode_at_k0_is_the_family_tangent(low_no_bed):
     base = base_state(low_no_bed, N)
     modes = dense_modes(base, 0.0, "symmetric", vectors=1)

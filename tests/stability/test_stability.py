@@ -97,16 +97,21 @@ def test_mass_mode_is_neutral_at_k0_and_carries_mass(case, request):
     assert float(st["mass_content"].sel(k=0.0)[i]) > 1e-2 and np.all(others[np.isfinite(others)] < 1e-6)
 
 
-@pytest.mark.parametrize("case", ["low_no_bed", "high_bed"])
-def test_long_waves_travel_at_the_kinematic_wave_speed(case, request, dQ_dM):
-    """c = dQ/dM (M = R nu_bar) as k -> 0: at k = 1e-6, to 1e-4 (docs/stability.md on k = 1e-3)."""
+@pytest.mark.parametrize(("case", "k"), [("low_no_bed", 1e-5), ("high_bed", 1e-6)])
+def test_long_waves_travel_at_the_kinematic_wave_speed(case, k, request, dQ_dM):
+    """c = dQ/dM (M = R nu_bar) as k -> 0, to 1e-4, and c - dQ/dM = O(k^2) as the long-wave expansion
+    sigma = -i k c0 + k^2 D + i k^3 E says: 100 times larger at 10 k (an error of first order would give 10).
+    The k^2 term is why k = 1e-3 is too large for 1e-4 (docs/stability.md, check 3)."""
     ds = request.getfixturevalue(case)
     c = dQ_dM(ds)
-    k = 1e-6
-    st = ektdae.stability(ds, k=[k], n=N, parity="symmetric", modes=4, functions=0, check=False)
-    i = int(np.argmin(np.abs(st.frequency.sel(k=k).values + k * c)))
-    assert abs(float(st.phase_speed.sel(k=k)[i]) / c - 1.0) < 1e-4
-    assert i == _mass_mode(st, k)
+    st = ektdae.stability(ds, k=[k, 10 * k], n=N, parity="symmetric", modes=4, functions=0, check=False)
+    speeds = []
+    for kk in (k, 10 * k):
+        i = int(np.argmin(np.abs(st.frequency.sel(k=kk).values + kk * c)))
+        assert i == _mass_mode(st, kk)
+        speeds.append(float(st.phase_speed.sel(k=kk)[i]))
+    assert abs(speeds[0] / c - 1.0) < 1e-4
+    assert (speeds[1] - c) / (speeds[0] - c) == pytest.approx(100.0, rel=0.05)
     assert (c > 0) == (float(ds["dlnQ_dlnp"]) > 0)  # downstream before the fold, upstream after it
 
 

@@ -45,8 +45,9 @@ def _steady_derivative(params, grid, base, pert, h):
 def test_k0_operator_is_the_derivative_of_the_steady_balances(request):
     """On a fine grid the closures' products are resolved: the two sides agree to the FD and spectral error."""
     ds = request.getfixturevalue("low_no_bed")
-    coarse = base_state(ds, 16).regions[-1]  # the dilute piece, out to the wall
-    params = base_state(ds, 16).params
+    base = base_state(ds, 16)
+    coarse = base.regions[-1]  # the dilute piece, out to the wall
+    params = base.params
     a, b = coarse.grid.a, coarse.grid.b
     g = Chebyshev(64, a + 0.1 * (b - a), b)  # clear of the start of the piece, where g0 switches (nu = 0.4)
     m = g.n + 1

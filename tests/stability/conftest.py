@@ -11,7 +11,7 @@ _CACHE: dict = {}
 
 def solved(R: float, p: float, model: str = "ekt", guess=None):
     """ektdae.solve at a given wall pressure, memoised (the Datasets are read-only in the tests)."""
-    key = (R, p, model)
+    key = (R, p, model, guess is None)
     if key not in _CACHE:
         _CACHE[key] = ektdae.solve(R, p=p, params=ektdae.Params(model=model), guess=guess)
     return _CACHE[key]
@@ -29,16 +29,20 @@ def high_bed():
     return solved(14.0, 20.0)
 
 
-def kinematic_speed(ds, model: str = "ekt", rel: float = 1e-4) -> float:
-    """dQ/dM of the family through ds from two steady solves at p (1 +- rel).
+def kinematic_speed(ds, model: str = "ekt", rel: float = 1e-4, warm: bool = True) -> float:
+    """dQ/dM of the family through ds from two steady solves at p (1 +- rel), warm-started from ds or cold.
 
     M = R nu_bar is taken as -s(R), the momentum balance (3.9) integrated (s' = -nu, s(0) = 0): the integrated
     state at the wall, exact to the integration tolerance, where R nu_bar by Simpson's rule is accurate to ~1e-7
     only and the difference over 2e-4 in p would lose 1e-3 of dQ/dM near a kink of g0 (Torquato's at 0.49).
+    Cold solves: their convergence errors do not cancel in the difference as a warm pair's do (1e-8 to 2e-6 of
+    dQ/dM at R = 8, p = 6 in the eight variants, against 1e-4 asked), but through Torquato's kink a warm start
+    costs 3 to 4 times a cold solve (4.3-6.3 s against 1.5-2.4 s of CPU for the pair).
     """
     R, p = float(ds.attrs["R"]), float(ds["p"])
-    a = solved(R, p * (1 + rel), model, guess=ds)
-    b = solved(R, p * (1 - rel), model, guess=ds)
+    guess = ds if warm else None
+    a = solved(R, p * (1 + rel), model, guess=guess)
+    b = solved(R, p * (1 - rel), model, guess=guess)
     return (float(a["Q"]) - float(b["Q"])) / (float(b["s"][-1]) - float(a["s"][-1]))
 
 

@@ -100,7 +100,7 @@ NEUTRAL = 1e-6
 @pytest.mark.parametrize("parity", ["symmetric", "antisymmetric"])
 def test_both_discretisations_have_the_same_neutral_modes_with_a_bed(parity):
     """At k = 0 a neutral mode is a neighbouring steady solution: the mass mode (symmetric) and nothing else
-    (the family has one parameter; docs/stability-checks.md). The finite-difference grid had one more per
+    (the family has one parameter; docs/stability.md, check 4). The finite-difference grid had one more per
     parity (a spurious pressure mode above the bed surface) before nu at the surface replaced the first
     cell centre there; this holds the two discretisations to the same count, on a coarse grid."""
     ds = _solved("high")

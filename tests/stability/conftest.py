@@ -37,7 +37,8 @@ def kinematic_speed(ds, model: str = "ekt", rel: float = 1e-4, warm: bool = True
     only and the difference over 2e-4 in p would lose 1e-3 of dQ/dM near a kink of g0 (Torquato's at 0.49).
     Cold solves: their convergence errors do not cancel in the difference as a warm pair's do (1e-8 to 2e-6 of
     dQ/dM at R = 8, p = 6 in the eight variants, against 1e-4 asked), but through Torquato's kink a warm start
-    costs 3 to 4 times a cold solve (4.3-6.3 s against 1.5-2.4 s of CPU for the pair).
+    costs 3 to 4 times a cold solve (4.3-6.3 s against 1.5-2.4 s of CPU for the pair); elsewhere warm is the
+    faster (0.12 s against 0.5 s).
     """
     R, p = float(ds.attrs["R"]), float(ds["p"])
     guess = ds if warm else None

@@ -20,6 +20,6 @@ def test_variant_spectra(model, solve_at, dQ_dM):
     assert st.attrs["converged"] == 1, st.resolution_difference.values
     sigma0 = st.growth_rate.sel(k=0.0).values + 1j * st.frequency.sel(k=0.0).values
     assert np.min(np.abs(sigma0)) < 1e-8
-    c = dQ_dM(ds, model, warm=False)  # cold: through Torquato's kink a warm start is the slower (conftest)
+    c = dQ_dM(ds, model, warm="torquato" not in model)  # through Torquato's kink a cold solve is faster (conftest)
     i = int(np.argmin(np.abs(st.frequency.sel(k=k).values + k * c)))
     assert abs(float(st.phase_speed.sel(k=k)[i]) / c - 1.0) < 1e-4

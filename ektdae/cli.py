@@ -573,13 +573,47 @@ def _subparser(common: argparse.ArgumentParser) -> type[argparse.ArgumentParser]
     return Sub
 
 
-def main(argv: Sequence[str] | None = None) -> int:
+#: The subcommands that may use dask (a sweep on a dask.distributed scheduler, ektdae/runner.py); the others
+#: run in a process of their own as if dask were not installed (see `run`).
+USES_DASK = frozenset({"sweep"})
+
+#: The packages `run` hides from a command that does not use dask: xarray would import them on its own.
+_DASK_PACKAGES = ("dask", "distributed")
+
+
+def _hide_dask() -> None:
+    """Make dask look not installed to this process (import raises ImportError), as in a plain
+    `pip install ektdae`. Where dask is installed, xarray imports dask.array when it builds its first
+    Dataset and dask.distributed in every to_netcdf (its scheduler check), ~0.2-0.7 s, for arrays that are
+    all numpy here. Done by `run` only, in a process the command owns; a package already imported stays."""
+    for name in _DASK_PACKAGES:
+        sys.modules.setdefault(name, None)  # type: ignore[arg-type]  # None in sys.modules: "not installed"
+
+
+def _user_errors() -> tuple[type[BaseException], ...]:
+    """The errors `main` reports in one line with exit status 2 (evaluated only when one is raised)."""
+    from .runner import Busy  # not at start-up: the runner imports xarray
+
+    return (ValueError, OSError, NotImplementedError, Busy)
+
+
+def _one_line(exc: BaseException) -> str:
+    from .runner import one_line
+
+    return one_line(exc)
+
+
+def main(argv: Sequence[str] | None = None, *, own_process: bool = False) -> int:
+    """Parse argv (default sys.argv[1:]), run the subcommand, return the exit status. With own_process (the
+    `ektdae` command and `python -m ektdae`, through `run`), a subcommand that does not use dask runs with
+    dask hidden (`_hide_dask`); called in a Python session (tests, scripts), main changes nothing global."""
     ap = build_parser()
     a = ap.parse_args(argv)
     from .errors import SolveError
     from .progress import configure_logging
-    from .runner import Busy, one_line
 
+    if own_process and a.command not in USES_DASK:
+        _hide_dask()
     configure_logging(a.verbose, a.quiet)
     _QUIET["on"] = bool(a.quiet)
     try:
@@ -589,15 +623,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return EXIT_BROKEN_PIPE
     except SolveError as exc:
-        print(f"ektdae: no solution: {one_line(exc)}", file=sys.stderr)
+        print(f"ektdae: no solution: {_one_line(exc)}", file=sys.stderr)
         return 3
-    except (ValueError, OSError, NotImplementedError, Busy) as exc:
-        print(f"ektdae: error: {one_line(exc)}", file=sys.stderr)
+    except _user_errors() as exc:
+        print(f"ektdae: error: {_one_line(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("ektdae: interrupted", file=sys.stderr)
         return 130
 
 
+def run() -> int:
+    """The entry point of the `ektdae` command and of `python -m ektdae`: `main` in a process of its own."""
+    return main(own_process=True)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run())

@@ -8,13 +8,26 @@ written atomically (`dataset.write_netcdf`).
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
 
 import numpy as np
-import xarray as xr
 
-from .stability_plot import NEUTRAL, verdict
+if TYPE_CHECKING:  # annotations only: `ektdae --help` and the other subcommands' parsers import no xarray
+    import xarray as xr
+
+    from .stability_plot import NEUTRAL, verdict
 
 __all__ = ["NEUTRAL", "add_parser", "run", "summary", "verdict"]
+
+
+def __getattr__(name: str):
+    """NEUTRAL and verdict are stability_plot's (which imports xarray): loaded on first use."""
+    if name in ("NEUTRAL", "verdict"):
+        from . import stability_plot
+
+        return getattr(stability_plot, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 DEFAULT_K = "0,1e-3,0.01,0.1,1"
 
@@ -57,6 +70,8 @@ def _uncertainty(st: xr.Dataset, ik: int) -> float:
 
 def leading_table(st: xr.Dataset) -> str:
     """The least stable mode per k of a stability Dataset of one steady solution."""
+    from .stability_plot import verdict
+
     lines = [f"{'k':>9} {'growth rate':>13} {'phase speed':>12} {'parity':>13}  verdict"]
     for ik, k in enumerate(st["k"].values):
         g = float(st["growth_rate"].values[ik, 0])
@@ -69,6 +84,8 @@ def leading_table(st: xr.Dataset) -> str:
 
 def family_table(st: xr.Dataset) -> str:
     """Per point of a family: the largest growth rate over k, where it is, and the verdict."""
+    from .stability_plot import verdict
+
     lines = [f"{'point':>5} {'p':>9} {'Q':>9} {'branch':>6} {'bed':>3} {'max growth':>12} {'at k':>8}  verdict"]
     g = st["growth_rate"].values[:, :, 0]  # (point, k): the least stable mode
     for i in range(st.sizes["point"]):

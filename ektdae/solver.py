@@ -22,8 +22,6 @@ from .inputs import BRANCHES, check_segments, check_solve_inputs
 from .integrate import load_callbacks
 from .newton import NewtonResult, newton_warm
 from .params import Params
-from .plane_shear import GEOMETRY as PLANE_SHEAR
-from .plane_shear import solve_plane_shear
 from .scan import single_shot_for_Q
 from .shooting import Condition, Evaluation, ShootingProblem, problem
 from .solution import N_OUT, build_dataset
@@ -138,6 +136,9 @@ def solve(
 
 def _other_geometry(geometry, params, segments, tol, geometry_args, chute_args) -> xr.Dataset:
     """ektdae.solve for a geometry other than the chute: plane shear (ektdae.plane_shear)."""
+    from .plane_shear import GEOMETRY as PLANE_SHEAR  # here: a chute solve does not import it
+    from .plane_shear import solve_plane_shear
+
     if geometry == "chute":
         raise ValueError(
             f"{', '.join(geometry_args)}: not arguments of the chute (H, nu_mean and wall are those of "

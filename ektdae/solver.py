@@ -39,9 +39,11 @@ from .walk import (
 
 P_GIVEN = "n/a (p given)"
 
-# numba's start and the default model's compiled callbacks belong to the import of the solver, not to the
-# first solve: a process that imports it solves (`import ektdae` and `ektdae --help` do not import it)
+# numba's start, the default model's compiled callbacks and xarray's first Variable (which imports its duck-array
+# modules, dask.array where dask is installed and not hidden, ~0.2 s) belong to the import of the solver, not to
+# the first solve: a process that imports it solves (`import ektdae` and `ektdae --help` do not import it)
 load_callbacks(Params())
+xr.Variable("y", np.zeros(1))
 
 
 def _check_inputs(params, guess, tol) -> None:

@@ -3,12 +3,12 @@
     PYTHONPATH=. .venv/bin/python benchmarks/bench_solve.py [--quick]
 
 Writes benchmarks/results_solve.json (merged into results.json and RESULTS.md by report.py). Every case is
-run once in this process after the compiled callbacks are loaded (the load is measured with the fresh
-processes), timed by wall and process time: the machine is shared, so the process time is the figure to
-compare and the floor ratio uses it. Counts (common.Counter): integrations = IDA runs, their callbacks,
-and the shooting evaluations (Newton's residual and Jacobian evaluations, every driver included); the
-solve Datasets' own attrs (integrations, ida_residual_calls, jacobian_evaluations, residual_evaluations:
-the multiple shooting only) are kept beside them.
+run once in this process after the compiled callbacks are loaded (their load, and the start-up of a fresh
+process, are benchmarks/bench_startup.py's), timed by wall and process time: the machine is shared, so the
+process time is the figure to compare and the floor ratio uses it. Counts (common.Counter): integrations =
+IDA runs, their callbacks, and the shooting evaluations (Newton's residual and Jacobian evaluations, every
+driver included); the solve Datasets' own attrs (integrations, ida_residual_calls, jacobian_evaluations,
+residual_evaluations: the multiple shooting only) are kept beside them.
 
 The solve_bvp trace follows the wall pressures of `ektdae.trace(R=12)` (collocation.py), each point from
 the previous point's mesh and solution, and compares p, Q and nu_bar per point with the trace.
@@ -18,15 +18,12 @@ the previous point's mesh and solution, and compares p, Q and nu_bar per point w
 from __future__ import annotations
 
 import math
-import os
-import shutil
-import subprocess
 import sys
 import time
 
 import numpy as np
 import xarray as xr
-from common import ROOT, Counter, floor_per_call, machine, timed, write_section
+from common import Counter, floor_per_call, machine, timed, write_section
 
 import ektdae
 from ektdae import integrate as ig
@@ -42,9 +39,6 @@ TODAY = {
     "warm Q low": "37-56 s (warm p)",
     "trace R=12": "171 s",
     "trace R=20": "256 s",
-    "import ektdae": "2.3-2.9 s",
-    "ektdae --help": "2.3-2.9 s",
-    "ektdae solve --R 14 --Q 150": "10-18 s; 3.8 s wall (issue 18)",
 }
 ATTRS = ("integrations", "ida_residual_calls", "jacobian_evaluations", "residual_evaluations")
 
@@ -85,101 +79,6 @@ def case_row(name: str, args: dict, fn, floor_us: float) -> tuple[dict, object]:
         flush=True,
     )
     return row, out
-
-
-def fresh_process(name: str, argv: list[str], repeats: int) -> dict:
-    """Best wall and process (children's user + system) time of a command in a fresh process."""
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    walls, procs = [], []
-    for _ in range(repeats):
-        before = os.times()
-        w0 = time.perf_counter()
-        run = subprocess.run(argv, capture_output=True, text=True, cwd=ROOT, env=env)
-        walls.append(time.perf_counter() - w0)
-        after = os.times()
-        procs.append((after.children_user - before.children_user) + (after.children_system - before.children_system))
-        if run.returncode != 0:
-            raise RuntimeError(f"{argv} failed: {run.stderr[-2000:]}")
-    row = {"case": name, "argv": argv, "wall_s": min(walls), "process_s": min(procs), "today": TODAY.get(name, "")}
-    print(f"{name:28s} wall {row['wall_s']:7.2f} s  process {row['process_s']:7.2f} s (fresh process)", flush=True)
-    return row
-
-
-def import_time(repeats: int) -> dict:
-    """`import ektdae` in a fresh process (inside the process: wall and process time of the import alone),
-    and whether matplotlib, dask or numba were imported with it."""
-    code = (
-        "import time, sys; w = time.perf_counter(); p = time.process_time(); import ektdae; "
-        "print(time.perf_counter() - w, time.process_time() - p, "
-        "*(int(m in sys.modules) for m in ('matplotlib', 'matplotlib.pyplot', 'dask', 'numba', 'xarray')))"
-    )
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    runs = []
-    for _ in range(repeats):
-        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, env=env)
-        out.check_returncode()
-        runs.append(out.stdout.split())
-    best = min(runs, key=lambda r: float(r[1]))
-    mods = dict(zip(("matplotlib", "matplotlib.pyplot", "dask", "numba", "xarray"), map(int, best[2:]), strict=True))
-    row = {
-        "case": "import ektdae",
-        "wall_s": min(float(r[0]) for r in runs),
-        "process_s": float(best[1]),
-        "imported": mods,
-        "today": TODAY["import ektdae"],
-    }
-    print(f"{'import ektdae':28s} wall {row['wall_s']:7.2f} s  process {row['process_s']:7.2f} s  {mods}", flush=True)
-    return row
-
-
-#: the first and a later cold solve in one fresh process, after the solver's import (which loads numba and
-#: the default model's compiled callbacks, ektdae/solver.py); prints wall and process times of the three
-FIRST_SOLVE = """
-import time
-w0, p0 = time.perf_counter(), time.process_time()
-from ektdae import solve
-w1, p1 = time.perf_counter(), time.process_time()
-solve(14, Q=150)
-w2, p2 = time.perf_counter(), time.process_time()
-solve(14, Q=150)
-w3, p3 = time.perf_counter(), time.process_time()
-print(w1 - w0, p1 - p0, w2 - w1, p2 - p1, w3 - w2, p3 - p2)
-"""
-
-#: a process without the optional dask (a plain `pip install ektdae`): xarray then probes for neither
-#: dask.array (first Dataset) nor dask.distributed (to_netcdf's scheduler check)
-WITHOUT_DASK = "import sys; sys.modules['dask'] = sys.modules['distributed'] = None; "
-
-
-def first_solve(repeats: int) -> dict:
-    """Import, first and second cold solve(R=14, Q=150) in a fresh process: the best of the repeats (by the
-    first solve's process time) and the first/second ratio (target <= 1.5)."""
-    env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    runs = []
-    for _ in range(repeats):
-        out = subprocess.run([sys.executable, "-c", FIRST_SOLVE], capture_output=True, text=True, cwd=ROOT, env=env)
-        out.check_returncode()
-        runs.append([float(v) for v in out.stdout.split()[-6:]])
-    best = min(runs, key=lambda r: r[3])
-    row = {
-        "case": "first vs second solve(R=14, Q=150), fresh process",
-        "import_wall_s": best[0],
-        "import_process_s": best[1],
-        "first_wall_s": best[2],
-        "first_process_s": best[3],
-        "second_wall_s": best[4],
-        "second_process_s": best[5],
-        "ratio_process": best[3] / best[5],
-        "ratio_wall": best[2] / best[4],
-        "today": "first 2.4 s, next 0.5 s (issue 18)",
-    }
-    print(
-        f"{'first vs second solve':28s} import {best[0]:.2f} s wall ({best[1]:.2f} process); first {best[2]:.2f} s "
-        f"({best[3]:.2f}), second {best[4]:.2f} s ({best[5]:.2f}): ratio {row['ratio_wall']:.2f} wall, "
-        f"{row['ratio_process']:.2f} process (target <= 1.5)",
-        flush=True,
-    )
-    return row
 
 
 def first_guess(tr, R: float, prm: Params) -> tuple[np.ndarray, np.ndarray]:
@@ -307,21 +206,8 @@ def main(quick: bool = False) -> None:
             if label == "numba":
                 row["compile_process_s"] = compile_s  # once per process, not in the per-point times
             rows.append(row)
-    beside = os.path.join(os.path.dirname(sys.executable), "ektdae")  # the console script of this venv
-    script = beside if os.path.exists(beside) else shutil.which("ektdae") or ""
-    repeats = 1 if quick else 3
-    rows.append(import_time(repeats))
-    rows.append(fresh_process("python -m ektdae --help", [sys.executable, "-m", "ektdae", "--help"], repeats))
-    if os.path.exists(script):
-        rows.append(fresh_process("ektdae --help", [script, "--help"], repeats))
-    rows.append(first_solve(repeats))
-    out = os.path.join(ROOT, "benchmarks", ".cli_solve.nc")
-    args = ["solve", "--R", "14", "--Q", "150", "-o", out]
-    rows.append(fresh_process("ektdae solve --R 14 --Q 150", [sys.executable, "-m", "ektdae", *args], repeats))
-    code = WITHOUT_DASK + f"from ektdae.cli import main; sys.exit(main({args!r}))"
-    rows.append(fresh_process("the same without dask", [sys.executable, "-c", code], repeats))
-    if os.path.exists(out):
-        os.remove(out)
+    # the start-up (fresh processes: import, --help, the CLI solve, the first solve of a process) is
+    # benchmarks/bench_startup.py
     result = {
         "script": "benchmarks/bench_solve.py",
         "quick": quick,

@@ -12,7 +12,7 @@ import math
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-SECTIONS = ("solve", "engine")
+SECTIONS = ("startup", "solve", "engine")
 
 
 def fmt(v: object, spec: str = ".2f") -> str:
@@ -106,6 +106,49 @@ def solve_tables(sec: dict) -> list[str]:
     return lines
 
 
+def startup_table(sec: dict) -> list[str]:
+    """issue 18's start-up figures (bench_startup.py) against their targets."""
+    m, t = sec["machine"], sec["targets"]
+    lines = [
+        "## Start-up (`benchmarks/bench_startup.py`, fresh processes)",
+        "",
+        f"Run {m['date']}{' (--quick)' if sec.get('quick') else ''}: {m['nproc']} cores ({m['cpu']}), load average "
+        f"{m['load_average_before']} before and {m['load_average_1_5_15']} after (wall time counts the other "
+        f"processes of a shared machine), Python {m['python']}, best of {sec['repeats']}; the command is "
+        f"`{' '.join(sec['command'])}`. Targets (issue 18): `ektdae solve --R 14 --Q 150` under {t['wall_s']:g} s "
+        f"wall, the first solve of a process within {t['ratio']:g} times a later one."
+        + (" This environment sets PYTHONDONTWRITEBYTECODE (no bytecode cache): the command is also timed with a "
+           "bytecode cache of its own, as an installed package has." if sec.get("pythondontwritebytecode") else ""),
+        "",
+        "| what | wall (s) | process (s) | target |",
+        "|---|---|---|---|",
+    ]  # fmt: skip
+    for r in sec["rows"]:
+        if "parts_s" in r:
+            continue
+        if "ratio_wall" in r:
+            met = "met" if r["ratio_wall"] <= t["ratio"] else "**not met**"
+            lines += [
+                f"| `from ektdae import solve` | {fmt(r['import_wall_s'])} | {fmt(r['import_process_s'])} | |",
+                f"| then the first `solve(14, Q=150)` | {fmt(r['first_wall_s'])} | {fmt(r['first_process_s'])} | |",
+                f"| then a second one: first / second {r['ratio_wall']:.2f} wall, {r['ratio_process']:.2f} process "
+                f"| {fmt(r['second_wall_s'])} | {fmt(r['second_process_s'])} | <= {t['ratio']:g}: {met} |",
+            ]
+            continue
+        target = ""
+        if r["case"].startswith("ektdae solve --R 14 --Q 150") and "-o" not in r["case"]:
+            target = f"< {t['wall_s']:g} s: " + ("met" if r["wall_s"] < t["wall_s"] else "**not met**")
+        extra = f" (imports: {r['imported']})" if "imported" in r else ""
+        lines.append(f"| `{r['case']}`{extra} | {fmt(r['wall_s'])} | {fmt(r['process_s'])} | {target} |")
+    for r in sec["rows"]:
+        if "parts_s" in r:
+            lines += ["", "The parts of `ektdae solve --R 14 --Q 150` (process time, one fresh process):", ""]
+            lines += ["| part | process (s) |", "|---|---|"]
+            lines += [f"| {name} | {sec_:.2f} |" for name, sec_ in r["parts_s"].items()]
+    lines += ["", "Before: " + "; ".join(f"{k}: {v}" for k, v in sec.get("today", {}).items()) + "."]
+    return lines
+
+
 def engine_table(sec: dict) -> list[str]:
     m = sec["machine"]
     lines = [
@@ -144,11 +187,14 @@ def main() -> None:
     lines = [
         "# Benchmarks (`make bench`)",
         "",
-        "Written by benchmarks/report.py from results_solve.json and results_engine.json (raw numbers in "
+        "Written by benchmarks/report.py from results_startup.json, results_solve.json and results_engine.json (raw "
+        "numbers in "
         "results.json). The \"today\" column quotes issue 9's table (before this session's engine and shooting "
         "work, same machine).",
         "",
     ]
+    if "startup" in merged:
+        lines += startup_table(merged["startup"]) + [""]
     if "solve" in merged:
         lines += solve_tables(merged["solve"]) + [""]
     if "engine" in merged:

@@ -1,0 +1,245 @@
+"""Start-up: what a command-line user waits for, in fresh processes, against issue 18's targets (not a test).
+
+    PYTHONPATH=. .venv/bin/python benchmarks/bench_startup.py [--quick]
+
+Targets (issue 18): `ektdae solve --R 14 --Q 150` in a fresh process under 1.5 s wall, and the first solve in
+a process within 1.5 times a later one. Every command runs in a fresh process, `repeats` times, and the best
+wall and process (user + system) times are kept; the load average is recorded before and after, since the
+machine may be shared (wall time then counts the other processes too, process time much less).
+
+Python writes no bytecode cache where PYTHONDONTWRITEBYTECODE is set (as on the development machine): every
+module of ektdae (and the numba wrapper modules of the kernel cache) is then compiled from source in every
+process. An installed package has its bytecode; so the command is also timed with a bytecode cache of its own
+(PYTHONPYCACHEPREFIX in a temporary folder, filled by one untimed run), and both are printed.
+
+The parts of the command's time come from one more fresh process, in the order the command meets them
+(process time): the interpreter, the command line (ektdae.cli, the parser, Params), the libraries a solve needs
+(numpy, scipy via scikit-sundae, xarray and pandas, numba), ektdae's solver modules with the compiled callbacks
+loaded from numba's cache, the solve, its summary.
+
+Writes benchmarks/results_startup.json (merged into results.json and RESULTS.md by report.py).
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+
+from common import ROOT, machine, write_section
+
+#: issue 18's targets
+TARGET_WALL_S = 1.5
+TARGET_RATIO = 1.5
+#: the command of the target, as a user types it
+SOLVE_ARGS = ["solve", "--R", "14", "--Q", "150"]
+#: the figures before issue 18's start-up work (main at 6bb3a16, docs/performance.md "Start-up"), quoted
+TODAY = {
+    "ektdae solve --R 14 --Q 150": "2.3-2.7 s wall on a quiet machine (main 6bb3a16); 3.8 s when issue 18 was filed",
+    "first / later solve": "1.2 (main 6bb3a16, quiet); 1.4-1.5 on a loaded machine",
+}
+
+#: the first and a later cold solve in one fresh process, after the solver's import (which loads numba, the
+#: default model's compiled callbacks and xarray's duck-array modules, ektdae/solver.py)
+FIRST_SOLVE = """
+import time
+w0, p0 = time.perf_counter(), time.process_time()
+from ektdae import solve
+w1, p1 = time.perf_counter(), time.process_time()
+solve(14, Q=150)
+w2, p2 = time.perf_counter(), time.process_time()
+solve(14, Q=150)
+w3, p3 = time.perf_counter(), time.process_time()
+print(w1 - w0, p1 - p0, w2 - w1, p2 - p1, w3 - w2, p3 - p2)
+"""
+
+#: the parts of `ektdae solve --R 14 --Q 150` in the order the command meets them (process time per part)
+PARTS = """
+import time
+t = [time.process_time()]
+import ektdae.cli as cli
+a = cli.build_parser().parse_args(SOLVE_ARGS)
+cli._params(a)
+t.append(time.process_time())
+cli._hide_dask()  # as the command does (ektdae.cli.run)
+import numpy, scipy.optimize, scipy.integrate, sksundae.ida, xarray, numba
+t.append(time.process_time())
+from ektdae.solver import solve
+t.append(time.process_time())
+ds = solve(14, Q=150)
+t.append(time.process_time())
+cli.solve_summary(ds)
+t.append(time.process_time())
+print(t[0], *(b - a for a, b in zip(t, t[1:])))
+""".replace("SOLVE_ARGS", repr(SOLVE_ARGS))
+PART_NAMES = (
+    "interpreter start",
+    "command line: ektdae.cli, the parser, Params",
+    "libraries: numpy, scipy (optimize, integrate), scikit-sundae, xarray + pandas, numba",
+    "ektdae's solver modules and the compiled callbacks (numba's cache, its target initialised)",
+    "the solve (solve(14, Q=150): shooting, Dataset, check)",
+    "the summary",
+)
+
+
+def _env(bytecode: bool | None, pycache: str) -> dict[str, str]:
+    """The environment of a fresh process: as this one (None), or with / without a bytecode cache."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    if bytecode is True:
+        env.pop("PYTHONDONTWRITEBYTECODE", None)
+        env["PYTHONPYCACHEPREFIX"] = pycache
+    elif bytecode is False:
+        env["PYTHONDONTWRITEBYTECODE"] = "1"
+    return env
+
+
+def fresh(name: str, argv: list[str], repeats: int, env: dict[str, str]) -> dict:
+    """Best wall and process (children's user + system) time of a command in a fresh process."""
+    walls, procs = [], []
+    for _ in range(repeats):
+        before = os.times()
+        w0 = time.perf_counter()
+        run = subprocess.run(argv, capture_output=True, text=True, cwd=ROOT, env=env)
+        walls.append(time.perf_counter() - w0)
+        after = os.times()
+        procs.append((after.children_user - before.children_user) + (after.children_system - before.children_system))
+        if run.returncode != 0:
+            raise RuntimeError(f"{argv} failed: {run.stderr[-2000:]}")
+    row = {"case": name, "argv": argv, "wall_s": min(walls), "process_s": min(procs), "walls_s": walls}
+    print(f"{name:62s} wall {row['wall_s']:6.2f} s  process {row['process_s']:6.2f} s  (best of {repeats})", flush=True)
+    return row
+
+
+def import_ektdae(repeats: int, env: dict[str, str]) -> dict:
+    """`import ektdae` in a fresh process (timed inside it), and whether it imported the heavy libraries."""
+    heavy = ("matplotlib", "dask", "numba", "xarray", "scipy")
+    code = (
+        "import time, sys; w = time.perf_counter(); p = time.process_time(); import ektdae; "
+        f"print(time.perf_counter() - w, time.process_time() - p, *(int(m in sys.modules) for m in {heavy!r}))"
+    )
+    runs = []
+    for _ in range(repeats):
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, env=env)
+        out.check_returncode()
+        runs.append(out.stdout.split())
+    best = min(runs, key=lambda r: float(r[1]))
+    row = {
+        "case": "import ektdae",
+        "wall_s": min(float(r[0]) for r in runs),
+        "process_s": float(best[1]),
+        "imported": dict(zip(heavy, map(int, best[2:]), strict=True)),
+    }
+    print(f"{'import ektdae (inside the process)':62s} wall {row['wall_s']:6.2f} s  process {row['process_s']:6.2f} s  "
+          f"imports {row['imported']}", flush=True)  # fmt: skip
+    return row
+
+
+def first_solve(repeats: int, env: dict[str, str]) -> dict:
+    """Import, first and second cold solve(R=14, Q=150) in a fresh process: the best of the repeats (by the
+    first solve's process time) and the first/second ratio."""
+    runs = []
+    for _ in range(repeats):
+        out = subprocess.run([sys.executable, "-c", FIRST_SOLVE], capture_output=True, text=True, cwd=ROOT, env=env)
+        out.check_returncode()
+        runs.append([float(v) for v in out.stdout.split()[-6:]])
+    best = min(runs, key=lambda r: r[3])
+    row = {
+        "case": "first vs second solve(R=14, Q=150), fresh process",
+        "import_wall_s": best[0],
+        "import_process_s": best[1],
+        "first_wall_s": best[2],
+        "first_process_s": best[3],
+        "second_wall_s": best[4],
+        "second_process_s": best[5],
+        "ratio_process": best[3] / best[5],
+        "ratio_wall": best[2] / best[4],
+        "ratios_wall": [r[2] / r[4] for r in runs],
+    }
+    print(
+        f"{'from ektdae import solve; solve(14, Q=150) twice':62s} import {best[0]:.2f} s ({best[1]:.2f}); first "
+        f"{best[2]:.2f} s ({best[3]:.2f}), second {best[4]:.2f} s ({best[5]:.2f}) wall (process)",
+        flush=True,
+    )
+    return row
+
+
+def parts(repeats: int, env: dict[str, str]) -> dict:
+    """The command's process time per part (PART_NAMES), the best of the repeats by the total."""
+    runs = []
+    for _ in range(repeats):
+        out = subprocess.run([sys.executable, "-c", PARTS], capture_output=True, text=True, cwd=ROOT, env=env)
+        out.check_returncode()
+        runs.append([float(v) for v in out.stdout.split()[-len(PART_NAMES) :]])
+    best = min(runs, key=sum)
+    for name, sec in zip(PART_NAMES, best, strict=True):
+        print(f"  {name:86s} {sec:6.2f} s", flush=True)
+    return {"case": "parts of the command (process time)", "parts_s": dict(zip(PART_NAMES, best, strict=True))}
+
+
+def verdict(what: str, value: float, unit: str, target: float, strict: bool) -> str:
+    """'wall 1.93 s (target < 1.5 s): NOT met' and the like; strict: the value must be below the target."""
+    met = value < target if strict else value <= target
+    sign = "<" if strict else "<="
+    return f"{what} {value:.2f}{unit} (target {sign} {target:g}{unit}): {'met' if met else 'NOT met'}"
+
+
+def main(quick: bool = False) -> None:
+    repeats = 1 if quick else 3
+    load_before = machine()["load_average_1_5_15"]
+    print(f"start-up (fresh processes), {os.cpu_count()} cores, load average {load_before} before", flush=True)
+    beside = os.path.join(os.path.dirname(sys.executable), "ektdae")  # the console script of this venv
+    script = [beside] if os.path.exists(beside) else ([shutil.which("ektdae")] if shutil.which("ektdae") else [])
+    command = script or [sys.executable, "-m", "ektdae"]
+    no_bytecode_here = bool(os.environ.get("PYTHONDONTWRITEBYTECODE"))
+    rows: list[dict] = []
+    with tempfile.TemporaryDirectory(prefix="ektdae-pycache-") as pycache, tempfile.TemporaryDirectory() as tmp:
+        here = _env(None, pycache)
+        cached = _env(True, pycache)
+        subprocess.run([*command, *SOLVE_ARGS], capture_output=True, cwd=ROOT, env=cached)  # fills the cache
+        rows.append(fresh("python -c pass (the interpreter)", [sys.executable, "-c", "pass"], repeats, here))
+        rows.append(import_ektdae(repeats, here))
+        rows.append(fresh("ektdae --help", [*command, "--help"], repeats, here))
+        head = fresh("ektdae solve --R 14 --Q 150", [*command, *SOLVE_ARGS], repeats, here)
+        head["bytecode_cache"] = not no_bytecode_here
+        rows.append(head)
+        if no_bytecode_here:
+            with_cache = fresh("ektdae solve --R 14 --Q 150, with a bytecode cache", [*command, *SOLVE_ARGS],
+                               repeats, cached)  # fmt: skip
+            with_cache["bytecode_cache"] = True
+            rows.append(with_cache)
+        out = os.path.join(tmp, "solve.nc")
+        rows.append(fresh("ektdae solve --R 14 --Q 150 -o FILE (netCDF written)", [*command, *SOLVE_ARGS, "-o", out],
+                          repeats, here))  # fmt: skip
+        libs = "import numpy, scipy.optimize, scipy.integrate, sksundae.ida, xarray, numba"
+        rows.append(fresh("the libraries a solve needs, imported alone", [sys.executable, "-c", libs], repeats, here))
+        rows.append(parts(repeats, here))
+        ratio = first_solve(repeats, here)
+        rows.append(ratio)
+    load_after = machine()["load_average_1_5_15"]
+    print(f"issue 18's targets (load average {load_before} before, {load_after} after; command: {' '.join(command)}):")
+    for r in rows:
+        if r["case"].startswith("ektdae solve --R 14 --Q 150") and "-o" not in r["case"]:
+            cache = "with a bytecode cache" if r["bytecode_cache"] else "no bytecode cache (PYTHONDONTWRITEBYTECODE)"
+            met = verdict("wall", r["wall_s"], " s", TARGET_WALL_S, strict=True)
+            print(f"  ektdae solve --R 14 --Q 150, fresh process, {cache}: {met} (process {r['process_s']:.2f} s)")
+    met = verdict("wall ratio", ratio["ratio_wall"], "", TARGET_RATIO, strict=False)
+    print(f"  first / later solve(14, Q=150) in one process: {met} (process {ratio['ratio_process']:.2f})")
+    result = {
+        "script": "benchmarks/bench_startup.py",
+        "quick": quick,
+        "repeats": repeats,
+        "machine": {**machine(), "load_average_before": load_before},
+        "command": command,
+        "pythondontwritebytecode": no_bytecode_here,
+        "targets": {"wall_s": TARGET_WALL_S, "ratio": TARGET_RATIO},
+        "today": TODAY,
+        "rows": rows,
+    }
+    print(f"wrote {write_section('startup', result)}")
+
+
+if __name__ == "__main__":
+    main(quick="--quick" in sys.argv)

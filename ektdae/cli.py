@@ -573,9 +573,10 @@ def _subparser(common: argparse.ArgumentParser) -> type[argparse.ArgumentParser]
     return Sub
 
 
-#: The subcommands that may use dask (a sweep on a dask.distributed scheduler, ektdae/runner.py); the others
-#: run in a process of their own as if dask were not installed (see `run`).
-USES_DASK = frozenset({"sweep"})
+def uses_dask(a: argparse.Namespace) -> bool:
+    """Whether a parsed command may use dask: a sweep on a dask.distributed scheduler (ektdae/runner.py). The
+    others run in a process of their own as if dask were not installed (see `run`)."""
+    return a.command == "sweep" and a.scheduler is not None
 
 #: The packages `run` hides from a command that does not use dask: xarray would import them on its own.
 _DASK_PACKAGES = ("dask", "distributed")
@@ -612,7 +613,7 @@ def main(argv: Sequence[str] | None = None, *, own_process: bool = False) -> int
     from .errors import SolveError
     from .progress import configure_logging
 
-    if own_process and a.command not in USES_DASK:
+    if own_process and not uses_dask(a):
         _hide_dask()
     configure_logging(a.verbose, a.quiet)
     _QUIET["on"] = bool(a.quiet)

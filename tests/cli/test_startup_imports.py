@@ -54,3 +54,12 @@ def test_a_command_in_its_own_process_runs_with_dask_hidden():
 def test_main_in_a_python_session_hides_nothing():
     rc, xarray_imported, hidden, _ = _run(COMMAND.format(own=False)).split(" ", 3)
     assert (rc, xarray_imported, hidden) == ("2", "True", "False")
+
+
+def test_only_a_sweep_on_a_dask_scheduler_keeps_dask():
+    from ektdae.cli import build_parser, uses_dask
+
+    ap = build_parser()
+    assert uses_dask(ap.parse_args(["sweep", "--R", "10,12", "-o", "s.nc", "--scheduler", "tcp://host:8786"]))
+    assert not uses_dask(ap.parse_args(["sweep", "--R", "10,12", "-o", "s.nc"]))
+    assert not uses_dask(ap.parse_args(["solve", "--R", "14", "--Q", "150", "-o", "s.nc"]))

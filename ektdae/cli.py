@@ -578,6 +578,7 @@ def uses_dask(a: argparse.Namespace) -> bool:
     others run in a process of their own as if dask were not installed (see `run`)."""
     return a.command == "sweep" and a.scheduler is not None
 
+
 #: The packages `run` hides from a command that does not use dask: xarray would import them on its own.
 _DASK_PACKAGES = ("dask", "distributed")
 

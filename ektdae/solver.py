@@ -22,8 +22,6 @@ from .inputs import BRANCHES, check_segments, check_solve_inputs
 from .integrate import load_callbacks
 from .newton import NewtonResult, newton_warm
 from .params import Params
-from .plane_shear import GEOMETRY as PLANE_SHEAR
-from .plane_shear import solve_plane_shear
 from .point import FamilyPoint
 from .scan import single_shot_for_Q
 from .shooting import Condition, ShootingProblem, problem
@@ -33,9 +31,11 @@ from .walk import newton_from_shot, past_onset, reach_flow_rate, solve_given_p, 
 
 P_GIVEN = "n/a (p given)"
 
-# numba's start and the default model's compiled callbacks belong to the import of the solver, not to the
-# first solve: a process that imports it solves (`import ektdae` and `ektdae --help` do not import it)
+# numba's start, the default model's compiled callbacks and xarray's first Variable (which imports its duck-array
+# modules, dask.array where dask is installed and not hidden, ~0.2 s) belong to the import of the solver, not to
+# the first solve: a process that imports it solves (`import ektdae` and `ektdae --help` do not import it)
 load_callbacks(Params())
+xr.Variable("y", np.zeros(1))
 
 
 def _check_inputs(params, guess, tol) -> None:
@@ -130,6 +130,9 @@ def solve(
 
 def _other_geometry(geometry, params, segments, tol, geometry_args, chute_args) -> xr.Dataset:
     """ektdae.solve for a geometry other than the chute: plane shear (ektdae.plane_shear)."""
+    from .plane_shear import GEOMETRY as PLANE_SHEAR  # here: a chute solve does not import it
+    from .plane_shear import solve_plane_shear
+
     if geometry == "chute":
         raise ValueError(
             f"{', '.join(geometry_args)}: not arguments of the chute (H, nu_mean and wall are those of "

@@ -44,6 +44,9 @@ class RegionBase:
     Y: np.ndarray  # (n + 1, 6) steady state at the nodes
     args: dict[str, np.ndarray] = field(default_factory=dict)  # OPERATOR.ARGS -> values at the nodes
     ell: np.ndarray | None = None  # f0 |u'| / w (collisional), L = max(1, ell)
+    #: What the operator computes from the base state alone (k- and parity-independent coefficients, the
+    #: operators of each volume-fraction layout), kept for the next wavenumber (`operator._Piece`).
+    memo: dict = field(default_factory=dict, repr=False, compare=False)
 
     def arg_list(self) -> list[np.ndarray]:
         return [self.args[a] for a in OPERATOR.ARGS]
@@ -240,25 +243,51 @@ def _switch_quantities(system: ShootingSystem, X: np.ndarray, region: str, y: np
 #: to one of its ends are dropped (a sliver of a piece would hold nothing to resolve).
 SWITCH_SAMPLES = 400
 SLIVER = 1e-6
+#: Sub-samples of a bracket of a switch, and how many times a bracket is narrowed so: twice by 64 from the
+#: 400 samples leaves ~1e-7 of the region, inside one step of the integrator (whose output between steps is
+#: one polynomial; across steps its derivative jumps at the tolerance, which a cubic over wider intervals
+#: would see); the root is that of the cubic through the four sub-samples around the sign change.
+REFINE = 64
+REFINE_LEVELS = 2
+
+
+def _cubic_root(t: np.ndarray, f: np.ndarray, lo: float, hi: float) -> float:
+    """The root in [lo, hi] of the polynomial through the points (t, f) (f changing sign in [lo, hi])."""
+    from scipy.optimize import brentq
+
+    mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+    coef = np.polyfit((t - mid) / half, f, len(t) - 1)
+    return mid + half * brentq(lambda s: float(np.polyval(coef, s)), -1.0, 1.0, xtol=1e-15, rtol=1e-15)
 
 
 def breakpoints(system: ShootingSystem, X: np.ndarray, region: str, a: float, b: float, kernels: dict) -> list[float]:
-    """The positions in (a, b) where a closure of the base state switches (g0's pieces, the max in 2.9)."""
-    from scipy.optimize import brentq
+    """The positions in (a, b) where a closure of the base state switches (g0's pieces, the max in 2.9).
 
+    The switch quantities on SWITCH_SAMPLES intervals locate the sign changes; each bracket is narrowed
+    REFINE_LEVELS times by sampling it again REFINE times (one more pass of the integrator each, whose
+    output does not depend on the output points: the same function as a root finder's one point at a time).
+    """
     y = np.linspace(a, b, SWITCH_SAMPLES + 1)
     F = _switch_quantities(system, X, region, y, kernels)
+    brackets = [(j, y[i], y[i + 1]) for j in range(F.shape[1])
+                for i in np.nonzero(np.sign(F[:-1, j]) * np.sign(F[1:, j]) < 0)[0]]  # fmt: skip
+    if not brackets:
+        return []
     out = []
-    for j in range(F.shape[1]):
-        for i in np.nonzero(np.sign(F[:-1, j]) * np.sign(F[1:, j]) < 0)[0]:
-
-            def f(t, j=j):
-                return float(_switch_quantities(system, X, region, np.array([a, t]), kernels)[1, j])
-
-            root = brentq(f, y[i], y[i + 1], xtol=1e-14 * max(1.0, b), rtol=1e-15)
-            if a + SLIVER * (b - a) < root < b - SLIVER * (b - a):
-                out.append(root)
-    return sorted(out)
+    for level in range(REFINE_LEVELS):
+        subs = [np.linspace(lo, hi, REFINE + 1) for _, lo, hi in brackets]
+        Fs = _switch_quantities(system, X, region, np.concatenate(subs), kernels)
+        narrowed = []
+        for m, ((j, _, _), t) in enumerate(zip(brackets, subs, strict=True)):
+            f = Fs[m * (REFINE + 1) : (m + 1) * (REFINE + 1), j]
+            q = int(np.nonzero(np.sign(f[:-1]) * np.sign(f[1:]) <= 0)[0][0])
+            if level < REFINE_LEVELS - 1:
+                narrowed.append((j, t[q], t[q + 1]))
+                continue
+            pick = np.unique(np.clip(np.arange(q - 1, q + 3), 0, REFINE))
+            out.append(_cubic_root(t[pick], f[pick], t[q], t[q + 1]))
+        brackets = narrowed
+    return sorted(r for r in out if a + SLIVER * (b - a) < r < b - SLIVER * (b - a))
 
 
 def base_state(steady: Steady | xr.Dataset, n: int) -> BaseState:
@@ -266,7 +295,7 @@ def base_state(steady: Steady | xr.Dataset, n: int) -> BaseState:
 
     The pieces: the bed [0, h2] (if any) and the collisional flow [h2, R], the latter split where a closure
     switches (g0's pieces, L = max(1, ell)): the base state is analytic inside each piece, so that the
-    collocation converges spectrally.
+    collocation converges spectrally. One integration per region gives the state at every piece's nodes.
     """
     if isinstance(steady, xr.Dataset):
         steady = steady_of(steady)
@@ -280,9 +309,11 @@ def base_state(steady: Steady | xr.Dataset, n: int) -> BaseState:
     regions = []
     for region, a, b in spans:
         cuts = [a, *breakpoints(system, X, region, a, b, kernels), b]
-        for lo, hi in zip(cuts[:-1], cuts[1:], strict=True):
-            grid = Chebyshev(n, lo, hi)
-            rb = RegionBase(region, grid, states_at(system, X, region, grid.y))
+        grids = [Chebyshev(n, lo, hi) for lo, hi in zip(cuts[:-1], cuts[1:], strict=True)]
+        ys = np.concatenate([g.y for g in grids])
+        Y = states_at(system, X, region, ys)
+        for i, grid in enumerate(grids):
+            rb = RegionBase(region, grid, Y[i * (n + 1) : (i + 1) * (n + 1)])
             _region_args(rb, params, kernels)
             regions.append(rb)
     return BaseState(params, R, h2, regions, steady.p, steady.Q, steady.nu_bar, steady)

@@ -95,18 +95,34 @@ class _Piece:
 
     def __init__(self, rb: RegionBase, lay: PieceLayout, k: float, size: int):
         self.rb, self.lay, self.k, self.size = rb, lay, k, size
-        g = rb.grid
-        eye = np.eye(g.n + 1)
-        # nu lives on nu_nodes: E extends its values (a polynomial through them) to every node
-        from .spectral import barycentric_matrix
-
-        xi = np.cos(np.pi * np.arange(g.n + 1) / g.n)
-        E = barycentric_matrix(xi[list(lay.nu_nodes)], xi)
-        self.ops = {"nu": [E, g.D @ E, g.D2 @ E], "u": [eye, g.D, g.D2], "v": [eye, g.D, g.D2], "T": [eye, g.D, g.D2]}
         self.name = "collisional" if rb.region == COLLISIONAL else "bed"
-        m = g.n + 1
-        self.Af = [nodal(c, m) for c in getattr(OPERATOR, f"{self.name}_A")(*rb.arg_list())]
-        self.Bf = [nodal(c, m) for c in getattr(OPERATOR, f"{self.name}_B")(*rb.arg_list())]
+        memo = rb.memo  # what depends on the base state alone is computed once per piece, not per k
+        if ("ops", lay.nu_nodes) not in memo:
+            g = rb.grid
+            eye = np.eye(g.n + 1)
+            # nu lives on nu_nodes: E extends its values (a polynomial through them) to every node
+            from .spectral import barycentric_matrix
+
+            xi = np.cos(np.pi * np.arange(g.n + 1) / g.n)
+            E = barycentric_matrix(xi[list(lay.nu_nodes)], xi)
+            memo["ops", lay.nu_nodes] = {"nu": [E, g.D @ E, g.D2 @ E], "u": [eye, g.D, g.D2], "v": [eye, g.D, g.D2],
+                                         "T": [eye, g.D, g.D2]}  # fmt: skip
+        self.ops = memo["ops", lay.nu_nodes]
+        if "AB" not in memo:
+            m = rb.grid.n + 1
+            memo["AB"] = (
+                [nodal(c, m) for c in getattr(OPERATOR, f"{self.name}_A")(*rb.arg_list())],
+                [nodal(c, m) for c in getattr(OPERATOR, f"{self.name}_B")(*rb.arg_list())],
+            )
+        self.Af, self.Bf = memo["AB"]
+
+    def _node_kernel(self, kernel, node: int) -> list[float]:
+        """A generated kernel of the base state at one node (memoised: it does not depend on k)."""
+        key = (kernel.__name__, node)
+        if key not in self.rb.memo:
+            args = [np.asarray(a).reshape(-1)[node] if np.size(a) > 1 else a for a in self.rb.arg_list()]
+            self.rb.memo[key] = [float(np.asarray(c).reshape(-1)[0]) for c in kernel(*args)]
+        return self.rb.memo[key]
 
     def equation_block(self, e: int) -> tuple[np.ndarray, np.ndarray]:
         """A and B rows of equation e at every node, over the global unknowns."""
@@ -133,8 +149,7 @@ class _Piece:
 
     def tractions(self, node: int) -> dict[str, np.ndarray]:
         """Rows giving the perturbations of (s, q, p, normal_stress) at one node."""
-        args = [np.asarray(a).reshape(-1)[node] if np.size(a) > 1 else a for a in self.rb.arg_list()]
-        t = [float(np.asarray(c).reshape(-1)[0]) for c in OPERATOR.tractions(*args)]
+        t = self._node_kernel(OPERATOR.tractions, node)
         out, i = {}, 0
         for qname in OPERATOR.TRACTIONS:
             row = np.zeros(self.size, dtype=complex)
@@ -149,8 +164,7 @@ class _Piece:
 
     def slopes(self, node: int) -> tuple[float, float]:
         """d/dy of the base (s, q) at a node."""
-        args = [np.asarray(a).reshape(-1)[node] if np.size(a) > 1 else a for a in self.rb.arg_list()]
-        return tuple(float(np.asarray(c).reshape(-1)[0]) for c in OPERATOR.traction_slopes(*args))
+        return tuple(self._node_kernel(OPERATOR.traction_slopes, node))
 
     def arg(self, name: str, node: int) -> float:
         return float(self.rb.args[name][node])
@@ -164,9 +178,12 @@ def _wall_rows(base: BaseState, pc: _Piece) -> tuple[np.ndarray, np.ndarray]:
     Yw = pc.rb.Y[-1]
     nu, T = pc.arg("N", n), pc.arg("T0", n)
     s, u, q = Yw[State.S], Yw[State.U], Yw[State.Z] * T
-    ell, *dell = (float(np.asarray(v).reshape(-1)[0]) for v in wall.ell_gradient(nu, T, u, s, q, *prm.kernel_args))
-    L = max(1.0, ell)
-    lin = [float(np.asarray(v).reshape(-1)[0]) for v in wall.linearisation(nu, T, u, s, q, L, *prm.wall_args)]
+    if "wall" not in pc.rb.memo:  # k-independent: once per base state
+        grad = [float(np.asarray(v).reshape(-1)[0]) for v in wall.ell_gradient(nu, T, u, s, q, *prm.kernel_args)]
+        L = max(1.0, grad[0])
+        lin = [float(np.asarray(v).reshape(-1)[0]) for v in wall.linearisation(nu, T, u, s, q, L, *prm.wall_args)]
+        pc.rb.memo["wall"] = (grad, lin)
+    (ell, *dell), lin = pc.rb.memo["wall"]
     tr = pc.tractions(n)
     pert = [pc.value("nu", n), pc.value("T", n), pc.value("u", n), tr["s"], tr["q"]]
     rows = []
@@ -329,8 +346,9 @@ def reduce(disc: Discretisation) -> Reduced:
     P = np.zeros((size, len(cols)), dtype=complex)
     P[cols, np.arange(len(cols))] = 1.0
     P[fixed] = G
-    Ar = A[rows] @ P
-    Br = B[rows] @ P
+    # A[rows] @ P without the product with P's identity part: a few columns (the fixed values) times G
+    Ar = A[np.ix_(rows, cols)] + A[np.ix_(rows, fixed)] @ G
+    Br = B[np.ix_(rows, cols)] + B[np.ix_(rows, fixed)] @ G
     d = np.diag(Br)
     off = Br - np.diag(d)
     if np.any(d == 0) or np.any(np.abs(off) > 1e-12 * np.max(np.abs(d))):

@@ -13,6 +13,7 @@ import xarray as xr
 from ..dataset import KIND_SOLVE, KIND_TRACE, annotate, base_attrs, clean_attrs, param_attrs
 from .base import BaseState, Steady, base_state, steady_of, steady_points
 from .operator import FIELDS, PARITIES
+from .polynomial import OperatorPolynomial
 from .spectrum import dense_modes, eigenfunctions, leading_modes, mass_content
 
 KIND_STABILITY = "stability"
@@ -85,12 +86,14 @@ def _parities(parity) -> tuple[str, ...]:
     raise ValueError(f"parity = {parity!r} must be 'both', 'symmetric' or 'antisymmetric'")
 
 
-def _spectra(base: BaseState, k: float, parities, count: int | None, vectors: int = 0):
-    """Per parity the modes (dense: every eigenvalue; count: the `count` nearest to STABILITY_SHIFT)."""
+def _spectra(base: BaseState, k: float, parities, count: int | None, vectors: int = 0, polys=None):
+    """Per parity the modes (dense: every eigenvalue; count: the `count` nearest to STABILITY_SHIFT).
+    polys: per parity the `OperatorPolynomial` of the base state (dense only), else each k is assembled."""
     out = []
     for par in parities:
         if count is None:
-            m = dense_modes(base, k, par, vectors=vectors)
+            disc = polys[par].at(k) if polys else None
+            m = dense_modes(base, k, par, vectors=vectors, disc=disc)
         else:
             m = leading_modes(base, k, par, count, STABILITY_SHIFT)
         out.append((par, m))
@@ -103,8 +106,8 @@ def _padded(v: np.ndarray, size: int) -> np.ndarray:
     return out
 
 
-def _one_k(base: BaseState, fine: BaseState | None, k: float, parities, modes: int, lead: int, y, count):
-    spectra = _spectra(base, k, parities, count, vectors=modes)
+def _one_k(base: BaseState, fine: BaseState | None, k: float, parities, modes: int, lead: int, y, count, polys):
+    spectra = _spectra(base, k, parities, count, vectors=modes, polys=polys)
     sig = np.concatenate([m.sigma for _, m in spectra])
     par = np.concatenate([[p] * len(m.sigma) for p, m in spectra])
     mass = np.concatenate([_padded(mass_content(base, m), len(m.sigma)) for _, m in spectra])
@@ -124,7 +127,8 @@ def _one_k(base: BaseState, fine: BaseState | None, k: float, parities, modes: i
             funcs[f][j] = ef[f][0]
     row["functions"] = funcs
     if fine is not None:
-        fs = _spectra(fine, k, parities, CHECKED_MODES + 4 if count is not None else None, vectors=0)
+        fs = _spectra(fine, k, parities, CHECKED_MODES + 4 if count is not None else None, vectors=0,
+                      polys=polys and polys.get("fine"))  # fmt: skip
         sig_f = np.concatenate([m.sigma for _, m in fs])
         checked = row["sigma"][:CHECKED_MODES]
         nearest = np.array([sig_f[np.argmin(np.abs(sig_f - s_))] for s_ in checked])
@@ -135,9 +139,15 @@ def _one_k(base: BaseState, fine: BaseState | None, k: float, parities, modes: i
 def _analyse(steady: Steady, ks, n, parities, modes, lead, check, count) -> dict:
     t0 = time.perf_counter()
     base = base_state(steady, n)
-    fine = base_state(steady, int(math.ceil(1.5 * n))) if check else None
+    fine = base_state(steady, int(math.ceil(1.5 * n)), like=base) if check else None
     y = np.linspace(0.0, steady.R, N_Y)
-    rows = [_one_k(base, fine, float(k), parities, modes, lead, y, count) for k in ks]
+    # several wavenumbers: the operator assembled once per parity as a polynomial in k (exact; docs/stability.md)
+    polys = None
+    if count is None and len(ks) > 2:
+        polys = {par: OperatorPolynomial.of(base, par) for par in parities}
+        if fine is not None:
+            polys["fine"] = {par: OperatorPolynomial.of(fine, par) for par in parities}
+    rows = [_one_k(base, fine, float(k), parities, modes, lead, y, count, polys) for k in ks]
     return {"rows": rows, "pieces": len(base.regions), "seconds": time.perf_counter() - t0, "y": y}
 
 

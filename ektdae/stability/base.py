@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import importlib
 import json
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -64,6 +65,7 @@ class BaseState:
     Q: float
     nu_bar: float
     steady: Steady
+    n: int = 0  # the nominal Chebyshev degree (the largest of the pieces')
 
     @property
     def has_bed(self) -> bool:
@@ -290,12 +292,45 @@ def breakpoints(system: ShootingSystem, X: np.ndarray, region: str, a: float, b:
     return sorted(r for r in out if a + SLIVER * (b - a) < r < b - SLIVER * (b - a))
 
 
-def base_state(steady: Steady | xr.Dataset, n: int) -> BaseState:
-    """The steady solution on Chebyshev grids of degree n, one per piece.
+#: Fewer nodes on very smooth collisional pieces: a piece whose base state (N, U, T0) has no Chebyshev
+#: coefficient above SMOOTH_TOL of its size beyond degree SMOOTH_FRACTION n (from the values at its n + 1
+#: nodes) gets degree MIN_FRACTION n. The bed keeps n: its modes need it though its base state is smooth (a
+#: cluster of bed modes converges slowest). Measured on the R = 14 and R = 12 families (docs/stability.md):
+#: the short pieces next to the bed surface and the wall qualify, and the leading eigenvalues move by less
+#: than their difference between n and 1.5 n.
+SMOOTH_TOL = 1e-10
+SMOOTH_FRACTION = 0.25
+MIN_FRACTION = 0.5
+
+
+def smooth_degree(rb: RegionBase) -> int:
+    """The highest Chebyshev degree of the base state's N, U, T0 on the piece above SMOOTH_TOL of its size."""
+    from numpy.polynomial import chebyshev
+
+    xi = np.cos(np.pi * np.arange(rb.grid.n + 1) / rb.grid.n)
+    top = 0
+    for name in ("N", "U", "T0"):
+        v = rb.args[name]
+        c = np.abs(chebyshev.chebfit(xi, v, rb.grid.n)) / max(float(np.max(np.abs(v))), 1e-300)
+        top = max(top, int(np.max(np.nonzero(c > SMOOTH_TOL)[0], initial=0)))
+    return top
+
+
+def piece_degree(rb: RegionBase, n: int) -> int:
+    """The Chebyshev degree of a piece (rb on n + 1 nodes) by the rule above."""
+    if rb.region == BED or smooth_degree(rb) > SMOOTH_FRACTION * n:
+        return n
+    return math.ceil(MIN_FRACTION * n)
+
+
+def base_state(steady: Steady | xr.Dataset, n: int, like: BaseState | None = None, adapt: bool = True) -> BaseState:
+    """The steady solution on Chebyshev grids, one per piece, of degree n or fewer (`piece_degree`).
 
     The pieces: the bed [0, h2] (if any) and the collisional flow [h2, R], the latter split where a closure
     switches (g0's pieces, L = max(1, ell)): the base state is analytic inside each piece, so that the
     collocation converges spectrally. One integration per region gives the state at every piece's nodes.
+    like: a base state of the same solution whose pieces' degrees are scaled by n / like.n (a finer or
+    coarser copy, for the convergence estimate); adapt=False: degree n on every piece.
     """
     if isinstance(steady, xr.Dataset):
         steady = steady_of(steady)
@@ -308,15 +343,33 @@ def base_state(steady: Steady | xr.Dataset, n: int) -> BaseState:
     spans.append((COLLISIONAL, h2, R))
     regions = []
     for region, a, b in spans:
-        cuts = [a, *breakpoints(system, X, region, a, b, kernels), b]
+        if like is None:
+            cuts = [a, *breakpoints(system, X, region, a, b, kernels), b]
+        else:  # the pieces of `like`
+            cuts = [like.regions[len(regions)].grid.a] + [rb.grid.b for rb in like.regions if rb.region == region]
         grids = [Chebyshev(n, lo, hi) for lo, hi in zip(cuts[:-1], cuts[1:], strict=True)]
-        ys = np.concatenate([g.y for g in grids])
-        Y = states_at(system, X, region, ys)
-        for i, grid in enumerate(grids):
-            rb = RegionBase(region, grid, Y[i * (n + 1) : (i + 1) * (n + 1)])
-            _region_args(rb, params, kernels)
-            regions.append(rb)
-    return BaseState(params, R, h2, regions, steady.p, steady.Q, steady.nu_bar, steady)
+        if like is not None:
+            degrees = [math.ceil(rb.grid.n * n / like.n) for rb in like.regions if rb.region == region]
+            grids = [Chebyshev(d, g.a, g.b) for d, g in zip(degrees, grids, strict=True)]
+        pieces = _pieces(system, X, region, grids, params, kernels)
+        if like is None and adapt:
+            grids = [Chebyshev(piece_degree(rb, n), rb.grid.a, rb.grid.b) for rb in pieces]
+            if any(g.n != rb.grid.n for g, rb in zip(grids, pieces, strict=True)):
+                pieces = _pieces(system, X, region, grids, params, kernels)
+        regions += pieces
+    return BaseState(params, R, h2, regions, steady.p, steady.Q, steady.nu_bar, steady, n)
+
+
+def _pieces(system, X, region: str, grids: list[Chebyshev], params: Params, kernels: dict) -> list[RegionBase]:
+    """The base state on the grids of one region's pieces (one integration for all their nodes)."""
+    Y = states_at(system, X, region, np.concatenate([g.y for g in grids]))
+    ends = np.cumsum([0] + [g.n + 1 for g in grids])
+    out = []
+    for i, grid in enumerate(grids):
+        rb = RegionBase(region, grid, Y[ends[i] : ends[i + 1]])
+        _region_args(rb, params, kernels)
+        out.append(rb)
+    return out
 
 
 def base_at(steady: Steady, X: np.ndarray, region: str, y: np.ndarray) -> np.ndarray:

@@ -51,17 +51,22 @@ def _inverse_iteration(M: np.ndarray, sigma: np.ndarray) -> np.ndarray:
     return Z
 
 
-def dense_modes(base: BaseState, k: float, parity: str, vectors: int | None = None) -> Modes:
+def dense_modes(
+    base: BaseState, k: float, parity: str, vectors: int | None = None, disc: Discretisation | None = None
+) -> Modes:
     """The full spectrum (LAPACK on the reduced standard eigenproblem), least stable first, with the
-    eigenvectors of the first `vectors` modes (all if None)."""
-    disc = discretise(base, k, parity)
+    eigenvectors of the first `vectors` modes (all if None). `disc`: the discretisation at k if already made
+    (`OperatorPolynomial.at`)."""
+    disc = discretise(base, k, parity) if disc is None else disc
     red = reduce(disc)
     with threadpool_limits(limits=BLAS_THREADS, user_api="blas"):
         if vectors is None:
             sigma, Z = sla.eig(red.M, check_finite=False)
             sigma, Z = _ordered(sigma, Z)
         else:
-            sigma, _ = _ordered(sla.eigvals(red.M, check_finite=False), None)
+            # at k = 0 the matrix is real: LAPACK's real solver, about half the work of the complex one
+            M = red.M.real if not np.any(red.M.imag) else red.M
+            sigma, _ = _ordered(sla.eigvals(M, check_finite=False), None)
             Z = _inverse_iteration(red.M, sigma[:vectors])
     return Modes(sigma, red.P @ Z, disc)
 

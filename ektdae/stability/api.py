@@ -14,7 +14,7 @@ from ..dataset import KIND_SOLVE, KIND_TRACE, annotate, base_attrs, clean_attrs,
 from .base import BaseState, Steady, base_state, steady_of, steady_points
 from .operator import FIELDS, PARITIES
 from .polynomial import OperatorPolynomial
-from .spectrum import dense_modes, eigenfunctions, leading_modes, mass_content
+from .spectrum import dense_modes, eigenfunctions, leading_modes, mass_content, one_blas_thread, with_vectors
 
 KIND_STABILITY = "stability"
 #: Chebyshev degree per piece by default: the 5 least stable eigenvalues at it and at 1.5 times it agree to
@@ -100,29 +100,36 @@ def _spectra(base: BaseState, k: float, parities, count: int | None, vectors: in
     return out
 
 
-def _padded(v: np.ndarray, size: int) -> np.ndarray:
-    out = np.full(size, np.nan)
-    out[: len(v)] = v
-    return out
-
-
 def _one_k(base: BaseState, fine: BaseState | None, k: float, parities, modes: int, lead: int, y, count, polys):
-    spectra = _spectra(base, k, parities, count, vectors=modes, polys=polys)
+    # the eigenvalues first; eigenvectors only of the kept modes that need one (mass content: symmetric;
+    # eigenfunctions: the first `lead`), by inverse iteration (`with_vectors`)
+    spectra = _spectra(base, k, parities, count, vectors=0 if count is None else modes, polys=polys)
     sig = np.concatenate([m.sigma for _, m in spectra])
     par = np.concatenate([[p] * len(m.sigma) for p, m in spectra])
-    mass = np.concatenate([_padded(mass_content(base, m), len(m.sigma)) for _, m in spectra])
     order = np.lexsort((sig.imag, -sig.real))[:modes]
+    offsets = np.cumsum([0] + [len(m.sigma) for _, m in spectra])
+    where = [(int(np.searchsorted(offsets, idx, side="right") - 1), idx) for idx in order]
+    chosen = {}  # (parity index, mode index) -> (Modes of the needed ones with vectors, column)
+    for s in range(len(spectra)):
+        need = [idx - offsets[s] for j, (s_, idx) in enumerate(where)
+                if s_ == s and (j < lead or par[idx] == "symmetric")]  # fmt: skip
+        sub = with_vectors(spectra[s][1], np.array(need, dtype=int))
+        chosen.update({(s, i): (sub, c) for c, i in enumerate(need)})
+    mass = np.zeros(len(order))  # antisymmetric modes move no mass (odd nu)
+    for j, (s, idx) in enumerate(where):
+        if par[idx] == "symmetric":
+            sub, c = chosen[s, idx - offsets[s]]
+            mass[j] = mass_content(base, sub)[c]
     row = {"sigma": np.full(modes, np.nan + 0j), "parity": np.full(modes, "", dtype=object),
            "mass": np.full(modes, np.nan)}  # fmt: skip
     row["sigma"][: len(order)] = sig[order]
     row["parity"][: len(order)] = par[order]
-    row["mass"][: len(order)] = mass[order]
+    row["mass"][: len(order)] = mass
     funcs = {f: np.full((lead, len(y)), np.nan + 0j) for f in FIELDS}
     funcs["eta"] = np.full(lead, np.nan + 0j)
-    offsets = np.cumsum([0] + [len(m.sigma) for _, m in spectra])
-    for j, idx in enumerate(order[:lead]):
-        s = int(np.searchsorted(offsets, idx, side="right") - 1)
-        ef = eigenfunctions(base, spectra[s][1], np.array([idx - offsets[s]]), y)
+    for j, (s, idx) in enumerate(where[:lead]):
+        sub, c = chosen[s, idx - offsets[s]]
+        ef = eigenfunctions(base, sub, np.array([c]), y)
         for f in (*FIELDS, "eta"):
             funcs[f][j] = ef[f][0]
     row["functions"] = funcs
@@ -137,6 +144,11 @@ def _one_k(base: BaseState, fine: BaseState | None, k: float, parities, modes: i
 
 
 def _analyse(steady: Steady, ks, n, parities, modes, lead, check, count) -> dict:
+    with one_blas_thread():  # every product and solve below is small: one BLAS thread (spectrum.BLAS_THREADS)
+        return _analysed(steady, ks, n, parities, modes, lead, check, count)
+
+
+def _analysed(steady: Steady, ks, n, parities, modes, lead, check, count) -> dict:
     t0 = time.perf_counter()
     base = base_state(steady, n)
     fine = base_state(steady, int(math.ceil(1.5 * n)), like=base) if check else None

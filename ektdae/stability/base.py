@@ -294,13 +294,12 @@ def breakpoints(system: ShootingSystem, X: np.ndarray, region: str, a: float, b:
 
 #: Fewer nodes on very smooth collisional pieces: a piece whose base state (N, U, T0) has no Chebyshev
 #: coefficient above SMOOTH_TOL of its size beyond degree SMOOTH_FRACTION n (from the values at its n + 1
-#: nodes) gets degree MIN_FRACTION n. The bed keeps n: its modes need it though its base state is smooth (a
-#: cluster of bed modes converges slowest). Measured on the R = 14 and R = 12 families (docs/stability.md):
-#: the short pieces next to the bed surface and the wall qualify, and the leading eigenvalues move by less
-#: than their difference between n and 1.5 n.
+#: nodes) gets degree n / 2 (n even; every other node). The bed keeps n: its modes need it though its base
+#: state is smooth (a cluster of bed modes converges slowest). Measured on the R = 14 and R = 12 families
+#: (docs/stability.md): the short pieces next to the bed surface and the wall qualify, and the leading
+#: eigenvalues move by less than their difference between n and 1.5 n.
 SMOOTH_TOL = 1e-10
 SMOOTH_FRACTION = 0.25
-MIN_FRACTION = 0.5
 
 
 def smooth_degree(rb: RegionBase) -> int:
@@ -318,9 +317,9 @@ def smooth_degree(rb: RegionBase) -> int:
 
 def piece_degree(rb: RegionBase, n: int) -> int:
     """The Chebyshev degree of a piece (rb on n + 1 nodes) by the rule above."""
-    if rb.region == BED or smooth_degree(rb) > SMOOTH_FRACTION * n:
+    if rb.region == BED or smooth_degree(rb) > SMOOTH_FRACTION * n or n % 2:
         return n
-    return math.ceil(MIN_FRACTION * n)
+    return n // 2
 
 
 def base_state(steady: Steady | xr.Dataset, n: int, like: BaseState | None = None, adapt: bool = True) -> BaseState:
@@ -353,11 +352,22 @@ def base_state(steady: Steady | xr.Dataset, n: int, like: BaseState | None = Non
             grids = [Chebyshev(d, g.a, g.b) for d, g in zip(degrees, grids, strict=True)]
         pieces = _pieces(system, X, region, grids, params, kernels)
         if like is None and adapt:
-            grids = [Chebyshev(piece_degree(rb, n), rb.grid.a, rb.grid.b) for rb in pieces]
-            if any(g.n != rb.grid.n for g, rb in zip(grids, pieces, strict=True)):
-                pieces = _pieces(system, X, region, grids, params, kernels)
+            pieces = [_coarsened(rb, piece_degree(rb, n), params, kernels) for rb in pieces]
         regions += pieces
     return BaseState(params, R, h2, regions, steady.p, steady.Q, steady.nu_bar, steady, n)
+
+
+def _coarsened(rb: RegionBase, degree: int, params: Params, kernels: dict) -> RegionBase:
+    """The piece at a lower degree that divides its own: its nodes are every (n / degree)-th node of rb's, so
+    the state there is rb's (the integrator's output does not depend on the output points)."""
+    if degree == rb.grid.n:
+        return rb
+    step, rest = divmod(rb.grid.n, degree)
+    if rest:
+        raise ValueError(f"degree {degree} does not divide {rb.grid.n}")
+    out = RegionBase(rb.region, Chebyshev(degree, rb.grid.a, rb.grid.b), rb.Y[::step].copy())
+    _region_args(out, params, kernels)
+    return out
 
 
 def _pieces(system, X, region: str, grids: list[Chebyshev], params: Params, kernels: dict) -> list[RegionBase]:

@@ -7,10 +7,10 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 from scipy.sparse.linalg import ArpackNoConvergence, LinearOperator, eigs
-from threadpoolctl import threadpool_limits
+from threadpoolctl import ThreadpoolController
 
 from .base import BaseState
-from .operator import FIELDS, Discretisation, discretise, reduce, surface_displacement
+from .operator import FIELDS, Discretisation, Reduced, discretise, reduce, surface_displacement
 from .spectral import barycentric_matrix
 
 
@@ -19,8 +19,21 @@ class Modes:
     """Eigenvalues of one parity and wavenumber, least stable first, with their full eigenvectors."""
 
     sigma: np.ndarray  # (m,) complex
-    vectors: np.ndarray  # (size, m) complex, full unknown vectors (columns)
+    vectors: np.ndarray  # (size, m) complex, full unknown vectors (columns); (size, 0) if not computed
     disc: Discretisation
+    reduced: Reduced | None = None  # the reduced problem (dense solves), for `with_vectors`
+
+
+def with_vectors(modes: Modes, which: np.ndarray) -> Modes:
+    """The modes `which` (indices into modes.sigma) with their eigenvectors (inverse iteration on the reduced
+    problem kept by `dense_modes`); as they are if their vectors are there already."""
+    which = np.asarray(which, dtype=int)
+    if modes.vectors.shape[1] >= len(modes.sigma) or modes.reduced is None:
+        return Modes(modes.sigma[which], modes.vectors[:, which], modes.disc, modes.reduced)
+    with one_blas_thread():
+        Z = _inverse_iteration(modes.reduced.M, modes.sigma[which])
+        x = modes.reduced.P @ Z
+    return Modes(modes.sigma[which], x, modes.disc, modes.reduced)
 
 
 def _ordered(sigma: np.ndarray, Z: np.ndarray | None) -> tuple[np.ndarray, np.ndarray | None]:
@@ -33,6 +46,17 @@ def _ordered(sigma: np.ndarray, Z: np.ndarray | None) -> tuple[np.ndarray, np.nd
 #: BLAS threads in the eigensolves: on a loaded machine OpenBLAS threads contend and a 400 x 400 eig took
 #: 20 s with two threads against 0.4 s with one (measured on 2 busy cores); the work is too small to share.
 BLAS_THREADS = 1
+
+
+_CONTROLLER: list[ThreadpoolController] = []
+
+
+def one_blas_thread():
+    """A context in which BLAS runs BLAS_THREADS threads (the libraries are looked up once per process:
+    threadpoolctl's lookup reads the process's maps, ~10 ms, more than a small solve)."""
+    if not _CONTROLLER:
+        _CONTROLLER.append(ThreadpoolController())
+    return _CONTROLLER[0].limit(limits=BLAS_THREADS, user_api="blas")
 
 
 def _inverse_iteration(M: np.ndarray, sigma: np.ndarray) -> np.ndarray:
@@ -58,8 +82,8 @@ def dense_modes(
     eigenvectors of the first `vectors` modes (all if None). `disc`: the discretisation at k if already made
     (`OperatorPolynomial.at`)."""
     disc = discretise(base, k, parity) if disc is None else disc
-    red = reduce(disc)
-    with threadpool_limits(limits=BLAS_THREADS, user_api="blas"):
+    with one_blas_thread():
+        red = reduce(disc)  # (its products are BLAS calls too)
         if vectors is None:
             sigma, Z = sla.eig(red.M, check_finite=False)
             sigma, Z = _ordered(sigma, Z)
@@ -68,7 +92,8 @@ def dense_modes(
             M = red.M.real if not np.any(red.M.imag) else red.M
             sigma, _ = _ordered(sla.eigvals(M, check_finite=False), None)
             Z = _inverse_iteration(red.M, sigma[:vectors])
-    return Modes(sigma, red.P @ Z, disc)
+        x = red.P @ Z
+    return Modes(sigma, x, disc, red)
 
 
 def leading_modes(base: BaseState, k: float, parity: str, count: int, shift: complex) -> Modes:

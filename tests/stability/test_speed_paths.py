@@ -1,0 +1,59 @@
+"""The faster paths of the stability analysis give what the direct ones give (docs/stability.md, "Speed")."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ektdae.integrate import BED
+from ektdae.stability import base_state, discretise
+from ektdae.stability.base import _switch_quantities, breakpoints, smooth_degree, stability_kernels, steady_of
+from ektdae.stability.polynomial import OperatorPolynomial
+from ektdae.stability.spectrum import dense_modes, with_vectors
+
+N = 32
+
+
+def test_the_operator_polynomial_in_k_is_the_assembly(high_bed):
+    base = base_state(high_bed, N)
+    for parity in ("symmetric", "antisymmetric"):
+        poly = OperatorPolynomial.of(base, parity)
+        for k in (3e-3, 0.7):
+            direct, fast = discretise(base, k, parity), poly.at(k)
+            assert np.max(np.abs(fast.A - direct.A)) <= 1e-12 * np.max(np.abs(direct.A))
+            assert np.array_equal(fast.B, direct.B) and fast.algebraic == direct.algebraic
+
+
+def test_breakpoints_are_zeros_of_the_switch_quantities(high_bed):
+    steady = steady_of(high_bed)
+    system, kernels = steady.system(), stability_kernels(steady.params.model)
+    cuts = breakpoints(system, steady.X, "collisional", steady.h2, steady.R, kernels)
+    assert len(cuts) == 3  # g0's switch and L = max(1, ell) twice, at R = 14, Q = 150 (high branch)
+    for y in cuts:
+        F = _switch_quantities(system, steady.X, "collisional", np.array([steady.h2, y]), kernels)[1]
+        assert np.min(np.abs(F)) < 1e-11, (y, F)
+
+
+def test_only_smooth_collisional_pieces_get_fewer_nodes(high_bed):
+    base = base_state(high_bed, N)
+    degrees = [rb.grid.n for rb in base.regions]
+    assert degrees == [32, 16, 32, 32, 16]  # the bed, the short pieces next to its surface and the wall
+    full = base_state(high_bed, N, adapt=False)
+    for rb, rb_full in zip(base.regions, full.regions, strict=True):
+        assert rb.region != BED or rb.grid.n == N
+        if rb.grid.n < N:
+            assert smooth_degree(rb_full) <= N / 4
+            assert np.array_equal(rb.Y, rb_full.Y[::2])  # every other node of degree N: the same states
+    fine = base_state(high_bed, 48, like=base)
+    assert [rb.grid.n for rb in fine.regions] == [48, 24, 48, 48, 24]
+    assert [rb.grid.b for rb in fine.regions] == [rb.grid.b for rb in base.regions]
+
+
+def test_eigenvectors_on_demand_are_those_of_the_dense_solve(low_no_bed):
+    base = base_state(low_no_bed, N)
+    direct = dense_modes(base, 0.01, "symmetric", vectors=3)
+    later = with_vectors(dense_modes(base, 0.01, "symmetric", vectors=0), np.array([0, 2]))
+    assert np.array_equal(later.sigma, direct.sigma[[0, 2]])
+    for c, j in enumerate((0, 2)):
+        a, b = direct.vectors[:, j], later.vectors[:, c]
+        scale = np.vdot(a, b) / np.vdot(a, a)  # the same up to a complex factor
+        assert np.linalg.norm(b - scale * a) <= 1e-8 * np.linalg.norm(b)

@@ -6,7 +6,7 @@ staggered finite-difference grid, the boundary and join conditions kept as algeb
 that IDA integrates (finite_differences.py). The exponents of the modes that make up the late snapshots
 (dynamic mode decomposition) must match the least stable eigenvalue of `ektdae.stability` (Chebyshev
 collocation) to 1e-3 relative. The grids are moderate: the finite-difference eigenvalues differ from the
-Chebyshev ones by ~1e-5 to 1e-4 relative there (docs/stability.md, "Check 4").
+Chebyshev ones by ~1e-5 to 4e-4 relative there (docs/stability.md, "Check 4").
 """
 
 from __future__ import annotations
@@ -19,26 +19,45 @@ import ektdae
 from ektdae.stability import stability
 
 R, Q = 14.0, 150.0
-#: Cells over the half width: enough for 1e-4 on the rates measured below, and a few seconds of IDA.
-CELLS = 120
 RELATIVE = 1e-3
-#: The case of each branch: the wavenumber, the parity and the time window (after the faster modes have
-#: decayed by e^-15 or more) where the snapshots are taken.
+#: The case of each branch: the wavenumber, the parity, the cells over the half width and the time window
+#: (after the faster modes have decayed by e^-15 or more) where the snapshots are taken. The cells: the
+#: grid's own eigenvalue within 1e-4 (low) and 4.4e-4 (high: its small growth rate converges like the
+#: grid spacing squared, 1.2e-3 off at 120 cells) of the Chebyshev one, for a couple of seconds of IDA.
 CASES = {
-    "low": dict(k=0.0, parity="antisymmetric", t=(60.0, 64.0)),
-    "high": dict(k=0.0, parity="antisymmetric", t=(40.0, 44.0)),
+    "low": dict(k=0.0, parity="antisymmetric", cells=120, t=(60.0, 64.0)),
+    "high": dict(k=0.0, parity="antisymmetric", cells=200, t=(40.0, 44.0)),
 }
 SNAPSHOTS = 9
 #: Modes kept in the decomposition of the snapshots: the leading pair (k = 0: sigma and its conjugate) and
-#: the next slowest (the low branch's real mode at -0.154; on the high branch a neutral mode that this
-#: discretisation has and the Chebyshev core has not: docs/stability.md, "Check 4").
+#: the next slowest (a real mode: -0.154 on the low branch, -0.566 on the high one).
 RANK = 3
+
+
+_SOLVED: dict = {}
+
+
+def _solved(branch: str):
+    if branch not in _SOLVED:
+        _SOLVED[branch] = ektdae.solve(R, Q=Q, branch=branch)
+    return _SOLVED[branch]
+
+
+_SPECTRA: dict = {}
+
+
+def _spectrum(branch: str, parity: str) -> np.ndarray:
+    """The Chebyshev eigenvalues at k = 0 of one branch and parity (default n), least stable first."""
+    if (branch, parity) not in _SPECTRA:
+        st = stability(_solved(branch), k=[0.0], parity=parity, modes=4, functions=0, check=False)
+        _SPECTRA[branch, parity] = st.growth_rate.values[0] + 1j * st.frequency.values[0]
+    return _SPECTRA[branch, parity]
 
 
 @pytest.fixture(scope="module", params=sorted(CASES))
 def case(request):
     branch = request.param
-    ds = ektdae.solve(R, Q=Q, branch=branch)
+    ds = _solved(branch)
     assert bool(ds["has_bed"]) == (branch == "high")
     return branch, ds
 
@@ -51,9 +70,9 @@ def _random_perturbation(size: int, seed: int) -> np.ndarray:
 def test_time_integration_follows_the_leading_eigenvalue(case):
     branch, ds = case
     c = CASES[branch]
-    st = stability(ds, k=[c["k"]], parity=c["parity"], check=False)
-    sigma = complex(float(st.growth_rate[0, 0]), float(st.frequency[0, 0]))
-    asm = fd.chute(ds, CELLS, c["k"], c["parity"])
+    assert c["k"] == 0.0
+    sigma = complex(_spectrum(branch, c["parity"])[0])
+    asm = fd.chute(ds, c["cells"], c["k"], c["parity"])
     times = np.linspace(*c["t"], SNAPSHOTS)
     X = fd.integrate(asm, _random_perturbation(asm.size, seed=17), times)
     rates = fd.dmd_rates(X, times[1] - times[0], RANK)
@@ -72,3 +91,23 @@ def test_the_decomposition_detects_a_wrong_rate():
     rates = fd.dmd_rates(X, t[1] - t[0], 2)
     assert abs(rates[0] - s1) < 1e-10 and abs(rates[1] - s2) < 1e-10
     assert abs(rates[0].real - 1.01 * s1.real) > RELATIVE * abs(s1.real)
+
+
+#: |sigma| below which an eigenvalue at k = 0 counts as neutral (the next ones are 0.0079 +- 1.66i and -0.108).
+NEUTRAL = 1e-6
+
+
+@pytest.mark.parametrize("parity", ["symmetric", "antisymmetric"])
+def test_both_discretisations_have_the_same_neutral_modes_with_a_bed(parity):
+    """At k = 0 a neutral mode is a neighbouring steady solution: the mass mode (symmetric) and nothing else
+    (the family has one parameter; docs/stability.md, check 4). The finite-difference grid had one more per
+    parity (a spurious pressure mode above the bed surface) before nu at the surface replaced the first
+    cell centre there; this holds the two discretisations to the same count, on a coarse grid."""
+    ds = _solved("high")
+    fd_sigma = fd.eigenvalues(fd.chute(ds, 60, 0.0, parity))
+    cheb = _spectrum("high", parity)
+    expected = 1 if parity == "symmetric" else 0
+    assert np.sum(np.abs(cheb) < NEUTRAL) == expected, cheb
+    assert np.sum(np.abs(fd_sigma) < NEUTRAL) == expected, fd_sigma[:4]
+    first = cheb[np.abs(cheb) >= NEUTRAL][0]  # and the next mode is the same one, to the coarse grid's error
+    assert np.min(np.abs(fd_sigma - first)) < 1e-3 * abs(first)

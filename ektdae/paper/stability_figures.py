@@ -8,7 +8,7 @@
 
 The spectra are computed with `ektdae.stability` as jobs of `ektdae.runner` (one netCDF each in
 <out>/data/, reused on the next invocation): dense spectra with the convergence estimate for the two
-solutions, the leading modes of every 2nd point of the family (the library's default solver: dense,
+solutions, the leading modes of every point of the family (the library's default solver: dense,
 measured faster than shift-invert at these sizes), in chunks of points that run in parallel.
 """
 
@@ -26,9 +26,9 @@ K_LINE = (0.0, 1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0)
 K_TABLE = (0.0, 1e-3, 1e-2, 0.1, 1.0)
 #: Wavenumbers of the map over the family, and every how many points of the family it takes: the map's
 #: cost is points x k, a point with a bed 0.1-0.7 s of CPU per wavenumber (both parities, dense; the most
-#: with 5 pieces), one without ~0.03 s (docs/stability.md, "Speed"): every 2nd point at 10 k is ~5 CPU min.
+#: with 5 pieces), one without ~0.03 s (docs/stability.md, "Speed"): every point at 10 k is ~3 CPU min.
 K_MAP = (0.0, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0)
-MAP_STRIDE = 2
+MAP_STRIDE = 1
 #: The solver of the map: None is `ektdae.stability`'s default (dense, measured faster than shift-invert).
 MAP_METHOD = None
 #: Modes kept per (point, k) of the map: only the leading growth rate is drawn.

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import importlib
 import json
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -44,6 +45,9 @@ class RegionBase:
     Y: np.ndarray  # (n + 1, 6) steady state at the nodes
     args: dict[str, np.ndarray] = field(default_factory=dict)  # OPERATOR.ARGS -> values at the nodes
     ell: np.ndarray | None = None  # f0 |u'| / w (collisional), L = max(1, ell)
+    #: What the operator computes from the base state alone (k- and parity-independent coefficients, the
+    #: operators of each volume-fraction layout), kept for the next wavenumber (`operator._Piece`).
+    memo: dict = field(default_factory=dict, repr=False, compare=False)
 
     def arg_list(self) -> list[np.ndarray]:
         return [self.args[a] for a in OPERATOR.ARGS]
@@ -61,6 +65,7 @@ class BaseState:
     Q: float
     nu_bar: float
     steady: Steady
+    n: int = 0  # the nominal Chebyshev degree (the largest of the pieces')
 
     @property
     def has_bed(self) -> bool:
@@ -242,33 +247,91 @@ def _switch_quantities(system: ShootingSystem, X: np.ndarray, region: str, y: np
 #: to one of its ends are dropped (a sliver of a piece would hold nothing to resolve).
 SWITCH_SAMPLES = 400
 SLIVER = 1e-6
+#: Sub-samples of a bracket of a switch, and how many times a bracket is narrowed so: twice by 64 from the
+#: 400 samples leaves ~1e-7 of the region, inside one step of the integrator (whose output between steps is
+#: one polynomial; across steps its derivative jumps at the tolerance, which a cubic over wider intervals
+#: would see); the root is that of the cubic through the four sub-samples around the sign change.
+REFINE = 64
+REFINE_LEVELS = 2
+
+
+def _cubic_root(t: np.ndarray, f: np.ndarray, lo: float, hi: float) -> float:
+    """The root in [lo, hi] of the polynomial through the points (t, f) (f changing sign in [lo, hi])."""
+    from scipy.optimize import brentq
+
+    mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+    coef = np.polyfit((t - mid) / half, f, len(t) - 1)
+    return mid + half * brentq(lambda s: float(np.polyval(coef, s)), -1.0, 1.0, xtol=1e-15, rtol=1e-15)
 
 
 def breakpoints(system: ShootingSystem, X: np.ndarray, region: str, a: float, b: float, kernels: dict) -> list[float]:
-    """The positions in (a, b) where a closure of the base state switches (g0's pieces, the max in 2.9)."""
-    from scipy.optimize import brentq
+    """The positions in (a, b) where a closure of the base state switches (g0's pieces, the max in 2.9).
 
+    The switch quantities on SWITCH_SAMPLES intervals locate the sign changes; each bracket is narrowed
+    REFINE_LEVELS times by sampling it again REFINE times (one more pass of the integrator each, whose
+    output does not depend on the output points: the same function as a root finder's one point at a time).
+    """
     y = np.linspace(a, b, SWITCH_SAMPLES + 1)
     F = _switch_quantities(system, X, region, y, kernels)
+    brackets = [(j, y[i], y[i + 1]) for j in range(F.shape[1])
+                for i in np.nonzero(np.sign(F[:-1, j]) * np.sign(F[1:, j]) < 0)[0]]  # fmt: skip
+    if not brackets:
+        return []
     out = []
-    for j in range(F.shape[1]):
-        for i in np.nonzero(np.sign(F[:-1, j]) * np.sign(F[1:, j]) < 0)[0]:
+    for level in range(REFINE_LEVELS):
+        subs = [np.linspace(lo, hi, REFINE + 1) for _, lo, hi in brackets]
+        Fs = _switch_quantities(system, X, region, np.concatenate(subs), kernels)
+        narrowed = []
+        for m, ((j, _, _), t) in enumerate(zip(brackets, subs, strict=True)):
+            f = Fs[m * (REFINE + 1) : (m + 1) * (REFINE + 1), j]
+            q = int(np.nonzero(np.sign(f[:-1]) * np.sign(f[1:]) <= 0)[0][0])
+            if level < REFINE_LEVELS - 1:
+                narrowed.append((j, t[q], t[q + 1]))
+                continue
+            pick = np.unique(np.clip(np.arange(q - 1, q + 3), 0, REFINE))
+            out.append(_cubic_root(t[pick], f[pick], t[q], t[q + 1]))
+        brackets = narrowed
+    return sorted(r for r in out if a + SLIVER * (b - a) < r < b - SLIVER * (b - a))
 
-            def f(t, j=j):
-                return float(_switch_quantities(system, X, region, np.array([a, t]), kernels)[1, j])
 
-            root = brentq(f, y[i], y[i + 1], xtol=1e-14 * max(1.0, b), rtol=1e-15)
-            if a + SLIVER * (b - a) < root < b - SLIVER * (b - a):
-                out.append(root)
-    return sorted(out)
+#: Fewer nodes on very smooth collisional pieces: a piece whose base state (N, U, T0) has no Chebyshev
+#: coefficient above SMOOTH_TOL of its size beyond degree SMOOTH_FRACTION n (from the values at its n + 1
+#: nodes) gets degree n / 2 (n even; every other node). The bed keeps n: its modes need it though its base
+#: state is smooth (a cluster of bed modes converges slowest). Measured on the R = 14 and R = 12 families
+#: (docs/stability.md): the short pieces next to the bed surface and the wall qualify, and the leading
+#: eigenvalues move by less than their difference between n and 1.5 n.
+SMOOTH_TOL = 1e-10
+SMOOTH_FRACTION = 0.25
 
 
-def base_state(steady: Steady | xr.Dataset, n: int) -> BaseState:
-    """The steady solution on Chebyshev grids of degree n, one per piece.
+def smooth_degree(rb: RegionBase) -> int:
+    """The highest Chebyshev degree of the base state's N, U, T0 on the piece above SMOOTH_TOL of its size."""
+    from numpy.polynomial import chebyshev
+
+    xi = np.cos(np.pi * np.arange(rb.grid.n + 1) / rb.grid.n)
+    top = 0
+    for name in ("N", "U", "T0"):
+        v = rb.args[name]
+        c = np.abs(chebyshev.chebfit(xi, v, rb.grid.n)) / max(float(np.max(np.abs(v))), 1e-300)
+        top = max(top, int(np.max(np.nonzero(c > SMOOTH_TOL)[0], initial=0)))
+    return top
+
+
+def piece_degree(rb: RegionBase, n: int) -> int:
+    """The Chebyshev degree of a piece (rb on n + 1 nodes) by the rule above."""
+    if rb.region == BED or smooth_degree(rb) > SMOOTH_FRACTION * n or n % 2:
+        return n
+    return n // 2
+
+
+def base_state(steady: Steady | xr.Dataset, n: int, like: BaseState | None = None, adapt: bool = True) -> BaseState:
+    """The steady solution on Chebyshev grids, one per piece, of degree n or fewer (`piece_degree`).
 
     The pieces: the bed [0, h2] (if any) and the collisional flow [h2, R], the latter split where a closure
     switches (g0's pieces, L = max(1, ell)): the base state is analytic inside each piece, so that the
-    collocation converges spectrally.
+    collocation converges spectrally. One integration per region gives the state at every piece's nodes.
+    like: a base state of the same solution whose pieces' degrees are scaled by n / like.n (a finer or
+    coarser copy, for the convergence estimate); adapt=False: degree n on every piece.
     """
     if isinstance(steady, xr.Dataset):
         steady = steady_of(steady)
@@ -281,13 +344,44 @@ def base_state(steady: Steady | xr.Dataset, n: int) -> BaseState:
     spans.append((COLLISIONAL, h2, R))
     regions = []
     for region, a, b in spans:
-        cuts = [a, *breakpoints(system, X, region, a, b, kernels), b]
-        for lo, hi in zip(cuts[:-1], cuts[1:], strict=True):
-            grid = Chebyshev(n, lo, hi)
-            rb = RegionBase(region, grid, states_at(system, X, region, grid.y))
-            _region_args(rb, params, kernels)
-            regions.append(rb)
-    return BaseState(params, R, h2, regions, steady.p, steady.Q, steady.nu_bar, steady)
+        if like is None:
+            cuts = [a, *breakpoints(system, X, region, a, b, kernels), b]
+        else:  # the pieces of `like`
+            cuts = [like.regions[len(regions)].grid.a] + [rb.grid.b for rb in like.regions if rb.region == region]
+        grids = [Chebyshev(n, lo, hi) for lo, hi in zip(cuts[:-1], cuts[1:], strict=True)]
+        if like is not None:
+            degrees = [math.ceil(rb.grid.n * n / like.n) for rb in like.regions if rb.region == region]
+            grids = [Chebyshev(d, g.a, g.b) for d, g in zip(degrees, grids, strict=True)]
+        pieces = _pieces(system, X, region, grids, params, kernels)
+        if like is None and adapt:
+            pieces = [_coarsened(rb, piece_degree(rb, n), params, kernels) for rb in pieces]
+        regions += pieces
+    return BaseState(params, R, h2, regions, steady.p, steady.Q, steady.nu_bar, steady, n)
+
+
+def _coarsened(rb: RegionBase, degree: int, params: Params, kernels: dict) -> RegionBase:
+    """The piece at a lower degree that divides its own: its nodes are every (n / degree)-th node of rb's, so
+    the state there is rb's (the integrator's output does not depend on the output points)."""
+    if degree == rb.grid.n:
+        return rb
+    step, rest = divmod(rb.grid.n, degree)
+    if rest:
+        raise ValueError(f"degree {degree} does not divide {rb.grid.n}")
+    out = RegionBase(rb.region, Chebyshev(degree, rb.grid.a, rb.grid.b), rb.Y[::step].copy())
+    _region_args(out, params, kernels)
+    return out
+
+
+def _pieces(system, X, region: str, grids: list[Chebyshev], params: Params, kernels: dict) -> list[RegionBase]:
+    """The base state on the grids of one region's pieces (one integration for all their nodes)."""
+    Y = states_at(system, X, region, np.concatenate([g.y for g in grids]))
+    ends = np.cumsum([0] + [g.n + 1 for g in grids])
+    out = []
+    for i, grid in enumerate(grids):
+        rb = RegionBase(region, grid, Y[ends[i] : ends[i + 1]])
+        _region_args(rb, params, kernels)
+        out.append(rb)
+    return out
 
 
 def base_at(steady: Steady, X: np.ndarray, region: str, y: np.ndarray) -> np.ndarray:

@@ -14,6 +14,8 @@ measured faster than shift-invert at these sizes), in chunks of points that run 
 
 from __future__ import annotations
 
+import hashlib
+
 import numpy as np
 import xarray as xr
 
@@ -43,6 +45,16 @@ FAMILY = trace_run(12.0)
 BRANCHES = (("low", LOW), ("high", HIGH))
 
 
+def _settings_tag(*settings: object) -> str:
+    """A short fingerprint of a job's settings, part of its key: a stored result of other settings (other
+    wavenumbers, points, solver) is then another job and is never reused in their place on resume."""
+    return hashlib.sha1(repr(settings).encode()).hexdigest()[:8]
+
+
+def _branch_key(run) -> str:
+    return f"stability_{run.name}_{_settings_tag(K_LINE, 'dense', True)}"
+
+
 def compute_stability(
     base: xr.Dataset, k: tuple[float, ...], method: str | None, check: bool, modes: int = 12, functions: int = 3
 ) -> xr.Dataset:
@@ -62,17 +74,19 @@ def _jobs(names: list[str], results: Results):
             ds = results.get(run)
             if ds is not None:
                 kw = {"base": ds, "k": K_LINE, "method": "dense", "check": True}
-                jobs.append(Job(f"stability_{run.name}", compute_stability, kw, label=f"stability {label}"))
+                jobs.append(Job(_branch_key(run), compute_stability, kw, label=f"stability {label}"))
     tr = results.get(FAMILY) if "stability-map" in names else None
     if tr is not None:
         keep = np.unique(np.r_[np.arange(0, tr.sizes["point"], MAP_STRIDE), tr.sizes["point"] - 1])
         tr = tr.isel(point=keep)
         n = tr.sizes["point"]
+        tag = _settings_tag(K_MAP, MAP_STRIDE, MAP_METHOD, MAP_MODES)
         for start in range(0, n, MAP_CHUNK):
             part = tr.isel(point=slice(start, min(n, start + MAP_CHUNK)))
             kw = {"base": part, "k": K_MAP, "method": MAP_METHOD, "check": False, "modes": MAP_MODES,
                   "functions": 0}  # fmt: skip
-            key = f"stability_{FAMILY.as_quick(results.quick).name}_points{start}-{start + part.sizes['point'] - 1}"
+            first, last = int(keep[start]), int(keep[start + part.sizes["point"] - 1])  # the family's own indices
+            key = f"stability_{FAMILY.as_quick(results.quick).name}_{tag}_points{first}-{last}"
             jobs.append(Job(key, compute_stability, kw, label=f"stability map {start}"))
     return jobs
 
@@ -90,12 +104,12 @@ def compute_all(names: list[str], results: Results, store, jobs: int | None, pro
                         desc="stability")  # fmt: skip
     failures = {j.key: f"{o.reason}: {o.message}" for j in todo if not (o := outcomes[j.key]).ok}
     for label, run in BRANCHES:
-        o = outcomes.get(f"stability_{run.name}")
+        o = outcomes.get(_branch_key(run))
         if o is not None and o.ok:
             results.stability[label] = o.ds
     parts = [outcomes[j.key].ds for j in todo if j.key.startswith("stability_trace") and outcomes[j.key].ok]
     if parts and len(parts) == sum(j.key.startswith("stability_trace") for j in todo):
-        results.stability["map"] = xr.concat(parts, dim="point")
+        results.stability["map"] = xr.concat(parts, dim="point", join="exact")  # one k grid: never padded
     return failures
 
 

@@ -69,3 +69,25 @@ def test_registered_for_make_run_but_not_the_main_job():
     assert set(sf.STABILITY_FIGURES) <= set(FIGURES)
     assert not set(sf.STABILITY_FIGURES) & set(MAIN_JOB)
     assert sf._jobs(["2"], Results({})) == []  # other figures alone compute no spectra
+
+
+def test_a_stored_map_of_other_settings_is_never_reused(monkeypatch):
+    """The map's job keys carry its settings and the family's own point indices, so that `make run`'s
+    resume cannot put spectra of other wavenumbers or other points (an older K_MAP or MAP_STRIDE) in the map."""
+    family = xr.Dataset({"p": ("point", np.linspace(1.0, 9.0, 9))})
+    res = Results({sf.FAMILY: family})
+
+    def keys() -> list[str]:
+        return [j.key for j in sf._jobs(["stability-map"], res)]
+
+    now = keys()
+    assert all(k.startswith(f"stability_{sf.FAMILY.name}_") for k in now)
+    assert now[0].endswith("_points0-3") and now[-1].endswith("_points8-8")
+    monkeypatch.setattr(sf, "K_MAP", sf.K_MAP[:-1])
+    assert set(keys()).isdisjoint(now)
+    monkeypatch.setattr(sf, "MAP_STRIDE", 3)
+    strided = keys()
+    assert len(strided) == 1 and strided[0].endswith("_points0-8")  # points 0, 3, 6, 8: the family's indices
+    branch = sf._branch_key(sf.LOW)
+    monkeypatch.setattr(sf, "K_LINE", sf.K_LINE[:-1])
+    assert sf._branch_key(sf.LOW) != branch

@@ -599,19 +599,13 @@ def _user_errors() -> tuple[type[BaseException], ...]:
     return (ValueError, OSError, NotImplementedError, Busy)
 
 
-def _one_line(exc: BaseException) -> str:
-    from .runner import one_line
-
-    return one_line(exc)
-
-
 def main(argv: Sequence[str] | None = None, *, own_process: bool = False) -> int:
     """Parse argv (default sys.argv[1:]), run the subcommand, return the exit status. With own_process (the
     `ektdae` command and `python -m ektdae`, through `run`), a subcommand that does not use dask runs with
     dask hidden (`_hide_dask`); called in a Python session (tests, scripts), main changes nothing global."""
     ap = build_parser()
     a = ap.parse_args(argv)
-    from .errors import SolveError
+    from .errors import SolveError, one_line
     from .progress import configure_logging
 
     if own_process and not uses_dask(a):
@@ -625,10 +619,10 @@ def main(argv: Sequence[str] | None = None, *, own_process: bool = False) -> int
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return EXIT_BROKEN_PIPE
     except SolveError as exc:
-        print(f"ektdae: no solution: {_one_line(exc)}", file=sys.stderr)
+        print(f"ektdae: no solution: {one_line(exc)}", file=sys.stderr)
         return 3
     except _user_errors() as exc:
-        print(f"ektdae: error: {_one_line(exc)}", file=sys.stderr)
+        print(f"ektdae: error: {one_line(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("ektdae: interrupted", file=sys.stderr)

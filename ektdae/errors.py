@@ -44,3 +44,9 @@ class SolveError(RuntimeError):
         super().__init__(message)
         self.reason = reason
         self.residual = residual
+
+
+def one_line(exc: BaseException, limit: int | None = None) -> str:
+    """An exception's message on one line (its whitespace collapsed), at most limit characters."""
+    text = " ".join(str(exc).split())
+    return text if limit is None else text[:limit]

@@ -41,6 +41,7 @@ from typing import Any
 import xarray as xr
 
 from .dataset import open_dataset
+from .errors import one_line
 from .files import write_netcdf, write_text
 from .progress import bar, logger
 
@@ -234,12 +235,6 @@ class Store:
 
 #: The longest message a log line or a failure record of a job keeps.
 MESSAGE_CHARS = 300
-
-
-def one_line(exc: BaseException, limit: int | None = None) -> str:
-    """An exception's message on one line (its whitespace collapsed), at most limit characters."""
-    text = " ".join(str(exc).split())
-    return text if limit is None else text[:limit]
 
 
 @contextlib.contextmanager

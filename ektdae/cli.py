@@ -592,20 +592,13 @@ def _hide_dask() -> None:
         sys.modules.setdefault(name, None)  # type: ignore[arg-type]  # None in sys.modules: "not installed"
 
 
-def _user_errors() -> tuple[type[BaseException], ...]:
-    """The errors `main` reports in one line with exit status 2 (evaluated only when one is raised)."""
-    from .runner import Busy  # not at start-up: the runner imports xarray
-
-    return (ValueError, OSError, NotImplementedError, Busy)
-
-
 def main(argv: Sequence[str] | None = None, *, own_process: bool = False) -> int:
     """Parse argv (default sys.argv[1:]), run the subcommand, return the exit status. With own_process (the
     `ektdae` command and `python -m ektdae`, through `run`), a subcommand that does not use dask runs with
     dask hidden (`_hide_dask`); called in a Python session (tests, scripts), main changes nothing global."""
     ap = build_parser()
     a = ap.parse_args(argv)
-    from .errors import SolveError, one_line
+    from .errors import Busy, SolveError, one_line
     from .progress import configure_logging
 
     if own_process and not uses_dask(a):
@@ -621,7 +614,7 @@ def main(argv: Sequence[str] | None = None, *, own_process: bool = False) -> int
     except SolveError as exc:
         print(f"ektdae: no solution: {one_line(exc)}", file=sys.stderr)
         return 3
-    except _user_errors() as exc:
+    except (ValueError, OSError, NotImplementedError, Busy) as exc:
         print(f"ektdae: error: {one_line(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

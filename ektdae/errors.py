@@ -46,6 +46,10 @@ class SolveError(RuntimeError):
         self.residual = residual
 
 
+class Busy(RuntimeError):
+    """A store or an output is in use by another ektdae process (ektdae.runner's lock)."""
+
+
 def one_line(exc: BaseException, limit: int | None = None) -> str:
     """An exception's message on one line (its whitespace collapsed), at most limit characters."""
     text = " ".join(str(exc).split())

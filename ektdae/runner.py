@@ -41,7 +41,7 @@ from typing import Any
 import xarray as xr
 
 from .dataset import open_dataset
-from .errors import one_line
+from .errors import Busy, one_line
 from .files import write_netcdf, write_text
 from .progress import bar, logger
 
@@ -51,10 +51,6 @@ STORE_VERSION = 1
 LOCK_NAME = ".lock"
 #: Times a lock file that its holder removed meanwhile is opened again
 LOCK_ATTEMPTS = 5
-
-
-class Busy(RuntimeError):
-    """A store or an output is in use by another ektdae process."""
 
 
 @dataclass(frozen=True)

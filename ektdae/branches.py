@@ -77,7 +77,9 @@ def _step_size(slope: float, kind: str) -> float:
 def _next(point: FamilyPoint, kind: str, h: float, params: Params, tol: Tolerances) -> FamilyPoint | None:
     """The neighbour h further along in ln p (kind "p") or ln Q (kind "Q"); None where it cannot be had."""
     value = math.exp((point.lnP if kind == "p" else point.lnQ) + h)
-    nxt = step(point, Condition(kind, value), params, tol)
+    # the step's first Jacobian gets the step budget of this point's plain runs, not the full MAX_SENS_STEPS:
+    # on Torquato's g0 kink each such Jacobian stalled after ~40 000 residual calls (`newton.newton_warm`)
+    nxt = step(point, Condition(kind, value), params, tol, plain_calls=point.plain_calls)
     if nxt is not None or kind != "p":
         return nxt
     # most often the bed appears (or vanishes) on the way: a cold solve at that p picks the layout; it

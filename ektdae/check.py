@@ -291,7 +291,7 @@ def _check_slope_and_branch(ds, prm: Params, system: ShootingSystem, X, failures
     if ev.failure is not None:
         failures.append(f"the Jacobian at the stored unknowns failed: {ev.failure}")
         return
-    point = FamilyPoint.at(system.problem, X, system.scales, ev)
+    point = FamilyPoint.at(system.problem, X, system.scales, ev, plain_calls=system.plain_calls)
     if point.tangent is None:
         failures.append("the Jacobian at the stored unknowns is singular: no slope along the family")
         return

@@ -319,6 +319,7 @@ def newton_warm(
     scales: np.ndarray,
     max_iter: int = 10,
     n_out: int | None = None,
+    plain_calls: int | None = None,
 ) -> NewtonResult:
     """Newton from a predictor (a neighbour's solution moved along its tangent): the exact Jacobian at
     the predictor, Broyden's ("good") updates of its inverse after every step, a fresh exact Jacobian
@@ -335,17 +336,24 @@ def newton_warm(
     root_tol) is made with n_out output points and returned as the result's `evaluation`: the Dataset's
     profiles then need no re-integration (the same integration, whose end states do not depend on the
     output points).
+
+    plain_calls: the neighbour's `ShootingSystem.plain_calls`, where the caller has it. The first Jacobian
+    is made before any plain run of this system, so without it the variational equations get the full
+    step budget (MAX_SENS_STEPS); at a kink of the closures (Torquato's g0) each such Jacobian stalled
+    after ~40 000 residual calls before integrating across it by pieces.
     """
-    return _WarmNewton(prob, X0, params, tol, scales, max_iter, n_out).run()
+    return _WarmNewton(prob, X0, params, tol, scales, max_iter, n_out, plain_calls).run()
 
 
 class _WarmNewton:
     """The state of one `newton_warm` iteration: the iterate X, its plain residual F and norm, the inverse
     Jacobian H (exact, or updated since; None: take a fresh one) and what it cost."""
 
-    def __init__(self, prob, X0, params: Params, tol: Tolerances, scales, max_iter: int, n_out: int | None):
+    def __init__(
+        self, prob, X0, params: Params, tol: Tolerances, scales, max_iter: int, n_out: int | None, plain_calls=None
+    ):
         self.tol, self.max_iter, self.n_out = tol, max_iter, n_out
-        self.system = ShootingSystem(prob, params, tol, scales)
+        self.system = ShootingSystem(prob, params, tol, scales, plain_calls=plain_calls)
         # far from the solution a residual needs no 1e-9 accuracy: integrate there at LOOSE x rtol and atol
         # (noise ~1e-7 against residuals above 1e-4; ~0.65x the time). Convergence is judged at tol.
         self.loose = ShootingSystem(prob, params, replace(tol, rtol=tol.rtol * LOOSE, atol=tol.atol * LOOSE), scales)

@@ -29,7 +29,10 @@ class FamilyPoint:
     """One converged member of a family with its tangent dX/dlnp and slope d ln Q / d ln p.
 
     tangent is None (and dlnQ_dlnp NaN) where the Jacobian at the point is singular. nr and ev are how
-    it was solved and the Jacobian evaluation at X (None for a point read from a Dataset).
+    it was solved and the Jacobian evaluation at X (None for a point read from a Dataset). plain_calls:
+    the residual calls of the costliest integration of a plain evaluation at the point
+    (`shooting.ShootingSystem.plain_calls`), the step budget's basis for a neighbour's first Jacobian
+    (`walk.step`); None where unknown.
     """
 
     problem: ShootingProblem
@@ -41,6 +44,7 @@ class FamilyPoint:
     Q: float
     nr: NewtonResult | None = None
     ev: Evaluation | None = None
+    plain_calls: int | None = None
 
     @classmethod
     def at(
@@ -50,20 +54,21 @@ class FamilyPoint:
         scales: np.ndarray,
         ev: Evaluation,
         nr: NewtonResult | None = None,
+        plain_calls: int | None = None,
     ) -> FamilyPoint:
         """The point at X with the tangent from ev, its Jacobian evaluation there (None, NaN if singular)."""
         try:
             tangent, slope = pressure_tangent(ev)
         except np.linalg.LinAlgError:
             tangent, slope = None, math.nan
-        return cls(problem, X, scales, tangent, slope, float(ev.lnP), float(ev.Q), nr, ev)
+        return cls(problem, X, scales, tangent, slope, float(ev.lnP), float(ev.Q), nr, ev, plain_calls)
 
     @classmethod
     def of(cls, nr: NewtonResult) -> FamilyPoint:
         """A converged result as a point, with the tangent from the driver's Jacobian evaluation at nr.X."""
         if nr.jacobian is None:
             raise ValueError("the Newton result carries no Jacobian evaluation at its solution")
-        return cls.at(nr.system.problem, nr.X, nr.system.scales, nr.jacobian, nr)
+        return cls.at(nr.system.problem, nr.X, nr.system.scales, nr.jacobian, nr, nr.system.plain_calls)
 
     @classmethod
     def stored(cls, solution: StoredSolution, problem: ShootingProblem) -> FamilyPoint:

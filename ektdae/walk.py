@@ -89,9 +89,11 @@ def step(
     tol: Tolerances,
     max_iter: int = 10,
     n_out: int | None = None,
+    plain_calls: int | None = None,
 ) -> FamilyPoint | None:
     """The solution for condition next to point: predicted along its tangent, then `newton_warm` (n_out:
-    output points of its converged evaluation, for the Dataset).
+    output points of its converged evaluation, for the Dataset; plain_calls: the step budget of its first
+    Jacobian, `newton_warm`'s, e.g. the point's own `FamilyPoint.plain_calls`).
 
     None where Newton does not converge, the prediction is not finite, or the solution lies past the bed
     onset in the layout without a bed (`past_onset`).
@@ -100,7 +102,7 @@ def step(
     if not np.all(np.isfinite(X)):
         return None
     prob = point.problem.with_condition(condition)
-    nr = newton_warm(prob, X, params, tol, point.scales, max_iter=max_iter, n_out=n_out)
+    nr = newton_warm(prob, X, params, tol, point.scales, max_iter=max_iter, n_out=n_out, plain_calls=plain_calls)
     if not nr.success or nr.jacobian is None or past_onset(nr.system.problem, nr.X, params):
         return None
     return FamilyPoint.of(nr)

@@ -131,6 +131,11 @@ class _NumpyPrinter(NumPyPrinter):
         return f"numpy.abs({self._print(expr.args[0])})"
 
 
+#: The functions' texts by what they are made from: the variants share most closures, so the same expressions
+#: come back for every model that has them, and their common subexpressions are eliminated and printed once.
+_FUNCTIONS: dict[tuple, str] = {}
+
+
 def _function(
     name: str,
     args: Sequence[sp.Symbol],
@@ -139,8 +144,15 @@ def _function(
     printer,
     returns_tuple: bool = True,
 ) -> str:
-    """Python source of one function with common subexpressions eliminated."""
+    """Python source of one function with common subexpressions eliminated (once per distinct input)."""
     exprs = [sp.sympify(e) for e in exprs]
+    key = (name, tuple(args), tuple(exprs), doc, type(printer), returns_tuple)
+    if key not in _FUNCTIONS:
+        _FUNCTIONS[key] = _function_text(name, args, exprs, doc, printer, returns_tuple)
+    return _FUNCTIONS[key]
+
+
+def _function_text(name: str, args, exprs: list[sp.Expr], doc: str, printer, returns_tuple: bool) -> str:
     replacements, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("_t"), order="canonical")
     lines = [f"def {name}({', '.join(str(a) for a in args)}):", f'    """{doc}"""']
     ind = "    "
@@ -163,6 +175,23 @@ def _function(
     return "\n".join(lines) + "\n"
 
 
+#: Derivatives by (expression, variable): the regions of the two geometries and of the variants share most rows.
+_DERIVATIVES: dict[tuple[sp.Expr, sp.Symbol], sp.Expr] = {}
+
+
+def _diff(expr: sp.Expr, var: sp.Symbol) -> sp.Expr:
+    """d expr / d var, differentiated once per distinct pair."""
+    key = (sp.sympify(expr), var)
+    if key not in _DERIVATIVES:
+        _DERIVATIVES[key] = sp.diff(key[0], var)
+    return _DERIVATIVES[key]
+
+
+def _jacobian(exprs: Sequence[sp.Expr], states: Sequence[sp.Symbol]) -> list[sp.Expr]:
+    """d exprs / d states, row-major."""
+    return [_diff(e, v) for e in exprs for v in states]
+
+
 def _module(doc: str, imports: str, consts: str, functions: list[str]) -> Body:
     return Body(doc, imports, consts + "\n\n" + "\n\n".join(functions))
 
@@ -172,7 +201,7 @@ PARAMS = list(r.PARAMS)  # e_n, eps, k_n, nu_c
 
 def _l_helpers(args: Sequence[sp.Symbol], ell: sp.Expr, states: Sequence[sp.Symbol], printer) -> list[str]:
     """_ell (the ratio of 2.9) and its gradient over the states, evaluated only where ell > 1."""
-    grad = [sp.diff(ell, v) for v in states]
+    grad = [_diff(ell, v) for v in states]
     return [
         _function("_ell", args, [ell], "f0 |u'| / w, the second argument of the max in (2.9).", printer, False),
         _function("_ell_grad", args, grad, "d ell / d state (called only where ell > 1).", printer),
@@ -187,11 +216,11 @@ def _l_wrapped(name: str, args: Sequence[sp.Symbol], exprs: Sequence[sp.Expr], s
     Ls = c.L_symbol
     core = [*args, Ls]
     a = ", ".join(str(s_) for s_ in args)
-    jac = sp.Matrix(list(exprs)).jacobian(sp.Matrix(list(states)))
+    jac = _jacobian(exprs, states)
     fns = [
         _function(f"_{name}", core, exprs, doc + " (at a given L)", printer),
-        _function(f"_{name}_dL", core, [sp.diff(e, Ls) for e in exprs], f"d {name} / dL.", printer),
-        _function(f"_{name}_jac", core, list(jac), f"d {name} / d state at fixed L, row-major.", printer),
+        _function(f"_{name}_dL", core, [_diff(e, Ls) for e in exprs], f"d {name} / dL.", printer),
+        _function(f"_{name}_jac", core, jac, f"d {name} / d state at fixed L, row-major.", printer),
         f"""def {name}({a}):
     \"\"\"{doc}\"\"\"
     ell = _ell({a})
@@ -246,7 +275,7 @@ def _region_module(region: r.Region, extras_order: Sequence[str], inversions: Se
         f"F(y) of the {region.name} DAE: y_i' = F_i for i != {region.algebraic_index}, "
         f"0 = F_{region.algebraic_index} (uniform pressure)."
     )
-    jac_p = [sp.diff(e, region.pressure_symbol) for e in region.rhs]
+    jac_p = [_diff(e, region.pressure_symbol) for e in region.rhs]
     jac_p_doc = f"dF/d{region.pressure_symbol}, the sensitivity to the uniform pressure parameter."
     uses_L = any(e.has(c.L_symbol) for e in [*region.rhs, *extras])
     if uses_L:
@@ -260,7 +289,7 @@ def _region_module(region: r.Region, extras_order: Sequence[str], inversions: Se
     else:
         fns = [
             _function("rhs", args, region.rhs, rhs_doc, p),
-            _function("jac", args, list(region.jacobian()), "dF/dy, row-major 6x6.", p),
+            _function("jac", args, _jacobian(region.rhs, region.states), "dF/dy, row-major 6x6.", p),
             _function("jac_p", args, jac_p, jac_p_doc, p),
             _function("extras", args, extras, "Derived quantities: " + ", ".join(extras_order) + ".", p),
         ]
@@ -323,7 +352,7 @@ def wall_module(variant: vr.Variant) -> Body:
         fns.append("jac = residuals_jac\n")
         fns += _l_wrapped("extras", args, derived, states, ex_doc, p)
     else:
-        jac = sp.Matrix(residuals).jacobian(sp.Matrix(states))
+        jac = _jacobian(residuals, states)
         fns = [
             _function("residuals", args, residuals, res_doc, p),
             _function("jac", args, list(jac), "d residuals / d state, row-major 2x5.", p),

@@ -110,6 +110,11 @@ def momentum_and_integral(geometry: str):
     raise ValueError(f"geometry {geometry!r} must be {CHUTE!r} or {PLANE_SHEAR!r}")
 
 
+#: The collisional expressions in the state variables, by the expression in (nu, w): the closure variants and
+#: both geometries share most of them, and the substitution is the costly part of building the region.
+_IN_STATE: dict[sp.Expr, sp.Expr] = {}
+
+
 def collisional_region(geometry: str = CHUTE) -> Region:
     """The collisional flow, 0 < nu < nu_c: (3.8), (3.9), (3.11), (3.14)-(3.17); in plane shear without gravity
     (momentum_and_integral) the same closures and the same state, with s' = 0 and I' = nu."""
@@ -134,7 +139,10 @@ def collisional_region(geometry: str = CHUTE) -> Region:
     to_state = {c.nu: nu_of_x, c.w: w_of_lw}
 
     def convert(e):
-        return sp.sympify(e).subs(sub).subs(to_state)
+        e = sp.sympify(e)
+        if e not in _IN_STATE:
+            _IN_STATE[e] = e.subs(sub).subs(to_state)
+        return _IN_STATE[e]
 
     extras = {k: convert(v) for k, v in rates.items()}
     extras["dlw"] = convert(rates["dw"] / c.w)
@@ -200,17 +208,25 @@ def collisional_w_of_pressure():
     g, W = sp.Symbol("g0", positive=True), sp.Symbol("W", positive=True)
     pressure = c.pressure_collisional(c.nu, W, c.e_n, c.nu_c, c.k_n).subs(c.g0(c.nu, c.nu_c), g)
     assert not pressure.has(sp.Piecewise), "g0 must enter (2.3) only through G = nu g0"
-    roots = sp.solve(sp.Eq(pressure, P), W)
-    sample = {g: 3, c.nu: sp.Rational(1, 2), c.e_n: sp.Rational(4, 5), c.k_n: 10**6, P: 7}
-    positive = [r_ for r_ in roots if r_.subs(sample).evalf() > 0]
-    assert len(roots) == 2 and len(positive) == 1, roots
-    return positive[0].subs(g, c.g0(c.nu, c.nu_c))
+    if pressure not in _POSITIVE_ROOTS:  # the same for every g0 (a symbol here): solved once
+        roots = sp.solve(sp.Eq(pressure, P), W)
+        sample = {g: 3, c.nu: sp.Rational(1, 2), c.e_n: sp.Rational(4, 5), c.k_n: 10**6, P: 7}
+        positive = [r_ for r_ in roots if r_.subs(sample).evalf() > 0]
+        assert len(roots) == 2 and len(positive) == 1, roots
+        _POSITIVE_ROOTS[pressure] = positive[0]
+    return _POSITIVE_ROOTS[pressure].subs(g, c.g0(c.nu, c.nu_c))
+
+
+#: The inversions' solutions by the closure they invert (collisional_w_of_pressure, bed_nu_of_pressure).
+_POSITIVE_ROOTS: dict[sp.Expr, sp.Expr] = {}
 
 
 def bed_nu_of_pressure():
     """nu with p_bed(nu, w) = P_bed (2.12): linear in nu."""
-    (root,) = sp.solve(sp.Eq(c.pressure_bed(nu_s, c.w, c.e_n, c.nu_c, c.k_n), P_bed), nu_s)
-    return root
+    pressure = c.pressure_bed(nu_s, c.w, c.e_n, c.nu_c, c.k_n)
+    if pressure not in _POSITIVE_ROOTS:
+        (_POSITIVE_ROOTS[pressure],) = sp.solve(sp.Eq(pressure, P_bed), nu_s)
+    return _POSITIVE_ROOTS[pressure]
 
 
 def bed_surface_pressure():

@@ -340,12 +340,18 @@ def g0_symbols_back(expr: sp.Expr) -> sp.Expr:
     return out
 
 
+#: _partials by expression: with g0 a function, the material functions are the same for every g0 closure.
+_PARTIALS: dict[sp.Expr, list[sp.Expr]] = {}
+
+
 def _partials(expr: sp.Expr) -> list[sp.Expr]:
     """(f, f_n, f_T, f_nn, f_nT, f_TT) of an expression in c.nu and Tsym (g0 as G0D symbols)."""
     n, T = c.nu, Tsym
     e = in_g0_symbols(expr)
-    out = [e, sp.diff(e, n), sp.diff(e, T), sp.diff(e, n, 2), sp.diff(e, n, T), sp.diff(e, T, 2)]
-    return [g0_symbols_back(x) for x in out]
+    if e not in _PARTIALS:
+        out = [e, sp.diff(e, n), sp.diff(e, T), sp.diff(e, n, 2), sp.diff(e, n, T), sp.diff(e, T, 2)]
+        _PARTIALS[e] = [g0_symbols_back(x) for x in out]
+    return list(_PARTIALS[e])
 
 
 def collisional_material() -> list[sp.Expr]:

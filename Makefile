@@ -23,10 +23,16 @@ run: $(STAMP)
 main: $(STAMP)
 	$(PY) -m ektdae figures --main --out outputs
 
+# generate --check under a fixed hash seed, and its record (hash seed, source hash, digest of what it built):
+# tests/unit/test_generate.py counts it as its own generation under that seed where the record still matches
+# the sources and the committed kernels, and generates only under its other seed (alone, under both)
+GENERATE_RECORD := $(VENV)/generate-check.json
+
 test: $(STAMP)
-	$(PY) -m symbolic.generate --check
+	rm -f $(GENERATE_RECORD)
+	PYTHONHASHSEED=0 $(PY) -m symbolic.generate --check --record $(GENERATE_RECORD)
 	$(PY) -m ruff check .
-	$(PY) -m pytest -q $(PYTEST_ARGS)
+	EKTDAE_GENERATE_RECORD=$(GENERATE_RECORD) $(PY) -m pytest -q $(PYTEST_ARGS)
 
 generate: $(STAMP)
 	$(PY) -m symbolic.generate

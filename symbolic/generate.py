@@ -19,6 +19,8 @@ from __future__ import annotations
 import argparse
 import contextlib
 import hashlib
+import json
+import os
 import shutil
 import sys
 from collections.abc import Sequence
@@ -511,6 +513,21 @@ def build() -> dict[str, str]:
     return files
 
 
+def texts_digest(files: dict[str, str]) -> str:
+    """sha256 of a generation's files: their names and texts, in name order."""
+    h = hashlib.sha256()
+    for name in sorted(files):
+        h.update(name.encode() + b"\0" + files[name].encode() + b"\0")
+    return h.hexdigest()
+
+
+def record(files: dict[str, str]) -> dict[str, str | None]:
+    """What `--check --record` writes where the check passed: the process's PYTHONHASHSEED, the source hash and
+    the digest of the texts it built (tests/unit/test_generate.py counts such a run as its generation under
+    that seed, where the sources and the committed files are still those)."""
+    return {"hash_seed": os.environ.get("PYTHONHASHSEED"), "source_hash": _source_hash(), "texts": texts_digest(files)}
+
+
 def _remove_stale(out: Path, files: dict[str, str]) -> list[Path]:
     """Delete the generated files under out that build() no longer writes (e.g. an older layout's), and their
     folders once empty; files without the generated header are left alone (--check reports them)."""
@@ -530,6 +547,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m symbolic.generate", description=__doc__.splitlines()[0])
     ap.add_argument("--check", action="store_true", help="compare with the files on disk; write nothing")
     ap.add_argument("--out", type=Path, default=OUT, help="output folder (default ektdae/_generated)")
+    ap.add_argument("--record", type=Path, help="with --check, where it passes: write its hash seed and digest here")
     args = ap.parse_args(argv)
     files = build()
     registries = sum(1 for name in files if name in ("__init__.py", "stab_registry.py"))
@@ -549,6 +567,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             print("run `python -m symbolic.generate` to regenerate", file=sys.stderr)
             return 1
         print(f"generated kernels are up to date ({summary})")
+        if args.record is not None:
+            args.record.write_text(json.dumps(record(files)) + "\n")
         return 0
     for name, text in files.items():
         (args.out / name).parent.mkdir(parents=True, exist_ok=True)

@@ -8,7 +8,7 @@ from . import bed, closures, collisional, plane_shear, wall
 
 __all__ = ['bed', 'closures', 'collisional', 'plane_shear', 'wall']
 MODEL = 'ekt'
-MODEL_HASH = '68de92b1b0a036b0'
+MODEL_HASH = '8d105d85c5fdc825'
 
 #: The components a model name may join with '+', in canonical order; 'ekt' alone is the paper's model.
 COMPONENTS = ('kt', 'torquato', 'johnson-jackson')
@@ -16,12 +16,12 @@ COMPONENTS = ('kt', 'torquato', 'johnson-jackson')
 #: region parameters (e_n, eps, k_n, nu_c), and the module of ektdae/_generated/ of each kind (models with
 #: the same closures where a kind depends on them share its module).
 MODELS = {
-    'ekt': {'model_hash': '68de92b1b0a036b0', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional', 'bed': 'bed', 'wall': 'wall', 'closures': 'closures', 'plane_shear': 'plane_shear'}},
-    'kt': {'model_hash': 'a89d3d5f6dfc9633', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_kt', 'bed': 'bed', 'wall': 'wall_kt', 'closures': 'closures_kt', 'plane_shear': 'plane_shear_kt'}},
-    'torquato': {'model_hash': 'c0d4619f4c323f78', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_torquato', 'bed': 'bed', 'wall': 'wall_torquato', 'closures': 'closures_torquato', 'plane_shear': 'plane_shear_torquato'}},
-    'johnson-jackson': {'model_hash': '34f0ee365219a606', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional', 'bed': 'bed', 'wall': 'wall_johnson_jackson', 'closures': 'closures_johnson_jackson', 'plane_shear': 'plane_shear'}},
-    'kt+torquato': {'model_hash': '3129ae79038c6d83', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_kt_torquato', 'bed': 'bed', 'wall': 'wall_kt_torquato', 'closures': 'closures_kt_torquato', 'plane_shear': 'plane_shear_kt_torquato'}},
-    'kt+johnson-jackson': {'model_hash': '290b0607927a9073', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_kt', 'bed': 'bed', 'wall': 'wall_johnson_jackson', 'closures': 'closures_kt_johnson_jackson', 'plane_shear': 'plane_shear_kt'}},
-    'torquato+johnson-jackson': {'model_hash': 'e5c561bfc1385738', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_torquato', 'bed': 'bed', 'wall': 'wall_torquato_johnson_jackson', 'closures': 'closures_torquato_johnson_jackson', 'plane_shear': 'plane_shear_torquato'}},
-    'kt+torquato+johnson-jackson': {'model_hash': 'b06425014717b600', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_kt_torquato', 'bed': 'bed', 'wall': 'wall_torquato_johnson_jackson', 'closures': 'closures_kt_torquato_johnson_jackson', 'plane_shear': 'plane_shear_kt_torquato'}},
+    'ekt': {'model_hash': '8d105d85c5fdc825', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional', 'bed': 'bed', 'wall': 'wall', 'closures': 'closures', 'plane_shear': 'plane_shear'}},
+    'kt': {'model_hash': '381092ebebd4bb4d', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_kt', 'bed': 'bed', 'wall': 'wall_kt', 'closures': 'closures_kt', 'plane_shear': 'plane_shear_kt'}},
+    'torquato': {'model_hash': '0c6e25b7ddd7214d', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_torquato', 'bed': 'bed', 'wall': 'wall_torquato', 'closures': 'closures_torquato', 'plane_shear': 'plane_shear_torquato'}},
+    'johnson-jackson': {'model_hash': '555f78265a000c43', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional', 'bed': 'bed', 'wall': 'wall_johnson_jackson', 'closures': 'closures_johnson_jackson', 'plane_shear': 'plane_shear'}},
+    'kt+torquato': {'model_hash': '326b9a3a816bf3a9', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_kt_torquato', 'bed': 'bed', 'wall': 'wall_kt_torquato', 'closures': 'closures_kt_torquato', 'plane_shear': 'plane_shear_kt_torquato'}},
+    'kt+johnson-jackson': {'model_hash': 'a732c97b0e92f8e7', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_kt', 'bed': 'bed', 'wall': 'wall_johnson_jackson', 'closures': 'closures_kt_johnson_jackson', 'plane_shear': 'plane_shear_kt'}},
+    'torquato+johnson-jackson': {'model_hash': 'aca2c51f52c68316', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_torquato', 'bed': 'bed', 'wall': 'wall_torquato_johnson_jackson', 'closures': 'closures_torquato_johnson_jackson', 'plane_shear': 'plane_shear_torquato'}},
+    'kt+torquato+johnson-jackson': {'model_hash': '038526b722e33ed6', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_kt_torquato', 'bed': 'bed', 'wall': 'wall_torquato_johnson_jackson', 'closures': 'closures_kt_torquato_johnson_jackson', 'plane_shear': 'plane_shear_kt_torquato'}},
 }

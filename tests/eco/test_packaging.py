@@ -80,14 +80,18 @@ def test_the_metadata_states_an_spdx_license(wheel):
 
 @pytest.mark.slow
 def test_the_wheel_installs_into_an_empty_venv_and_solves(wheel, tmp_path):
-    """pip installs the wheel and its dependencies from the registry; then a small solve (given p) runs."""
+    """pip installs the wheel and its dependencies from the registry; then a small solve (given p) runs.
+
+    Without pip's byte-compilation of every installed module (`--no-compile`: 36 -> 14 s of CPU, most of it
+    SymPy's and SciPy's sources, none of it ektdae's wheel); the modules the solve imports compile as it
+    imports them."""
     whl, _ = wheel
     env_dir = tmp_path / "venv"
     venv.create(env_dir, with_pip=True, clear=True)
     py = env_dir / "bin" / "python"
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
     inst = subprocess.run(
-        [str(py), "-m", "pip", "install", "--quiet", "--disable-pip-version-check", str(whl)],
+        [str(py), "-m", "pip", "install", "--quiet", "--disable-pip-version-check", "--no-compile", str(whl)],
         capture_output=True,
         text=True,
         env=env,

@@ -1,8 +1,12 @@
 """The generated kernels are up to date, drift is detected and named, generation is deterministic, and a module
 the models share is written once.
 
-One SymPy build costs ~45 s of CPU, so the suite makes two, as concurrent processes: generations into
+One SymPy build costs ~30 s of CPU, so the suite makes two, as concurrent processes: generations into
 folders with different hash seeds (`generations`), compared with each other and with the committed files.
+Under `make test`, whose `generate --check` runs under the first seed and records that it passed
+(`--record`: the hash seed, the source hash and the digest of the texts it built), that run is the
+generation under the first seed, where its record matches the current symbolic sources and the committed
+files, and the test generates only under the second; run alone, it generates under both.
 The tests of what `--check` reports (on the committed folder and on edited copies) run its `main` in this
 process with `build` answering the texts those generations wrote: the comparison and its messages are the
 code under test there, not SymPy again (`make test` also runs `python -m symbolic.generate --check`).
@@ -10,6 +14,7 @@ code under test there, not SymPy again (`make test` also runs `python -m symboli
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import subprocess
@@ -23,6 +28,8 @@ import symbolic.generate as generate
 ROOT = Path(__file__).resolve().parents[2]
 GENERATED = ROOT / "ektdae" / "_generated"
 SEEDS = (0, 12345)
+#: the record of make test's `generate --check` (the Makefile's GENERATE_RECORD), if it ran
+RECORD = os.environ.get("EKTDAE_GENERATE_RECORD")
 
 
 def _start_generate(*args, hash_seed=None) -> subprocess.Popen:
@@ -44,35 +51,77 @@ def _finish(proc: subprocess.Popen) -> subprocess.CompletedProcess:
     return subprocess.CompletedProcess(proc.args, proc.returncode, out, err)
 
 
+def _committed() -> dict[str, str]:
+    return {f.relative_to(GENERATED).as_posix(): f.read_text() for f in sorted(GENERATED.rglob("*.py"))}
+
+
+def recorded_seed(committed: dict[str, str], path: str | None = RECORD) -> int | None:
+    """The hash seed (one of SEEDS) of a `generate --check --record` run that built exactly the committed texts
+    from the current symbolic sources and SymPy (the record's source hash and digest); None where there is no
+    such record."""
+    if not path or not Path(path).is_file():
+        return None
+    rec = json.loads(Path(path).read_text())
+    seed = str(rec.get("hash_seed"))
+    if not seed.isdigit() or int(seed) not in SEEDS:
+        return None
+    if rec.get("source_hash") != generate._source_hash() or rec.get("texts") != generate.texts_digest(committed):
+        return None
+    return int(seed)
+
+
 @pytest.fixture(scope="module")
 def generations(tmp_path_factory) -> dict:
-    """A generation per hash seed, run as concurrent processes: their runs and the texts they wrote."""
+    """A generation per hash seed, run as concurrent processes: their runs and the texts they wrote. A seed
+    whose `generate --check` run is on record (`recorded_seed`) has the committed texts, and no run here."""
     base = tmp_path_factory.mktemp("generations")
-    procs = {seed: _start_generate("--out", str(base / f"seed{seed}"), hash_seed=seed) for seed in SEEDS}
+    committed = _committed()
+    recorded = recorded_seed(committed)
+    made = [seed for seed in SEEDS if seed != recorded]
+    procs = {seed: _start_generate("--out", str(base / f"seed{seed}"), hash_seed=seed) for seed in made}
     runs = {key: _finish(p) for key, p in procs.items()}
-    texts = {}
-    for seed in SEEDS:
+    texts = {} if recorded is None else {recorded: committed}
+    for seed in made:
         assert runs[seed].returncode == 0, runs[seed].stderr
         out = base / f"seed{seed}"
         texts[seed] = {f.relative_to(out).as_posix(): f.read_text() for f in sorted(out.rglob("*.py"))}
-    return {"runs": runs, "texts": texts}
+    return {"runs": runs, "texts": texts, "made": made, "committed": committed}
 
 
 def test_generation_is_deterministic_and_equals_the_committed_kernels(generations):
     """Two generator processes with different hash seeds (set and dict orders differ) write the same text,
-    and it is the committed folder's, file for file."""
+    and it is the committed folder's, file for file (one of them may be make test's `generate --check`)."""
     texts = generations["texts"]
-    for seed in SEEDS:
+    assert generations["made"], "at least one generation in this test"
+    for seed in generations["made"]:
         assert "wrote 37 files" in generations["runs"][seed].stdout
+    assert sorted(texts) == sorted(SEEDS)
     assert texts[SEEDS[0]] == texts[SEEDS[1]]
-    committed = {f.relative_to(GENERATED).as_posix(): f.read_text() for f in sorted(GENERATED.rglob("*.py"))}
-    assert texts[SEEDS[0]] == committed
+    assert texts[SEEDS[0]] == generations["committed"]
+
+
+def test_a_record_counts_only_for_the_sources_and_kernels_it_was_made_from(generations, tmp_path):
+    """`generate --check --record` writes the record the generations fixture accepts; one with another hash
+    seed, another source hash or another digest of the texts is not counted."""
+    seed = generations["made"][0]
+    texts = generations["texts"][seed]
+    path = tmp_path / "record.json"
+    good = {"hash_seed": str(seed), "source_hash": generate._source_hash(), "texts": generate.texts_digest(texts)}
+    path.write_text(json.dumps(good))
+    assert recorded_seed(texts, str(path)) == seed
+    for key, value in (("hash_seed", "7"), ("hash_seed", None), ("source_hash", "0" * 16), ("texts", "0" * 64)):
+        path.write_text(json.dumps({**good, key: value}))
+        assert recorded_seed(texts, str(path)) is None, key
+    edited = {**texts, "bed.py": texts["bed.py"].replace("5/6", "5/7", 1)}
+    path.write_text(json.dumps(good))
+    assert recorded_seed(edited, str(path)) is None
+    assert recorded_seed(texts, str(tmp_path / "missing.json")) is None
 
 
 @pytest.fixture
 def built(generations, monkeypatch):
     """generate.build answering what the generator processes wrote."""
-    texts = generations["texts"][SEEDS[0]]
+    texts = generations["texts"][generations["made"][0]]
     monkeypatch.setattr(generate, "build", lambda: dict(texts))
 
 
@@ -168,3 +217,18 @@ def test_regenerating_removes_generated_files_of_an_older_layout(tmp_path):
     removed = _remove_stale(tmp_path, {"kept.py": "x = 1\n"})
     assert sorted(p.relative_to(tmp_path).as_posix() for p in removed) == ["kt/__init__.py", "kt/bed.py", "old.py"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["kept.py", "mine.py"]
+
+
+def test_check_writes_its_record_only_where_it_passes(check_copy, tmp_path, monkeypatch):
+    """`--check --record FILE` writes the process's hash seed, the source hash and the digest of what it built
+    where the check passes (the record `recorded_seed` counts), and nothing where it fails."""
+    out, _ = check_copy
+    path = tmp_path / "record.json"
+    monkeypatch.setenv("PYTHONHASHSEED", "0")
+    assert generate.main(["--check", "--out", str(out), "--record", str(path)]) == 0
+    texts = {f.relative_to(out).as_posix(): f.read_text() for f in sorted(out.rglob("*.py"))}
+    assert recorded_seed(texts, str(path)) == 0
+    path.unlink()
+    (out / "stray.py").write_text("x = 1\n")
+    assert generate.main(["--check", "--out", str(out), "--record", str(path)]) == 1
+    assert not path.exists()

@@ -167,3 +167,39 @@ def test_newton_stops_at_the_first_converged_evaluation():
     assert ds.attrs["start"] == solver.START_COLD_P
     assert ds.attrs["residual_newton"] < Tolerances().root_tol
     assert ds.attrs["jacobian_evaluations"] <= 2 and ds.attrs["residual_evaluations"] <= 4
+
+
+def test_the_first_jacobian_of_a_step_has_the_neighbours_step_budget(neighbour, monkeypatch):
+    """newton_warm's first evaluation carries the variational equations, before any plain run of its system:
+    given the neighbour's plain-call count its step budget is 3x that (at least 2000), else MAX_SENS_STEPS.
+    Where neither budget is reached the result is the same, bit for bit. The point carries its count, and
+    the label walk's step passes it on (`branches._next`)."""
+    import ektdae.branches as branches
+    import ektdae.shooting as shooting
+    from ektdae.integrate import MAX_SENS_STEPS
+    from ektdae.point import FamilyPoint
+
+    prob, X, scales = neighbour
+    budgets: list[int] = []
+    real = shooting.integrate_segments
+
+    def recording(tasks, params, *, sensitivities, sens_max_steps, **kw):
+        if sensitivities:
+            budgets.append(sens_max_steps)
+        return real(tasks, params, sensitivities=sensitivities, sens_max_steps=sens_max_steps, **kw)
+
+    monkeypatch.setattr(shooting, "integrate_segments", recording)
+    full = newton_warm(prob, X, Params(), Tolerances(), scales)
+    assert budgets[0] == MAX_SENS_STEPS
+    budgets.clear()
+    carried = newton_warm(prob, X, Params(), Tolerances(), scales, plain_calls=1000)
+    assert budgets[0] == 3000
+    assert full.success and carried.success
+    np.testing.assert_array_equal(full.X, carried.X)
+    point = FamilyPoint.of(carried)
+    assert point.plain_calls == carried.system.plain_calls and point.plain_calls > 0
+
+    passed = []
+    monkeypatch.setattr(branches, "step", lambda *a, plain_calls=None, **k: passed.append(plain_calls))
+    branches._next(point, "Q", 0.01, Params(), branches.WALK_TOL)
+    assert passed == [point.plain_calls]

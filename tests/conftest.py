@@ -15,18 +15,19 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-#: the longest files, longest first (process time of their tests and their child processes on a fresh clone,
-#: docs/performance.md, 2026-12-18); the SymPy generations of test_generate run as two processes at once
+#: the longest files, longest first (process time of their tests and their child processes, docs/performance.md,
+#: 2026-12-18, after the torquato step budget and the single SymPy generation of test_generate)
 LONGEST_FIRST = (
-    "tests/variants/test_variant_solves.py",
-    "tests/property/test_solve_anywhere.py",
-    "tests/unit/test_generate.py",
     "tests/eco/test_readme_examples.py",
+    "tests/property/test_solve_anywhere.py",
+    "tests/variants/test_variant_solves.py",
     "tests/families/test_sweep.py",
     "tests/property/test_branch_labels.py",
+    "tests/unit/test_generate.py",
     "tests/eco/test_packaging.py",
-    "tests/stability/test_stability_variants.py",
+    "tests/cli/test_string_coordinates.py",
     "tests/families/test_trace.py",
+    "tests/stability/test_stability_variants.py",
     "tests/solver/test_engine_paths.py",
 )
 

@@ -23,16 +23,18 @@ run: $(STAMP)
 main: $(STAMP)
 	$(PY) -m ektdae figures --main --out outputs
 
-# generate --check under a fixed hash seed, and its record (hash seed, source hash, digest of what it built):
-# tests/unit/test_generate.py counts it as its own generation under that seed where the record still matches
-# the sources and the committed kernels, and generates only under its other seed (alone, under both)
+# generate --check (~30 s of one core) runs beside the suite under a fixed hash seed and records that it
+# passed (hash seed, source hash, digest of what it built): tests/unit/test_generate.py, which runs later,
+# counts a record that matches the sources and the committed kernels as its own generation under that seed
+# and generates only under its other seed (without one, under both). make test fails if either fails.
 GENERATE_RECORD := $(VENV)/generate-check.json
 
 test: $(STAMP)
-	rm -f $(GENERATE_RECORD)
-	PYTHONHASHSEED=0 $(PY) -m symbolic.generate --check --record $(GENERATE_RECORD)
 	$(PY) -m ruff check .
-	EKTDAE_GENERATE_RECORD=$(GENERATE_RECORD) $(PY) -m pytest -q $(PYTEST_ARGS)
+	rm -f $(GENERATE_RECORD)
+	PYTHONHASHSEED=0 $(PY) -m symbolic.generate --check --record $(GENERATE_RECORD) & check=$$!; \
+	EKTDAE_GENERATE_RECORD=$(GENERATE_RECORD) $(PY) -m pytest -q $(PYTEST_ARGS); suite=$$?; \
+	wait $$check; checked=$$?; test $$checked -eq 0 && test $$suite -eq 0
 
 generate: $(STAMP)
 	$(PY) -m symbolic.generate

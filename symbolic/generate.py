@@ -567,8 +567,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             print("run `python -m symbolic.generate` to regenerate", file=sys.stderr)
             return 1
         print(f"generated kernels are up to date ({summary})")
-        if args.record is not None:
-            args.record.write_text(json.dumps(record(files)) + "\n")
+        if args.record is not None:  # whole or not at all: `make test` runs the suite while this writes it
+            partial = args.record.with_name(args.record.name + ".partial")
+            partial.write_text(json.dumps(record(files)) + "\n")
+            partial.replace(args.record)
         return 0
     for name, text in files.items():
         (args.out / name).parent.mkdir(parents=True, exist_ok=True)

@@ -4,8 +4,9 @@ README's Python blocks run in order as one reader's session: one script, in a su
 (so that a sweep in a script without a `__main__` guard is caught); then each `ektdae ...` line of its shell
 blocks, in order (later lines read earlier outputs), in another empty folder. The Python blocks of
 docs/adding-a-closure.md run in the namespace of `symbolic.variants`; its two shell commands are those of
-`make generate` and of `make test`'s first step, which runs the --check one every time (run here, the other
-would rewrite the package under the other tests). This is the slowest test of the suite (about 3 minutes on 2 cores).
+`make generate` and of the `generate --check` step of `make test`, which runs the --check one every time
+(run here, the other would rewrite the package under the other tests). This is the slowest test of the suite
+(about 3 minutes on 2 cores).
 """
 
 from __future__ import annotations
@@ -88,7 +89,7 @@ def test_the_docs_python_blocks_run():
 
 
 def test_the_docs_generate_commands_are_those_make_runs():
-    """The doc's two commands are `make generate` and the first step of `make test` (which runs --check on
+    """The doc's two commands are `make generate` and the `--check` step of `make test` (which runs it on
     every `make test`; a second run here would add a minute of SymPy for nothing)."""
     doc = (ROOT / "docs" / "adding-a-closure.md").read_text()
     makefile = (ROOT / "Makefile").read_text()

@@ -3,10 +3,11 @@ the models share is written once.
 
 One SymPy build costs ~30 s of CPU, so the suite makes two, as concurrent processes: generations into
 folders with different hash seeds (`generations`), compared with each other and with the committed files.
-Under `make test`, whose `generate --check` runs under the first seed and records that it passed
-(`--record`: the hash seed, the source hash and the digest of the texts it built), that run is the
-generation under the first seed, where its record matches the current symbolic sources and the committed
-files, and the test generates only under the second; run alone, it generates under both.
+Under `make test`, whose `generate --check` runs under the first seed beside the suite and records that it
+passed (`--record`: the hash seed, the source hash and the digest of the texts it built), that run is the
+generation under the first seed, where its record is there and matches the current symbolic sources and the
+committed files, and the test generates only under the second; run alone (or before the record is written),
+it generates under both.
 The tests of what `--check` reports (on the committed folder and on edited copies) run its `main` in this
 process with `build` answering the texts those generations wrote: the comparison and its messages are the
 code under test there, not SymPy again (`make test` also runs `python -m symbolic.generate --check`).
@@ -61,7 +62,10 @@ def recorded_seed(committed: dict[str, str], path: str | None = RECORD) -> int |
     such record."""
     if not path or not Path(path).is_file():
         return None
-    rec = json.loads(Path(path).read_text())
+    try:
+        rec = json.loads(Path(path).read_text())
+    except ValueError:
+        return None
     seed = str(rec.get("hash_seed"))
     if not seed.isdigit() or int(seed) not in SEEDS:
         return None
@@ -116,6 +120,8 @@ def test_a_record_counts_only_for_the_sources_and_kernels_it_was_made_from(gener
     path.write_text(json.dumps(good))
     assert recorded_seed(edited, str(path)) is None
     assert recorded_seed(texts, str(tmp_path / "missing.json")) is None
+    path.write_text(json.dumps(good)[:40])  # not JSON
+    assert recorded_seed(texts, str(path)) is None
 
 
 @pytest.fixture

@@ -204,7 +204,8 @@ class Evaluation:
 
 
 class ShootingSystem:
-    """Residuals and exact Jacobian of the multiple-shooting equations of one problem."""
+    """Residuals and exact Jacobian of the multiple-shooting equations of one problem. plain_calls: the residual
+    calls of the costliest integration of its last successful plain evaluation (given: a neighbour's)."""
 
     def __init__(
         self,
@@ -214,10 +215,6 @@ class ShootingSystem:
         scales: np.ndarray,
         plain_calls: int | None = None,
     ):
-        """plain_calls: the residual calls of the costliest integration of a plain evaluation at a neighbouring
-        solution (`plain_calls` of the system that solved it), the basis of the step budget of the variational
-        equations (`_sens_budget`) until this system has made a plain evaluation of its own; None: the full
-        MAX_SENS_STEPS."""
         self.problem = problem
         self.params = params
         self.tol = tol
@@ -225,7 +222,7 @@ class ShootingSystem:
         self.n = problem.n
         self.n_integrations = 0
         self.nfev = 0
-        self._plain_calls = plain_calls  # residual calls of the costliest run of the last plain evaluation
+        self.plain_calls = plain_calls
 
     def _sens_budget(self) -> int:
         """IDA's step budget per output interval for the integrations with the variational equations.
@@ -233,19 +230,11 @@ class ShootingSystem:
         They take ~1.2x the residual calls of the state alone where they succeed. Where they stall (at a
         kink of the closures: Torquato's g0 at nu = 0.49, a derivative jump the variational equations
         see as a jump), the full budget cost ~40 000 calls twice per Jacobian; three times the calls of
-        the plain run bounds that waste, and `_pieces` then integrates across the kink. A system whose
-        first evaluation carries the variational equations (`newton.newton_warm`, the Jacobian at a
-        predictor) has the count of the neighbour it was predicted from, where the caller gave it.
+        the plain run (before one, a neighbour's where given) bounds that waste; `_pieces` then crosses the kink.
         """
-        if self._plain_calls is None:
+        if self.plain_calls is None:
             return MAX_SENS_STEPS
-        return int(min(MAX_SENS_STEPS, max(2000, 3 * self._plain_calls)))
-
-    @property
-    def plain_calls(self) -> int | None:
-        """The residual calls of the costliest integration of the last successful plain evaluation (None
-        before one, unless given at construction): what a neighbour's system starts its budget from."""
-        return self._plain_calls
+        return int(min(MAX_SENS_STEPS, max(2000, 3 * self.plain_calls)))
 
     @property
     def unknowns(self) -> UnknownLayout:
@@ -331,7 +320,7 @@ class ShootingSystem:
         self.n_integrations += len(tasks)
         self.nfev += sum(r.nfev for r in results)
         if not sensitivities and all(r.success for r in results):
-            self._plain_calls = max(r.nfev for r in results)
+            self.plain_calls = max(r.nfev for r in results)
         return results
 
     def _run(self, region: str, start: np.ndarray, pressure: float, y_a: float, y_b: float, sens: bool = False):

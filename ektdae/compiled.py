@@ -2,9 +2,11 @@
 
 The residual, Newton matrix and events of a region (`regions.REGIONS`) are written as Python source over
 the kernel module's scalar functions (`_wrapper_source`), put into one file named by a hash of the kernel
-source and the wrappers (in `kernel_cache_dir()`), and compiled with numba's cache beside it
-(`compile_region`, once per process and module; across processes one compiles while the others wait and
-load, `_between_processes`). docs/performance.md has the measurements.
+source, the wrappers and numba's and numpy's versions (in `kernel_cache_dir()`), and compiled once per process
+and module (`compile_region`): ahead of time into an extension module beside it, which later processes import
+without numba (`aot`), or, where that cannot be built or ``EKTDAE_AOT=0``, with numba's cache beside it. Across
+processes one compiles while the others wait and load (`_between_processes`). docs/performance.md has the
+measurements.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from types import FunctionType, ModuleType
 
 import numpy as np
 
+from . import aot
 from .params import Params
 from .regions import (
     BED,
@@ -249,6 +252,7 @@ class CompiledRegion:
     events: Callable
     extras_rows: Callable  # (Y (n, 6), (pressure, kernel parameters...)) -> extras (n, len(EXTRAS))
     n_par: int  # pressure + material parameters of the kernels
+    ahead_of_time: bool = False  # an extension module built by numba.pycc (`aot`), else numba's dispatchers
 
 
 def kernel_cache_dir() -> Path:
@@ -268,36 +272,72 @@ def kernel_cache_dir() -> Path:
     raise OSError("no writable cache directory for the compiled kernels (set EKTDAE_CACHE_DIR)")
 
 
-_COMPILED: dict[tuple[str, str], CompiledRegion] = {}
+_COMPILED: dict[tuple[str, str, bool], CompiledRegion] = {}
 _COMPILE_LOCK = threading.Lock()
 
 
-def compile_region(kernels: ModuleType, region: str) -> CompiledRegion:
-    """Compile (or load from numba's cache) the IDA callbacks of a kernel module; once per process and module."""
-    key = (kernels.__name__, region)
+def compile_region(kernels: ModuleType, region: str, *, ahead_of_time: bool | None = None) -> CompiledRegion:
+    """Load (or compile) the IDA callbacks of a kernel module; once per process and module.
+
+    Ahead of time by default (`aot`: an extension module built once, imported without numba), else, with
+    ``ahead_of_time=False``, ``EKTDAE_AOT=0`` or where that build failed, numba's dispatchers (numba's cache).
+    """
+    aot_wanted = aot.enabled() if ahead_of_time is None else ahead_of_time
+    key = (kernels.__name__, region, aot_wanted)
     got = _COMPILED.get(key)
     if got is not None:
         return got
-    import numba  # here, not at import: `import ektdae` stays fast
-
     with _COMPILE_LOCK:
         got = _COMPILED.get(key)
         if got is not None:
             return got
         source = Path(inspect.getsourcefile(kernels)).read_text() + _wrapper_source(kernels, region)
-        digest = hashlib.sha256((source + numba.__version__).encode()).hexdigest()[:16]
+        digest = hashlib.sha256((source + _numba_release() + np.__version__).encode()).hexdigest()[:16]
         name = f"ektdae_jit_{kernels.__name__.rsplit('.', 1)[-1]}_{region}_{digest}"
         path = kernel_cache_dir() / f"{name}.py"
-        with _between_processes(path.with_suffix(".lock")):
-            got = _compile_module(numba, name, path, source, kernels)
+        n_par = len(inspect.signature(kernels.rhs).parameters) - N_STATE
+        got = _ahead_of_time(name, path, source, n_par) if aot_wanted else None
+        if got is None:
+            import numba  # here, not at import: `import ektdae` stays fast
+
+            with _between_processes(path.with_suffix(".lock")):
+                got = _compile_module(numba, name, path, source, n_par)
         _COMPILED[key] = got
         return got
 
 
+def _numba_release() -> str:
+    """numba's version file (its text), found without importing numba: part of every module's name (with
+    numpy's version, whose C interface an extension module links), so that another numba never loads code
+    compiled by this one."""
+    spec = importlib.util.find_spec("numba")
+    version_file = Path(spec.origin).with_name("_version.py") if spec and spec.origin else None
+    if version_file is None or not version_file.is_file():
+        import numba
+
+        return numba.__version__
+    return version_file.read_text()
+
+
+def _ahead_of_time(name: str, path: Path, source: str, n_par: int) -> CompiledRegion | None:
+    """The callbacks from the module's extension (`aot`), built first if absent; None where it cannot be."""
+    callbacks = aot.load(name, path.parent)
+    if callbacks is None and not aot.failed_before(name, path.parent):
+        import numba
+
+        with _between_processes(path.with_suffix(".lock")):
+            callbacks = aot.load(name, path.parent)  # another process may have built it while this one waited
+            if callbacks is None and not aot.failed_before(name, path.parent):
+                ns = _wrapper_namespace(numba, name, path, source, cache=False)
+                callbacks = aot.build(name, path.parent, {f: ns[f] for f in _CALLBACKS}, _signatures())
+    return None if callbacks is None else CompiledRegion(*callbacks, n_par, ahead_of_time=True)
+
+
 def load_callbacks(params: Params) -> None:
-    """Compile or load the IDA callbacks of every region of params' model (numba's start included, ~0.3 s
-    from the cache in a fresh process, once): `ektdae.solver` calls it for the default model when imported,
-    so that the first solve of a process costs what a later one does (docs/performance.md, "Start-up")."""
+    """Compile or load the IDA callbacks of every region of params' model (a few ms from their extension
+    modules; numba's start and its cache, ~0.5 s, where they are not built ahead of time), once per process:
+    `ektdae.solver` calls it for the default model when imported, so that the first solve of a process costs
+    what a later one does (docs/performance.md, "Start-up")."""
     for region in REGIONS:
         compile_region(region_kernels(region, params), region)
 
@@ -324,8 +364,9 @@ def _between_processes(lock: Path) -> Iterator[None]:
             fcntl.flock(fh, fcntl.LOCK_UN)
 
 
-def _compile_module(numba, name: str, path: Path, source: str, kernels: ModuleType) -> CompiledRegion:
-    """Write the module's source (once), import it, and compile its callbacks (numba's cache beside it)."""
+def _wrapper_namespace(numba, name: str, path: Path, source: str, cache: bool) -> dict:
+    """Write the module's source (once), import it, and make its helper functions numba functions (compiled
+    lazily, only what the callbacks use); its namespace."""
     if not path.exists():  # its name holds the hash of its text
         tmp = path.with_suffix(f".{os.getpid()}.tmp")
         tmp.write_text(source)
@@ -337,11 +378,16 @@ def _compile_module(numba, name: str, path: Path, source: str, kernels: ModuleTy
     ns = module.__dict__
     for fname, f in list(ns.items()):
         if isinstance(f, FunctionType) and f.__module__ == name and fname not in _CALLBACKS:
-            ns[fname] = numba.njit(cache=True)(f)  # compiled lazily, only what the callbacks use
+            ns[fname] = numba.njit(cache=cache)(f)
+    return ns
+
+
+def _compile_module(numba, name: str, path: Path, source: str, n_par: int) -> CompiledRegion:
+    """The module's callbacks as numba dispatchers (numba's cache beside the module)."""
+    ns = _wrapper_namespace(numba, name, path, source, cache=True)
     # eager, for exactly the array kinds IDA passes: loaded from numba's cache after the first run
     sigs = _signatures()
     compiled = {fname: numba.njit(sigs[fname], cache=True)(ns[fname]) for fname in _CALLBACKS}
-    n_par = len(inspect.signature(kernels.rhs).parameters) - N_STATE
     return CompiledRegion(*(compiled[f] for f in _CALLBACKS), n_par)
 
 

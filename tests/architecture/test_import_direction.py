@@ -16,6 +16,7 @@ LAYERS: list[tuple[str, ...]] = [
     ("params",),
     ("dataset",),
     ("regions",),
+    ("aot",),
     ("compiled",),
     ("integrate",),
     ("walls", "interface"),

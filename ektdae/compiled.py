@@ -323,11 +323,11 @@ def _ahead_of_time(name: str, path: Path, source: str, n_par: int) -> CompiledRe
     """The callbacks from the module's extension (`aot`), built first if absent; None where it cannot be."""
     callbacks = aot.load(name, path.parent)
     if callbacks is None and not aot.failed_before(name, path.parent):
-        import numba
-
         with _between_processes(path.with_suffix(".lock")):
             callbacks = aot.load(name, path.parent)  # another process may have built it while this one waited
             if callbacks is None and not aot.failed_before(name, path.parent):
+                import numba
+
                 ns = _wrapper_namespace(numba, name, path, source, cache=False)
                 callbacks = aot.build(name, path.parent, {f: ns[f] for f in _CALLBACKS}, _signatures())
     return None if callbacks is None else CompiledRegion(*callbacks, n_par, ahead_of_time=True)

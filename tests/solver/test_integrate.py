@@ -364,9 +364,10 @@ print(hits)
 
 
 def test_processes_compiling_into_one_fresh_cache_compile_once(tmp_path):
-    """Two processes that start at once on an empty kernel cache (pytest-xdist workers on a fresh clone):
-    one compiles while the other waits on the lock, then loads the four callbacks from numba's cache."""
-    env = {**os.environ, "EKTDAE_CACHE_DIR": str(tmp_path)}
+    """Two processes that start at once on an empty kernel cache (pytest-xdist workers on a fresh clone), on
+    numba's just-in-time path (tests/solver/test_aot.py has the ahead-of-time one): one compiles while the
+    other waits on the lock, then loads the four callbacks from numba's cache."""
+    env = {**os.environ, "EKTDAE_CACHE_DIR": str(tmp_path), "EKTDAE_AOT": "0"}
     procs = [
         subprocess.Popen([sys.executable, "-c", _COMPILE_BED], env=env, stdout=subprocess.PIPE, text=True)
         for _ in range(2)

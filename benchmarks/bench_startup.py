@@ -14,8 +14,9 @@ process. An installed package has its bytecode; so the command is also timed wit
 
 The parts of the command's time come from one more fresh process, in the order the command meets them
 (process time): the interpreter, the command line (ektdae.cli, the parser, Params), the libraries a solve needs
-(numpy, scipy via scikit-sundae, xarray and pandas, numba), ektdae's solver modules with the compiled callbacks
-loaded from numba's cache, the solve, its summary.
+(numpy, scipy via scikit-sundae, xarray and pandas), ektdae's solver modules with the compiled callbacks (the
+extension modules built ahead of time, ektdae/aot.py), the solve, its summary. The command is timed once more on
+numba's just-in-time path (``EKTDAE_AOT=0``: numba's start and its cache), the way it ran before.
 
 Writes benchmarks/results_startup.json (merged into results.json and RESULTS.md by report.py).
 """
@@ -42,8 +43,8 @@ TODAY = {
     "first / later solve": "1.2 (main 6bb3a16, quiet); 1.4-1.5 on a loaded machine",
 }
 
-#: the first and a later cold solve in one fresh process, after the solver's import (which loads numba, the
-#: default model's compiled callbacks and xarray's duck-array modules, ektdae/solver.py)
+#: the first and a later cold solve in one fresh process, after the solver's import (which loads the default
+#: model's compiled callbacks and xarray's duck-array modules, ektdae/solver.py)
 FIRST_SOLVE = """
 import time
 w0, p0 = time.perf_counter(), time.process_time()
@@ -58,28 +59,33 @@ print(w1 - w0, p1 - p0, w2 - w1, p2 - p1, w3 - w2, p3 - p2)
 
 #: the parts of `ektdae solve --R 14 --Q 150` in the order the command meets them (process time per part)
 PARTS = """
-import time
+import sys, time
 t = [time.process_time()]
 import ektdae.cli as cli
 a = cli.build_parser().parse_args(SOLVE_ARGS)
 cli._params(a)
 t.append(time.process_time())
 cli._hide_dask()  # as the command does (ektdae.cli.run)
-import numpy, scipy.optimize, scipy.integrate, sksundae.ida, xarray, numba
+import numpy, scipy.optimize, scipy.integrate, sksundae.ida, xarray
 t.append(time.process_time())
 from ektdae.solver import solve
 t.append(time.process_time())
+from ektdae.compiled import compile_region
+from ektdae.params import Params
+from ektdae.regions import REGIONS, region_kernels
+aot = all(compile_region(region_kernels(r, Params()), r).ahead_of_time for r in REGIONS)
+numba = "numba" in sys.modules
 ds = solve(14, Q=150)
 t.append(time.process_time())
 cli.solve_summary(ds)
 t.append(time.process_time())
-print(t[0], *(b - a for a, b in zip(t, t[1:])))
+print(int(aot), int(numba), t[0], *(b - a for a, b in zip(t, t[1:])))
 """.replace("SOLVE_ARGS", repr(SOLVE_ARGS))
 PART_NAMES = (
     "interpreter start",
     "command line: ektdae.cli, the parser, Params",
-    "libraries: numpy, scipy (optimize, integrate), scikit-sundae, xarray + pandas, numba",
-    "ektdae's solver modules and the compiled callbacks (numba's cache, its target initialised)",
+    "libraries: numpy, scipy (optimize, integrate), scikit-sundae, xarray + pandas",
+    "ektdae's solver modules and the compiled callbacks",
     "the solve (solve(14, Q=150): shooting, Dataset, check)",
     "the summary",
 )
@@ -172,11 +178,19 @@ def parts(repeats: int, env: dict[str, str]) -> dict:
     for _ in range(repeats):
         out = subprocess.run([sys.executable, "-c", PARTS], capture_output=True, text=True, cwd=ROOT, env=env)
         out.check_returncode()
-        runs.append([float(v) for v in out.stdout.split()[-len(PART_NAMES) :]])
-    best = min(runs, key=sum)
+        words = out.stdout.split()[-len(PART_NAMES) - 2 :]
+        runs.append((bool(int(words[0])), bool(int(words[1])), [float(v) for v in words[2:]]))
+    aot, numba, best = min(runs, key=lambda r: sum(r[2]))
+    how = "built ahead of time, numba not imported" if aot and not numba else f"ahead of time {aot}, numba {numba}"
     for name, sec in zip(PART_NAMES, best, strict=True):
         print(f"  {name:86s} {sec:6.2f} s", flush=True)
-    return {"case": "parts of the command (process time)", "parts_s": dict(zip(PART_NAMES, best, strict=True))}
+    print(f"  (the callbacks: {how})", flush=True)
+    return {
+        "case": "parts of the command (process time)",
+        "parts_s": dict(zip(PART_NAMES, best, strict=True)),
+        "callbacks_ahead_of_time": aot,
+        "numba_imported": numba,
+    }
 
 
 def verdict(what: str, value: float, unit: str, target: float, strict: bool) -> str:
@@ -213,7 +227,11 @@ def main(quick: bool = False) -> None:
         out = os.path.join(tmp, "solve.nc")
         rows.append(fresh("ektdae solve --R 14 --Q 150 -o FILE (netCDF written)", [*command, *SOLVE_ARGS, "-o", out],
                           repeats, here))  # fmt: skip
-        libs = "import numpy, scipy.optimize, scipy.integrate, sksundae.ida, xarray, numba"
+        jit = {**here, "EKTDAE_AOT": "0"}
+        subprocess.run([*command, *SOLVE_ARGS], capture_output=True, cwd=ROOT, env=jit)  # numba's cache filled
+        rows.append(fresh("ektdae solve --R 14 --Q 150, numba's JIT callbacks (EKTDAE_AOT=0)", [*command, *SOLVE_ARGS],
+                          repeats, jit))  # fmt: skip
+        libs = "import numpy, scipy.optimize, scipy.integrate, sksundae.ida, xarray"
         rows.append(fresh("the libraries a solve needs, imported alone", [sys.executable, "-c", libs], repeats, here))
         rows.append(parts(repeats, here))
         ratio = first_solve(repeats, here)
@@ -221,7 +239,7 @@ def main(quick: bool = False) -> None:
     load_after = machine()["load_average_1_5_15"]
     print(f"issue 18's targets (load average {load_before} before, {load_after} after; command: {' '.join(command)}):")
     for r in rows:
-        if r["case"].startswith("ektdae solve --R 14 --Q 150") and "-o" not in r["case"]:
+        if r["case"].startswith("ektdae solve --R 14 --Q 150") and "-o" not in r["case"] and "AOT" not in r["case"]:
             cache = "with a bytecode cache" if r["bytecode_cache"] else "no bytecode cache (PYTHONDONTWRITEBYTECODE)"
             met = verdict("wall", r["wall_s"], " s", TARGET_WALL_S, strict=True)
             print(f"  ektdae solve --R 14 --Q 150, fresh process, {cache}: {met} (process {r['process_s']:.2f} s)")

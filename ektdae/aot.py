@@ -13,10 +13,10 @@ array kinds of its signature (`compiled._signatures`: float64, C-contiguous), as
 scikit-sundae reads the callbacks' parameter lists (`inspect.signature`), which an extension's functions do not
 carry.
 
-Where the build fails (no C compiler, a numba without `pycc`, which numba has marked as pending deprecation),
-the reason is written beside the module (`<name>_aot.failed`, so later processes do not retry) and logged, and
-`compiled` uses numba's just-in-time path as before. ``EKTDAE_AOT=0`` in the environment selects that path
-outright.
+Where the build fails (no C compiler, a numba without `pycc`, which numba has marked as pending deprecation) or
+the built extension does not load, the reason is written beside the module (`<name>_aot.failed`, so later
+processes do not retry; delete it to retry) and logged, and `compiled` uses numba's just-in-time path as
+before. ``EKTDAE_AOT=0`` in the environment selects that path outright.
 """
 
 from __future__ import annotations
@@ -54,14 +54,19 @@ def _paths(name: str, directory: Path) -> tuple[Path, Path]:
 
 
 def load(name: str, directory: Path) -> tuple[Callable, ...] | None:
-    """The callbacks (residual, jacobian, events, extras_rows) of the built extension of `name`, or None."""
-    ext, _ = _paths(name, directory)
-    if not ext.exists():
+    """The callbacks (residual, jacobian, events, extras_rows) of the built extension of `name`, or None where
+    there is none or it failed (then the reason is recorded, as for a failed build)."""
+    ext, failed = _paths(name, directory)
+    if failed.exists() or not ext.exists():
         return None
-    spec = importlib.util.spec_from_file_location(name + SUFFIX, ext)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return _with_parameters(module)
+    try:
+        spec = importlib.util.spec_from_file_location(name + SUFFIX, ext)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        return _with_parameters(module)
+    except (ImportError, OSError, AttributeError) as exc:  # unloadable here (a library moved, a foreign file)
+        _failed(name, failed, f"loading {ext.name}: {type(exc).__name__}: {exc}")
+        return None
 
 
 def failed_before(name: str, directory: Path) -> bool:
@@ -88,11 +93,15 @@ def build(name: str, directory: Path, functions: dict[str, Callable], signatures
                 cc.compile()
         os.replace(directory / cc.output_file, ext)  # atomic: a reader sees a whole extension or none
     except Exception as exc:  # noqa: BLE001 - any failure means: use numba's just-in-time path instead
-        reason = f"{type(exc).__name__}: {exc}"
-        failed.write_text(reason + "\n")
-        _log.warning("ahead-of-time build of %s failed (%s); using numba's just-in-time compilation", name, reason)
+        _failed(name, failed, f"{type(exc).__name__}: {exc}")
         return None
     return load(name, directory)
+
+
+def _failed(name: str, failed: Path, reason: str) -> None:
+    """Record (for later processes) and log why the extension of `name` cannot be used."""
+    failed.write_text(reason + "\n")
+    _log.warning("ahead-of-time callbacks %s unusable (%s); using numba's just-in-time compilation", name, reason)
 
 
 def _with_parameters(module: ModuleType) -> tuple[Callable, ...]:

@@ -31,9 +31,10 @@ from .walk import newton_from_shot, past_onset, reach_flow_rate, solve_given_p, 
 
 P_GIVEN = "n/a (p given)"
 
-# numba's start, the default model's compiled callbacks and xarray's first Variable (which imports its duck-array
-# modules, dask.array where dask is installed and not hidden, ~0.2 s) belong to the import of the solver, not to
-# the first solve: a process that imports it solves (`import ektdae` and `ektdae --help` do not import it)
+# the default model's compiled callbacks (a few ms from their extension modules, `aot`; numba's start where they
+# are not built ahead of time) and xarray's first Variable (which imports its duck-array modules, dask.array where
+# dask is installed and not hidden, ~0.2 s) belong to the import of the solver, not to the first solve: a process
+# that imports it solves (`import ektdae` and `ektdae --help` do not import it)
 load_callbacks(Params())
 xr.Variable("y", np.zeros(1))
 

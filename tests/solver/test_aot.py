@@ -70,6 +70,16 @@ def test_a_failed_build_is_recorded_and_logged(tmp_path, monkeypatch, caplog):
     assert aot.load("probe", tmp_path) is None
 
 
+def test_an_extension_that_does_not_load_is_recorded_and_not_retried(tmp_path, caplog):
+    ext = tmp_path / f"probe{aot.SUFFIX}{aot._EXT}"
+    ext.write_text("not a shared library")
+    with caplog.at_level(logging.WARNING, logger="ektdae"):
+        assert aot.load("probe", tmp_path) is None
+    assert aot.failed_before("probe", tmp_path) and "ImportError" in (tmp_path / "probe_aot.failed").read_text()
+    caplog.clear()
+    assert aot.load("probe", tmp_path) is None and not caplog.text  # later: straight to numba, quietly
+
+
 def test_the_switch_turns_the_ahead_of_time_path_off(monkeypatch):
     monkeypatch.setenv(aot.ENV_SWITCH, "0")
     assert not aot.enabled()

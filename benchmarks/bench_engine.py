@@ -69,7 +69,8 @@ def system_for(ds, case: dict) -> tuple[ShootingSystem, np.ndarray]:
 
 
 def cold_start_seconds() -> dict:
-    """Fresh processes: import, then the first integration, with numba's cache as it is and with it empty."""
+    """Fresh processes: import, then the first integration, with the kernel cache as it is and with it empty (the
+    callbacks then built ahead of time, `ektdae.aot`, or with numba's cache where EKTDAE_AOT=0)."""
     code = (
         "import time; t0 = time.process_time(); import ektdae.integrate as ig; t1 = time.process_time();"
         "import math, numpy as np; from ektdae import Params; P = Params();"

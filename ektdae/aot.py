@@ -99,7 +99,8 @@ def build(name: str, directory: Path, functions: dict[str, Callable], signatures
 
 
 def _failed(name: str, failed: Path, reason: str) -> None:
-    """Record (for later processes) and log why the extension of `name` cannot be used."""
+    """Record (for later processes) and log why the extension of `name` cannot be used (on one line)."""
+    reason = " ".join(reason.split())
     failed.write_text(reason + "\n")
     _log.warning("ahead-of-time callbacks %s unusable (%s); using numba's just-in-time compilation", name, reason)
 

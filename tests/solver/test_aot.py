@@ -12,7 +12,7 @@ import pytest
 from test_integrate import PRM, R, bed_start, dense_collisional_start
 
 from ektdae import aot
-from ektdae.compiled import compile_region, userdata
+from ektdae.compiled import compile_region, kernel_cache_dir, userdata
 from ektdae.integrate import BED, COLLISIONAL, REGIONS, integrate_segment, region_kernels
 
 
@@ -89,24 +89,32 @@ def test_the_switch_turns_the_ahead_of_time_path_off(monkeypatch):
 
 
 _COMPILE_BED = """
-import sys
-from ektdae import integrate as ig
+import shutil, sys, time
+from ektdae import aot, integrate as ig
 from ektdae.params import Params
+
+def build(name, directory, functions, signatures):  # the build, without its ~10 s: the extension built already
+    time.sleep(1.0)  # while this process holds the lock
+    shutil.copy({built!r}, directory / {ext_name!r})
+    return aot.load(name, directory)
+
+aot.build = build
 cb = ig.compile_region(ig.region_kernels(ig.BED, Params()), ig.BED)
 print(cb.ahead_of_time, "numba" in sys.modules)
 """
 
 
-def test_processes_building_into_one_fresh_cache_build_once_and_load_without_numba(tmp_path):
+def test_processes_on_one_fresh_cache_build_once_and_load_without_numba(tmp_path):
     """Two processes that start at once on an empty kernel cache: one builds the extension (with numba) while
-    the other waits on the lock, then imports it without importing numba at all."""
+    the other waits on the lock, then imports it without importing numba at all. The build itself is the
+    extension this test process built or loaded (its real build is the first solve's on an empty cache)."""
+    assert compile_region(region_kernels(BED, PRM), BED, ahead_of_time=True).ahead_of_time
+    built = next(kernel_cache_dir().glob(f"ektdae_jit_bed_bed_*{aot.SUFFIX}{aot._EXT}"))
+    code = _COMPILE_BED.format(built=str(built), ext_name=built.name)
     env = {**os.environ, "EKTDAE_CACHE_DIR": str(tmp_path)}
     env.pop(aot.ENV_SWITCH, None)
-    procs = [
-        subprocess.Popen([sys.executable, "-c", _COMPILE_BED], env=env, stdout=subprocess.PIPE, text=True)
-        for _ in range(2)
-    ]
-    outs = sorted(p.communicate(timeout=900)[0].split() for p in procs)
+    procs = [subprocess.Popen([sys.executable, "-c", code], env=env, stdout=subprocess.PIPE, text=True) for _ in "ab"]
+    outs = sorted(p.communicate(timeout=300)[0].split() for p in procs)
     assert [p.returncode for p in procs] == [0, 0]
-    assert outs == [["True", "False"], ["True", "True"]]  # both ahead of time; numba imported by one
-    assert len(list(tmp_path.glob(f"ektdae_jit_bed_bed_*{aot.SUFFIX}*"))) == 1  # one extension, no temporary
+    assert outs == [["True", "False"], ["True", "True"]]  # both ahead of time; numba imported by one only
+    assert [f.name for f in tmp_path.glob(f"*{aot.SUFFIX}*")] == [built.name]  # one extension, no temporary

@@ -14,9 +14,10 @@ process. An installed package has its bytecode; so the command is also timed wit
 
 The parts of the command's time come from one more fresh process, in the order the command meets them
 (process time): the interpreter, the command line (ektdae.cli, the parser, Params), the libraries a solve needs
-(numpy, scipy via scikit-sundae, xarray and pandas), ektdae's solver modules with the compiled callbacks (the
-extension modules built ahead of time, ektdae/aot.py), the solve, its summary. The command is timed once more on
-numba's just-in-time path (``EKTDAE_AOT=0``: numba's start and its cache), the way it ran before.
+(numpy, scipy via scikit-sundae, xarray and pandas, each apart), ektdae's modules, the compiled callbacks (the
+extension modules built ahead of time, ektdae/aot.py), the rest of the solver's import, the solve, its summary.
+The command is timed once more on numba's just-in-time path (``EKTDAE_AOT=0``: numba's start and its cache),
+the way it ran before.
 
 Writes benchmarks/results_startup.json (merged into results.json and RESULTS.md by report.py).
 """
@@ -66,15 +67,32 @@ a = cli.build_parser().parse_args(SOLVE_ARGS)
 cli._params(a)
 t.append(time.process_time())
 cli._hide_dask()  # as the command does (ektdae.cli.run)
-import numpy, scipy.optimize, scipy.integrate, sksundae.ida, xarray
+import numpy
+t.append(time.process_time())
+import scipy.sparse
+t.append(time.process_time())
+import scipy.optimize
+t.append(time.process_time())
+import sksundae.ida
+t.append(time.process_time())
+import scipy.integrate
+t.append(time.process_time())
+import pandas
+t.append(time.process_time())
+import xarray
+t.append(time.process_time())
+import ektdae.integrate
+t.append(time.process_time())
+from ektdae.compiled import compile_region, load_callbacks
+from ektdae.params import Params
+load_callbacks(Params())
 t.append(time.process_time())
 from ektdae.solver import solve
 t.append(time.process_time())
-from ektdae.compiled import compile_region
-from ektdae.params import Params
 from ektdae.regions import REGIONS, region_kernels
 aot = all(compile_region(region_kernels(r, Params()), r).ahead_of_time for r in REGIONS)
 numba = "numba" in sys.modules
+t.append(time.process_time())
 ds = solve(14, Q=150)
 t.append(time.process_time())
 cli.solve_summary(ds)
@@ -83,9 +101,18 @@ print(int(aot), int(numba), t[0], *(b - a for a, b in zip(t, t[1:])))
 """.replace("SOLVE_ARGS", repr(SOLVE_ARGS))
 PART_NAMES = (
     "interpreter start",
-    "command line: ektdae.cli, the parser, Params",
-    "libraries: numpy, scipy (optimize, integrate), scikit-sundae, xarray + pandas",
-    "ektdae's solver modules and the compiled callbacks",
+    "command line: ektdae.cli, the parser, Params (which imports numpy)",
+    "numpy (imported already by Params)",
+    "scipy.sparse (scikit-sundae imports it)",
+    "scipy.optimize (scikit-sundae imports scipy.optimize._numdiff)",
+    "scikit-sundae",
+    "scipy.integrate (simpson)",
+    "pandas (xarray imports it)",
+    "xarray",
+    "ektdae's modules up to integrate",
+    "the 8 compiled callbacks of the default model (collisional, bed)",
+    "the rest of ektdae.solver (its modules, xarray's first Variable)",
+    "(which callbacks: a look-up)",
     "the solve (solve(14, Q=150): shooting, Dataset, check)",
     "the summary",
 )

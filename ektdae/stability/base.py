@@ -294,14 +294,17 @@ def breakpoints(system: ShootingSystem, X: np.ndarray, region: str, a: float, b:
     return sorted(r for r in out if a + SLIVER * (b - a) < r < b - SLIVER * (b - a))
 
 
-#: Fewer nodes on very smooth collisional pieces: a piece whose base state (N, U, T0) has no Chebyshev
-#: coefficient above SMOOTH_TOL of its size beyond degree SMOOTH_FRACTION n (from the values at its n + 1
-#: nodes) gets degree n / 2 (n even; every other node). The bed keeps n: its modes need it though its base
-#: state is smooth (a cluster of bed modes converges slowest). Measured on the R = 14 and R = 12 families
-#: (docs/stability.md): the short pieces next to the bed surface and the wall qualify, and the leading
-#: eigenvalues move by less than their difference between n and 1.5 n.
+#: Fewer nodes on smooth collisional pieces. The base state (N, U, T0) of a piece has no Chebyshev coefficient
+#: above SMOOTH_TOL of its size beyond its `smooth_degree` d (from the values at its n + 1 nodes); the piece
+#: gets the least degree q n of DEGREE_FRACTIONS with d <= (q - SMOOTH_MARGIN) n (n if none), at least
+#: MIN_DEGREE. At n = 32: 12 where d <= 8, 16 where d <= 12, 24 where d <= 20. The bed keeps n: its modes need
+#: it though its base state is smooth (a cluster of bed modes converges slowest; at 24 their error grows
+#: fourfold). Measured on the R = 14 and R = 12 families (docs/stability.md, "Degrees per piece"): the least
+#: stable eigenvalues move by less than their difference between n and 1.5 n.
 SMOOTH_TOL = 1e-10
-SMOOTH_FRACTION = 0.25
+DEGREE_FRACTIONS = (0.375, 0.5, 0.75)
+SMOOTH_MARGIN = 0.125
+MIN_DEGREE = 8
 
 
 def smooth_degree(rb: RegionBase) -> int:
@@ -319,9 +322,13 @@ def smooth_degree(rb: RegionBase) -> int:
 
 def piece_degree(rb: RegionBase, n: int) -> int:
     """The Chebyshev degree of a piece (rb on n + 1 nodes) by the rule above."""
-    if rb.region == BED or smooth_degree(rb) > SMOOTH_FRACTION * n or n % 2:
+    if rb.region == BED:
         return n
-    return n // 2
+    d = smooth_degree(rb)
+    for q in DEGREE_FRACTIONS:
+        if d <= (q - SMOOTH_MARGIN) * n:
+            return min(n, max(MIN_DEGREE, math.ceil(q * n)))
+    return n
 
 
 def base_state(steady: Steady | xr.Dataset, n: int, like: BaseState | None = None, adapt: bool = True) -> BaseState:
@@ -352,23 +359,32 @@ def base_state(steady: Steady | xr.Dataset, n: int, like: BaseState | None = Non
         if like is not None:
             degrees = [math.ceil(rb.grid.n * n / like.n) for rb in like.regions if rb.region == region]
             grids = [Chebyshev(d, g.a, g.b) for d, g in zip(degrees, grids, strict=True)]
-        pieces = _pieces(system, X, region, grids, params, kernels)
-        if like is None and adapt:
-            pieces = [_coarsened(rb, piece_degree(rb, n), params, kernels) for rb in pieces]
-        regions += pieces
+        if like is None and adapt and region == COLLISIONAL:  # (the bed keeps n: `piece_degree`)
+            regions += _adapted_pieces(system, X, region, grids, params, kernels)
+        else:
+            regions += _pieces(system, X, region, grids, params, kernels)
     return BaseState(params, R, h2, regions, steady.p, steady.Q, steady.nu_bar, steady, n)
 
 
-def _coarsened(rb: RegionBase, degree: int, params: Params, kernels: dict) -> RegionBase:
-    """The piece at a lower degree that divides its own: its nodes are every (n / degree)-th node of rb's, so
-    the state there is rb's (the integrator's output does not depend on the output points)."""
-    if degree == rb.grid.n:
-        return rb
-    step, rest = divmod(rb.grid.n, degree)
-    if rest:
-        raise ValueError(f"degree {degree} does not divide {rb.grid.n}")
-    out = RegionBase(rb.region, Chebyshev(degree, rb.grid.a, rb.grid.b), rb.Y[::step].copy())
-    _region_args(out, params, kernels)
+def _adapted_pieces(system, X, region: str, grids: list[Chebyshev], params: Params, kernels: dict) -> list[RegionBase]:
+    """The pieces (grids of degree n) at their `piece_degree`, from one integration with output at the nodes of
+    degree n (to measure the base state's smoothness) and of every degree the rule can give (the integrator's
+    output does not depend on the output points: the states are those of an integration at the chosen nodes)."""
+    n = grids[0].n
+    options = sorted({n, *(min(n, max(MIN_DEGREE, math.ceil(q * n))) for q in DEGREE_FRACTIONS)})
+    flat = [Chebyshev(d, g.a, g.b) for g in grids for d in options]
+    Y = states_at(system, X, region, np.concatenate([g.y for g in flat]))
+    ends = np.cumsum([0] + [g.n + 1 for g in flat])
+    at = {(g.a, g.n): Y[ends[i] : ends[i + 1]] for i, g in enumerate(flat)}
+    out = []
+    for g in grids:
+        rb = RegionBase(region, g, at[g.a, n])
+        _region_args(rb, params, kernels)
+        d = piece_degree(rb, n)
+        if d != n:
+            rb = RegionBase(region, Chebyshev(d, g.a, g.b), at[g.a, d])
+            _region_args(rb, params, kernels)
+        out.append(rb)
     return out
 
 

@@ -2,11 +2,23 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ektdae.integrate import BED
 from ektdae.stability import base_state, discretise
-from ektdae.stability.base import _switch_quantities, breakpoints, smooth_degree, stability_kernels, steady_of
+from ektdae.stability.base import (
+    DEGREE_FRACTIONS,
+    MIN_DEGREE,
+    SMOOTH_MARGIN,
+    _switch_quantities,
+    breakpoints,
+    smooth_degree,
+    stability_kernels,
+    states_at,
+    steady_of,
+)
 from ektdae.stability.polynomial import OperatorPolynomial
 from ektdae.stability.spectrum import dense_modes, with_vectors
 
@@ -36,15 +48,22 @@ def test_breakpoints_are_zeros_of_the_switch_quantities(high_bed):
 def test_only_smooth_collisional_pieces_get_fewer_nodes(high_bed):
     base = base_state(high_bed, N)
     degrees = [rb.grid.n for rb in base.regions]
-    assert degrees == [32, 16, 32, 32, 16]  # the bed, the short pieces next to its surface and the wall
+    assert degrees == [32, 12, 24, 24, 12]  # the bed keeps N; the short pieces 12, the long ones 24
     full = base_state(high_bed, N, adapt=False)
+    steady = steady_of(high_bed)
+    system = steady.system()
     for rb, rb_full in zip(base.regions, full.regions, strict=True):
         assert rb.region != BED or rb.grid.n == N
-        if rb.grid.n < N:
-            assert smooth_degree(rb_full) <= N / 4
-            assert np.array_equal(rb.Y, rb_full.Y[::2])  # every other node of degree N: the same states
+        assert (rb.grid.a, rb.grid.b) == (rb_full.grid.a, rb_full.grid.b)
+        if rb.grid.n < N:  # the least fraction whose threshold the base state's smoothness meets
+            q = min(q for q in DEGREE_FRACTIONS if rb.grid.n == max(MIN_DEGREE, math.ceil(q * N)))
+            assert smooth_degree(rb_full) <= (q - SMOOTH_MARGIN) * N
+            smaller = [f for f in DEGREE_FRACTIONS if f < q]
+            assert all(smooth_degree(rb_full) > (f - SMOOTH_MARGIN) * N for f in smaller)
+            # the states at its nodes are those of an integration at them alone
+            assert np.array_equal(rb.Y, states_at(system, steady.X, rb.region, rb.grid.y))
     fine = base_state(high_bed, 48, like=base)
-    assert [rb.grid.n for rb in fine.regions] == [48, 24, 48, 48, 24]
+    assert [rb.grid.n for rb in fine.regions] == [48, 18, 36, 36, 18]
     assert [rb.grid.b for rb in fine.regions] == [rb.grid.b for rb in base.regions]
 
 

@@ -51,8 +51,16 @@ def _settings_tag(*settings: object) -> str:
     return hashlib.sha1(repr(settings).encode()).hexdigest()[:8]
 
 
+def _discretisation() -> str:
+    """The stability discretisation's settings (`ektdae.stability.api.DISCRETISATION`; imported when a job is
+    keyed, not with this module)."""
+    from ..stability.api import DISCRETISATION
+
+    return DISCRETISATION
+
+
 def _branch_key(run) -> str:
-    return f"stability_{run.name}_{_settings_tag(K_LINE, 'dense', True)}"
+    return f"stability_{run.name}_{_settings_tag(K_LINE, 'dense', True, _discretisation())}"
 
 
 def compute_stability(
@@ -80,7 +88,7 @@ def _jobs(names: list[str], results: Results):
         keep = np.unique(np.r_[np.arange(0, tr.sizes["point"], MAP_STRIDE), tr.sizes["point"] - 1])
         tr = tr.isel(point=keep)
         n = tr.sizes["point"]
-        tag = _settings_tag(K_MAP, MAP_STRIDE, MAP_METHOD, MAP_MODES)
+        tag = _settings_tag(K_MAP, MAP_STRIDE, MAP_METHOD, MAP_MODES, _discretisation())
         for start in range(0, n, MAP_CHUNK):
             part = tr.isel(point=slice(start, min(n, start + MAP_CHUNK)))
             kw = {"base": part, "k": K_MAP, "method": MAP_METHOD, "check": False, "modes": MAP_MODES,

@@ -11,7 +11,17 @@ import numpy as np
 import xarray as xr
 
 from ..dataset import KIND_SOLVE, KIND_TRACE, annotate, base_attrs, clean_attrs, param_attrs
-from .base import BaseState, Steady, base_state, steady_of, steady_points
+from .base import (
+    DEGREE_FRACTIONS,
+    MIN_DEGREE,
+    SMOOTH_MARGIN,
+    SMOOTH_TOL,
+    BaseState,
+    Steady,
+    base_state,
+    steady_of,
+    steady_points,
+)
 from .operator import FIELDS, PARITIES
 from .polynomial import OperatorPolynomial
 from .spectrum import dense_modes, eigenfunctions, leading_modes, mass_content, one_blas_thread, with_vectors
@@ -20,6 +30,13 @@ KIND_STABILITY = "stability"
 #: Chebyshev degree per piece by default: the 5 least stable eigenvalues at it and at 1.5 times it agree to
 #: ~1e-8 on the paper's defaults (docs/stability.md).
 DEFAULT_N = 32
+#: The discretisation's settings that the results depend on besides the call's arguments (the default degree
+#: and the rule that lowers it per piece, `base.piece_degree`): in the attrs, and part of the keys of stored
+#: results (`ektdae.paper.stability_figures`), so that a change of them is never mistaken for the old results.
+DISCRETISATION = (
+    f"chebyshev n={DEFAULT_N}; collisional pieces q n, q in {DEGREE_FRACTIONS}, where the base state's degree "
+    f"above {SMOOTH_TOL:g} is <= (q - {SMOOTH_MARGIN}) n, at least {MIN_DEGREE}; the bed n"
+)
 #: The least stable eigenvalues compared between n and 1.5 n (the convergence estimate).
 CHECKED_MODES = 5
 #: Shift of the shift-invert solves: to the right of every growth rate met on the paper's defaults (< 0.2).
@@ -160,7 +177,8 @@ def _analysed(steady: Steady, ks, n, parities, modes, lead, check, count) -> dic
         if fine is not None:
             polys["fine"] = {par: OperatorPolynomial.of(fine, par) for par in parities}
     rows = [_one_k(base, fine, float(k), parities, modes, lead, y, count, polys) for k in ks]
-    return {"rows": rows, "pieces": len(base.regions), "seconds": time.perf_counter() - t0, "y": y}
+    degrees = "/".join(str(rb.grid.n) for rb in base.regions)
+    return {"rows": rows, "pieces": len(base.regions), "degrees": degrees, "seconds": time.perf_counter() - t0, "y": y}
 
 
 def _variables(result: dict, ks: np.ndarray, modes: int, lead: int, check: bool) -> dict:
@@ -288,6 +306,8 @@ def stability(
             "method": method,
             "parities": ",".join(parities),
             "pieces": ",".join(str(r["pieces"]) for r in results),
+            "degrees": ",".join(r["degrees"] for r in results),
+            "discretisation": DISCRETISATION,
             "wall_time_s": time.perf_counter() - t0,
         }
     )

@@ -91,3 +91,18 @@ def test_a_stored_map_of_other_settings_is_never_reused(monkeypatch):
     branch = sf._branch_key(sf.LOW)
     monkeypatch.setattr(sf, "K_LINE", sf.K_LINE[:-1])
     assert sf._branch_key(sf.LOW) != branch
+
+
+def test_a_stored_spectrum_of_another_discretisation_is_never_reused(monkeypatch):
+    """The keys carry the discretisation's settings (the default degree and the rule per piece): results of
+    an older rule are other jobs on resume."""
+    import importlib
+
+    api = importlib.import_module("ektdae.stability.api")
+    family = xr.Dataset({"p": ("point", np.linspace(1.0, 9.0, 9))})
+    res = Results({sf.FAMILY: family})
+    before = [j.key for j in sf._jobs(["stability-map"], res)], sf._branch_key(sf.HIGH)
+    assert "n=32" in api.DISCRETISATION and str(api.DEGREE_FRACTIONS) in api.DISCRETISATION
+    monkeypatch.setattr(api, "DISCRETISATION", api.DISCRETISATION.replace("n=32", "n=24"))
+    after = [j.key for j in sf._jobs(["stability-map"], res)], sf._branch_key(sf.HIGH)
+    assert set(after[0]).isdisjoint(before[0]) and after[1] != before[1]

@@ -1,5 +1,5 @@
 """Benchmark of the stability map as `make run` computes it: the leading modes along a family through
-`ektdae.runner` (chunks of points in parallel worker processes, each chunk one shift-invert job).
+`ektdae.runner` (chunks of MAP_CHUNK points in parallel worker processes, with the map's solver and modes).
 
     python benchmarks/bench_stability_family.py [--quick] [--points N] [--wavenumbers K] [--jobs J]
 
@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -20,7 +21,7 @@ import numpy as np
 from common import HERE, machine
 
 import ektdae
-from ektdae.paper.stability_figures import compute_stability
+from ektdae.paper.stability_figures import MAP_CHUNK, MAP_METHOD, MAP_MODES, compute_stability
 from ektdae.runner import Job
 from ektdae.runner import run as run_jobs
 
@@ -33,19 +34,22 @@ def measure(points: int, wavenumbers: int, jobs: int, chunk: int) -> dict:
 
     todo = [
         Job(f"chunk{s}", compute_stability, {"base": tr.isel(point=slice(s, s + chunk)), "k": tuple(ks),
-            "method": "shift-invert", "check": False, "modes": 4, "functions": 0})
+            "method": MAP_METHOD, "check": False, "modes": MAP_MODES, "functions": 0})
         for s in range(0, tr.sizes["point"], chunk)
     ]  # fmt: skip
     with tempfile.TemporaryDirectory() as store:
-        t0, c0 = time.perf_counter(), time.process_time()
+        t0, c0, before = time.perf_counter(), time.process_time(), os.times()
         outcomes = run_jobs(todo, Path(store), workers=jobs, progress=False, desc="stability bench")
         wall = time.perf_counter() - t0
+        after = os.times()
+    cpu = sum(getattr(after, f) - getattr(before, f) for f in ("user", "system", "children_user", "children_system"))
     ok = [o for o in outcomes.values() if o.ok]
     job_s = [o.wall_time_s for o in outcomes.values()]
     bed = int(np.sum(tr["h2"].values > 0))
     return {
         "points": int(tr.sizes["point"]), "points_with_bed": bed, "wavenumbers": len(ks), "jobs": jobs,
         "chunk": chunk, "wall_s": round(wall, 2), "parent_process_s": round(time.process_time() - c0, 2),
+        "process_s_with_workers": round(cpu, 2),
         "job_wall_s_sum": round(float(np.sum(job_s)), 2), "jobs_ok": len(ok), "jobs_total": len(todo),
         "per_point_and_k_s": round(wall * jobs / (tr.sizes["point"] * len(ks)), 4),
         "target_s": 90.0 if (tr.sizes["point"] >= 100 and len(ks) >= 30 and jobs == 2) else None,
@@ -61,7 +65,7 @@ def main() -> None:
     args = ap.parse_args()
     points = args.points or (10 if args.quick else 100)
     ks = args.wavenumbers or (6 if args.quick else 30)
-    out = {"machine": machine(), "family_R12": measure(points, ks, args.jobs, chunk=max(1, points // (4 * args.jobs)))}
+    out = {"machine": machine(), "family_R12": measure(points, ks, args.jobs, chunk=MAP_CHUNK)}
     out["machine_after"] = machine()
     print(json.dumps(out, indent=2))
     (HERE / "results_stability_family.json").write_text(json.dumps(out, indent=2) + "\n")

@@ -12,9 +12,8 @@ import xarray as xr
 
 from ..dataset import KIND_SOLVE, KIND_TRACE, annotate, base_attrs, clean_attrs, param_attrs
 from .base import (
-    DEGREE_FRACTIONS,
+    DEGREE_LADDER,
     MIN_DEGREE,
-    SMOOTH_MARGIN,
     SMOOTH_TOL,
     BaseState,
     Steady,
@@ -34,8 +33,8 @@ DEFAULT_N = 32
 #: and the rule that lowers it per piece, `base.piece_degree`): in the attrs, and part of the keys of stored
 #: results (`ektdae.paper.stability_figures`), so that a change of them is never mistaken for the old results.
 DISCRETISATION = (
-    f"chebyshev n={DEFAULT_N}; collisional pieces q n, q in {DEGREE_FRACTIONS}, where the base state's degree "
-    f"above {SMOOTH_TOL:g} is <= (q - {SMOOTH_MARGIN}) n, at least {MIN_DEGREE}; the bed n"
+    f"chebyshev n={DEFAULT_N}; collisional pieces q n for (q, limit) in {DEGREE_LADDER} where the base state's "
+    f"degree above {SMOOTH_TOL:g} is <= limit n, at least {MIN_DEGREE}; the bed n"
 )
 #: The least stable eigenvalues compared between n and 1.5 n (the convergence estimate).
 CHECKED_MODES = 5

@@ -296,14 +296,14 @@ def breakpoints(system: ShootingSystem, X: np.ndarray, region: str, a: float, b:
 
 #: Fewer nodes on smooth collisional pieces. The base state (N, U, T0) of a piece has no Chebyshev coefficient
 #: above SMOOTH_TOL of its size beyond its `smooth_degree` d (from the values at its n + 1 nodes); the piece
-#: gets the least degree q n of DEGREE_FRACTIONS with d <= (q - SMOOTH_MARGIN) n (n if none), at least
-#: MIN_DEGREE. At n = 32: 12 where d <= 8, 16 where d <= 12, 24 where d <= 20. The bed keeps n: its modes need
-#: it though its base state is smooth (a cluster of bed modes converges slowest; at 24 their error grows
-#: fourfold). Measured on the R = 14 and R = 12 families (docs/stability.md, "Degrees per piece"): the least
-#: stable eigenvalues move by less than their difference between n and 1.5 n.
+#: gets the least degree q n of DEGREE_LADDER whose limit it meets, d <= limit n (n if none), at least
+#: MIN_DEGREE. At n = 32: 12 where d <= 8, 16 where d <= 12, 24 where d <= 16. The long piece of the dense core
+#: (d ~ 17-20 on the R = 12 family) keeps n: at 24 the short-wave mode that grows there (k >= 0.3) moves by
+#: 1e-5 (at 32: 5e-7 from n = 48). The bed keeps n: its modes need it though its base state is smooth (a
+#: cluster of bed modes converges slowest; at 24 their error grows fourfold). Measured on the R = 14 and
+#: R = 12 families (docs/stability.md, "Degrees per piece").
 SMOOTH_TOL = 1e-10
-DEGREE_FRACTIONS = (0.375, 0.5, 0.75)
-SMOOTH_MARGIN = 0.125
+DEGREE_LADDER = ((0.375, 0.25), (0.5, 0.375), (0.75, 0.5))  # (degree / n, limit of the base state's / n)
 MIN_DEGREE = 8
 
 
@@ -325,8 +325,8 @@ def piece_degree(rb: RegionBase, n: int) -> int:
     if rb.region == BED:
         return n
     d = smooth_degree(rb)
-    for q in DEGREE_FRACTIONS:
-        if d <= (q - SMOOTH_MARGIN) * n:
+    for q, limit in DEGREE_LADDER:
+        if d <= limit * n:
             return min(n, max(MIN_DEGREE, math.ceil(q * n)))
     return n
 
@@ -371,7 +371,7 @@ def _adapted_pieces(system, X, region: str, grids: list[Chebyshev], params: Para
     degree n (to measure the base state's smoothness) and of every degree the rule can give (the integrator's
     output does not depend on the output points: the states are those of an integration at the chosen nodes)."""
     n = grids[0].n
-    options = sorted({n, *(min(n, max(MIN_DEGREE, math.ceil(q * n))) for q in DEGREE_FRACTIONS)})
+    options = sorted({n, *(min(n, max(MIN_DEGREE, math.ceil(q * n))) for q, _ in DEGREE_LADDER)})
     flat = [Chebyshev(d, g.a, g.b) for g in grids for d in options]
     Y = states_at(system, X, region, np.concatenate([g.y for g in flat]))
     ends = np.cumsum([0] + [g.n + 1 for g in flat])

@@ -9,9 +9,8 @@ import numpy as np
 from ektdae.integrate import BED
 from ektdae.stability import base_state, discretise
 from ektdae.stability.base import (
-    DEGREE_FRACTIONS,
+    DEGREE_LADDER,
     MIN_DEGREE,
-    SMOOTH_MARGIN,
     _switch_quantities,
     breakpoints,
     smooth_degree,
@@ -48,22 +47,21 @@ def test_breakpoints_are_zeros_of_the_switch_quantities(high_bed):
 def test_only_smooth_collisional_pieces_get_fewer_nodes(high_bed):
     base = base_state(high_bed, N)
     degrees = [rb.grid.n for rb in base.regions]
-    assert degrees == [32, 12, 24, 24, 12]  # the bed keeps N; the short pieces 12, the long ones 24
+    assert degrees == [32, 12, 32, 24, 12]  # the bed and the long core piece keep N; short pieces 12, a medium one 24
     full = base_state(high_bed, N, adapt=False)
     steady = steady_of(high_bed)
     system = steady.system()
     for rb, rb_full in zip(base.regions, full.regions, strict=True):
         assert rb.region != BED or rb.grid.n == N
         assert (rb.grid.a, rb.grid.b) == (rb_full.grid.a, rb_full.grid.b)
-        if rb.grid.n < N:  # the least fraction whose threshold the base state's smoothness meets
-            q = min(q for q in DEGREE_FRACTIONS if rb.grid.n == max(MIN_DEGREE, math.ceil(q * N)))
-            assert smooth_degree(rb_full) <= (q - SMOOTH_MARGIN) * N
-            smaller = [f for f in DEGREE_FRACTIONS if f < q]
-            assert all(smooth_degree(rb_full) > (f - SMOOTH_MARGIN) * N for f in smaller)
+        if rb.grid.n < N:  # the least degree of the ladder whose limit the base state's smoothness meets
+            rung = [i for i, (q, _) in enumerate(DEGREE_LADDER) if rb.grid.n == max(MIN_DEGREE, math.ceil(q * N))]
+            assert smooth_degree(rb_full) <= DEGREE_LADDER[rung[0]][1] * N
+            assert all(smooth_degree(rb_full) > limit * N for _, limit in DEGREE_LADDER[: rung[0]])
             # the states at its nodes are those of an integration at them alone
             assert np.array_equal(rb.Y, states_at(system, steady.X, rb.region, rb.grid.y))
     fine = base_state(high_bed, 48, like=base)
-    assert [rb.grid.n for rb in fine.regions] == [48, 18, 36, 36, 18]
+    assert [rb.grid.n for rb in fine.regions] == [48, 18, 48, 36, 18]
     assert [rb.grid.b for rb in fine.regions] == [rb.grid.b for rb in base.regions]
 
 

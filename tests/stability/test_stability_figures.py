@@ -102,7 +102,7 @@ def test_a_stored_spectrum_of_another_discretisation_is_never_reused(monkeypatch
     family = xr.Dataset({"p": ("point", np.linspace(1.0, 9.0, 9))})
     res = Results({sf.FAMILY: family})
     before = [j.key for j in sf._jobs(["stability-map"], res)], sf._branch_key(sf.HIGH)
-    assert "n=32" in api.DISCRETISATION and str(api.DEGREE_FRACTIONS) in api.DISCRETISATION
+    assert "n=32" in api.DISCRETISATION and str(api.DEGREE_LADDER) in api.DISCRETISATION
     monkeypatch.setattr(api, "DISCRETISATION", api.DISCRETISATION.replace("n=32", "n=24"))
     after = [j.key for j in sf._jobs(["stability-map"], res)], sf._branch_key(sf.HIGH)
     assert set(after[0]).isdisjoint(before[0]) and after[1] != before[1]

@@ -74,3 +74,18 @@ def test_eigenvectors_on_demand_are_those_of_the_dense_solve(low_no_bed):
         a, b = direct.vectors[:, j], later.vectors[:, c]
         scale = np.vdot(a, b) / np.vdot(a, a)  # the same up to a complex factor
         assert np.linalg.norm(b - scale * a) <= 1e-8 * np.linalg.norm(b)
+
+
+def test_the_degree_ladder_keeps_the_least_stable_modes(high_bed):
+    """Fewer nodes on smooth pieces moves the 5 least stable eigenvalues (both parities) by less than check 1's
+    tolerance from degree N on every piece, also at k = 0.3 where the short-wave mode of the core grows (with
+    24 nodes on the core piece it moved by 1e-5; docs/stability.md, "Degrees per piece")."""
+    ladder, uniform = base_state(high_bed, N), base_state(high_bed, N, adapt=False)
+    assert sum(rb.grid.n for rb in ladder.regions) < sum(rb.grid.n for rb in uniform.regions)
+    for k in (0.01, 0.3):
+        lead = []
+        for base in (ladder, uniform):
+            sig = np.concatenate([dense_modes(base, k, p, vectors=0).sigma for p in ("symmetric", "antisymmetric")])
+            lead.append(sig[np.lexsort((sig.imag, -sig.real))][:20])
+        for s in lead[0][:5]:
+            assert np.min(np.abs(lead[1] - s)) <= 1e-6 * abs(s), (k, s)

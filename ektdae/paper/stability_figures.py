@@ -27,8 +27,9 @@ from .runs import solve_run, trace_run
 K_LINE = (0.0, 1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0)
 K_TABLE = (0.0, 1e-3, 1e-2, 0.1, 1.0)
 #: Wavenumbers of the map over the family, and every how many points of the family it takes: the map's
-#: cost is points x k, a point with a bed 0.1-0.7 s of CPU per wavenumber (both parities, dense; the most
-#: with 5 pieces), one without ~0.03 s (docs/stability.md, "Speed"): every point at 10 k is ~4 CPU min.
+#: cost is points x k, a point with a bed or 4-5 pieces 0.06-0.35 s of CPU per wavenumber (both parities,
+#: dense; the most with 5 pieces), one with one piece ~0.02 s (docs/stability.md, "Speed"): every point at
+#: 10 k is ~2 CPU min.
 K_MAP = (0.0, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0)
 MAP_STRIDE = 1
 #: The solver of the map: None is `ektdae.stability`'s default (dense, measured faster than shift-invert).
@@ -51,8 +52,16 @@ def _settings_tag(*settings: object) -> str:
     return hashlib.sha1(repr(settings).encode()).hexdigest()[:8]
 
 
+def _discretisation() -> str:
+    """The stability discretisation's settings (`ektdae.stability.api.DISCRETISATION`; imported when a job is
+    keyed, not with this module)."""
+    from ..stability.api import DISCRETISATION
+
+    return DISCRETISATION
+
+
 def _branch_key(run) -> str:
-    return f"stability_{run.name}_{_settings_tag(K_LINE, 'dense', True)}"
+    return f"stability_{run.name}_{_settings_tag(K_LINE, 'dense', True, _discretisation())}"
 
 
 def compute_stability(
@@ -80,7 +89,7 @@ def _jobs(names: list[str], results: Results):
         keep = np.unique(np.r_[np.arange(0, tr.sizes["point"], MAP_STRIDE), tr.sizes["point"] - 1])
         tr = tr.isel(point=keep)
         n = tr.sizes["point"]
-        tag = _settings_tag(K_MAP, MAP_STRIDE, MAP_METHOD, MAP_MODES)
+        tag = _settings_tag(K_MAP, MAP_STRIDE, MAP_METHOD, MAP_MODES, _discretisation())
         for start in range(0, n, MAP_CHUNK):
             part = tr.isel(point=slice(start, min(n, start + MAP_CHUNK)))
             kw = {"base": part, "k": K_MAP, "method": MAP_METHOD, "check": False, "modes": MAP_MODES,

@@ -2,11 +2,22 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ektdae.integrate import BED
 from ektdae.stability import base_state, discretise
-from ektdae.stability.base import _switch_quantities, breakpoints, smooth_degree, stability_kernels, steady_of
+from ektdae.stability.base import (
+    DEGREE_LADDER,
+    MIN_DEGREE,
+    _switch_quantities,
+    breakpoints,
+    smooth_degree,
+    stability_kernels,
+    states_at,
+    steady_of,
+)
 from ektdae.stability.polynomial import OperatorPolynomial
 from ektdae.stability.spectrum import dense_modes, with_vectors
 
@@ -36,15 +47,21 @@ def test_breakpoints_are_zeros_of_the_switch_quantities(high_bed):
 def test_only_smooth_collisional_pieces_get_fewer_nodes(high_bed):
     base = base_state(high_bed, N)
     degrees = [rb.grid.n for rb in base.regions]
-    assert degrees == [32, 16, 32, 32, 16]  # the bed, the short pieces next to its surface and the wall
+    assert degrees == [32, 12, 32, 24, 12]  # the bed and the long core piece keep N; short pieces 12, a medium one 24
     full = base_state(high_bed, N, adapt=False)
+    steady = steady_of(high_bed)
+    system = steady.system()
     for rb, rb_full in zip(base.regions, full.regions, strict=True):
         assert rb.region != BED or rb.grid.n == N
-        if rb.grid.n < N:
-            assert smooth_degree(rb_full) <= N / 4
-            assert np.array_equal(rb.Y, rb_full.Y[::2])  # every other node of degree N: the same states
+        assert (rb.grid.a, rb.grid.b) == (rb_full.grid.a, rb_full.grid.b)
+        if rb.grid.n < N:  # the least degree of the ladder whose limit the base state's smoothness meets
+            rung = [i for i, (q, _) in enumerate(DEGREE_LADDER) if rb.grid.n == max(MIN_DEGREE, math.ceil(q * N))]
+            assert smooth_degree(rb_full) <= DEGREE_LADDER[rung[0]][1] * N
+            assert all(smooth_degree(rb_full) > limit * N for _, limit in DEGREE_LADDER[: rung[0]])
+            # the states at its nodes are those of an integration at them alone
+            assert np.array_equal(rb.Y, states_at(system, steady.X, rb.region, rb.grid.y))
     fine = base_state(high_bed, 48, like=base)
-    assert [rb.grid.n for rb in fine.regions] == [48, 24, 48, 48, 24]
+    assert [rb.grid.n for rb in fine.regions] == [48, 18, 48, 36, 18]
     assert [rb.grid.b for rb in fine.regions] == [rb.grid.b for rb in base.regions]
 
 
@@ -57,3 +74,18 @@ def test_eigenvectors_on_demand_are_those_of_the_dense_solve(low_no_bed):
         a, b = direct.vectors[:, j], later.vectors[:, c]
         scale = np.vdot(a, b) / np.vdot(a, a)  # the same up to a complex factor
         assert np.linalg.norm(b - scale * a) <= 1e-8 * np.linalg.norm(b)
+
+
+def test_the_degree_ladder_keeps_the_least_stable_modes(high_bed):
+    """Fewer nodes on smooth pieces moves the 5 least stable eigenvalues (both parities) by less than check 1's
+    tolerance from degree N on every piece, also at k = 0.3 where the short-wave mode of the core grows (with
+    24 nodes on the core piece it moved by 1e-5; docs/stability.md, "Degrees per piece")."""
+    ladder, uniform = base_state(high_bed, N), base_state(high_bed, N, adapt=False)
+    assert sum(rb.grid.n for rb in ladder.regions) < sum(rb.grid.n for rb in uniform.regions)
+    for k in (0.01, 0.3):
+        lead = []
+        for base in (ladder, uniform):
+            sig = np.concatenate([dense_modes(base, k, p, vectors=0).sigma for p in ("symmetric", "antisymmetric")])
+            lead.append(sig[np.lexsort((sig.imag, -sig.real))][:20])
+        for s in lead[0][:5]:
+            assert np.min(np.abs(lead[1] - s)) <= 1e-6 * abs(s), (k, s)

@@ -38,8 +38,19 @@ DISCRETISATION = (
 )
 #: The least stable eigenvalues compared between n and 1.5 n (the convergence estimate).
 CHECKED_MODES = 5
-#: Shift of the shift-invert solves: to the right of every growth rate met on the paper's defaults (< 0.2).
+#: Shift of the shift-invert solves (method="shift-invert"): they find the eigenvalues nearest to it, which are the
+#: least stable only where no mode lies farther to its right. That holds near the paper's R = 14, Q = 150 low
+#: solution at long waves, not in general: the high one grows at 3.84 at k = 0.1, and the R = 12 family's point
+#: 90 has a mode growing at 11-33 at k = 0.27-0.72 that the shift-invert solve does not find (docs/stability.md).
 STABILITY_SHIFT = 1.0
+#: What each method's `mode` dimension holds (the Dataset says which, attrs["modes_found"]).
+MODES_FOUND = {
+    "dense": "every eigenvalue of the discrete operator, the least stable kept",
+    "shift-invert": (
+        f"the eigenvalues nearest sigma = {STABILITY_SHIFT:g} (shift-invert Arnoldi): a mode farther from the "
+        "shift, however unstable, is not found"
+    ),
+}
 #: Points of the common grid r = y / R on which the eigenfunctions are given.
 N_Y = 101
 
@@ -247,7 +258,10 @@ def stability(
     check : bool
         Also solve at 1.5 n and compare the 5 least stable eigenvalues (the convergence estimate).
     method : {"dense", "shift-invert"}, optional
-        The full spectrum (default), or the leading modes alone by shift-invert about STABILITY_SHIFT.
+        The full spectrum (default), or the modes nearest to STABILITY_SHIFT by shift-invert Arnoldi. The
+        latter misses a mode far to the right of the shift however unstable it is, so its `mode` ordering is
+        "least stable of those found" (attrs["modes_found"] says which); the dense solve is also the faster
+        one at the default sizes.
     jobs : int
         Worker processes over the points of a trace.
 
@@ -303,6 +317,7 @@ def stability(
             "n": n,
             "n_fine": int(math.ceil(1.5 * n)) if check else 0,
             "method": method,
+            "modes_found": MODES_FOUND[method],
             "parities": ",".join(parities),
             "pieces": ",".join(str(r["pieces"]) for r in results),
             "degrees": ",".join(r["degrees"] for r in results),

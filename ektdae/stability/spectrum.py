@@ -99,8 +99,9 @@ def dense_modes(
 def leading_modes(base: BaseState, k: float, parity: str, count: int, shift: complex) -> Modes:
     """The `count` eigenvalues nearest to `shift` by shift-invert Arnoldi (ARPACK), least stable first.
 
-    With a shift to the right of the spectrum (STABILITY_SHIFT) they are its least stable modes; a dense
-    solve replaces it where ARPACK does not converge or the system is small.
+    They are the least stable modes only where no eigenvalue lies farther to the right than the shift's
+    distance to them (api.STABILITY_SHIFT says where that fails); a dense solve replaces it where ARPACK does
+    not converge or the system is small.
     """
     disc = discretise(base, k, parity)
     red = reduce(disc)

@@ -177,4 +177,6 @@ def test_a_family_gains_the_point_dimension_and_shift_invert_matches_dense():
     assert st.attrs["method"] == "shift-invert" and np.allclose(st["p"], tr["p"])
     dense = ektdae.stability(tr, k=[0.1], n=16, modes=3, functions=0, check=False)
     assert np.allclose(dense.growth_rate.sel(k=0.1), st.growth_rate.sel(k=0.1), rtol=0, atol=1e-10)
+    # what each mode dimension holds is said, not implied: shift-invert finds the modes nearest its shift
+    assert "nearest" in st.attrs["modes_found"] and "every eigenvalue" in dense.attrs["modes_found"]
     assert np.all(np.abs(st.growth_rate.sel(k=0.0).max("mode")) < 1e-8)  # every point's mass mode

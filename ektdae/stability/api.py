@@ -11,7 +11,16 @@ import numpy as np
 import xarray as xr
 
 from ..dataset import KIND_SOLVE, KIND_TRACE, annotate, base_attrs, clean_attrs, param_attrs
-from .base import BaseState, Steady, base_state, steady_of, steady_points
+from .base import (
+    DEGREE_LADDER,
+    MIN_DEGREE,
+    SMOOTH_TOL,
+    BaseState,
+    Steady,
+    base_state,
+    steady_of,
+    steady_points,
+)
 from .operator import FIELDS, PARITIES
 from .polynomial import OperatorPolynomial
 from .spectrum import dense_modes, eigenfunctions, leading_modes, mass_content, one_blas_thread, with_vectors
@@ -20,10 +29,28 @@ KIND_STABILITY = "stability"
 #: Chebyshev degree per piece by default: the 5 least stable eigenvalues at it and at 1.5 times it agree to
 #: ~1e-8 on the paper's defaults (docs/stability.md).
 DEFAULT_N = 32
+#: The discretisation's settings that the results depend on besides the call's arguments (the default degree
+#: and the rule that lowers it per piece, `base.piece_degree`): in the attrs, and part of the keys of stored
+#: results (`ektdae.paper.stability_figures`), so that a change of them is never mistaken for the old results.
+DISCRETISATION = (
+    f"chebyshev n={DEFAULT_N}; collisional pieces q n for (q, limit) in {DEGREE_LADDER} where the base state's "
+    f"degree above {SMOOTH_TOL:g} is <= limit n, at least {MIN_DEGREE}; the bed n"
+)
 #: The least stable eigenvalues compared between n and 1.5 n (the convergence estimate).
 CHECKED_MODES = 5
-#: Shift of the shift-invert solves: to the right of every growth rate met on the paper's defaults (< 0.2).
+#: Shift of the shift-invert solves (method="shift-invert"): they find the eigenvalues nearest to it, which are the
+#: least stable only where no mode lies farther to its right. That holds near the paper's R = 14, Q = 150 low
+#: solution at long waves, not in general: the high one grows at 3.84 at k = 0.1, and the R = 12 family's point
+#: 90 has a mode growing at 11-33 at k = 0.27-0.72 that the shift-invert solve does not find (docs/stability.md).
 STABILITY_SHIFT = 1.0
+#: What each method's `mode` dimension holds (the Dataset says which, attrs["modes_found"]).
+MODES_FOUND = {
+    "dense": "every eigenvalue of the discrete operator, the least stable kept",
+    "shift-invert": (
+        f"the eigenvalues nearest sigma = {STABILITY_SHIFT:g} (shift-invert Arnoldi): a mode farther from the "
+        "shift, however unstable, is not found"
+    ),
+}
 #: Points of the common grid r = y / R on which the eigenfunctions are given.
 N_Y = 101
 
@@ -160,7 +187,8 @@ def _analysed(steady: Steady, ks, n, parities, modes, lead, check, count) -> dic
         if fine is not None:
             polys["fine"] = {par: OperatorPolynomial.of(fine, par) for par in parities}
     rows = [_one_k(base, fine, float(k), parities, modes, lead, y, count, polys) for k in ks]
-    return {"rows": rows, "pieces": len(base.regions), "seconds": time.perf_counter() - t0, "y": y}
+    degrees = "/".join(str(rb.grid.n) for rb in base.regions)
+    return {"rows": rows, "pieces": len(base.regions), "degrees": degrees, "seconds": time.perf_counter() - t0, "y": y}
 
 
 def _variables(result: dict, ks: np.ndarray, modes: int, lead: int, check: bool) -> dict:
@@ -230,7 +258,10 @@ def stability(
     check : bool
         Also solve at 1.5 n and compare the 5 least stable eigenvalues (the convergence estimate).
     method : {"dense", "shift-invert"}, optional
-        The full spectrum (default), or the leading modes alone by shift-invert about STABILITY_SHIFT.
+        The full spectrum (default), or the modes nearest to STABILITY_SHIFT by shift-invert Arnoldi. The
+        latter misses a mode far to the right of the shift however unstable it is, so its `mode` ordering is
+        "least stable of those found" (attrs["modes_found"] says which); the dense solve is also the faster
+        one at the default sizes.
     jobs : int
         Worker processes over the points of a trace.
 
@@ -286,8 +317,11 @@ def stability(
             "n": n,
             "n_fine": int(math.ceil(1.5 * n)) if check else 0,
             "method": method,
+            "modes_found": MODES_FOUND[method],
             "parities": ",".join(parities),
             "pieces": ",".join(str(r["pieces"]) for r in results),
+            "degrees": ",".join(r["degrees"] for r in results),
+            "discretisation": DISCRETISATION,
             "wall_time_s": time.perf_counter() - t0,
         }
     )

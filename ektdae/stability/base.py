@@ -320,6 +320,11 @@ def smooth_degree(rb: RegionBase) -> int:
     return top
 
 
+def _rung(q: float, n: int) -> int:
+    """The degree of DEGREE_LADDER's rung q at the nominal degree n."""
+    return min(n, max(MIN_DEGREE, math.ceil(q * n)))
+
+
 def piece_degree(rb: RegionBase, n: int) -> int:
     """The Chebyshev degree of a piece (rb on n + 1 nodes) by the rule above."""
     if rb.region == BED:
@@ -327,7 +332,7 @@ def piece_degree(rb: RegionBase, n: int) -> int:
     d = smooth_degree(rb)
     for q, limit in DEGREE_LADDER:
         if d <= limit * n:
-            return min(n, max(MIN_DEGREE, math.ceil(q * n)))
+            return _rung(q, n)
     return n
 
 
@@ -371,11 +376,9 @@ def _adapted_pieces(system, X, region: str, grids: list[Chebyshev], params: Para
     degree n (to measure the base state's smoothness) and of every degree the rule can give (the integrator's
     output does not depend on the output points: the states are those of an integration at the chosen nodes)."""
     n = grids[0].n
-    options = sorted({n, *(min(n, max(MIN_DEGREE, math.ceil(q * n))) for q, _ in DEGREE_LADDER)})
+    options = sorted({n, *(_rung(q, n) for q, _ in DEGREE_LADDER)})
     flat = [Chebyshev(d, g.a, g.b) for g in grids for d in options]
-    Y = states_at(system, X, region, np.concatenate([g.y for g in flat]))
-    ends = np.cumsum([0] + [g.n + 1 for g in flat])
-    at = {(g.a, g.n): Y[ends[i] : ends[i + 1]] for i, g in enumerate(flat)}
+    at = {(g.a, g.n): Y for g, Y in zip(flat, _states_on(system, X, region, flat), strict=True)}
     out = []
     for g in grids:
         rb = RegionBase(region, g, at[g.a, n])
@@ -390,14 +393,19 @@ def _adapted_pieces(system, X, region: str, grids: list[Chebyshev], params: Para
 
 def _pieces(system, X, region: str, grids: list[Chebyshev], params: Params, kernels: dict) -> list[RegionBase]:
     """The base state on the grids of one region's pieces (one integration for all their nodes)."""
-    Y = states_at(system, X, region, np.concatenate([g.y for g in grids]))
-    ends = np.cumsum([0] + [g.n + 1 for g in grids])
     out = []
-    for i, grid in enumerate(grids):
-        rb = RegionBase(region, grid, Y[ends[i] : ends[i + 1]])
+    for grid, Y in zip(grids, _states_on(system, X, region, grids), strict=True):
+        rb = RegionBase(region, grid, Y)
         _region_args(rb, params, kernels)
         out.append(rb)
     return out
+
+
+def _states_on(system, X, region: str, grids: list[Chebyshev]) -> list[np.ndarray]:
+    """The state at each grid's nodes, from one integration of the region with output at all of them."""
+    Y = states_at(system, X, region, np.concatenate([g.y for g in grids]))
+    ends = np.cumsum([0] + [g.n + 1 for g in grids])
+    return [Y[ends[i] : ends[i + 1]] for i in range(len(grids))]
 
 
 def base_at(steady: Steady, X: np.ndarray, region: str, y: np.ndarray) -> np.ndarray:

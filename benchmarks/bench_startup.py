@@ -13,9 +13,10 @@ process. An installed package has its bytecode; so the command is also timed wit
 (PYTHONPYCACHEPREFIX in a temporary folder, filled by one untimed run), and both are printed.
 
 The parts of the command's time come from one more fresh process, in the order the command meets them
-(process time): the interpreter, the command line (ektdae.cli, the parser, Params), the libraries a solve needs
-(numpy, scipy via scikit-sundae, xarray and pandas, each apart), ektdae's modules, the compiled callbacks (the
-extension modules built ahead of time, ektdae/aot.py), the rest of the solver's import, the solve, its summary.
+(process time): the interpreter, the command line (ektdae.cli, the parser, Params), the libraries the solve
+needs (numpy, scipy via scikit-sundae, each apart; the command imports no xarray or pandas), ektdae's modules,
+the compiled callbacks (the extension modules built ahead of time, ektdae/aot.py), the rest of the import of
+ektdae.chute (the solve path), the solve, its summary.
 The command is timed once more on numba's just-in-time path (``EKTDAE_AOT=0``: numba's start and its cache),
 the way it ran before.
 
@@ -58,13 +59,14 @@ w3, p3 = time.perf_counter(), time.process_time()
 print(w1 - w0, p1 - p0, w2 - w1, p2 - p1, w3 - w2, p3 - p2)
 """
 
-#: the parts of `ektdae solve --R 14 --Q 150` in the order the command meets them (process time per part)
+#: the parts of `ektdae solve --R 14 --Q 150` in the order the command meets them (process time per part); the
+#: command imports no xarray (ektdae.chute builds a Record, docs/architecture.md), which the last line checks
 PARTS = """
 import sys, time
 t = [time.process_time()]
 import ektdae.cli as cli
 a = cli.build_parser().parse_args(SOLVE_ARGS)
-cli._params(a)
+params = cli._params(a)
 t.append(time.process_time())
 cli._hide_dask()  # as the command does (ektdae.cli.run)
 import numpy
@@ -77,27 +79,24 @@ import sksundae.ida
 t.append(time.process_time())
 import scipy.integrate
 t.append(time.process_time())
-import pandas
-t.append(time.process_time())
-import xarray
-t.append(time.process_time())
 import ektdae.integrate
 t.append(time.process_time())
 from ektdae.compiled import compile_region, load_callbacks
 from ektdae.params import Params
 load_callbacks(Params())
 t.append(time.process_time())
-from ektdae.solver import solve
+from ektdae.chute import solve_chute
 t.append(time.process_time())
 from ektdae.regions import REGIONS, region_kernels
 aot = all(compile_region(region_kernels(r, Params()), r).ahead_of_time for r in REGIONS)
 numba = "numba" in sys.modules
 t.append(time.process_time())
-ds = solve(14, Q=150)
+rec = solve_chute(a.R, a.Q, a.p, params, "high")
 t.append(time.process_time())
-cli.solve_summary(ds)
+cli.solve_summary(rec)
 t.append(time.process_time())
-print(int(aot), int(numba), t[0], *(b - a for a, b in zip(t, t[1:])))
+xarray = "xarray" in sys.modules or "pandas" in sys.modules
+print(int(aot), int(numba), int(xarray), t[0], *(b - a for a, b in zip(t, t[1:])))
 """.replace("SOLVE_ARGS", repr(SOLVE_ARGS))
 PART_NAMES = (
     "interpreter start",
@@ -107,13 +106,11 @@ PART_NAMES = (
     "scipy.optimize (scikit-sundae imports scipy.optimize._numdiff)",
     "scikit-sundae",
     "scipy.integrate (simpson)",
-    "pandas (xarray imports it)",
-    "xarray",
     "ektdae's modules up to integrate",
     "the 8 compiled callbacks of the default model (collisional, bed)",
-    "the rest of ektdae.solver (its modules, xarray's first Variable)",
+    "the rest of ektdae.chute (its modules)",
     "(which callbacks: a look-up)",
-    "the solve (solve(14, Q=150): shooting, Dataset, check)",
+    "the solve (chute.solve_chute(14, Q=150): shooting, Record, check)",
     "the summary",
 )
 
@@ -205,18 +202,19 @@ def parts(repeats: int, env: dict[str, str]) -> dict:
     for _ in range(repeats):
         out = subprocess.run([sys.executable, "-c", PARTS], capture_output=True, text=True, cwd=ROOT, env=env)
         out.check_returncode()
-        words = out.stdout.split()[-len(PART_NAMES) - 2 :]
-        runs.append((bool(int(words[0])), bool(int(words[1])), [float(v) for v in words[2:]]))
-    aot, numba, best = min(runs, key=lambda r: sum(r[2]))
+        words = out.stdout.split()[-len(PART_NAMES) - 3 :]
+        runs.append((bool(int(words[0])), bool(int(words[1])), bool(int(words[2])), [float(v) for v in words[3:]]))
+    aot, numba, xarray, best = min(runs, key=lambda r: sum(r[3]))
     how = "built ahead of time, numba not imported" if aot and not numba else f"ahead of time {aot}, numba {numba}"
     for name, sec in zip(PART_NAMES, best, strict=True):
         print(f"  {name:86s} {sec:6.2f} s", flush=True)
-    print(f"  (the callbacks: {how})", flush=True)
+    print(f"  (the callbacks: {how}; xarray or pandas imported: {xarray})", flush=True)
     return {
         "case": "parts of the command (process time)",
         "parts_s": dict(zip(PART_NAMES, best, strict=True)),
         "callbacks_ahead_of_time": aot,
         "numba_imported": numba,
+        "xarray_imported": xarray,
     }
 
 
@@ -258,8 +256,11 @@ def main(quick: bool = False) -> None:
         subprocess.run([*command, *SOLVE_ARGS], capture_output=True, cwd=ROOT, env=jit)  # numba's cache filled
         rows.append(fresh("ektdae solve --R 14 --Q 150, numba's JIT callbacks (EKTDAE_AOT=0)", [*command, *SOLVE_ARGS],
                           repeats, jit))  # fmt: skip
-        libs = "import numpy, scipy.optimize, scipy.integrate, sksundae.ida, xarray"
-        rows.append(fresh("the libraries a solve needs, imported alone", [sys.executable, "-c", libs], repeats, here))
+        libs = "import numpy, scipy.optimize, scipy.integrate, sksundae.ida"
+        rows.append(fresh("the libraries the command needs, imported alone", [sys.executable, "-c", libs], repeats,
+                          here))  # fmt: skip
+        rows.append(fresh("the same and xarray (what `ektdae.solve` needs)", [sys.executable, "-c", libs + ", xarray"],
+                          repeats, here))  # fmt: skip
         rows.append(parts(repeats, here))
         ratio = first_solve(repeats, here)
         rows.append(ratio)

@@ -18,7 +18,7 @@ import time
 from common import machine
 
 import ektdae
-from ektdae import families, guess, solution, solver, walk
+from ektdae import chute, families, guess, solution, walk
 from ektdae import integrate as ig
 from ektdae.params import Params
 
@@ -28,17 +28,16 @@ CASES = {
 }
 #: (module, function) whose inclusive process time is reported; nested stages overlap
 STAGES = [
-    (solver, "_cold_start"),
-    (solver, "_warm_start"),
-    (solver, "single_shot_for_Q"),
+    (chute, "_cold_start"),
+    (chute, "_warm_start"),
+    (chute, "single_shot_for_Q"),
     (guess, "single_shoot_given_p"),
-    (solver, "newton_from_shot"),
-    (solver, "reach_flow_rate"),
+    (chute, "newton_from_shot"),
+    (chute, "reach_flow_rate"),
     (walk, "solve_given_p"),
     (walk, "step"),
-    (solver, "_slope"),
-    (solver, "build_dataset"),
-    (solver, "check"),
+    (chute, "build_record"),
+    (chute, "check"),
     (families, "_trace_dataset"),
     (families, "build_dataset"),
     (solution, "_segment_profile"),

@@ -21,9 +21,9 @@ Three kinds of evidence, each independent of the labels the Dataset carries:
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
-import xarray as xr
 from scipy import integrate as spi
 
 from .branches import side_of_fold
@@ -36,6 +36,11 @@ from .shooting import Condition, ShootingSystem, problem
 from .state import N_STATE, State
 from .tolerances import Tolerances
 from .walls import wall_quantities, wall_residuals
+
+if TYPE_CHECKING:
+    import xarray as xr
+
+    from .record import Record
 
 #: Relative tolerance of identities that rest on quadrature of the stored profiles (Simpson's rule).
 QUADRATURE_RTOL = 1e-6
@@ -71,13 +76,13 @@ BRANCH_LABELS = {
 }
 
 
-def check(ds: xr.Dataset, *, reintegrate: bool = True, verify_branch: bool | None = None) -> None:
+def check(ds: xr.Dataset | Record, *, reintegrate: bool = True, verify_branch: bool | None = None) -> None:
     """Raise SolveError(reason="check_failed") naming every check a solve Dataset fails.
 
     Parameters
     ----------
     ds : xarray.Dataset
-        A result of `ektdae.solve` (or `ektdae.open_dataset` of one).
+        A result of `ektdae.solve` (or `ektdae.open_dataset` of one), or the `record.Record` it is made from.
     reintegrate : bool
         Also re-integrate the shooting equations at the stored unknowns (a few integrations).
     verify_branch : bool, optional

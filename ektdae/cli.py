@@ -70,23 +70,23 @@ def _params_line(ds) -> str:
 
 
 def solve_summary(ds) -> str:
-    """A one-screen summary of a solve Dataset."""
+    """A one-screen summary of a solve Dataset (or of the `record.Record` it is made from)."""
     a = ds.attrs
     bed = bool(int(ds["has_bed"]))
     lines = [
         f"ektdae {a.get('ektdae_version', '?')} solve: R = {a['R']:g}, branch = {a.get('branch', '?')}, "
         f"{'with an erodible bed' if bed else 'fully collisional'}",
         _params_line(ds),
-        f"  wall pressure p     = {float(ds.p):.6g}",
-        f"  flow rate Q         = {float(ds.Q):.6g}",
-        f"  collisional width h1= {float(ds.h1):.6g}",
-        f"  bed width h2        = {float(ds.h2):.6g}",
-        f"  mean nu_bar         = {float(ds.nu_bar):.6g}",
-        f"  u at centre / wall  = {float(ds.u_centre):.6g} / {float(ds.u_slip):.6g}",
+        f"  wall pressure p     = {float(ds['p']):.6g}",
+        f"  flow rate Q         = {float(ds['Q']):.6g}",
+        f"  collisional width h1= {float(ds['h1']):.6g}",
+        f"  bed width h2        = {float(ds['h2']):.6g}",
+        f"  mean nu_bar         = {float(ds['nu_bar']):.6g}",
+        f"  u at centre / wall  = {float(ds['u_centre']):.6g} / {float(ds['u_slip']):.6g}",
     ]
     if bed:
         lines.append(
-            f"  bed pressure p_bed  = {float(ds.p_bed):.6g} (jump {100 * float(ds.pressure_jump):.2f} % at eps_i)"
+            f"  bed pressure p_bed  = {float(ds['p_bed']):.6g} (jump {100 * float(ds['pressure_jump']):.2f} % at eps_i)"
         )
     lines.append(
         f"  max residual {float(a.get('residual_max', math.nan)):.2e}, "
@@ -133,15 +133,16 @@ def _branch(a, p_given: bool) -> str:
 
 
 def _cmd_solve(a) -> int:
-    from .solver import solve
+    from .chute import solve_chute  # the verified Record: xarray is imported only to write a file
 
     if (a.Q is None) == (a.p is None):
         raise ValueError("give exactly one of --Q or --p")
     params = _params(a)
     _writable(a.output)
-    ds = solve(a.R, Q=a.Q, p=a.p, params=params, branch=_branch(a, a.p is not None))
-    _report(solve_summary(ds))
-    _write(ds, a.output)
+    rec = solve_chute(a.R, a.Q, a.p, params, _branch(a, a.p is not None))
+    _report(solve_summary(rec))
+    if a.output:
+        _write(rec.to_dataset(), a.output)
     return 0
 
 

@@ -14,10 +14,9 @@ from __future__ import annotations
 import json
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import xarray as xr
 
 from ._version import __version__
 from .files import (  # noqa: F401 - the writers, re-exported: `ektdae.dataset.write_netcdf` is where users find them
@@ -29,6 +28,9 @@ from .files import (  # noqa: F401 - the writers, re-exported: `ektdae.dataset.w
     write_text,
 )
 from .params import Params
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 KIND_SOLVE = "solve"
 KIND_TRACE = "trace"
@@ -382,6 +384,8 @@ def open_dataset(path: str | Path) -> xr.Dataset:
     >>> ektdae.open_dataset(path).attrs["ektdae_kind"]
     'solve'
     """
+    import xarray as xr
+
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"no such file: {path}")

@@ -15,8 +15,10 @@ import stat
 import threading
 from collections.abc import Iterator
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import xarray as xr
+if TYPE_CHECKING:
+    import xarray as xr
 
 #: The longest file name most file systems take (bytes); a temporary name is kept within it.
 NAME_MAX = 255

@@ -1,12 +1,13 @@
-"""A converged shooting solution as a labelled Dataset: dense profiles, integral quantities, diagnostics."""
+"""A converged shooting solution as a labelled Record (a Dataset when returned): dense profiles, integral
+quantities, diagnostics."""
 
 from __future__ import annotations
 
 import json
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
-import xarray as xr
 from scipy import integrate as spi
 
 from .dataset import KIND_SOLVE, annotate, base_attrs, clean_attrs, param_attrs
@@ -14,10 +15,14 @@ from .errors import SolveError
 from .integrate import BED, COLLISIONAL, SegmentResult, compile_region, region_kernels
 from .newton import NewtonResult
 from .params import Params
+from .record import Record
 from .shooting import Evaluation
 from .state import State
 from .tolerances import Tolerances
 from .walls import wall_quantities
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 N_OUT = 201  # output points per segment (Simpson's rule for the means and balances)
 
@@ -73,7 +78,7 @@ def _integral(profiles: list[dict], name: str, regions: list[str], which: str | 
     return total
 
 
-def build_dataset(
+def build_record(
     nr: NewtonResult,
     params: Params,
     tol: Tolerances,
@@ -81,8 +86,8 @@ def build_dataset(
     wall_time: float,
     *,
     dlnQ_dlnp: float = math.nan,
-) -> xr.Dataset:
-    """Dense profiles of a converged shooting solution as a labelled Dataset.
+) -> Record:
+    """Dense profiles of a converged shooting solution as a labelled Record (`build_dataset`: as a Dataset).
 
     branch is what the solution was verified to be ("low", "high", or "n/a (p given)"); dlnQ_dlnp
     is d ln Q / d ln p at the solution (NaN where it was not computed).
@@ -103,9 +108,21 @@ def build_dataset(
     for k, v in scalars.items():
         data[k] = ((), v)
     data["has_bed"] = ((), np.int8(nr.system.unknowns.has_bed))
-    ds = xr.Dataset(data, coords={"y": y, "r": ("y", y / R)})
-    ds.attrs = clean_attrs(_solve_attrs(nr, ev, params, tol, branch, wall_time))
-    return annotate(ds)
+    attrs = clean_attrs(_solve_attrs(nr, ev, params, tol, branch, wall_time))
+    return annotate(Record(data, coords={"y": y, "r": ("y", y / R)}, attrs=attrs))
+
+
+def build_dataset(
+    nr: NewtonResult,
+    params: Params,
+    tol: Tolerances,
+    branch: str,
+    wall_time: float,
+    *,
+    dlnQ_dlnp: float = math.nan,
+) -> xr.Dataset:
+    """`build_record`'s solution as an xarray Dataset."""
+    return build_record(nr, params, tol, branch, wall_time, dlnQ_dlnp=dlnQ_dlnp).to_dataset()
 
 
 def _dense_evaluation(nr: NewtonResult) -> Evaluation:

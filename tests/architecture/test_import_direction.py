@@ -12,7 +12,7 @@ PKG = Path(__file__).resolve().parents[2] / "ektdae"
 #: Layer of every module, lowest first. A module may import only modules of a lower or equal layer
 #: (equal: siblings that do not import each other, checked below). Keep docs/architecture.md in step.
 LAYERS: list[tuple[str, ...]] = [
-    ("_version", "_generated", "state", "errors", "tolerances", "progress", "inputs", "capture", "files"),
+    ("_version", "_generated", "state", "errors", "tolerances", "progress", "inputs", "capture", "files", "record"),
     ("params",),
     ("dataset",),
     ("regions",),
@@ -27,7 +27,7 @@ LAYERS: list[tuple[str, ...]] = [
     ("walk",),
     ("branches",),
     ("solution", "check"),
-    ("plane_shear",),
+    ("plane_shear", "chute"),
     ("solver",),
     ("continuation",),
     ("families",),

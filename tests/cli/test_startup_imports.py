@@ -63,3 +63,19 @@ def test_only_a_sweep_on_a_dask_scheduler_keeps_dask():
     assert uses_dask(ap.parse_args(["sweep", "--R", "10,12", "-o", "s.nc", "--scheduler", "tcp://host:8786"]))
     assert not uses_dask(ap.parse_args(["sweep", "--R", "10,12", "-o", "s.nc"]))
     assert not uses_dask(ap.parse_args(["solve", "--R", "14", "--Q", "150", "-o", "s.nc"]))
+
+
+#: `ektdae solve` prints its summary from the verified Record (ektdae.chute): no xarray or pandas; with -o the
+#: Dataset is made to be written
+SOLVE = """
+import sys
+from ektdae.cli import main
+rc = main(["solve", "--R", "5", "--p", "2"{more}], own_process=True)
+print(rc, "xarray" in sys.modules, "pandas" in sys.modules)
+"""
+
+
+def test_the_solve_command_imports_no_xarray_unless_it_writes_a_file(tmp_path):
+    assert _run(SOLVE.format(more="")) == "0 False False"
+    assert _run(SOLVE.format(more=f', "-o", "{tmp_path / "s.nc"}"')) == "0 True True"
+    assert (tmp_path / "s.nc").exists()

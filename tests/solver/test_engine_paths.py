@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import ektdae
-from ektdae import Params, shooting, solver
+from ektdae import Params, chute, shooting
 from ektdae.integrate import (
     COLLISIONAL,
     REGIONS,
@@ -103,17 +103,17 @@ def test_compiled_extras_rows_equal_the_python_kernels(region):
 def _converged(R: float, **solve_kwargs):
     """The shooting system and unknowns of a converged `ektdae.solve` (what its Dataset is built from)."""
     got = {}
-    build = solver.build_dataset
+    build = chute.build_record
 
     def capture(nr, *a, **k):
         got["nr"] = nr
         return build(nr, *a, **k)
 
-    solver.build_dataset = capture
+    chute.build_record = capture
     try:
         ektdae.solve(R, **solve_kwargs)
     finally:
-        solver.build_dataset = build
+        chute.build_record = build
     return got["nr"].system, got["nr"].X
 
 

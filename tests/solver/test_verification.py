@@ -49,17 +49,17 @@ def test_check_fires(high_14_150, what, tamper):
 
 
 def test_solve_runs_the_check_before_returning(monkeypatch):
-    """A Dataset that does not hold what was solved never leaves solve: the check fires inside it."""
-    import ektdae.solver as solver
+    """A result that does not hold what was solved never leaves solve: the check fires inside it."""
+    import ektdae.chute as chute
 
-    real = solver.build_dataset
+    real = chute.build_record
 
     def corrupted(*a, **k):
-        ds = real(*a, **k)
-        ds["u"].values[-1] *= 1.01  # the stored wall state no longer meets (4.1)
-        return ds
+        rec = real(*a, **k)
+        rec["u"].values[-1] *= 1.01  # the stored wall state no longer meets (4.1)
+        return rec
 
-    monkeypatch.setattr(solver, "build_dataset", corrupted)
+    monkeypatch.setattr(chute, "build_record", corrupted)
     with pytest.raises(SolveError, match="wall conditions") as info:
         ektdae.solve(5, p=2)
     assert info.value.reason == "check_failed"
@@ -87,8 +87,8 @@ def test_warm_start_from_the_other_branch_lands_on_the_branch_asked_for(high_14_
 
 
 def test_warm_start_is_predicted_along_the_tangent(bed_14_p20, monkeypatch):
+    import ektdae.chute as chute
     import ektdae.integrate as integrate
-    import ektdae.solver as solver
 
     calls: list[int] = []
     blocks = integrate._integrate_blocks
@@ -103,7 +103,7 @@ def test_warm_start_is_predicted_along_the_tangent(bed_14_p20, monkeypatch):
     warm = ektdae.solve(14, p=20.4, guess=bed_14_p20)
     calls.append(0)
     cold = ektdae.solve(14, p=20.4)
-    assert warm.attrs["start"] == solver.START_WARM  # the warm path, not a cold fallback
+    assert warm.attrs["start"] == chute.START_WARM  # the warm path, not a cold fallback
     assert warm.attrs["root_message"].startswith("converged (Broyden)")
     # every IDA residual call, single shooting included: a cold start given p now spends most of its
     # work there (multiple shooting converges in one Newton step from the single shot)
@@ -137,12 +137,12 @@ def test_bad_argument_types_are_refused_clearly(kwargs, match):
 
 
 def test_numeric_failure_inside_a_solve_is_a_solve_error(monkeypatch):
-    import ektdae.solver as solver
+    import ektdae.chute as chute
 
     def overflow(*a, **k):
         raise OverflowError("math range error")
 
-    monkeypatch.setattr(solver, "single_shoot_given_p", overflow)
+    monkeypatch.setattr(chute, "single_shoot_given_p", overflow)
     with pytest.raises(SolveError) as info:
         ektdae.solve(5, p=2)
     assert info.value.reason == "numeric_failure"
@@ -177,3 +177,21 @@ def test_dense_cases_of_figure_14_are_solved(Q, params):
     ds = ektdae.solve(20, Q=Q, params=Params(**params))
     assert ds.attrs["branch"] == "high" and int(ds["has_bed"]) == 1
     assert float(ds.Q) == pytest.approx(Q, rel=1e-8)
+
+
+def test_the_solve_path_record_and_the_dataset_of_solve_agree():
+    """`ektdae solve` prints the Record of `chute.solve_chute`; `ektdae.solve` returns a Dataset: the same
+    variables, dtypes, units and values, and the same attributes apart from the solve's wall time."""
+    from ektdae.chute import solve_chute
+
+    rec = solve_chute(5.0, None, 2.0)
+    ds = ektdae.solve(5.0, p=2.0)
+    assert list(ds.variables) == list(rec.variables)
+    for name, var in rec.variables.items():
+        assert ds[name].dims == var.dims and ds[name].dtype == var.dtype, name
+        np.testing.assert_array_equal(ds[name].values, var.values)
+        assert ds[name].attrs == var.attrs, name
+    assert list(ds.attrs) == list(rec.attrs)
+    for key, value in rec.attrs.items():
+        if key != "wall_time_s":
+            np.testing.assert_array_equal(ds.attrs[key], value, err_msg=key)

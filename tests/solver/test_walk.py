@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import ektdae
-import ektdae.solver as solver
+import ektdae.chute as chute
 import ektdae.walk as walk
 from ektdae import Params, SolveError
 from ektdae.newton import newton_exact, newton_warm
@@ -31,16 +31,16 @@ def rel(a, b) -> float:
 def _scanned(monkeypatch, **kw):
     """solve(**kw) by the scan of Q(p) alone (the walk switched off)."""
     with monkeypatch.context() as m:
-        m.setattr(solver, "reach_flow_rate", lambda *a, **k: None)
+        m.setattr(chute, "reach_flow_rate", lambda *a, **k: None)
         return ektdae.solve(**kw)
 
 
 @pytest.mark.parametrize("name, branch", [("high_14_150", "high"), ("low_14_150", "low")])
 def test_a_cold_solve_given_q_walks_and_agrees_with_the_scan(name, branch, request, monkeypatch):
     walked = request.getfixturevalue(name)
-    assert walked.attrs["start"] == solver.START_WALK
+    assert walked.attrs["start"] == chute.START_WALK
     scanned = _scanned(monkeypatch, R=14, Q=150.0, branch=branch)
-    assert scanned.attrs["start"] == solver.START_SCAN
+    assert scanned.attrs["start"] == chute.START_SCAN
     assert walked.attrs["branch"] == scanned.attrs["branch"] == branch
     assert int(walked["has_bed"]) == int(scanned["has_bed"])
     for k in KEYS:
@@ -54,7 +54,7 @@ def test_the_scan_takes_over_when_the_walk_fails(low_14_150, monkeypatch):
     monkeypatch.setattr(walk, "solve_given_p", no_solve)
     assert walk.reach_flow_rate(150.0, 14.0, Params(), Tolerances(), (3, 4), "low") is None
     ds = ektdae.solve(14, Q=150.0, branch="low")
-    assert ds.attrs["start"] == solver.START_SCAN and ds.attrs["branch"] == "low"
+    assert ds.attrs["start"] == chute.START_SCAN and ds.attrs["branch"] == "low"
     for k in KEYS:
         assert rel(ds[k], low_14_150[k]) < 1e-8, k
 
@@ -65,7 +65,7 @@ def test_a_numeric_failure_inside_the_walk_hands_over_to_the_scan(low_14_150, mo
 
     monkeypatch.setattr(walk, "step", overflow)
     ds = ektdae.solve(14, Q=150.0, branch="low")
-    assert ds.attrs["start"] == solver.START_SCAN
+    assert ds.attrs["start"] == chute.START_SCAN
     assert rel(ds["p"], low_14_150["p"]) < 1e-8
 
 
@@ -96,7 +96,7 @@ def test_the_walk_gives_up_past_the_fold_and_the_scan_names_q_max(monkeypatch):
         walked.append(walk.reach_flow_rate(*args, **kw))
         return walked[-1]
 
-    monkeypatch.setattr(solver, "reach_flow_rate", spy)
+    monkeypatch.setattr(chute, "reach_flow_rate", spy)
     with pytest.raises(SolveError, match="maximum") as info:
         ektdae.solve(14, Q=5000.0, branch="low")
     assert walked == [None]
@@ -109,7 +109,7 @@ def test_a_collisional_solution_past_the_bed_onset_is_refused():
     """R = 20: the bed appears before the fold (p ~ 17.2). Newton without a bed converges past the onset,
     with nu(0) above nu_c - eps_i; the walk takes the solution with a bed there, as the scan does."""
     ds = ektdae.solve(20, Q=660.0, branch="low")
-    assert ds.attrs["start"] == solver.START_WALK
+    assert ds.attrs["start"] == chute.START_WALK
     assert int(ds["has_bed"]) == 1 and float(ds["h2"]) > 0
     at_p = ektdae.solve(20, p=float(ds.p))
     assert int(at_p["has_bed"]) == 1
@@ -164,7 +164,7 @@ def test_newton_warm_hands_over_the_evaluation_that_judged_convergence(neighbour
 def test_newton_stops_at_the_first_converged_evaluation():
     """MINPACK's own tests never pass at the integration noise: the driver stops where root_tol is met."""
     ds = ektdae.solve(20, p=10.0)
-    assert ds.attrs["start"] == solver.START_COLD_P
+    assert ds.attrs["start"] == chute.START_COLD_P
     assert ds.attrs["residual_newton"] < Tolerances().root_tol
     assert ds.attrs["jacobian_evaluations"] <= 2 and ds.attrs["residual_evaluations"] <= 4
 

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import functools
 import hashlib
 import json
 import os
@@ -133,28 +134,17 @@ class _NumpyPrinter(NumPyPrinter):
         return f"numpy.abs({self._print(expr.args[0])})"
 
 
-#: The functions' texts by what they are made from: the variants share most closures, so the same expressions
-#: come back for every model that has them, and their common subexpressions are eliminated and printed once.
-_FUNCTIONS: dict[tuple, str] = {}
-
-
-def _function(
+# One text per distinct input, shared by every model: the variants share most closures, so the same expressions recur.
+@functools.cache
+def _function_text(
     name: str,
-    args: Sequence[sp.Symbol],
-    exprs: Sequence[sp.Expr],
+    args: tuple[sp.Symbol, ...],
+    exprs: tuple[sp.Expr, ...],
     doc: str,
-    printer,
-    returns_tuple: bool = True,
+    printer_type: type,
+    returns_tuple: bool,
 ) -> str:
-    """Python source of one function with common subexpressions eliminated (once per distinct input)."""
-    exprs = [sp.sympify(e) for e in exprs]
-    key = (name, tuple(args), tuple(exprs), doc, type(printer), returns_tuple)
-    if key not in _FUNCTIONS:
-        _FUNCTIONS[key] = _function_text(name, args, exprs, doc, printer, returns_tuple)
-    return _FUNCTIONS[key]
-
-
-def _function_text(name: str, args, exprs: list[sp.Expr], doc: str, printer, returns_tuple: bool) -> str:
+    printer = printer_type()  # each printer class fixes its settings in __init__: the text depends on the type only
     replacements, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("_t"), order="canonical")
     lines = [f"def {name}({', '.join(str(a) for a in args)}):", f'    """{doc}"""']
     ind = "    "
@@ -177,16 +167,28 @@ def _function_text(name: str, args, exprs: list[sp.Expr], doc: str, printer, ret
     return "\n".join(lines) + "\n"
 
 
-#: Derivatives by (expression, variable): the regions of the two geometries and of the variants share most rows.
-_DERIVATIVES: dict[tuple[sp.Expr, sp.Symbol], sp.Expr] = {}
+def _function(
+    name: str,
+    args: Sequence[sp.Symbol],
+    exprs: Sequence[sp.Expr],
+    doc: str,
+    printer,
+    returns_tuple: bool = True,
+) -> str:
+    """Python source of one function with common subexpressions eliminated (once per distinct input)."""
+    exprs = tuple(sp.sympify(e) for e in exprs)
+    return _function_text(name, tuple(args), exprs, doc, type(printer), returns_tuple)
+
+
+# One derivative per (expression, variable), shared by every model: the geometries and variants share most rows.
+@functools.cache
+def _derivative(expr: sp.Expr, var: sp.Symbol) -> sp.Expr:
+    return sp.diff(expr, var)
 
 
 def _diff(expr: sp.Expr, var: sp.Symbol) -> sp.Expr:
     """d expr / d var, differentiated once per distinct pair."""
-    key = (sp.sympify(expr), var)
-    if key not in _DERIVATIVES:
-        _DERIVATIVES[key] = sp.diff(key[0], var)
-    return _DERIVATIVES[key]
+    return _derivative(sp.sympify(expr), var)
 
 
 def _jacobian(exprs: Sequence[sp.Expr], states: Sequence[sp.Symbol]) -> list[sp.Expr]:

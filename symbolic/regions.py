@@ -18,6 +18,7 @@ inversion for w would lose precision when w is small).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import sympy as sp
@@ -110,17 +111,29 @@ def momentum_and_integral(geometry: str):
     raise ValueError(f"geometry {geometry!r} must be {CHUTE!r} or {PLANE_SHEAR!r}")
 
 
-#: The collisional expressions in the state variables, by the expression in (nu, w): the closure variants and
-#: both geometries share most of them, and the substitution is the costly part of building the region.
-_IN_STATE: dict[sp.Expr, sp.Expr] = {}
+#: The collisional flow's state variables in terms of (nu, w): x = ln(nu_c - nu), lw = ln w.
+NU_OF_X = c.nu_c - sp.exp(x)
+W_OF_LW = sp.exp(lw)
+#: nu_c - nu must become exp(x) exactly (not nu_c - (nu_c - exp(x))), so it is substituted before nu itself.
+_NU_GAP_OF_X = {c.nu_c - c.nu: sp.exp(x), c.nu - c.nu_c: -sp.exp(x)}
+_COLLISIONAL_STATE = {c.nu: NU_OF_X, c.w: W_OF_LW}
+
+
+# One conversion per expression in (nu, w), shared by both geometries and every variant (most rows recur).
+@functools.cache
+def _in_collisional_state(e: sp.Expr) -> sp.Expr:
+    return e.subs(_NU_GAP_OF_X).subs(_COLLISIONAL_STATE)
+
+
+def in_collisional_state(e) -> sp.Expr:
+    """An expression in (nu, w) written in the collisional state (x, lw); the substitution is costly: once each."""
+    return _in_collisional_state(sp.sympify(e))
 
 
 def collisional_region(geometry: str = CHUTE) -> Region:
     """The collisional flow, 0 < nu < nu_c: (3.8), (3.9), (3.11), (3.14)-(3.17); in plane shear without gravity
     (momentum_and_integral) the same closures and the same state, with s' = 0 and I' = nu."""
     ds, dI = momentum_and_integral(geometry)
-    nu_of_x = c.nu_c - sp.exp(x)
-    w_of_lw = sp.exp(lw)
     q = z * c.w**2
     rates = collisional_rates(q)
     dz = rates["dq"] / c.w**2 - 2 * z * rates["dw"] / c.w  # z = q/T
@@ -134,25 +147,15 @@ def collisional_region(geometry: str = CHUTE) -> Region:
         sp.log(pressure) - lnP,  # (3.8): p(nu, w) = P, algebraic in lw
         dI,  # (3.17) in the chute
     )
-    # nu_c - nu must become exp(x) exactly (not nu_c - (nu_c - exp(x))), so substitute it first.
-    sub = {c.nu_c - c.nu: sp.exp(x), c.nu - c.nu_c: -sp.exp(x)}
-    to_state = {c.nu: nu_of_x, c.w: w_of_lw}
-
-    def convert(e):
-        e = sp.sympify(e)
-        if e not in _IN_STATE:
-            _IN_STATE[e] = e.subs(sub).subs(to_state)
-        return _IN_STATE[e]
-
-    extras = {k: convert(v) for k, v in rates.items()}
-    extras["dlw"] = convert(rates["dw"] / c.w)
-    extras["nu"] = nu_of_x
-    extras["w"] = w_of_lw
-    extras["p"] = convert(pressure)
+    extras = {k: in_collisional_state(v) for k, v in rates.items()}
+    extras["dlw"] = in_collisional_state(rates["dw"] / c.w)
+    extras["nu"] = NU_OF_X
+    extras["w"] = W_OF_LW
+    extras["p"] = in_collisional_state(pressure)
     return Region(
         "collisional" if geometry == CHUTE else "plane-shear collisional",
         (x, s, u, z, lw, I),
-        tuple(convert(e) for e in local),
+        tuple(in_collisional_state(e) for e in local),
         4,
         lnP,
         extras,
@@ -198,6 +201,20 @@ def bed_region() -> Region:
 # --- Inversions of the pressure closures, for consistent states ------------------------------------
 
 
+_G0 = sp.Symbol("g0", positive=True)  # g0 as a symbol while (2.3) is solved for w
+_W = sp.Symbol("W", positive=True)  # the unknown w of that solve
+
+
+# One root per collisional pressure closure with g0 a symbol: the same for every g0 variant, so solved once.
+@functools.cache
+def _positive_w_root(pressure: sp.Expr) -> sp.Expr:
+    roots = sp.solve(sp.Eq(pressure, P), _W)
+    sample = {_G0: 3, c.nu: sp.Rational(1, 2), c.e_n: sp.Rational(4, 5), c.k_n: 10**6, P: 7}
+    positive = [r_ for r_ in roots if r_.subs(sample).evalf() > 0]
+    assert len(roots) == 2 and len(positive) == 1, roots
+    return positive[0]
+
+
 def collisional_w_of_pressure():
     """w with p_coll(nu, w) = P (2.3): the positive root of the quadratic f1 w^2 = P chi(w).
 
@@ -205,28 +222,21 @@ def collisional_w_of_pressure():
     -P / f1 < 0: exactly one is positive, and it is the one with +sqrt (a sum of positive terms, free of
     cancellation). g0 stands as a symbol while solving and is put back afterwards.
     """
-    g, W = sp.Symbol("g0", positive=True), sp.Symbol("W", positive=True)
-    pressure = c.pressure_collisional(c.nu, W, c.e_n, c.nu_c, c.k_n).subs(c.g0(c.nu, c.nu_c), g)
+    pressure = c.pressure_collisional(c.nu, _W, c.e_n, c.nu_c, c.k_n).subs(c.g0(c.nu, c.nu_c), _G0)
     assert not pressure.has(sp.Piecewise), "g0 must enter (2.3) only through G = nu g0"
-    if pressure not in _POSITIVE_ROOTS:  # the same for every g0 (a symbol here): solved once
-        roots = sp.solve(sp.Eq(pressure, P), W)
-        sample = {g: 3, c.nu: sp.Rational(1, 2), c.e_n: sp.Rational(4, 5), c.k_n: 10**6, P: 7}
-        positive = [r_ for r_ in roots if r_.subs(sample).evalf() > 0]
-        assert len(roots) == 2 and len(positive) == 1, roots
-        _POSITIVE_ROOTS[pressure] = positive[0]
-    return _POSITIVE_ROOTS[pressure].subs(g, c.g0(c.nu, c.nu_c))
+    return _positive_w_root(pressure).subs(_G0, c.g0(c.nu, c.nu_c))
 
 
-#: The inversions' solutions by the closure they invert (collisional_w_of_pressure, bed_nu_of_pressure).
-_POSITIVE_ROOTS: dict[sp.Expr, sp.Expr] = {}
+# One root per bed pressure closure: every variant has the same (2.12), so it is solved once, not per model.
+@functools.cache
+def _bed_nu_root(pressure: sp.Expr) -> sp.Expr:
+    (root,) = sp.solve(sp.Eq(pressure, P_bed), nu_s)
+    return root
 
 
 def bed_nu_of_pressure():
     """nu with p_bed(nu, w) = P_bed (2.12): linear in nu."""
-    pressure = c.pressure_bed(nu_s, c.w, c.e_n, c.nu_c, c.k_n)
-    if pressure not in _POSITIVE_ROOTS:
-        (_POSITIVE_ROOTS[pressure],) = sp.solve(sp.Eq(pressure, P_bed), nu_s)
-    return _POSITIVE_ROOTS[pressure]
+    return _bed_nu_root(c.pressure_bed(nu_s, c.w, c.e_n, c.nu_c, c.k_n))
 
 
 def bed_surface_pressure():

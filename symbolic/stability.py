@@ -28,6 +28,7 @@ a polynomial in K whose coefficients are real.
 
 from __future__ import annotations
 
+import functools
 from contextlib import contextmanager
 from dataclasses import dataclass
 
@@ -295,12 +296,6 @@ q_sym = sp.Symbol("q", real=True)
 gd_sym = sp.Symbol("gd", nonnegative=True)
 
 
-def _partials(expr: sp.Expr) -> list[sp.Expr]:
-    """(f, f_n, f_T, f_nn, f_nT, f_TT) of an expression in c.nu and Tsym."""
-    n, T = c.nu, Tsym
-    return [expr, sp.diff(expr, n), sp.diff(expr, T), sp.diff(expr, n, 2), sp.diff(expr, n, T), sp.diff(expr, T, 2)]
-
-
 #: g0 and its first three derivatives in nu, as symbols: the collisional kernels are generated in them
 #: (compact expressions, quick common-subexpression elimination) and a small kernel computes them.
 G0_ORDER = 3
@@ -340,18 +335,17 @@ def g0_symbols_back(expr: sp.Expr) -> sp.Expr:
     return out
 
 
-#: _partials by expression: with g0 a function, the material functions are the same for every g0 closure.
-_PARTIALS: dict[sp.Expr, list[sp.Expr]] = {}
+# One set of partials per expression, shared by every model: with g0 a function they do not depend on its closure.
+@functools.cache
+def _partials_of(e: sp.Expr) -> tuple[sp.Expr, ...]:
+    n, T = c.nu, Tsym
+    out = [e, sp.diff(e, n), sp.diff(e, T), sp.diff(e, n, 2), sp.diff(e, n, T), sp.diff(e, T, 2)]
+    return tuple(g0_symbols_back(x) for x in out)
 
 
 def _partials(expr: sp.Expr) -> list[sp.Expr]:
-    """(f, f_n, f_T, f_nn, f_nT, f_TT) of an expression in c.nu and Tsym (g0 as G0D symbols)."""
-    n, T = c.nu, Tsym
-    e = in_g0_symbols(expr)
-    if e not in _PARTIALS:
-        out = [e, sp.diff(e, n), sp.diff(e, T), sp.diff(e, n, 2), sp.diff(e, n, T), sp.diff(e, T, 2)]
-        _PARTIALS[e] = [g0_symbols_back(x) for x in out]
-    return list(_PARTIALS[e])
+    """(f, f_n, f_T, f_nn, f_nT, f_TT) of an expression in c.nu and Tsym (g0 as G0D symbols); a new list each call."""
+    return list(_partials_of(in_g0_symbols(expr)))
 
 
 def collisional_material() -> list[sp.Expr]:

@@ -8,7 +8,7 @@ from . import bed, closures, collisional, plane_shear, wall
 
 __all__ = ['bed', 'closures', 'collisional', 'plane_shear', 'wall']
 MODEL = 'ekt'
-MODEL_HASH = 'fcf4f9fa32bf335e'
+MODEL_HASH = '4a8c4b71145ff8eb'
 
 #: The components a model name may join with '+', in canonical order; 'ekt' alone is the paper's model.
 COMPONENTS = ('kt', 'torquato', 'johnson-jackson')
@@ -16,12 +16,12 @@ COMPONENTS = ('kt', 'torquato', 'johnson-jackson')
 #: region parameters (e_n, eps, k_n, nu_c), and the module of ektdae/_generated/ of each kind (models with
 #: the same closures where a kind depends on them share its module).
 MODELS = {
-    'ekt': {'model_hash': 'fcf4f9fa32bf335e', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional', 'bed': 'bed', 'wall': 'wall', 'closures': 'closures', 'plane_shear': 'plane_shear'}},
-    'kt': {'model_hash': 'a4a3a001b731e966', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_kt', 'bed': 'bed', 'wall': 'wall_kt', 'closures': 'closures_kt', 'plane_shear': 'plane_shear_kt'}},
-    'torquato': {'model_hash': 'd2c9bfaa9568b21a', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_torquato', 'bed': 'bed', 'wall': 'wall_torquato', 'closures': 'closures_torquato', 'plane_shear': 'plane_shear_torquato'}},
-    'johnson-jackson': {'model_hash': '52dece69f6ad8c7c', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional', 'bed': 'bed', 'wall': 'wall_johnson_jackson', 'closures': 'closures_johnson_jackson', 'plane_shear': 'plane_shear'}},
-    'kt+torquato': {'model_hash': '96eb84ae17c3507c', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_kt_torquato', 'bed': 'bed', 'wall': 'wall_kt_torquato', 'closures': 'closures_kt_torquato', 'plane_shear': 'plane_shear_kt_torquato'}},
-    'kt+johnson-jackson': {'model_hash': 'c2e5a60d993104c0', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_kt', 'bed': 'bed', 'wall': 'wall_johnson_jackson', 'closures': 'closures_kt_johnson_jackson', 'plane_shear': 'plane_shear_kt'}},
-    'torquato+johnson-jackson': {'model_hash': '866d70219d9574c7', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_torquato', 'bed': 'bed', 'wall': 'wall_torquato_johnson_jackson', 'closures': 'closures_torquato_johnson_jackson', 'plane_shear': 'plane_shear_torquato'}},
-    'kt+torquato+johnson-jackson': {'model_hash': '3a71322a953e933c', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_kt_torquato', 'bed': 'bed', 'wall': 'wall_torquato_johnson_jackson', 'closures': 'closures_kt_torquato_johnson_jackson', 'plane_shear': 'plane_shear_kt_torquato'}},
+    'ekt': {'model_hash': '4a8c4b71145ff8eb', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional', 'bed': 'bed', 'wall': 'wall', 'closures': 'closures', 'plane_shear': 'plane_shear'}},
+    'kt': {'model_hash': 'ab6a2f154b11f6ae', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_kt', 'bed': 'bed', 'wall': 'wall_kt', 'closures': 'closures_kt', 'plane_shear': 'plane_shear_kt'}},
+    'torquato': {'model_hash': 'a3fde859139c8b5d', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_torquato', 'bed': 'bed', 'wall': 'wall_torquato', 'closures': 'closures_torquato', 'plane_shear': 'plane_shear_torquato'}},
+    'johnson-jackson': {'model_hash': '19b170254e909867', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional', 'bed': 'bed', 'wall': 'wall_johnson_jackson', 'closures': 'closures_johnson_jackson', 'plane_shear': 'plane_shear'}},
+    'kt+torquato': {'model_hash': '95b5a72f9a623ff8', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_kt_torquato', 'bed': 'bed', 'wall': 'wall_kt_torquato', 'closures': 'closures_kt_torquato', 'plane_shear': 'plane_shear_kt_torquato'}},
+    'kt+johnson-jackson': {'model_hash': '58d4e84089d97fd6', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_kt', 'bed': 'bed', 'wall': 'wall_johnson_jackson', 'closures': 'closures_kt_johnson_jackson', 'plane_shear': 'plane_shear_kt'}},
+    'torquato+johnson-jackson': {'model_hash': '82851753efe8a8e4', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_torquato', 'bed': 'bed', 'wall': 'wall_torquato_johnson_jackson', 'closures': 'closures_torquato_johnson_jackson', 'plane_shear': 'plane_shear_torquato'}},
+    'kt+torquato+johnson-jackson': {'model_hash': '8fcd74ec1c3cd325', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_kt_torquato', 'bed': 'bed', 'wall': 'wall_torquato_johnson_jackson', 'closures': 'closures_kt_torquato_johnson_jackson', 'plane_shear': 'plane_shear_kt_torquato'}},
 }

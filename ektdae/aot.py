@@ -24,6 +24,7 @@ from __future__ import annotations
 import contextlib
 import importlib.machinery
 import importlib.util
+import inspect
 import io
 import os
 import warnings
@@ -118,4 +119,6 @@ def _with_parameters(module: ModuleType) -> tuple[Callable, ...]:
     def events(t, y, yp, ev, ud):
         events_c(t, y, yp, ev, ud)
 
+    for wrapper in (residual, jacobian, events):  # read at every IDA built (~80 per solve): computed once here
+        wrapper.__signature__ = inspect.signature(wrapper)
     return residual, jacobian, events, module.extras_rows

@@ -58,7 +58,10 @@ class Job:
     """One unit of work: func(**kwargs) -> xr.Dataset, stored under key.
 
     func must be importable at module level (it is pickled to the workers) and kwargs picklable.
-    label is what progress and logs show; record is JSON-able and written with a failure.
+    label is what progress and logs show; record is JSON-able and written with a failure. fingerprint: the
+    attrs a stored result (or the record of a failure) must hold, equal as text, to be reused on resume, e.g.
+    ``{"model_hash": params.kernels.model_hash}``: a result computed before a change of the model is stale and
+    computed again, not passed off as the current model's.
     """
 
     key: str
@@ -66,6 +69,7 @@ class Job:
     kwargs: dict[str, Any] = field(default_factory=dict)
     label: str = ""
     record: dict[str, Any] = field(default_factory=dict)
+    fingerprint: dict[str, str] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if not self.key or "/" in self.key or self.key.startswith("."):
@@ -187,6 +191,7 @@ class Store:
                 "key": job.key,
                 "label": job.label,
                 **job.record,
+                **job.fingerprint,
                 "reason": out.reason,
                 "message": out.message,
                 "wall_time_s": out.wall_time_s,
@@ -209,24 +214,42 @@ class Store:
         except (json.JSONDecodeError, KeyError, TypeError) as exc:
             raise ValueError(f"{self.failed(key)} is not a readable failure record ({exc})") from exc
 
-    def verify(self, keys: Sequence[str], retry_failed: bool = False) -> dict[str, Outcome]:
-        """Read every stored result of keys up front; an unreadable file is removed (with a warning).
+    def verify(self, jobs: Sequence[Job], retry_failed: bool = False) -> dict[str, Outcome]:
+        """Read every stored result of the jobs up front; an unreadable file is removed (with a warning), and
+        so is a stale one (its attrs or failure record do not hold the job's fingerprint; logged).
 
-        Returns the readable outcomes; the jobs whose file was unreadable are then computed again.
+        Returns the readable outcomes; the jobs whose file was unreadable or stale are then computed again.
         """
         found: dict[str, Outcome] = {}
-        for key in dict.fromkeys(keys):
-            st = self.status(key, retry_failed)
+        for job in {j.key: j for j in jobs}.values():
+            st = self.status(job.key, retry_failed)
             if st is None:
                 continue
+            bad = self.nc(job.key) if st == "ok" else self.failed(job.key)
             try:
-                found[key] = self.load(key)
+                out = self.load(job.key)
             except (ValueError, OSError) as exc:
-                bad = self.nc(key) if st == "ok" else self.failed(key)
                 log.warning("%s is truncated or unreadable (%s); computing it again", bad, one_line(exc, MESSAGE_CHARS))
+                out = None
+            if out is not None and (stale := _stale(job, out, bad)):
+                log.info("%s was computed with %s; computing it again", bad, stale)
+                out = None
+            if out is None:
                 with contextlib.suppress(FileNotFoundError):
                     bad.unlink()
+                continue
+            found[job.key] = out
         return found
+
+
+def _stale(job: Job, out: Outcome, path: Path) -> str:
+    """What of the job's fingerprint a stored outcome does not hold ("" if it holds all of it)."""
+    if out.ok:
+        have = out.ds.attrs if out.ds is not None else {}
+    else:
+        have = json.loads(path.read_text())
+    wrong = [f"{k} {have.get(k)!r} (now {v!r})" for k, v in job.fingerprint.items() if str(have.get(k)) != str(v)]
+    return ", ".join(wrong)
 
 
 #: The longest message a log line or a failure record of a job keeps.
@@ -328,7 +351,7 @@ def _run_in(st: Store, jobs, workers, scheduler, resume, retry_failed, progress,
                 "or remove the directory"
             )
         unique = list({j.key: j for j in jobs}.values())
-        results = st.verify([j.key for j in unique], retry_failed) if resume else {}
+        results = st.verify(unique, retry_failed) if resume else {}
         todo = [j for j in unique if j.key not in results]
         n_ok = sum(o.ok for o in results.values())
         if results:

@@ -163,7 +163,8 @@ def _job(spec: dict[str, Any]) -> Job:
         "point": _jsonable(spec["at"]),
         "spec": _jsonable({k: v for k, v in spec.items() if k not in ("key", "at")}),
     }
-    return Job(spec["key"], run_point, {"spec": spec}, label=_describe(spec["at"]), record=record)
+    model = {"model_hash": Params(**spec["params"]).kernels.model_hash}  # a point of another model is not reused
+    return Job(spec["key"], run_point, {"spec": spec}, label=_describe(spec["at"]), record=record, fingerprint=model)
 
 
 def _describe(at: dict[str, float]) -> str:

@@ -50,7 +50,7 @@ def run_figures(
     check_writable(out / "REPORT.md")
     runs = list(dict.fromkeys(r.as_quick(quick) for n in names for r in FIGURES[n].runs))
     outcomes = run_jobs(
-        [Job(r.name, compute, {"run": r}, label=r.name) for r in runs],
+        [Job(r.name, compute, {"run": r}, label=r.name, fingerprint={"model_hash": r.model_hash}) for r in runs],
         out / "data",
         workers=jobs,
         resume=True,

@@ -249,7 +249,10 @@ def _closure_variants(results: Results) -> Section:
         if d is not None:
             cells = [f"{float(d.nu_bar):.4f}", f"{float(d.h2):.3f}", f"{float(d.p):.4f}"]
         qmax = f"{float(tr.Q_max):.2f}" if tr is not None else "failed"
-        lines.append(_row([m, Params(model=m).kernels.model_hash, *cells, qmax]))
+        # the hash the results were computed with (the same for both, runner.Job.fingerprint), else today's
+        done = next((x for x in (d, tr) if x is not None), None)
+        model_hash = done.attrs["model_hash"] if done is not None else Params(model=m).kernels.model_hash
+        lines.append(_row([m, model_hash, *cells, qmax]))
     return Section(lines)
 
 

@@ -36,6 +36,14 @@ class Run:
         q = f"_Q{self.Q:g}_{self.branch}" if self.kind == "solve" else ""
         return f"{self.kind}_R{self.R:g}{q}{'_' + pp if pp else ''}{'_quick' if self.quick else ''}"
 
+    @property
+    def model_hash(self) -> str:
+        """The hash of the model the run is computed with (its results record it; a stored one of another
+        model is not reused, `runner.Job.fingerprint`)."""
+        import ektdae
+
+        return ektdae.Params(**dict(self.params)).kernels.model_hash
+
     def as_quick(self, quick: bool) -> Run:
         """This run as computed by a quick invocation (traces coarser; solves unchanged)."""
         return replace(self, quick=quick) if self.kind == "trace" else self

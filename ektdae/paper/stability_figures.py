@@ -83,7 +83,8 @@ def _jobs(names: list[str], results: Results):
             ds = results.get(run)
             if ds is not None:
                 kw = {"base": ds, "k": K_LINE, "method": "dense", "check": True}
-                jobs.append(Job(_branch_key(run), compute_stability, kw, label=f"stability {label}"))
+                model = {"model_hash": ds.attrs["model_hash"]}  # the base state's: a spectrum of another is stale
+                jobs.append(Job(_branch_key(run), compute_stability, kw, label=f"stability {label}", fingerprint=model))
     tr = results.get(FAMILY) if "stability-map" in names else None
     if tr is not None:
         keep = np.unique(np.r_[np.arange(0, tr.sizes["point"], MAP_STRIDE), tr.sizes["point"] - 1])
@@ -96,7 +97,8 @@ def _jobs(names: list[str], results: Results):
                   "functions": 0}  # fmt: skip
             first, last = int(keep[start]), int(keep[start + part.sizes["point"] - 1])  # the family's own indices
             key = f"stability_{FAMILY.as_quick(results.quick).name}_{tag}_points{first}-{last}"
-            jobs.append(Job(key, compute_stability, kw, label=f"stability map {start}"))
+            model = {"model_hash": tr.attrs["model_hash"]}
+            jobs.append(Job(key, compute_stability, kw, label=f"stability map {start}", fingerprint=model))
     return jobs
 
 

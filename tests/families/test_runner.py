@@ -49,3 +49,28 @@ def test_duplicate_jobs_run_once_and_bad_arguments_are_refused(tmp_path):
     (tmp_path / "file").write_text("")
     with pytest.raises(ValueError, match="not a directory"):
         run([job], tmp_path / "file")
+
+
+
+def test_a_stored_result_of_another_model_is_computed_again(tmp_path, caplog):
+    """Resume reuses a result only where it holds the job's fingerprint (the model's hash): one computed before
+    a change of the model is stale, computed again and logged, never passed off as the current model's."""
+    store = tmp_path / "s"
+    now = ektdae.Params().kernels.model_hash
+
+    def jobs(model_hash: str) -> list[Job]:
+        fp = {"model_hash": model_hash}
+        return [Job("a", ektdae.solve, {"R": 5.0, "p": 2.0}, fingerprint=fp),
+                Job("b", ektdae.solve, {"R": 5.0, "Q": 1e6}, fingerprint=fp)]  # fmt: skip
+
+    first = run(jobs(now), store, workers=1, progress=False)
+    assert first["a"].ok and first["a"].ds.attrs["model_hash"] == now and not first["b"].ok
+    assert json.loads((store / "b.failed.json").read_text())["model_hash"] == now
+    same = run(jobs(now), store, resume=True, workers=1, progress=False)
+    assert same["a"].reused and same["b"].reused
+
+    with caplog.at_level("INFO", logger="ektdae"):
+        again = run(jobs("another"), store, resume=True, workers=1, progress=False)
+    assert not again["a"].reused and again["a"].ok and not again["b"].reused
+    assert f"model_hash {now!r} (now 'another')" in caplog.text
+    assert json.loads((store / "b.failed.json").read_text())["model_hash"] == "another"

@@ -74,7 +74,7 @@ def test_registered_for_make_run_but_not_the_main_job():
 def test_a_stored_map_of_other_settings_is_never_reused(monkeypatch):
     """The map's job keys carry its settings and the family's own point indices, so that `make run`'s
     resume cannot put spectra of other wavenumbers or other points (an older K_MAP or MAP_STRIDE) in the map."""
-    family = xr.Dataset({"p": ("point", np.linspace(1.0, 9.0, 9))})
+    family = xr.Dataset({"p": ("point", np.linspace(1.0, 9.0, 9))}, attrs={"model_hash": "0123456789abcdef"})
     res = Results({sf.FAMILY: family})
 
     def keys() -> list[str]:
@@ -82,6 +82,8 @@ def test_a_stored_map_of_other_settings_is_never_reused(monkeypatch):
 
     now = keys()
     assert all(k.startswith(f"stability_{sf.FAMILY.name}_") for k in now)
+    # and a stored map of another model (the family's hash) is stale on resume (runner.Job.fingerprint)
+    assert all(j.fingerprint == {"model_hash": "0123456789abcdef"} for j in sf._jobs(["stability-map"], res))
     assert now[0].endswith("_points0-3") and now[-1].endswith("_points8-8")
     monkeypatch.setattr(sf, "K_MAP", sf.K_MAP[:-1])
     assert set(keys()).isdisjoint(now)
@@ -99,7 +101,7 @@ def test_a_stored_spectrum_of_another_discretisation_is_never_reused(monkeypatch
     import importlib
 
     api = importlib.import_module("ektdae.stability.api")
-    family = xr.Dataset({"p": ("point", np.linspace(1.0, 9.0, 9))})
+    family = xr.Dataset({"p": ("point", np.linspace(1.0, 9.0, 9))}, attrs={"model_hash": "0123456789abcdef"})
     res = Results({sf.FAMILY: family})
     before = [j.key for j in sf._jobs(["stability-map"], res)], sf._branch_key(sf.HIGH)
     assert "n=32" in api.DISCRETISATION and str(api.DEGREE_LADDER) in api.DISCRETISATION

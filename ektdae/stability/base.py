@@ -104,8 +104,37 @@ def _finite(name: str, value: float) -> float:
     return v
 
 
+def verified(steady: Steady, model_hash: object, where: str) -> Steady:
+    """The steady solution, once it is shown to be one of today's model (ValueError naming what fails): it was
+    computed with today's kernels of its model (the recorded model hash), and its shooting unknowns,
+    re-integrated at its tolerances, solve the shooting equations to root_tol with its recorded p and Q. A
+    spectrum about anything else would be labelled with a state it is not about."""
+    today = steady.params.kernels.model_hash
+    if str(model_hash) != today:
+        raise ValueError(
+            f"{where} was computed with model hash {model_hash!r}, not today's {today!r} of model "
+            f"{steady.params.model!r}: solve it again"
+        )
+    ev = steady.system().evaluate(steady.X, jac=False)
+    if ev.failure is not None:
+        raise ValueError(
+            f"{where}: the re-integration at its shooting unknowns failed ({ev.failure}): not a steady solution"
+        )
+    if not ev.max_residual < steady.tol.root_tol:
+        raise ValueError(
+            f"{where}: its shooting unknowns do not solve the steady equations (residual {ev.max_residual:.3g} >= "
+            f"root_tol {steady.tol.root_tol:g}): not a steady solution"
+        )
+    if not (math.isclose(ev.Q, steady.Q, rel_tol=1e-8) and math.isclose(math.exp(ev.lnP), steady.p, rel_tol=1e-9)):
+        raise ValueError(
+            f"{where}: its shooting unknowns give Q = {ev.Q:.10g}, p = {math.exp(ev.lnP):.10g}, not the recorded "
+            f"Q = {steady.Q:.10g}, p = {steady.p:.10g}: not a steady solution"
+        )
+    return steady
+
+
 def steady_of(ds: xr.Dataset) -> Steady:
-    """The steady solution held by a solve Dataset (ValueError if it is not one)."""
+    """The steady solution held by a solve Dataset (ValueError if it is not one, `verified`)."""
     if not isinstance(ds, xr.Dataset):
         raise ValueError(f"ds must be an xarray.Dataset from ektdae.solve or ektdae.trace, not {type(ds).__name__}")
     a = ds.attrs
@@ -119,16 +148,18 @@ def steady_of(ds: xr.Dataset) -> Steady:
         raise ValueError("ds: its shooting unknowns are not finite: not a steady solution")
     segments = json.loads(a["segments"]) if isinstance(a["segments"], str) else list(a["segments"])
     tangent = np.asarray(a["shooting_tangent"], dtype=float) if "shooting_tangent" in a else None
-    return Steady(
+    steady = Steady(
         params_of(ds), _finite("R", a["R"]), X, bool(int(a["has_bed"])), (int(segments[0]), int(segments[1])),
         Tolerances(rtol=float(a["ida_rtol"]), atol=float(a["ida_atol"]), root_tol=float(a["root_tol"])),
         np.asarray(a["state_scales"], dtype=float), _finite("p", ds["p"]), _finite("Q", ds["Q"]),
         _finite("nu_bar", ds["nu_bar"]), _finite("h2", ds["h2"]), tangent, str(a.get("branch", "")),
     )  # fmt: skip
+    return verified(steady, a.get("model_hash"), "ds")
 
 
 def steady_points(tr: xr.Dataset) -> list[Steady]:
-    """The steady solutions of a trace Dataset, point by point (it keeps each point's shooting unknowns)."""
+    """The steady solutions of a trace Dataset, point by point (it keeps each point's shooting unknowns), each
+    `verified`."""
     a = tr.attrs
     if "shooting_unknowns" not in tr:
         raise ValueError("the trace Dataset keeps no shooting unknowns (made by an older ektdae): re-run the trace")
@@ -142,13 +173,12 @@ def steady_points(tr: xr.Dataset) -> list[Steady]:
         X = np.asarray(pt["shooting_unknowns"].values, dtype=float)
         X = X[np.isfinite(X)]
         tangent = np.asarray(pt["shooting_tangent"].values, dtype=float)[: len(X)]
-        out.append(
-            Steady(
-                prm, float(a["R"]), X, bool(int(pt["has_bed"])), (int(segments[0]), int(segments[1])), tol,
-                np.asarray(pt["state_scales"].values, dtype=float), float(pt["p"]), float(pt["Q"]),
-                float(pt["nu_bar"]), float(pt["h2"]), tangent, str(pt["branch"].values),
-            )
+        steady = Steady(
+            prm, float(a["R"]), X, bool(int(pt["has_bed"])), (int(segments[0]), int(segments[1])), tol,
+            np.asarray(pt["state_scales"].values, dtype=float), float(pt["p"]), float(pt["Q"]),
+            float(pt["nu_bar"]), float(pt["h2"]), tangent, str(pt["branch"].values),
         )  # fmt: skip
+        out.append(verified(steady, a.get("model_hash"), f"the trace's point {i}"))
     return out
 
 

@@ -161,6 +161,25 @@ def test_not_a_steady_solution_is_refused(low_no_bed):
         ektdae.stability(nan, k=0.1)
 
 
+def test_unknowns_that_do_not_solve_todays_model_are_refused(low_no_bed):
+    """A spectrum is only about a steady solution of today's model: unknowns moved off the solution (a file
+    edited by hand, or of another version) and a result of another model hash are refused, naming why."""
+    moved = low_no_bed.copy()
+    X = np.array(low_no_bed.attrs["shooting_unknowns"], dtype=float)
+    X[0] *= 1.01
+    moved.attrs = dict(low_no_bed.attrs, shooting_unknowns=X)
+    with pytest.raises(ValueError, match=r"ds: its shooting unknowns do not solve the steady equations \(residual"):
+        ektdae.stability(moved, k=0.1)
+    other = low_no_bed.copy()
+    other.attrs = dict(low_no_bed.attrs, model_hash="0000000000000000")
+    with pytest.raises(ValueError, match="model hash '0000000000000000', not today's"):
+        ektdae.stability(other, k=0.1)
+    wrong_q = low_no_bed.copy()
+    wrong_q["Q"] = low_no_bed["Q"] * (1 + 1e-6)
+    with pytest.raises(ValueError, match="not the recorded"):
+        ektdae.stability(wrong_q, k=0.1)
+
+
 def test_operator_has_no_algebraic_row_left(low_no_bed):
     """After the elimination B is the identity: every eigenvalue of the reduced problem is finite."""
     disc = discretise(base_state(low_no_bed, 12), 0.1, "symmetric")

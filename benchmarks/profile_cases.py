@@ -39,7 +39,7 @@ STAGES = [
     (chute, "build_record"),
     (chute, "check"),
     (families, "_trace_dataset"),
-    (families, "build_dataset"),
+    (families, "build_record"),
     (solution, "_segment_profile"),
 ]
 

@@ -32,6 +32,8 @@ from .params import Params
 if TYPE_CHECKING:
     import xarray as xr
 
+    from .record import Record
+
 KIND_SOLVE = "solve"
 KIND_TRACE = "trace"
 KIND_SWEEP = "sweep"
@@ -213,8 +215,8 @@ def common_r() -> np.ndarray:
     return np.linspace(0.0, 1.0, N_R)
 
 
-def profiles_on_r(ds: xr.Dataset, r: np.ndarray | None = None) -> dict[str, np.ndarray]:
-    """The PROFILES of a solve Dataset interpolated onto r (default common_r()), and its region there."""
+def profiles_on_r(ds: xr.Dataset | Record, r: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """The PROFILES of a solve Dataset (or Record) interpolated onto r (default common_r()), and its region there."""
     r = common_r() if r is None else np.asarray(r, dtype=float)
     rr = ds["r"].values
     out = {k: np.interp(r, rr, ds[k].values) for k in PROFILES}
@@ -278,7 +280,7 @@ def params_of(ds: xr.Dataset) -> Params:
 @dataclass(frozen=True)
 class StoredSolution:
     """What a solve Dataset records of its shooting solution: the attrs that warm starts and `check` read
-    (written by `solution.build_dataset`), parsed in this one place."""
+    (written by `solution.build_record`), parsed in this one place."""
 
     R: float
     has_bed: bool

@@ -35,7 +35,7 @@ from .inputs import check_R, check_segments
 from .params import Params
 from .point import FamilyPoint
 from .progress import bar, logger
-from .solution import build_dataset
+from .solution import build_record
 from .tolerances import Tolerances
 from .walk import STEEP
 
@@ -340,10 +340,10 @@ def _trace_dataset(tr: Tracer, points: list[FamilyPoint], fold, onset, stop_reas
     profiles: dict[str, list] = {k: [] for k in PROFILES}
     regions = []
     for pt in allpts:
-        ds = build_dataset(pt.nr, tr.params, tr.tol, "n/a (trace point)", 0.0, dlnQ_dlnp=pt.dlnQ_dlnp)
-        check(ds, reintegrate=False)  # every point is verified like a solve (build_dataset re-integrated it)
-        rows.append({k: float(ds[k]) for k in SCALARS})
-        on_r = profiles_on_r(ds, r)
+        rec = build_record(pt.nr, tr.params, tr.tol, "n/a (trace point)", 0.0, dlnQ_dlnp=pt.dlnQ_dlnp)
+        check(rec, reintegrate=False)  # every point is verified like a solve (build_record re-integrated it)
+        rows.append({k: float(rec[k]) for k in SCALARS})
+        on_r = profiles_on_r(rec, r)
         for k in profiles:
             profiles[k].append(on_r[k])
         regions.append(on_r["region"])

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import math
-from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy import integrate as spi
@@ -20,9 +19,6 @@ from .shooting import Evaluation
 from .state import State
 from .tolerances import Tolerances
 from .walls import wall_quantities
-
-if TYPE_CHECKING:
-    import xarray as xr
 
 N_OUT = 201  # output points per segment (Simpson's rule for the means and balances)
 
@@ -87,7 +83,7 @@ def build_record(
     *,
     dlnQ_dlnp: float = math.nan,
 ) -> Record:
-    """Dense profiles of a converged shooting solution as a labelled Record (`build_dataset`: as a Dataset).
+    """Dense profiles of a converged shooting solution as a labelled Record (`Record.to_dataset`: as a Dataset).
 
     branch is what the solution was verified to be ("low", "high", or "n/a (p given)"); dlnQ_dlnp
     is d ln Q / d ln p at the solution (NaN where it was not computed).
@@ -110,19 +106,6 @@ def build_record(
     data["has_bed"] = ((), np.int8(nr.system.unknowns.has_bed))
     attrs = clean_attrs(_solve_attrs(nr, ev, params, tol, branch, wall_time))
     return annotate(Record(data, coords={"y": y, "r": ("y", y / R)}, attrs=attrs))
-
-
-def build_dataset(
-    nr: NewtonResult,
-    params: Params,
-    tol: Tolerances,
-    branch: str,
-    wall_time: float,
-    *,
-    dlnQ_dlnp: float = math.nan,
-) -> xr.Dataset:
-    """`build_record`'s solution as an xarray Dataset."""
-    return build_record(nr, params, tol, branch, wall_time, dlnQ_dlnp=dlnQ_dlnp).to_dataset()
 
 
 def _dense_evaluation(nr: NewtonResult) -> Evaluation:

@@ -32,7 +32,7 @@ from .errors import SolveError
 from .integrate import BED, COLLISIONAL, bed_pressure_at_surface, compile_region, region_kernels
 from .params import Params
 from .point import FamilyPoint
-from .shooting import Condition, ShootingSystem, problem
+from .shooting import Condition, Evaluation, ShootingSystem, problem
 from .state import N_STATE, State
 from .tolerances import Tolerances
 from .walls import wall_quantities, wall_residuals
@@ -275,19 +275,31 @@ def _check_reintegrated(ds: xr.Dataset, prm: Params, failures: list[str], verify
         return
     tol = Tolerances(rtol=st.rtol, atol=st.atol, root_tol=st.root_tol)
     system = ShootingSystem(prob, prm, tol, st.scales)
-    ev = system.evaluate(X, jac=False)
+    ev, found = reintegrated(system, X, Q, p)
+    failures.extend(found)
     if ev.failure is not None:
-        failures.append(f"re-integration at the stored unknowns failed: {ev.failure}")
         return
-    if not ev.max_residual < tol.root_tol:
-        failures.append(f"shooting residual {ev.max_residual:.3g} >= root_tol {tol.root_tol:g} at the stored unknowns")
-    if not math.isclose(ev.Q, Q, rel_tol=1e-8):
-        failures.append(f"re-integrated I(R) = {ev.Q:.10g} != Q = {Q:.10g}")
-    if not math.isclose(math.exp(ev.lnP), p, rel_tol=1e-9):
-        failures.append(f"re-integrated wall pressure {math.exp(ev.lnP):.10g} != p = {p:.10g}")
     if given == "Q" and not math.isclose(ev.Q, target, rel_tol=1e-7):
         return  # (named above) a Q that is not the one asked for has no label to verify
     _check_slope_and_branch(ds, prm, system, X, failures, verify_branch)
+
+
+def reintegrated(system: ShootingSystem, X: np.ndarray, Q: float, p: float) -> tuple[Evaluation, list[str]]:
+    """The shooting equations re-integrated at the stored unknowns X, and what they say against the stored
+    solution (nothing if it is one): the integration failed, the residual is not below root_tol, I(R) != Q
+    (1e-8), the wall pressure != p (1e-9)."""
+    ev = system.evaluate(X, jac=False)
+    if ev.failure is not None:
+        return ev, [f"re-integration at the stored unknowns failed: {ev.failure}"]
+    out = []
+    root_tol = system.tol.root_tol
+    if not ev.max_residual < root_tol:
+        out.append(f"shooting residual {ev.max_residual:.3g} >= root_tol {root_tol:g} at the stored unknowns")
+    if not math.isclose(ev.Q, Q, rel_tol=1e-8):
+        out.append(f"re-integrated I(R) = {ev.Q:.10g} != Q = {Q:.10g}")
+    if not math.isclose(math.exp(ev.lnP), p, rel_tol=1e-9):
+        out.append(f"re-integrated wall pressure {math.exp(ev.lnP):.10g} != p = {p:.10g}")
+    return ev, out
 
 
 def _check_slope_and_branch(ds, prm: Params, system: ShootingSystem, X, failures: list[str], verify: bool) -> None:

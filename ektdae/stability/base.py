@@ -18,6 +18,7 @@ import numpy as np
 import xarray as xr
 
 from .. import _generated
+from ..check import reintegrated
 from ..dataset import params_of
 from ..integrate import BED, COLLISIONAL, consistent_start, integrate_segment
 from ..params import Params
@@ -115,21 +116,9 @@ def verified(steady: Steady, model_hash: object, where: str) -> Steady:
             f"{where} was computed with model hash {model_hash!r}, not today's {today!r} of model "
             f"{steady.params.model!r}: solve it again"
         )
-    ev = steady.system().evaluate(steady.X, jac=False)
-    if ev.failure is not None:
-        raise ValueError(
-            f"{where}: the re-integration at its shooting unknowns failed ({ev.failure}): not a steady solution"
-        )
-    if not ev.max_residual < steady.tol.root_tol:
-        raise ValueError(
-            f"{where}: its shooting unknowns do not solve the steady equations (residual {ev.max_residual:.3g} >= "
-            f"root_tol {steady.tol.root_tol:g}): not a steady solution"
-        )
-    if not (math.isclose(ev.Q, steady.Q, rel_tol=1e-8) and math.isclose(math.exp(ev.lnP), steady.p, rel_tol=1e-9)):
-        raise ValueError(
-            f"{where}: its shooting unknowns give Q = {ev.Q:.10g}, p = {math.exp(ev.lnP):.10g}, not the recorded "
-            f"Q = {steady.Q:.10g}, p = {steady.p:.10g}: not a steady solution"
-        )
+    _, failures = reintegrated(steady.system(), steady.X, steady.Q, steady.p)
+    if failures:
+        raise ValueError(f"{where} is not a steady solution of its model: {'; '.join(failures)}")
     return steady
 
 

@@ -86,6 +86,7 @@ class Outcome:
     message: str = ""
     wall_time_s: float = math.nan
     reused: bool = False
+    stored: dict[str, Any] = field(default_factory=dict)  # a reused failure's record as read back
 
 
 # --- the worker side ------------------------------------------------------------------------------
@@ -210,6 +211,7 @@ class Store:
                 message=str(rec["message"]),
                 wall_time_s=float(rec.get("wall_time_s", math.nan)),
                 reused=True,
+                stored=rec,
             )
         except (json.JSONDecodeError, KeyError, TypeError) as exc:
             raise ValueError(f"{self.failed(key)} is not a readable failure record ({exc})") from exc
@@ -231,7 +233,7 @@ class Store:
             except (ValueError, OSError) as exc:
                 log.warning("%s is truncated or unreadable (%s); computing it again", bad, one_line(exc, MESSAGE_CHARS))
                 out = None
-            if out is not None and (stale := _stale(job, out, bad)):
+            if out is not None and (stale := _stale(job, out)):
                 log.info("%s was computed with %s; computing it again", bad, stale)
                 out = None
             if out is None:
@@ -242,12 +244,9 @@ class Store:
         return found
 
 
-def _stale(job: Job, out: Outcome, path: Path) -> str:
+def _stale(job: Job, out: Outcome) -> str:
     """What of the job's fingerprint a stored outcome does not hold ("" if it holds all of it)."""
-    if out.ok:
-        have = out.ds.attrs if out.ds is not None else {}
-    else:
-        have = json.loads(path.read_text())
+    have = out.ds.attrs if out.ok else out.stored
     wrong = [f"{k} {have.get(k)!r} (now {v!r})" for k, v in job.fingerprint.items() if str(have.get(k)) != str(v)]
     return ", ".join(wrong)
 

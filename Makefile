@@ -24,7 +24,7 @@ main: $(STAMP)
 	$(PY) -m ektdae figures --main --out outputs
 
 # generate --check (~30 s of one core) runs beside the suite under a fixed hash seed and records that it
-# passed (hash seed, source hash, digest of what it built): tests/unit/test_generate.py, which runs later,
+# passed (hash seed, source hash, digest of what it built): tests/symbolic/test_generate.py, which runs later,
 # counts a record that matches the sources and the committed kernels as its own generation under that seed
 # and generates only under its other seed (without one, under both). make test fails if either fails.
 GENERATE_RECORD := $(VENV)/generate-check.json

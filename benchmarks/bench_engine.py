@@ -23,10 +23,10 @@ import numpy as np
 from common import ROOT, Counter, floor_per_call, machine, write_section
 
 import ektdae
-from ektdae import integrate as ig
-from ektdae.params import Params
-from ektdae.shooting import Condition, ShootingSystem, problem
-from ektdae.tolerances import Tolerances
+from ektdae.engine import integrate as ig
+from ektdae.engine.shooting import Condition, ShootingSystem, problem
+from ektdae.engine.tolerances import Tolerances
+from ektdae.model.params import Params
 
 CASES = {  # solve arguments of the converged solutions whose shooting unknowns are re-evaluated
     "R=20 p=10 (no bed)": dict(R=20.0, p=10.0),
@@ -70,9 +70,9 @@ def system_for(ds, case: dict) -> tuple[ShootingSystem, np.ndarray]:
 
 def cold_start_seconds() -> dict:
     """Fresh processes: import, then the first integration, with the kernel cache as it is and with it empty (the
-    callbacks then built ahead of time, `ektdae.aot`, or with numba's cache where EKTDAE_AOT=0)."""
+    callbacks then built ahead of time, `ektdae.engine.aot`, or with numba's cache where EKTDAE_AOT=0)."""
     code = (
-        "import time; t0 = time.process_time(); import ektdae.integrate as ig; t1 = time.process_time();"
+        "import time; t0 = time.process_time(); import ektdae.engine.integrate as ig; t1 = time.process_time();"
         "import math, numpy as np; from ektdae import Params; P = Params();"
         "Y = ig.consistent_start(ig.COLLISIONAL, np.array([math.log(P.nu_c - 0.3), 0, 0, 0, 0]), math.log(5.0), P);"
         "ig.integrate_segment(ig.COLLISIONAL, Y, 0.0, 1.0, math.log(5.0), P);"

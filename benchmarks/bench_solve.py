@@ -26,8 +26,8 @@ import xarray as xr
 from common import Counter, floor_per_call, machine, timed, write_section
 
 import ektdae
-from ektdae import integrate as ig
-from ektdae.params import Params
+from ektdae.engine import integrate as ig
+from ektdae.model.params import Params
 
 #: issue 9's "today" column (2026-12-14, before the engine and shooting work), quoted
 TODAY = {

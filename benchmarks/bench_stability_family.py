@@ -1,5 +1,5 @@
 """Benchmark of the stability map as `make run` computes it: the leading modes along a family through
-`ektdae.runner` (chunks of MAP_CHUNK points in parallel worker processes, with the map's solver and modes).
+`ektdae.runs.runner` (chunks of MAP_CHUNK points in parallel worker processes, with the map's solver and modes).
 
     python benchmarks/bench_stability_family.py [--quick] [--points N] [--wavenumbers K] [--jobs J]
 
@@ -22,8 +22,8 @@ from common import HERE, machine
 
 import ektdae
 from ektdae.paper.stability_figures import MAP_CHUNK, MAP_METHOD, MAP_MODES, compute_stability
-from ektdae.runner import Job
-from ektdae.runner import run as run_jobs
+from ektdae.runs.runner import Job
+from ektdae.runs.runner import run as run_jobs
 
 
 def measure(points: int, wavenumbers: int, jobs: int, chunk: int) -> dict:

@@ -15,7 +15,7 @@ process. An installed package has its bytecode; so the command is also timed wit
 The parts of the command's time come from one more fresh process, in the order the command meets them
 (process time): the interpreter, the command line (ektdae.cli, the parser, Params), the libraries the solve
 needs (numpy, scipy via scikit-sundae, each apart; the command imports no xarray or pandas), ektdae's modules,
-the compiled callbacks (the extension modules built ahead of time, ektdae/aot.py), the rest of the import of
+the compiled callbacks (the extension modules built ahead of time, ektdae/engine/aot.py), the rest of the import of
 ektdae.chute (the solve path), the solve, its summary.
 The command is timed once more on numba's just-in-time path (``EKTDAE_AOT=0``: numba's start and its cache),
 the way it ran before.
@@ -64,11 +64,11 @@ print(w1 - w0, p1 - p0, w2 - w1, p2 - p1, w3 - w2, p3 - p2)
 PARTS = """
 import sys, time
 t = [time.process_time()]
-import ektdae.cli as cli
+import ektdae.cli.app as cli
 a = cli.build_parser().parse_args(SOLVE_ARGS)
 params = cli._params(a)
 t.append(time.process_time())
-cli._hide_dask()  # as the command does (ektdae.cli.run)
+cli._hide_dask()  # as the command does (ektdae.cli.app.run)
 import numpy
 t.append(time.process_time())
 import scipy.sparse
@@ -79,15 +79,15 @@ import sksundae.ida
 t.append(time.process_time())
 import scipy.integrate
 t.append(time.process_time())
-import ektdae.integrate
+import ektdae.engine.integrate
 t.append(time.process_time())
-from ektdae.compiled import compile_region, load_callbacks
-from ektdae.params import Params
+from ektdae.engine.compiled import compile_region, load_callbacks
+from ektdae.model.params import Params
 load_callbacks(Params())
 t.append(time.process_time())
-from ektdae.chute import solve_chute
+from ektdae.chute.solve import solve_chute
 t.append(time.process_time())
-from ektdae.regions import REGIONS, region_kernels
+from ektdae.model.regions import REGIONS, region_kernels
 aot = all(compile_region(region_kernels(r, Params()), r).ahead_of_time for r in REGIONS)
 numba = "numba" in sys.modules
 t.append(time.process_time())

@@ -1,6 +1,6 @@
 """The family of one chute by collocation (scipy.integrate.solve_bvp) used as a continuation (not a test).
 
-The formulation is that of tests/solver/test_collocation.py (copied, not imported): the same generated
+The formulation is that of tests/chute/test_collocation.py (copied, not imported): the same generated
 kernels in explicit ODE form instead of IDA's DAE form. In the collisional flow the state is
 (x, s, u, z, lw, I), x = ln(nu_c - nu), z = q / w^2, lw = ln w, with x' from (3.11) and lw' = w'/w from
 (3.16) (the kernels' extras); in the bed it is (nu, s, u, z, lw, I) with nu' from (3.19). Uniform pressure
@@ -25,13 +25,13 @@ from scipy.integrate import solve_bvp
 from ektdae._generated import bed as bedk
 from ektdae._generated import closures as cl
 from ektdae._generated import collisional as collk
-from ektdae.params import Params
-from ektdae.walls import wall_residuals
+from ektdae.model.params import Params
+from ektdae.model.walls import wall_residuals
 
 I_DLW = collk.EXTRAS.index("dlw")
 I_DNU = bedk.EXTRAS.index("dnu")
 #: solve_bvp's tolerance on the relative collocation residual; below ~5e-7 it stalls at the C0 points of
-#: the right-hand sides (nu = 0.4 in g0 (2.5)-(2.6), ell = 1 in (2.9)): tests/solver/test_collocation.py.
+#: the right-hand sides (nu = 0.4 in g0 (2.5)-(2.6), ell = 1 in (2.9)): tests/chute/test_collocation.py.
 BVP_TOL = 1e-6
 BC_TOL = 1e-8
 MAX_NODES = 100000
@@ -103,11 +103,11 @@ PYTHON = Kernels("Python (the generated math kernels, a loop over the nodes)", c
 
 
 def compiled_kernels() -> Kernels:
-    """The same node loops in numba, calling the package's own compiled kernels (ektdae.integrate.compile_region
+    """The same node loops in numba, calling the package's own compiled kernels (ektdae.engine.integrate.compile_region
     compiles every function of the generated modules): what solve_bvp costs without Python per node."""
     import numba
 
-    from ektdae import integrate as ig
+    from ektdae.engine import integrate as ig
 
     ig.compile_region(collk, ig.COLLISIONAL)
     ig.compile_region(bedk, ig.BED)

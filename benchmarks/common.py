@@ -1,6 +1,6 @@
 """Shared pieces of the benchmarks (not a test): the machine, the callback floor, call counters, timers.
 
-Every IDA run of ektdae goes through `ektdae.integrate._integrate_blocks` (integrate_segment and
+Every IDA run of ektdae goes through `ektdae.engine.integrate._integrate_blocks` (integrate_segment and
 integrate_segments look it up at call time), so one wrapper there counts every integration and the
 calls of its compiled callbacks (SegmentResult.nfev/njev/nevents, reported on a run's first block).
 `ShootingSystem.evaluate` is wrapped the same way to count the shooting residual and Jacobian
@@ -80,8 +80,8 @@ class Counter:
         self._saved: list[tuple[object, str, object]] = []
 
     def __enter__(self) -> Counter:
-        from ektdae import integrate as ig
-        from ektdae.shooting import ShootingSystem
+        from ektdae.engine import integrate as ig
+        from ektdae.engine.shooting import ShootingSystem
 
         blocks = ig._integrate_blocks
         evaluate = ShootingSystem.evaluate

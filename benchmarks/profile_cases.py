@@ -18,9 +18,10 @@ import time
 from common import machine
 
 import ektdae
-from ektdae import chute, families, guess, solution, walk
-from ektdae import integrate as ig
-from ektdae.params import Params
+from ektdae.chute import families, guess, solution, walk
+from ektdae.chute import solve as chute
+from ektdae.engine import integrate as ig
+from ektdae.model.params import Params
 
 CASES = {
     "solve(R=14, Q=150, branch='high')": lambda: ektdae.solve(R=14, Q=150.0, branch="high"),

@@ -170,8 +170,9 @@ def engine_table(sec: dict) -> list[str]:
     cs = sec["cold_start"]
     lines += [
         "",
-        f"Fresh process: `import ektdae.integrate` {cs['import_integrate_s_cached']:.2f} s; the first two integrations "
-        f"(collisional, bed) {cs['first_integrations_s_cached']:.2f} s with numba's cache in place, "
+        f"Fresh process: `import ektdae.engine.integrate` {cs['import_integrate_s_cached']:.2f} s; "
+        f"the first two integrations (collisional, bed) {cs['first_integrations_s_cached']:.2f} s "
+        "with numba's cache in place, "
         f"{cs['first_integrations_s_empty_cache']:.2f} s with an empty cache (compilation).",
     ]
     return lines

@@ -14,30 +14,30 @@ from typing import TYPE_CHECKING
 from ._version import __version__
 
 if TYPE_CHECKING:  # for type checkers and readers: what each public name is
-    from .check import check
-    from .dataset import open_dataset, params_of
+    from .chute.check import check
+    from .chute.families import trace
+    from .engine.tolerances import Tolerances
     from .errors import SolveError
-    from .families import trace
-    from .params import Params
-    from .plotting import plot
+    from .model.params import Params
+    from .results.dataset import open_dataset, params_of
+    from .runs.sweep import sweep
     from .solver import solve
     from .stability import stability
-    from .sweep import sweep
-    from .tolerances import Tolerances
+    from .views.plotting import plot
 
 #: public name -> the module that defines it
 _PUBLIC = {
-    "Params": "params",
+    "Params": "model.params",
     "SolveError": "errors",
-    "Tolerances": "tolerances",
-    "check": "check",
-    "open_dataset": "dataset",
-    "params_of": "dataset",
-    "plot": "plotting",
+    "Tolerances": "engine.tolerances",
+    "check": "chute.check",
+    "open_dataset": "results.dataset",
+    "params_of": "results.dataset",
+    "plot": "views.plotting",
     "solve": "solver",
     "stability": "stability",
-    "sweep": "sweep",
-    "trace": "families",
+    "sweep": "runs.sweep",
+    "trace": "chute.families",
 }
 
 __all__ = [
@@ -70,8 +70,8 @@ def __dir__() -> list[str]:
 
 
 class _Package(types.ModuleType):
-    """`ektdae.check`, `ektdae.stability` and `ektdae.sweep` are functions named like their modules: importing
-    the module sets the package attribute to the module, so the function is put back on access."""
+    """`ektdae.stability` is a function named like its subpackage: importing the subpackage sets the package
+    attribute to the module, so the function is put back on access."""
 
     def __getattribute__(self, name: str):
         value = super().__getattribute__(name)

@@ -47,7 +47,7 @@ class SolveError(RuntimeError):
 
 
 class Busy(RuntimeError):
-    """A store or an output is in use by another ektdae process (ektdae.runner's lock)."""
+    """A store or an output is in use by another ektdae process (ektdae.runs.runner's lock)."""
 
 
 def one_line(exc: BaseException, limit: int | None = None) -> str:

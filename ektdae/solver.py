@@ -10,10 +10,10 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from .chute import solve_chute
-from .integrate import load_callbacks
-from .params import Params
-from .tolerances import Tolerances
+from .chute.solve import solve_chute
+from .engine.integrate import load_callbacks
+from .engine.tolerances import Tolerances
+from .model.params import Params
 
 # the default model's compiled callbacks (a few ms from their extension modules, `aot`; numba's start where they
 # are not built ahead of time) and xarray's first Variable (which imports its duck-array modules, dask.array where
@@ -94,8 +94,8 @@ def solve(
 
 def _other_geometry(geometry, params, segments, tol, geometry_args, chute_args) -> xr.Dataset:
     """ektdae.solve for a geometry other than the chute: plane shear (ektdae.plane_shear)."""
-    from .plane_shear import GEOMETRY as PLANE_SHEAR  # here: a chute solve does not import it
-    from .plane_shear import solve_plane_shear
+    from .plane_shear.solve import GEOMETRY as PLANE_SHEAR  # here: a chute solve does not import it
+    from .plane_shear.solve import solve_plane_shear
 
     if geometry == "chute":
         raise ValueError(

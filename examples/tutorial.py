@@ -34,7 +34,7 @@ matplotlib.use("Agg")  # the tutorial writes PNG files; drop this line to get wi
 import matplotlib.pyplot as plt  # noqa: E402
 
 import ektdae  # noqa: E402
-from ektdae import compare  # noqa: E402
+from ektdae.views import compare
 
 QUICK = os.environ.get("EKTDAE_TUTORIAL_QUICK", "") not in ("", "0")
 OUT = Path.cwd()

@@ -18,17 +18,17 @@ if str(ROOT) not in sys.path:
 #: the longest files, longest first (process time of their tests and their child processes, docs/performance.md,
 #: 2026-12-18, after the torquato step budget and the single SymPy generation of test_generate)
 LONGEST_FIRST = (
-    "tests/eco/test_readme_examples.py",
-    "tests/property/test_solve_anywhere.py",
-    "tests/variants/test_variant_solves.py",
-    "tests/families/test_sweep.py",
-    "tests/property/test_branch_labels.py",
-    "tests/unit/test_generate.py",
-    "tests/eco/test_packaging.py",
+    "tests/project/test_readme_examples.py",
+    "tests/chute/test_solve_anywhere.py",
+    "tests/chute/test_variant_solves.py",
+    "tests/runs/test_sweep.py",
+    "tests/chute/test_branch_labels.py",
+    "tests/symbolic/test_generate.py",
+    "tests/project/test_packaging.py",
     "tests/cli/test_string_coordinates.py",
-    "tests/families/test_trace.py",
+    "tests/chute/test_trace.py",
     "tests/stability/test_stability_variants.py",
-    "tests/solver/test_engine_paths.py",
+    "tests/engine/test_engine_paths.py",
 )
 
 

@@ -1,7 +1,7 @@
 """The reproduction of the paper's EKT figures (2-15) and REPORT.md: a study built on ektdae's public API.
 
 `run_figures(out)` computes the solves and traces the figures need (`figures.FIGURES`) with
-`ektdae.runner` into `<out>/data/` (one netCDF per run, reused on the next invocation; failures are
+`ektdae.runs.runner` into `<out>/data/` (one netCDF per run, reused on the next invocation; failures are
 recorded with their reason and tried again), draws the figures (`<out>/figNN.png`) and writes
 `<out>/REPORT.md` (`report`). `ektdae figures` and `make run` call it.
 """
@@ -11,11 +11,11 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from ..files import check_writable
-from ..plotting import pyplot, save_figure
 from ..progress import logger
-from ..runner import Job
-from ..runner import run as run_jobs
+from ..results.files import check_writable
+from ..runs.runner import Job
+from ..runs.runner import run as run_jobs
+from ..views.plotting import pyplot, save_figure
 from .figures import FIGURES, MAIN_JOB, Figure, Results, RunFailed, png_name
 from .report import write_report
 from .runs import Run, compute

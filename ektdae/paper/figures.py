@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
-from ..plotting import draw_family, plot_families, plot_profiles, pyplot
+from ..views.plotting import draw_family, plot_families, plot_profiles, pyplot
 from .runs import (
     E_N_CASES,
     K_N_CASES,

@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from ..dataset import params_of
-from ..files import write_text
-from ..params import Params
+from ..model.params import Params
+from ..results.dataset import params_of
+from ..results.files import write_text
 from .figures import FAMILY, FIG02, FIG08, FIG09, FIG10, VARIANT_51, VARIANT_FAMILIES, Results
 from .runs import E_N_CASES, MAT_51, MU_CASES, R_FAMILY, SECTION_51, VARIANTS, solve_run
 from .stability_figures import stability_section

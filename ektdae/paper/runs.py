@@ -58,7 +58,7 @@ def trace_run(R: float, **params: float | str) -> Run:
 
 
 def compute(run: Run) -> xr.Dataset:
-    """One run, with ektdae's public API (a job of ektdae.runner: module level, so that it pickles)."""
+    """One run, with ektdae's public API (a job of ektdae.runs.runner: module level, so that it pickles)."""
     import ektdae
 
     params = ektdae.Params(**dict(run.params))

@@ -6,7 +6,7 @@
   curve, the fold and the bed onset;
 - `stability-modes`: the leading eigenfunctions of those two solutions at a few k.
 
-The spectra are computed with `ektdae.stability` as jobs of `ektdae.runner` (one netCDF each in
+The spectra are computed with `ektdae.stability` as jobs of `ektdae.runs.runner` (one netCDF each in
 <out>/data/, reused on the next invocation): dense spectra with the convergence estimate for the two
 solutions, the leading modes of every point of the family (the library's default solver: dense,
 measured faster than shift-invert at these sizes), in chunks of points that run in parallel.
@@ -19,7 +19,7 @@ import hashlib
 import numpy as np
 import xarray as xr
 
-from ..stability_plot import draw_eigenfunction, draw_growth, draw_map, draw_phase_speed, verdict
+from ..stability.plot import draw_eigenfunction, draw_growth, draw_map, draw_phase_speed, verdict
 from .figures import Figure, Results, RunFailed
 from .runs import solve_run, trace_run
 
@@ -75,7 +75,7 @@ def compute_stability(
 
 def _jobs(names: list[str], results: Results):
     """The stability jobs the requested figures need, from the computed runs (skipped where a run failed)."""
-    from ..runner import Job
+    from ..runs.runner import Job
 
     jobs = []
     if {"stability", "stability-modes"} & set(names):  # (the REPORT table comes with them)
@@ -105,7 +105,7 @@ def _jobs(names: list[str], results: Results):
 def compute_all(names: list[str], results: Results, store, jobs: int | None, progress: bool) -> dict[str, str]:
     """Run the stability jobs into the store; put their Datasets on `results.stability` (by key: the branch
     label or "map"); return the failures (key -> reason) for REPORT.md."""
-    from ..runner import run as run_jobs
+    from ..runs.runner import run as run_jobs
 
     todo = _jobs(names, results)
     results.stability = {}
@@ -132,7 +132,7 @@ def _need(results: Results, key: str) -> xr.Dataset:
 
 
 def _pyplot():
-    from ..plotting import pyplot
+    from ..views.plotting import pyplot
 
     return pyplot()
 

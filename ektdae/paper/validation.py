@@ -20,10 +20,10 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from ..dataset import write_netcdf, write_text
-from ..params import Params
-from ..plane_shear import BUMPY, ImposedWall, full_gap, solve_plane_shear
-from ..plotting import pyplot, save_figure
+from ..model.params import Params
+from ..plane_shear.solve import BUMPY, ImposedWall, full_gap, solve_plane_shear
+from ..results.dataset import write_netcdf, write_text
+from ..views.plotting import pyplot, save_figure
 
 CASE = "vescovi2014"
 #: The gap and the mean volume fraction of the DEM run (the data's README).

@@ -18,13 +18,13 @@ import numpy as np
 import xarray as xr
 
 from .. import _generated
-from ..check import reintegrated
-from ..dataset import params_of
-from ..integrate import BED, COLLISIONAL, consistent_start, integrate_segment
-from ..params import Params
-from ..shooting import Condition, ShootingSystem, problem
-from ..state import State
-from ..tolerances import Tolerances
+from ..chute.check import reintegrated
+from ..engine.integrate import BED, COLLISIONAL, consistent_start, integrate_segment
+from ..engine.shooting import Condition, ShootingSystem, problem
+from ..engine.tolerances import Tolerances
+from ..model.params import Params
+from ..model.state import State
+from ..results.dataset import params_of
 from .spectral import Chebyshev
 
 #: The stability kernels of each model (generated registry).

@@ -22,8 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..integrate import BED, COLLISIONAL
-from ..state import State
+from ..engine.integrate import BED, COLLISIONAL
+from ..model.state import State
 from .base import OPERATOR, BaseState, RegionBase, nodal, stability_kernels
 
 FIELDS = OPERATOR.FIELDS  # ("nu", "u", "v", "T")

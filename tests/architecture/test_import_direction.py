@@ -1,4 +1,5 @@
-"""The package's layers point one way (docs/architecture.md): no module imports one above it."""
+"""The package's layers point one way (docs/architecture.md): no folder imports one above it, and inside a folder no
+module imports one above it."""
 
 from __future__ import annotations
 
@@ -9,44 +10,57 @@ import pytest
 
 PKG = Path(__file__).resolve().parents[2] / "ektdae"
 
-#: Layer of every module, lowest first. A module may import only modules of a lower or equal layer
-#: (equal: siblings that do not import each other, checked below). Keep docs/architecture.md in step.
-LAYERS: list[tuple[str, ...]] = [
-    ("_version", "_generated", "state", "errors", "tolerances", "progress", "inputs", "capture", "files", "record"),
-    ("params",),
-    ("dataset",),
-    ("regions",),
-    ("aot",),
-    ("compiled",),
-    ("integrate",),
-    ("walls", "interface"),
-    ("shooting",),
-    ("guess", "newton"),
-    ("point",),
-    ("scan",),
-    ("walk",),
-    ("branches",),
-    ("solution", "check"),
-    ("plane_shear", "chute"),
-    ("solver",),
-    ("continuation",),
-    ("families",),
-    ("stability",),
-    ("runner",),
-    ("sweep_dataset",),
-    ("sweep",),
-    ("stability_plot",),
-    ("plotting",),
-    ("compare", "paper"),
-    ("cli_stability",),
-    ("cli",),
-    ("__main__", "__init__"),
+#: The stages, lowest first: a folder (or a module at the top of the package) may import only the stages below
+#: it. Keep docs/architecture.md in step.
+STAGES: list[tuple[str, ...]] = [
+    ("_version", "_generated", "errors", "progress"),  # the base: names, reasons, logging
+    ("model",),  # what the equations are: parameters, states, regions, walls, the bed surface
+    ("engine",),  # IDA on one region, the shooting equations, Newton
+    ("results",),  # what a result is: Record, Dataset schema, files
+    ("chute", "plane_shear"),  # the geometries: a solve, its check, the families
+    ("solver",),  # ektdae.solve: either geometry as a Dataset
+    ("stability",),  # the linear stability of a steady solution
+    ("runs",),  # many points: the runner, sweeps
+    ("views",),  # what only reads results: plots, comparison, export
+    ("paper",),  # the paper's figures and report, the DEM validation
+    ("cli",),  # the command line
+    ("__main__", "__init__"),  # the faces
 ]
-RANK = {name: i for i, layer in enumerate(LAYERS) for name in layer}
+
+#: Inside a folder, the order of its modules, lowest first (siblings of one tuple do not import each other).
+INSIDE: dict[str, list[tuple[str, ...]]] = {
+    "model": [("state", "inputs"), ("params",), ("regions",), ("walls", "interface")],
+    "engine": [("tolerances", "capture"), ("aot",), ("compiled",), ("integrate",), ("shooting",), ("newton",)],
+    "results": [("files", "record"), ("dataset",)],
+    "chute": [
+        ("guess",),
+        ("point",),
+        ("scan",),
+        ("walk",),
+        ("branches",),
+        ("solution", "check"),
+        ("solve",),
+        ("continuation",),
+        ("families",),
+    ],
+    "plane_shear": [("solve",)],
+    "stability": [("spectral", "plot"), ("base",), ("operator",), ("polynomial",), ("spectrum",), ("api",)],
+    "runs": [("runner",), ("sweep_dataset",), ("sweep",)],
+    "views": [("plotting",), ("compare",)],
+    "paper": [("runs",), ("figures",), ("stability_figures", "validation"), ("report",)],
+    "cli": [("stability",), ("app",)],
+}
+STAGE = {name: i for i, layer in enumerate(STAGES) for name in layer}
 
 
-def _modules() -> dict[str, Path]:
-    """Top-level module name (a subpackage counts as one) -> its files."""
+def _rank_inside(folder: str) -> dict[str, int]:
+    ranks = {name: i for i, layer in enumerate(INSIDE.get(folder, [])) for name in layer}
+    ranks["__init__"] = len(INSIDE.get(folder, []))  # a folder's __init__ may import any of its modules
+    return ranks
+
+
+def _files() -> dict[str, list[Path]]:
+    """Stage name (a folder counts as one) -> its files."""
     out: dict[str, list[Path]] = {}
     for path in PKG.rglob("*.py"):
         rel = path.relative_to(PKG)
@@ -54,63 +68,93 @@ def _modules() -> dict[str, Path]:
     return out
 
 
-def _imports(path: Path, own: str) -> set[str]:
-    """ektdae modules imported by a file (relative or absolute, at any depth of the file)."""
+def _targets(path: Path) -> set[tuple[str, ...]]:
+    """The ektdae modules a file imports, as paths under ektdae (relative or absolute, at any depth of the file)."""
     tree = ast.parse(path.read_text())
-    rel = path.relative_to(PKG)
-    depth = len(rel.parts) - 1  # 0 for ektdae/x.py, 1 for ektdae/paper/x.py
-    found: set[str] = set()
+    here = list(path.relative_to(PKG).parts[:-1])  # [] for ektdae/x.py, ["chute"] for ektdae/chute/x.py
+    found: set[tuple[str, ...]] = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.ImportFrom):
             if node.level == 0:
                 parts = (node.module or "").split(".")
-                if parts[0] == "ektdae":
-                    found.update([parts[1]] if len(parts) > 1 else [a.name for a in node.names])
-                continue
-            up = node.level - 1 - depth  # levels above ektdae/ itself: < 0 stays inside a subpackage
-            if up > 0:
-                continue
-            if up < 0:
-                continue  # an import within the same subpackage
-            if node.module:
-                found.add(node.module.split(".")[0])
-            else:  # `from . import x`: a module, or a name from the package's __init__
-                found.update(a.name if a.name in _modules() else "__init__" for a in node.names)
+                if parts[0] != "ektdae":
+                    continue
+                base = parts[1:]
+            else:
+                up = node.level - 1
+                if up > len(here):
+                    continue
+                base = here[: len(here) - up] + ((node.module or "").split(".") if node.module else [])
+            if node.module is None or (node.level == 0 and len(base) == 0):
+                found.update(tuple(base + [a.name]) for a in node.names)  # `from . import x`: x may be a module
+            else:
+                found.add(tuple(base))
         elif isinstance(node, ast.Import):
             for a in node.names:
                 parts = a.name.split(".")
                 if parts[0] == "ektdae" and len(parts) > 1:
-                    found.add(parts[1])
-    found.discard(own)
+                    found.add(tuple(parts[1:]))
     return found
 
 
-def test_every_module_has_a_layer():
-    missing = sorted(set(_modules()) - set(RANK))
-    assert not missing, f"modules without a layer in this test and docs/architecture.md: {missing}"
-
-
-@pytest.mark.parametrize("module", sorted(_modules()))
-def test_no_module_imports_upward(module):
-    if module not in RANK:
-        pytest.skip("no layer (reported by test_every_module_has_a_layer)")
+def _violations(path: Path) -> list[str]:
+    rel = path.relative_to(PKG)
+    stage = rel.parts[0].removesuffix(".py")
+    inside = _rank_inside(stage)
+    me = rel.parts[1].removesuffix(".py") if len(rel.parts) > 1 else None
     bad = []
-    for path in _modules()[module]:
-        for dep in _imports(path, module):
-            if dep in RANK and RANK[dep] > RANK[module]:
-                bad.append(f"{path.relative_to(PKG.parent)} imports {dep} (layer {RANK[dep]} > {RANK[module]})")
-            if dep in RANK and RANK[dep] == RANK[module] and module not in ("__init__", "__main__"):
-                bad.append(f"{path.relative_to(PKG.parent)} imports its sibling {dep} of the same layer")
+    for target in _targets(path):
+        dep = target[0]
+        if dep not in STAGE or dep == stage and me is None:
+            continue
+        where = f"{rel} imports ektdae.{'.'.join(target)}"
+        if dep != stage:
+            if STAGE[dep] > STAGE[stage]:
+                bad.append(f"{where}: stage {dep} lies above {stage}")
+            elif STAGE[dep] == STAGE[stage] and stage not in ("__init__", "__main__"):
+                bad.append(f"{where}: {dep} and {stage} are siblings of one stage")
+            continue
+        if len(target) < 2 or me is None or target[1] not in inside or me not in inside:
+            continue
+        if inside[target[1]] > inside[me]:
+            bad.append(f"{where}: {target[1]} lies above {me} in {stage}/")
+        elif inside[target[1]] == inside[me] and target[1] != me:
+            bad.append(f"{where}: {target[1]} and {me} are siblings in {stage}/")
+    return bad
+
+
+def test_every_stage_and_module_has_a_place():
+    missing = sorted(set(_files()) - set(STAGE))
+    assert not missing, f"stages without a place in this test and docs/architecture.md: {missing}"
+    for stage, files in _files().items():
+        if stage in INSIDE:
+            known = _rank_inside(stage)
+            loose = sorted(f.stem for f in files if f.parent.name == stage and f.stem not in known)
+            assert not loose, f"modules of {stage}/ without a place in INSIDE: {loose}"
+
+
+@pytest.mark.parametrize("stage", sorted(_files()))
+def test_no_import_points_upward(stage):
+    bad = [v for path in _files()[stage] for v in _violations(path)]
     assert not bad, "\n".join(bad)
 
 
 def test_the_checker_sees_upward_imports(tmp_path, monkeypatch):
-    """The check itself can fail: relative, absolute and function-level upward imports are all seen."""
-    global PKG
+    """The check itself can fail: relative, absolute and function-level upward imports, between stages and inside
+    one, are all seen."""
     fake = tmp_path / "ektdae"
-    (fake / "paper").mkdir(parents=True)
-    (fake / "integrate.py").write_text("from .solver import solve\ndef f():\n    import ektdae.families\n")
+    for folder in ("engine", "chute", "paper"):
+        (fake / folder).mkdir(parents=True)
+    (fake / "engine" / "integrate.py").write_text(
+        "from ..solver import solve\nfrom .newton import x\ndef f():\n    import ektdae.chute.families\n"
+    )
+    (fake / "chute" / "guess.py").write_text("from . import walk\nfrom .point import FamilyPoint\n")
     (fake / "paper" / "report.py").write_text("from ..cli import main\nfrom . import figures\nfrom .. import solve\n")
     monkeypatch.setattr(__import__("sys").modules[__name__], "PKG", fake)
-    assert _imports(fake / "integrate.py", "integrate") == {"solver", "families"}
-    assert _imports(fake / "paper" / "report.py", "paper") == {"cli", "__init__"}
+    bad = "\n".join(_violations(fake / "engine" / "integrate.py"))
+    assert "stage solver lies above engine" in bad and "newton lies above integrate" in bad
+    assert "stage chute lies above engine" in bad
+    bad = "\n".join(_violations(fake / "chute" / "guess.py"))
+    assert "walk lies above guess" in bad and "point lies above guess" in bad
+    bad = "\n".join(_violations(fake / "paper" / "report.py"))
+    assert "stage cli lies above paper" in bad and "figures" not in bad

@@ -51,7 +51,7 @@ def _exit_code(code) -> int:
 
 def run_cli(*args: str, cwd: Path | str | None = None) -> Completed:
     """`ektdae *args` in this process, as `python -m ektdae` does it (`sys.exit(main())`)."""
-    from ektdae.cli import main
+    from ektdae.cli.app import main
 
     log = logging.getLogger("ektdae")
     saved_log = (list(log.handlers), log.level, log.propagate)

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 import ektdae
-from ektdae.cli import main
+from ektdae.cli.app import main
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -119,7 +119,7 @@ def test_check_command_verifies_and_fires(tmp_path, capsys):
     """`ektdae check FILE`: exit 0 for a verified solve, 3 with one line naming what failed otherwise."""
     import xarray as xr
 
-    from ektdae.cli import main
+    from ektdae.cli.app import main
 
     good = tmp_path / "good.nc"
     assert main(["solve", "--R", "5", "--p", "2", "-o", str(good)]) == 0

@@ -1,5 +1,5 @@
 """The `ektdae trace` and `ektdae sweep` commands: what they print and write, one-line refusals of bad
-arguments (the sweep itself: tests/families/test_sweep.py). The commands run in the test process
+arguments (the sweep itself: tests/runs/test_sweep.py). The commands run in the test process
 (tests/cli/conftest.py), a sweep's workers in their own."""
 
 from __future__ import annotations

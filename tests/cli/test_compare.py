@@ -11,8 +11,8 @@ import pytest
 import xarray as xr
 
 import ektdae
-from ektdae import compare
-from ektdae.cli import main
+from ektdae.cli.app import main
+from ektdae.views import compare
 
 ROOT = Path(__file__).resolve().parents[2]
 # small, fast cases: given p on narrow chutes (a second or two each)

@@ -11,7 +11,7 @@ import pytest
 import xarray as xr
 
 import ektdae
-from ektdae.cli import main
+from ektdae.cli.app import main
 from ektdae.paper import FIGURES, run_figures
 from ektdae.paper.report import _figure9_check, pressure_at
 
@@ -157,7 +157,7 @@ def test_plot_a_solve_and_a_trace(figures_dir, tmp_path):
 
     tr = ektdae.trace(12.0, max_points=4)
     tfile = tmp_path / "trace.nc"
-    ektdae.dataset.write_netcdf(tr, tfile)
+    ektdae.results.dataset.write_netcdf(tr, tfile)
     png = tmp_path / "trace.png"
     assert main(["plot", str(tfile), "-o", str(png)]) == 0
     fig = ektdae.plot(ektdae.open_dataset(tfile))
@@ -170,7 +170,7 @@ def test_plot_a_solve_and_a_trace(figures_dir, tmp_path):
 def test_plot_a_sweep(tmp_path):
     sw = ektdae.sweep({"R": [5.0, 6.0]}, kind="solve", p=2.0, jobs=1, progress=False)
     path = tmp_path / "sweep.nc"
-    ektdae.dataset.write_netcdf(sw, path)
+    ektdae.results.dataset.write_netcdf(sw, path)
     png = tmp_path / "sweep.png"
     assert main(["plot", str(path), "-o", str(png)]) == 0
     assert matplotlib.image.imread(png)[..., :3].std() > 0.05

@@ -48,8 +48,8 @@ def test_the_package_imports_from_the_worktree():
 
 def test_version_agrees_with_pyproject():
     import ektdae
-    from ektdae import dataset
     from ektdae._version import __version__
+    from ektdae.results import dataset
 
     meta = tomllib.loads((ROOT / "pyproject.toml").read_text())
     project = meta["project"]

@@ -8,7 +8,7 @@ import logging
 import os
 import warnings
 
-import ektdae.cli
+import ektdae.cli.app
 
 
 def test_the_runner_sees_what_a_process_shows(cli, tmp_path, monkeypatch):
@@ -20,7 +20,7 @@ def test_the_runner_sees_what_a_process_shows(cli, tmp_path, monkeypatch):
         warnings.warn("hidden", DeprecationWarning, stacklevel=1)  # ignored outside __main__ by default
         return 3
 
-    monkeypatch.setattr(ektdae.cli, "main", fake)
+    monkeypatch.setattr(ektdae.cli.app, "main", fake)
     here = os.getcwd()
     proc = cli("anything", cwd=tmp_path)
     assert proc.returncode == 3

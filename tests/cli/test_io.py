@@ -13,7 +13,7 @@ import pytest
 import xarray as xr
 
 import ektdae
-from ektdae.dataset import REQUIRED, check_writable, write_netcdf, write_text
+from ektdae.results.dataset import REQUIRED, check_writable, write_netcdf, write_text
 
 ROOT = Path(__file__).resolve().parents[2]
 ENV = {**os.environ, "PYTHONPATH": str(ROOT)}

@@ -58,8 +58,8 @@ def test_the_sweep_draws_its_bar_on_a_terminal_stderr(monkeypatch):
 def test_configure_logging_levels():
     stream = io.StringIO()
     log = configure_logging(0, stream=stream)
-    logger("ektdae.sweep").info("hidden")
-    logger("ektdae.sweep").warning("shown")
+    logger("ektdae.runs.sweep").info("hidden")
+    logger("ektdae.runs.sweep").warning("shown")
     assert stream.getvalue() == "ektdae: warning: shown\n"
     assert configure_logging(1, stream=stream).level == logging.INFO
     assert configure_logging(2, stream=stream).level == logging.DEBUG

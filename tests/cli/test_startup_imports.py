@@ -1,5 +1,5 @@
 """The command line's start-up stays lazy (issue 18): the parser imports no heavy library, and a command that
-does not use dask runs with dask hidden when it owns its process (`ektdae.cli.run`), not when `main` is
+does not use dask runs with dask hidden when it owns its process (`ektdae.cli.app.run`), not when `main` is
 called in a Python session. Times are benchmarks/bench_startup.py's; these tests only check what is imported."""
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ HEAVY = ("xarray", "pandas", "dask", "distributed", "numba", "scipy", "sksundae"
 
 PARSER = f"""
 import sys
-from ektdae import cli
+from ektdae.cli import app as cli
 a = cli.build_parser().parse_args(["solve", "--R", "14", "--Q", "150"])
 cli._params(a)
 print(sorted(m for m in {HEAVY!r} if m in sys.modules))
@@ -26,7 +26,7 @@ print(sorted(m for m in {HEAVY!r} if m in sys.modules))
 #: then a first xarray Variable
 COMMAND = """
 import sys
-from ektdae.cli import main
+from ektdae.cli.app import main
 rc = main(["info", "/nonexistent/ektdae-startup-probe.nc"], own_process={own})
 import xarray
 xarray.Variable("x", [0.0])  # where dask is installed and not hidden, xarray imports dask.array here
@@ -57,7 +57,7 @@ def test_main_in_a_python_session_hides_nothing():
 
 
 def test_only_a_sweep_on_a_dask_scheduler_keeps_dask():
-    from ektdae.cli import build_parser, uses_dask
+    from ektdae.cli.app import build_parser, uses_dask
 
     ap = build_parser()
     assert uses_dask(ap.parse_args(["sweep", "--R", "10,12", "-o", "s.nc", "--scheduler", "tcp://host:8786"]))
@@ -69,7 +69,7 @@ def test_only_a_sweep_on_a_dask_scheduler_keeps_dask():
 #: Dataset is made to be written
 SOLVE = """
 import sys
-from ektdae.cli import main
+from ektdae.cli.app import main
 rc = main(["solve", "--R", "5", "--p", "2"{more}], own_process=True)
 print(rc, "xarray" in sys.modules, "pandas" in sys.modules)
 """

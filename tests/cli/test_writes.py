@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 import ektdae
-from ektdae.dataset import output_path, write_netcdf, write_text
+from ektdae.results.dataset import output_path, write_netcdf, write_text
 
 ROOT = Path(__file__).resolve().parents[2]
 ENV = {**os.environ, "PYTHONPATH": str(ROOT)}

@@ -22,7 +22,7 @@ import numpy as np
 import scipy.sparse
 
 from ektdae import _generated
-from ektdae.state import State
+from ektdae.model.state import State
 
 OPERATOR = importlib.import_module(f"{_generated.__name__}.stab_operator")
 REGISTRY = importlib.import_module(f"{_generated.__name__}.stab_registry").STAB_MODELS

@@ -8,10 +8,10 @@ import pytest
 import xarray as xr
 
 import ektdae
-from ektdae.cli import main
-from ektdae.cli_stability import NEUTRAL, family_table, verdict
-from ektdae.dataset import write_netcdf
-from ektdae.stability_plot import family_marks, leading_growth, plot_stability
+from ektdae.cli.app import main
+from ektdae.cli.stability import NEUTRAL, family_table, verdict
+from ektdae.results.dataset import write_netcdf
+from ektdae.stability.plot import family_marks, leading_growth, plot_stability
 
 matplotlib.use("Agg")
 

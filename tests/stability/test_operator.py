@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ektdae.integrate import COLLISIONAL
+from ektdae.engine.integrate import COLLISIONAL
 from ektdae.stability import base_state
 from ektdae.stability.base import RegionBase, nodal, stability_kernels
 from ektdae.stability.operator import EQUATIONS, PieceLayout, _Piece

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from ektdae.integrate import BED
+from ektdae.engine.integrate import BED
 from ektdae.stability import base_state, discretise
 from ektdae.stability.base import (
     DEGREE_LADDER,

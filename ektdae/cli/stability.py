@@ -1,0 +1,135 @@
+"""`ektdae stability FILE --k ...`: the linear stability of a solve or trace result, from the command line.
+
+The conventions of `ektdae.cli`: bad input or files are one line on stderr with exit code 2 (the ValueError
+and OSError that `cli.app.main` turns into that); the output is checked to be writable before any work and
+written atomically (`dataset.write_netcdf`).
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+if TYPE_CHECKING:  # annotations only: `ektdae --help` and the other subcommands' parsers import no xarray
+    import xarray as xr
+
+    from ..stability.plot import NEUTRAL, verdict
+
+__all__ = ["NEUTRAL", "add_parser", "run", "summary", "verdict"]
+
+
+def __getattr__(name: str):
+    """NEUTRAL and verdict are stability_plot's (which imports xarray): loaded on first use."""
+    if name in ("NEUTRAL", "verdict"):
+        from ..stability import plot as stability_plot
+
+        return getattr(stability_plot, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+DEFAULT_K = "0,1e-3,0.01,0.1,1"
+
+
+def add_parser(sub) -> None:
+    """The `stability` subcommand on the subparsers of `ektdae.cli`."""
+    s = sub.add_parser(
+        "stability",
+        help="linear stability of a solve or trace result: the least stable mode per wavenumber",
+        description="Normal modes exp(i k x + sigma t) of the linearised equations about a steady solution "
+        "(or every point of a family), both parities about the centreline. Prints the least stable mode per "
+        "wavenumber (per point for a family) and writes the spectra with -o.",
+    )
+    s.add_argument("file", help="a result of 'ektdae solve' or 'ektdae trace'")
+    s.add_argument("--k", default=DEFAULT_K, help=f"wavenumbers per particle diameter, >= 0 (default {DEFAULT_K})")
+    s.add_argument("--n", type=int, help="Chebyshev degree per piece (default: the library's, 24)")
+    s.add_argument("--parity", choices=("both", "symmetric", "antisymmetric"), default="both")
+    s.add_argument("--jobs", type=int, default=1, help="worker processes over the points of a family (default 1)")
+    s.add_argument("--no-check", action="store_true", help="skip the second resolution (no convergence estimate)")
+    s.add_argument("-o", "--output", help="write the stability Dataset to this netCDF file")
+    s.set_defaults(func=run)
+
+
+def wavenumbers(text: str) -> list[float]:
+    """--k as a list of numbers (ValueError naming the flag otherwise; the range is checked by stability)."""
+    try:
+        vals = [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise ValueError(f"--k {text!r} is not a comma-separated list of numbers") from None
+    if not vals:
+        raise ValueError(f"--k {text!r} holds no numbers")
+    return vals
+
+
+def _uncertainty(st: xr.Dataset, ik: int) -> float:
+    if "resolution_difference" not in st:
+        return 0.0
+    return float(np.atleast_1d(st["resolution_difference"].values[ik])[0])  # the least stable mode's
+
+
+def leading_table(st: xr.Dataset) -> str:
+    """The least stable mode per k of a stability Dataset of one steady solution."""
+    from ..stability.plot import verdict
+
+    lines = [f"{'k':>9} {'growth rate':>13} {'phase speed':>12} {'parity':>13}  verdict"]
+    for ik, k in enumerate(st["k"].values):
+        g = float(st["growth_rate"].values[ik, 0])
+        c = float(st["phase_speed"].values[ik, 0])
+        par = str(st["parity"].values[ik, 0])
+        speed = "-" if not np.isfinite(c) else f"{c:.6g}"
+        lines.append(f"{k:9.3g} {g:13.6g} {speed:>12} {par:>13}  {verdict(g, _uncertainty(st, ik))}")
+    return "\n".join(lines)
+
+
+def family_table(st: xr.Dataset) -> str:
+    """Per point of a family: the largest growth rate over k, where it is, and the verdict."""
+    from ..stability.plot import verdict
+
+    lines = [f"{'point':>5} {'p':>9} {'Q':>9} {'branch':>6} {'bed':>3} {'max growth':>12} {'at k':>8}  verdict"]
+    g = st["growth_rate"].values[:, :, 0]  # (point, k): the least stable mode
+    for i in range(st.sizes["point"]):
+        j = int(np.nanargmax(g[i])) if np.any(np.isfinite(g[i])) else 0
+        bed = "yes" if float(st["h2"].values[i]) > 0 else "no"
+        lines.append(
+            f"{i:5d} {float(st['p'].values[i]):9.4g} {float(st['Q'].values[i]):9.4g} {str(st['branch'].values[i]):>6} "
+            f"{bed:>3} {g[i, j]:12.4g} {float(st['k'].values[j]):8.3g}  {verdict(float(g[i, j]))}"
+        )
+    return "\n".join(lines)
+
+
+def summary(st: xr.Dataset) -> str:
+    """The table `ektdae stability` prints: one steady solution or a family."""
+    a = st.attrs
+    if "point" in st.dims:
+        head = f"stability of a family at R = {a.get('R')}: {st.sizes['point']} points, {st.sizes['k']} wavenumbers"
+        return head + "\n" + family_table(st)
+    head = (
+        f"stability at R = {a.get('R')}, Q = {float(a.get('Q', np.nan)):.6g}, p = {float(a.get('p', np.nan)):.6g} "
+        f"({a.get('branch', '?')} branch, {'bed' if float(a.get('h2', 0.0)) > 0 else 'no bed'}), n = {a.get('n')}"
+    )
+    if "converged" in a:
+        head += f", converged: {'yes' if int(a['converged']) else 'NO'} (max |sigma(n) - sigma(1.5 n)| "
+        head += f"{float(a.get('resolution_difference_max', np.nan)):.2g})"
+    return head + "\n" + leading_table(st)
+
+
+def run(a: argparse.Namespace) -> int:
+    from ..results.dataset import KIND_SOLVE, KIND_TRACE, check_writable, open_dataset, write_netcdf
+    from ..stability import stability
+
+    ks = wavenumbers(a.k)
+    if a.jobs is not None and a.jobs < 1:
+        raise ValueError(f"--jobs {a.jobs} must be at least 1")
+    if a.output:
+        check_writable(a.output)
+    ds = open_dataset(a.file)
+    kind = ds.attrs["ektdae_kind"]
+    if kind not in (KIND_SOLVE, KIND_TRACE):
+        raise ValueError(f"{a.file} is a {kind} result: ektdae stability takes a solve or trace result")
+    st = stability(ds, k=ks, n=a.n, parity=a.parity, jobs=a.jobs, check=not a.no_check)
+    print(summary(st))
+    if a.output:
+        write_netcdf(st, a.output)
+        print(f"wrote {a.output}")
+    return 0

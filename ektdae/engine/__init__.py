@@ -1,0 +1,1 @@
+"""The engine: IDA integration of one region (compiled callbacks) and the shooting equations with Newton."""

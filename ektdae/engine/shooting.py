@@ -1,0 +1,500 @@
+"""The multiple-shooting system: the unknown vector, the segments it defines, the matching equations.
+
+Layout, from the centreline y = 0 to the wall y = R:
+
+    with a bed:    bed [0, h2] in m_bed segments, then collisional [h2, R] in m_coll segments
+    without:       collisional [0, R] in m_coll segments
+
+Unknowns (the vector X, laid out by `UnknownLayout` and nowhere else):
+    no bed:  x0 = ln(nu_c - nu(0)), u0, lnP, then (x, s, u, z, I) at each inner join
+    bed:     lw0 = ln w(0), u0, h2, lw_i = ln w at the bed surface, then (s, u, z, lw, I) at each inner
+             join of the bed, (s, u, z, I) at the start of the collisional flow, (x, s, u, z, I) at
+             each inner join of the collisional flow.
+At the centreline s = z = I = 0. The bed surface is where nu = nu_c (lw = lw_i); the collisional flow
+starts at nu = nu_c - eps_i (x = ln eps_i) with s, u, q, w, I continuous (ERRATA 5). The pressures follow
+from lw_i: P_bed = p_bed(nu_c, w_i), P = p_coll(nu_c - eps_i, w_i).
+
+Equations: continuity at every join, the bed-surface conditions, the wall slip (4.1) and energy (4.3)
+conditions, and one parametrising `Condition`: I(R) = Q, ln p = ln P, the centreline volume fraction, or
+(no bed) the bed onset nu(0) = nu_c - eps_i. The Jacobian is exact: the variational equations are
+integrated beside each segment (difference quotients where they fail).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from ..model.interface import interface_pressures
+from ..model.params import Params
+from ..model.state import N_STATE, State
+from ..model.walls import wall_jacobian, wall_residuals
+from .integrate import (
+    BED,
+    COLLISIONAL,
+    MAX_NUM_STEPS,
+    MAX_SENS_STEPS,
+    REGIONS,
+    SegmentResult,
+    SegmentTask,
+    consistent_start,
+    integrate_segment,
+    integrate_segments,
+)
+from .tolerances import Tolerances
+
+#: The rows of F after the joins, in this order, none of them divided by a state scale: the wall's slip
+#: and energy conditions (4.1)-(4.4) (already relative, `walls.wall_residuals`) and the condition row.
+UNSCALED_TAIL = ("wall slip", "wall energy", "condition")
+
+#: The parametrising equation: I(R) = Q; ln p = ln P; x0 = ln(nu_c - nu(0)) given; bed onset.
+CONDITION_KINDS = ("Q", "p", "x0", "onset")
+
+#: Head unknowns (before the joins) of each layout.
+HEAD_NO_BED = ("x0", "u0", "lnP")
+HEAD_BED = ("lw0", "u0", "h2", "lw_i")
+
+
+@dataclass(frozen=True)
+class Condition:
+    """The parametrising equation of a shooting problem: its kind (CONDITION_KINDS) and value.
+
+    "Q": I(R) = value; "p": the wall pressure is value; "x0" (no bed): ln(nu_c - nu(0)) = value;
+    "onset" (no bed): nu(0) = nu_c - eps_i, the value unused.
+    """
+
+    kind: str
+    value: float = math.nan
+
+    def __post_init__(self) -> None:
+        if self.kind not in CONDITION_KINDS:
+            raise ValueError(f"condition kind {self.kind!r} must be one of {CONDITION_KINDS}")
+
+
+@dataclass(frozen=True)
+class Join:
+    """Unknowns X[unknowns] hold the state `components` at the end of segment `segment`.
+
+    `surface` marks the bed surface: the bed's end feeds the start of the collisional flow.
+    """
+
+    segment: int
+    unknowns: slice
+    components: tuple[int, ...]
+    surface: bool = False
+
+
+@dataclass(frozen=True)
+class UnknownLayout:
+    """The one owner of the unknown vector X: head unknowns by name, then the joins in segment order."""
+
+    has_bed: bool
+    m_bed: int
+    m_coll: int
+
+    @property
+    def head(self) -> tuple[str, ...]:
+        return HEAD_BED if self.has_bed else HEAD_NO_BED
+
+    def index(self, name: str) -> int:
+        """Position of a head unknown (e.g. "h2", "lnP") in X."""
+        return self.head.index(name)
+
+    @property
+    def n_segments(self) -> int:
+        return (self.m_bed if self.has_bed else 0) + self.m_coll
+
+    def region(self, i: int) -> str:
+        return BED if self.has_bed and i < self.m_bed else COLLISIONAL
+
+    @cached_property
+    def joins(self) -> tuple[Join, ...]:
+        """joins[j] is fed by segment j and starts segment j + 1."""
+        out: list[Join] = []
+        k = len(self.head)
+        for i in range(self.n_segments - 1):
+            surface = self.has_bed and i == self.m_bed - 1
+            if surface:  # x = ln eps_i is fixed on the collisional side: (s, u, z, I) only
+                comps = (State.S, State.U, State.Z, State.I)
+            else:
+                comps = REGIONS[self.region(i)].differential
+            comps = tuple(int(c) for c in comps)
+            out.append(Join(i, slice(k, k + len(comps)), comps, surface))
+            k += len(comps)
+        return tuple(out)
+
+    @property
+    def n(self) -> int:
+        return self.joins[-1].unknowns.stop if self.joins else len(self.head)
+
+    def residual_divisors(self, scales: np.ndarray) -> np.ndarray:
+        """What each shooting residual is divided by: the state scale of a continuity row, else 1.
+
+        In the order of `ShootingSystem.evaluate`'s F: per join the bed-surface row (unscaled) and the
+        component rows, then the two wall rows and the condition row.
+        """
+        d: list[float] = []
+        for join in self.joins:
+            if join.surface:
+                d.append(1.0)
+            d.extend(float(scales[c]) for c in join.components)
+        d.extend(1.0 for _ in UNSCALED_TAIL)
+        return np.asarray(d)
+
+
+@dataclass(frozen=True)
+class ShootingProblem:
+    """One multiple-shooting problem: the chute, the layout of its unknowns and its parametrising condition."""
+
+    R: float
+    unknowns: UnknownLayout
+    condition: Condition
+
+    @property
+    def has_bed(self) -> bool:
+        return self.unknowns.has_bed
+
+    @property
+    def n(self) -> int:
+        return self.unknowns.n
+
+    def with_condition(self, condition: Condition) -> ShootingProblem:
+        return ShootingProblem(self.R, self.unknowns, condition)
+
+
+def problem(R: float, has_bed: bool, condition: Condition, segments: tuple[int, int]) -> ShootingProblem:
+    """A ShootingProblem with (m_bed, m_coll) = segments."""
+    return ShootingProblem(float(R), UnknownLayout(has_bed, int(segments[0]), int(segments[1])), condition)
+
+
+@dataclass
+class Segment:
+    """One segment of an iterate: its start (differential components), pressure and extent, and their
+    derivatives with respect to X."""
+
+    region: str
+    start: np.ndarray  # the 5 differential components, ordered as REGIONS[region].differential
+    dstart: np.ndarray  # (5, n)
+    pressure: float  # ln P (collisional) or P_bed (bed)
+    dpressure: np.ndarray  # (n,)
+    y_a: float
+    y_b: float
+    dlength: np.ndarray  # d(y_b - y_a)/dX
+
+
+@dataclass
+class Evaluation:
+    """The shooting residuals F(X) (and Jacobian) with the segment integrations behind them."""
+
+    F: np.ndarray
+    J: np.ndarray | None
+    segments: list[SegmentResult]
+    failure: str | None = None
+    Q: float = math.nan  # I(R)
+    dQ: np.ndarray | None = None  # dI(R)/dX
+    lnP: float = math.nan  # ln of the wall pressure
+    dlnP: np.ndarray | None = None  # d lnP / dX
+
+    @property
+    def max_residual(self) -> float:
+        return float(np.max(np.abs(self.F))) if self.failure is None else math.inf
+
+
+class ShootingSystem:
+    """Residuals and exact Jacobian of the multiple-shooting equations of one problem. plain_calls: the residual
+    calls of the costliest integration of its last successful plain evaluation (given: a neighbour's)."""
+
+    def __init__(
+        self,
+        problem: ShootingProblem,
+        params: Params,
+        tol: Tolerances,
+        scales: np.ndarray,
+        plain_calls: int | None = None,
+    ):
+        self.problem = problem
+        self.params = params
+        self.tol = tol
+        self.scales = np.asarray(scales, dtype=float)  # per state component (6,), for continuity residuals
+        self.n = problem.n
+        self.n_integrations = 0
+        self.nfev = 0
+        self.plain_calls = plain_calls
+
+    def _sens_budget(self) -> int:
+        """IDA's step budget per output interval for the integrations with the variational equations.
+
+        They take ~1.2x the residual calls of the state alone where they succeed. Where they stall (at a
+        kink of the closures: Torquato's g0 at nu = 0.49, a derivative jump the variational equations
+        see as a jump), the full budget cost ~40 000 calls twice per Jacobian; three times the calls of
+        the plain run (before one, a neighbour's where given) bounds that waste; `_pieces` then crosses the kink.
+        """
+        if self.plain_calls is None:
+            return MAX_SENS_STEPS
+        return int(min(MAX_SENS_STEPS, max(2000, 3 * self.plain_calls)))
+
+    @property
+    def unknowns(self) -> UnknownLayout:
+        return self.problem.unknowns
+
+    def wall_pressure(self, X: np.ndarray) -> tuple[float, np.ndarray, float]:
+        """(ln P, d lnP/dX, P_bed or NaN) of an iterate."""
+        lay, eye = self.unknowns, np.eye(self.n)
+        if lay.has_bed:
+            i = lay.index("lw_i")
+            lnP, dlnP_dlwi, P_bed = interface_pressures(float(X[i]), self.params)
+            return lnP, dlnP_dlwi * eye[i], P_bed
+        i = lay.index("lnP")
+        return float(X[i]), eye[i], math.nan
+
+    def segments(self, X: np.ndarray) -> list[Segment]:
+        """The segments that the unknowns X define, from the centreline to the wall."""
+        lay, prm, n = self.unknowns, self.params, self.n
+        R = self.problem.R
+        eye = np.eye(n)
+        lnP, dlnP, P_bed = self.wall_pressure(X)
+        segs: list[Segment] = []
+        for i in range(lay.n_segments):
+            region = lay.region(i)
+            diff = REGIONS[region].differential
+            if i == 0:
+                full = np.zeros(N_STATE)
+                dfull = np.zeros((N_STATE, n))
+                full[State.U] = X[lay.index("u0")]
+                dfull[State.U, lay.index("u0")] = 1.0
+                head_v = State.LW if lay.has_bed else State.V  # lw0 (bed) or x0 (collisional)
+                i_head = lay.index("lw0" if lay.has_bed else "x0")
+                full[head_v] = X[i_head]
+                dfull[head_v, i_head] = 1.0
+                start, dstart = full[list(diff)], dfull[list(diff)]
+            else:
+                join = lay.joins[i - 1]
+                if join.surface:
+                    start = np.concatenate([[math.log(prm.eps_i)], X[join.unknowns]])
+                    dstart = np.zeros((len(diff), n))
+                    dstart[1:] = eye[join.unknowns]
+                else:
+                    start, dstart = X[join.unknowns].copy(), eye[join.unknowns]
+            if lay.has_bed:
+                h2 = float(X[lay.index("h2")])
+                dh2 = eye[lay.index("h2")]
+                if region == BED:
+                    y_a, y_b = h2 * i / lay.m_bed, h2 * (i + 1) / lay.m_bed
+                    dlength = dh2 / lay.m_bed
+                    pressure, dpressure = P_bed, P_bed * eye[lay.index("lw_i")]  # P_bed is linear in w_i
+                else:
+                    j = i - lay.m_bed
+                    h1 = R - h2
+                    y_a, y_b = h2 + h1 * j / lay.m_coll, h2 + h1 * (j + 1) / lay.m_coll
+                    dlength = -dh2 / lay.m_coll
+                    pressure, dpressure = lnP, dlnP
+            else:
+                y_a, y_b = R * i / lay.m_coll, R * (i + 1) / lay.m_coll
+                dlength = np.zeros(n)
+                pressure, dpressure = lnP, dlnP
+            segs.append(Segment(region, np.asarray(start, float), dstart, pressure, dpressure, y_a, y_b, dlength))
+        return segs
+
+    def task(self, sg: Segment, events: bool | None = None) -> SegmentTask:
+        """The integration of one segment (collisional segments watch their failure events)."""
+        Y0 = consistent_start(sg.region, sg.start, sg.pressure, self.params)
+        ev = sg.region == COLLISIONAL if events is None else events  # the bed surface is an unknown, not an event
+        return SegmentTask(sg.region, Y0, sg.y_a, sg.y_b, sg.pressure, ev)
+
+    def _integrate(self, tasks: list[SegmentTask], sensitivities: bool, n_out: int | None) -> list[SegmentResult]:
+        budget = self._sens_budget() if sensitivities else MAX_SENS_STEPS
+        results = integrate_segments(
+            tasks,
+            self.params,
+            sensitivities=sensitivities,
+            tol=self.tol,
+            n_out=n_out,
+            # a failure event ends the evaluation as a failure: watched by the residual, root-found only
+            # in the rare run where one fires (the same results at ~40 % fewer callbacks)
+            watch_events=True,
+            sens_max_steps=budget,
+        )
+        self.n_integrations += len(tasks)
+        self.nfev += sum(r.nfev for r in results)
+        if not sensitivities and all(r.success for r in results):
+            self.plain_calls = max(r.nfev for r in results)
+        return results
+
+    def _run(self, region: str, start: np.ndarray, pressure: float, y_a: float, y_b: float, sens: bool = False):
+        """One integration of a region from its differential start components (counted)."""
+        Y0 = consistent_start(region, start, pressure, self.params)
+        r = integrate_segment(
+            region, Y0, y_a, y_b, pressure, self.params, tol=self.tol,
+            events=region == COLLISIONAL, sensitivities=sens,
+            max_num_steps=self._sens_budget() if sens else MAX_NUM_STEPS,
+        )  # fmt: skip
+        self.n_integrations += 1
+        self.nfev += r.nfev
+        return r
+
+    def _pieces(self, sg: Segment, stalled: SegmentResult) -> np.ndarray | None:
+        """d(end)/d(start, pressure) of a segment whose variational integration stalled, by pieces.
+
+        Up to just before the stall with the variational equations, across it (a piece of 2e-3 of the
+        segment) by difference quotients, on from there with them again; the pieces' sensitivities are
+        chained. None when a piece fails (difference quotients of the whole segment then).
+        """
+        diff = list(REGIONS[sg.region].differential)
+        start, y0 = sg.start, sg.y_a
+        across = 1e-3 * (sg.y_b - sg.y_a)
+        S: np.ndarray | None = None  # d Y(y0) / d(start components, pressure) of the segment's start
+
+        def chain(S_prev: np.ndarray | None, S_piece: np.ndarray) -> np.ndarray:
+            if S_prev is None:
+                return S_piece
+            out = S_piece[:, :-1] @ S_prev[diff]  # through the piece's differential start components
+            out[:, -1] += S_piece[:, -1]  # and its direct dependence on the pressure
+            return out
+
+        for _ in range(4):  # at most a few kinks in one segment
+            y_f = float(stalled.y[-1])  # where it stalled: the kink lies just ahead
+            if not y_f - across > y0 + across:
+                return None
+            a = self._run(sg.region, start, sg.pressure, y0, y_f - across, sens=True)
+            if not a.success or a.stopped_by_event or a.sens is None:
+                return None
+            S = chain(S, a.sens)
+            y_c = min(y_f + across, sg.y_b)
+            b, S_b = self._quotients(sg.region, a.end[diff], sg.pressure, y_f - across, y_c)
+            if S_b is None:
+                return None
+            S = chain(S, S_b)
+            if y_c >= sg.y_b:
+                return S
+            start, y0 = b.end[diff], y_c
+            c = self._run(sg.region, start, sg.pressure, y0, sg.y_b, sens=True)
+            if c.success and not c.stopped_by_event and c.sens is not None:
+                return chain(S, c.sens)
+            if c.stopped_by_event or len(c.y) < 2:
+                return None
+            stalled = c
+        return None
+
+    def _quotients(
+        self,
+        region: str,
+        start0: np.ndarray,
+        pressure0: float,
+        y_a: float,
+        y_b: float,
+        base: SegmentResult | None = None,
+    ) -> tuple[SegmentResult, np.ndarray | None]:
+        """An integration from start0 and d(end)/d(start0, pressure0) by forward differences.
+
+        base: that integration, where the caller has just made it.
+        """
+        base = self._run(region, start0, pressure0, y_a, y_b) if base is None else base
+        if not base.success or base.stopped_by_event:
+            return base, None
+        S = np.zeros((N_STATE, len(start0) + 1))
+        for j in range(S.shape[1]):
+            start, pressure = start0.copy(), pressure0
+            if j < len(start):
+                h = 1e-6 * max(1.0, abs(start[j]))
+                start[j] += h
+            else:
+                h = 1e-6 * max(1.0, abs(pressure))
+                pressure += h
+            r = self._run(region, start, pressure, y_a, y_b)
+            if not r.success or r.stopped_by_event:
+                return r, None
+            S[:, j] = (r.end - base.end) / h
+        return base, S
+
+    def evaluate(self, X: np.ndarray, jac: bool = True, n_out: int | None = None) -> Evaluation:
+        """F(X) and, with jac, dF/dX; a failed integration or an iterate outside the domain is a failure."""
+        try:
+            return self._evaluate(np.asarray(X, dtype=float), jac, n_out)
+        except (ValueError, OverflowError, ZeroDivisionError, np.linalg.LinAlgError) as exc:
+            # an iterate outside the physical domain (e.g. overflow of exp(lw)): a failed evaluation
+            return Evaluation(np.full(self.n, np.nan), None, [], f"invalid iterate: {exc}")
+
+    def _evaluate(self, X: np.ndarray, jac: bool, n_out: int | None) -> Evaluation:
+        lay, prm, n = self.unknowns, self.params, self.n
+        if not np.all(np.isfinite(X)):
+            return Evaluation(np.full(n, np.nan), None, [], "non-finite unknowns")
+        segs = self.segments(X)
+        if any(not sg.y_b > sg.y_a for sg in segs):
+            return Evaluation(np.full(n, np.nan), None, [], "non-positive region width")
+        results = self._integrate([self.task(sg) for sg in segs], jac, n_out)
+        ends: list[np.ndarray] = []
+        dends: list[np.ndarray] = []
+        for i, (sg, r) in enumerate(zip(segs, results, strict=True)):
+            S = r.sens
+            if jac and not r.success:
+                # the variational equations can stall where the state alone integrates (at a kink of
+                # the closures): the state alone, and its sensitivities by pieces across the stall or,
+                # failing that, by difference quotients of the whole segment
+                plain = self._run(sg.region, sg.start, sg.pressure, sg.y_a, sg.y_b)
+                S = self._pieces(sg, r) if plain.success and not plain.stopped_by_event and len(r.y) > 1 else None
+                if S is None:  # from the plain run just made, not a second one
+                    plain, S = self._quotients(sg.region, sg.start, sg.pressure, sg.y_a, sg.y_b, base=plain)
+                r = results[i] = plain
+            if not r.success or r.stopped_by_event:
+                return Evaluation(np.full(n, np.nan), None, results[: i + 1], f"{sg.region}: {r.reason}")
+            ends.append(r.end)
+            if jac:
+                # S (6, 6): d end / d (5 differential start components, pressure)
+                d = S[:, :-1] @ sg.dstart + np.outer(S[:, -1], sg.dpressure) + np.outer(r.end_derivative, sg.dlength)
+                dends.append(d)
+        eye = np.eye(n)
+        F: list[float] = []
+        Jrows: list[np.ndarray] = []
+        sc = self.scales
+
+        def add(value: float, drow: np.ndarray | None) -> None:
+            F.append(value)
+            if jac:
+                Jrows.append(drow)
+
+        for join in lay.joins:
+            e = ends[join.segment]
+            de = dends[join.segment] if jac else None
+            if join.surface:  # the bed surface: nu = nu_c on the bed side <=> lw = lw_i
+                i_lwi = lay.index("lw_i")
+                add(e[State.LW] - X[i_lwi], (de[State.LW] - eye[i_lwi]) if jac else None)
+            for c, comp in enumerate(join.components):
+                k = join.unknowns.start + c
+                add((e[comp] - X[k]) / sc[comp], ((de[comp] - eye[k]) / sc[comp]) if jac else None)
+        # the wall: slip (4.1) and energy (4.3)
+        e = ends[-1]
+        slip, energy = wall_residuals(e, prm)
+        WJ = wall_jacobian(e, prm) @ dends[-1] if jac else None
+        add(slip, WJ[0] if jac else None)
+        add(energy, WJ[1] if jac else None)
+        # the parametrising condition
+        lnP, dlnP, _ = self.wall_pressure(X)
+        dQ = dends[-1][State.I] if jac else None
+        cond = self.problem.condition
+        if cond.kind == "Q":
+            add(e[State.I] / cond.value - 1.0, (dQ / cond.value) if jac else None)
+        elif cond.kind == "p":
+            add(lnP - math.log(cond.value), dlnP)
+        elif cond.kind == "x0":
+            add(X[lay.index("x0")] - cond.value, eye[lay.index("x0")])
+        else:  # onset: nu(0) = nu_c - eps_i
+            add(X[lay.index("x0")] - math.log(prm.eps_i), eye[lay.index("x0")])
+        J = np.vstack(Jrows) if jac else None
+        return Evaluation(np.asarray(F), J, results, Q=float(e[State.I]), dQ=dQ, lnP=lnP, dlnP=dlnP)
+
+
+def pressure_tangent(ev: Evaluation) -> tuple[np.ndarray, float]:
+    """dX/dlnP along the family through a solution, and d lnQ / d lnP there.
+
+    The Jacobian with its parametrising row replaced by d lnP/dX, solved against the unit vector of
+    that row: the direction in which the solution moves when only the wall pressure changes.
+    """
+    J = ev.J.copy()
+    J[-1] = ev.dlnP
+    rhs = np.zeros(len(J))
+    rhs[-1] = 1.0
+    t = np.linalg.solve(J, rhs)
+    return t, float(ev.dQ @ t) / ev.Q

@@ -1,0 +1,1 @@
+"""The model: parameters, the state layout, the regions' DAEs, the walls and the bed surface."""

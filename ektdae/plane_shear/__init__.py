@@ -1,0 +1,1 @@
+"""Steady plane shear between two walls without gravity: the second geometry (docs/validation.md)."""

@@ -1,0 +1,1 @@
+"""Runs over many points: the job runner (store, resume, locks, local or Dask) and ektdae.sweep."""

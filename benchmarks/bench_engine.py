@@ -24,7 +24,8 @@ from common import ROOT, Counter, floor_per_call, machine, write_section
 
 import ektdae
 from ektdae.engine import integrate as ig
-from ektdae.engine.shooting import Condition, ShootingSystem, problem
+from ektdae.engine.layout import Condition, problem
+from ektdae.engine.shooting import ShootingSystem
 from ektdae.engine.tolerances import Tolerances
 from ektdae.model.params import Params
 

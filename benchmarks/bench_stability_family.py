@@ -22,8 +22,8 @@ from common import HERE, machine
 
 import ektdae
 from ektdae.paper.stability_figures import MAP_CHUNK, MAP_METHOD, MAP_MODES, compute_stability
-from ektdae.runs.runner import Job
 from ektdae.runs.runner import run as run_jobs
+from ektdae.runs.store import Job
 
 
 def measure(points: int, wavenumbers: int, jobs: int, chunk: int) -> dict:

@@ -94,8 +94,8 @@ def solve(
 
 def _other_geometry(geometry, params, segments, tol, geometry_args, chute_args) -> xr.Dataset:
     """ektdae.solve for a geometry other than the chute: plane shear (ektdae.plane_shear)."""
-    from .plane_shear.solve import GEOMETRY as PLANE_SHEAR  # here: a chute solve does not import it
-    from .plane_shear.solve import solve_plane_shear
+    from .plane_shear import GEOMETRY as PLANE_SHEAR  # here: a chute solve does not import it
+    from .plane_shear import solve_plane_shear
 
     if geometry == "chute":
         raise ValueError(

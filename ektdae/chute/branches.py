@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ..engine.shooting import Condition
+from ..engine.layout import Condition
 from ..engine.tolerances import Tolerances
 from ..errors import SolveError
 from ..model.params import Params

@@ -27,7 +27,8 @@ import numpy as np
 from scipy import integrate as spi
 
 from ..engine.integrate import BED, COLLISIONAL, bed_pressure_at_surface, compile_region, region_kernels
-from ..engine.shooting import Condition, Evaluation, ShootingSystem, problem
+from ..engine.layout import Condition, problem
+from ..engine.shooting import Evaluation, ShootingSystem
 from ..engine.tolerances import Tolerances
 from ..errors import SolveError
 from ..model.params import Params

@@ -12,8 +12,8 @@ from collections.abc import Callable
 import numpy as np
 from scipy import optimize
 
+from ..engine.layout import Condition, ShootingProblem, problem
 from ..engine.newton import newton_chord, newton_exact
-from ..engine.shooting import Condition, ShootingProblem, problem
 from ..engine.tolerances import GUESS_TOL, Tolerances
 from ..errors import SolveError
 from ..model.params import Params

@@ -15,7 +15,8 @@ import numpy as np
 from scipy import optimize
 
 from ..engine.integrate import BED, COLLISIONAL, SINGULAR_RATIO_MIN, SegmentResult, consistent_start, integrate_segment
-from ..engine.shooting import ShootingProblem, ShootingSystem
+from ..engine.layout import ShootingProblem
+from ..engine.shooting import ShootingSystem
 from ..engine.tolerances import GUESS_TOL, Tolerances
 from ..errors import SolveError
 from ..model.interface import interface_pressures, interface_singular_ratio, interface_w

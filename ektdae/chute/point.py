@@ -15,8 +15,9 @@ from functools import cached_property
 
 import numpy as np
 
+from ..engine.layout import Condition, ShootingProblem
 from ..engine.newton import NewtonResult
-from ..engine.shooting import Condition, Evaluation, ShootingProblem, pressure_tangent
+from ..engine.shooting import Evaluation, pressure_tangent
 from ..results.dataset import StoredSolution
 from .guess import profile_scales
 

@@ -15,8 +15,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..engine.layout import Condition, ShootingProblem, problem
 from ..engine.newton import NewtonResult, newton_warm
-from ..engine.shooting import Condition, ShootingProblem, problem
 from ..engine.tolerances import GUESS_TOL, Tolerances
 from ..errors import REASONS, SolveError
 from ..model.inputs import BRANCHES, check_segments, check_solve_inputs

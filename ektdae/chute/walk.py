@@ -18,8 +18,8 @@ import math
 
 import numpy as np
 
+from ..engine.layout import Condition, ShootingProblem, problem
 from ..engine.newton import NewtonResult, newton, newton_warm
-from ..engine.shooting import Condition, ShootingProblem, problem
 from ..engine.tolerances import GUESS_TOL, Tolerances
 from ..errors import SolveError
 from ..model.params import Params

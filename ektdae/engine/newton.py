@@ -9,7 +9,8 @@ import numpy as np
 from scipy import optimize
 
 from ..model.params import Params
-from .shooting import Evaluation, ShootingProblem, ShootingSystem
+from .layout import ShootingProblem
+from .shooting import Evaluation, ShootingSystem
 from .tolerances import Tolerances
 
 

@@ -13,8 +13,8 @@ from pathlib import Path
 
 from ..progress import logger
 from ..results.files import check_writable
-from ..runs.runner import Job
 from ..runs.runner import run as run_jobs
+from ..runs.store import Job
 from ..views.plotting import pyplot, save_figure
 from .figures import FIGURES, MAIN_JOB, Figure, Results, RunFailed, png_name
 from .report import write_report

@@ -75,7 +75,7 @@ def compute_stability(
 
 def _jobs(names: list[str], results: Results):
     """The stability jobs the requested figures need, from the computed runs (skipped where a run failed)."""
-    from ..runs.runner import Job
+    from ..runs.store import Job
 
     jobs = []
     if {"stability", "stability-modes"} & set(names):  # (the REPORT table comes with them)

@@ -21,7 +21,7 @@ import numpy as np
 import xarray as xr
 
 from ..model.params import Params
-from ..plane_shear.solve import BUMPY, ImposedWall, full_gap, solve_plane_shear
+from ..plane_shear import BUMPY, ImposedWall, full_gap, solve_plane_shear
 from ..results.dataset import write_netcdf, write_text
 from ..views.plotting import pyplot, save_figure
 

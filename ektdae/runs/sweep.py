@@ -36,8 +36,9 @@ from ..results.dataset import (
     param_attrs,
     value_text,
 )
-from .runner import Job, Outcome, scheduler_name
 from .runner import run as run_jobs
+from .runner import scheduler_name
+from .store import Job, Outcome
 from .sweep_dataset import assembled, solution_name
 
 log = logger(__name__)

@@ -25,7 +25,7 @@ from ..results.dataset import (
     profiles_on_r,
     without_solver_state,
 )
-from .runner import Outcome
+from .store import Outcome
 
 #: The 0-d results of a trace, present over the dims of every trace sweep (NaN where no trace converged).
 TRACE_SPECIALS = ("Q_max", "p_fold", "p_onset", "Q_onset")

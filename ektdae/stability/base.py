@@ -20,7 +20,8 @@ import xarray as xr
 from .. import _generated
 from ..chute.check import reintegrated
 from ..engine.integrate import BED, COLLISIONAL, consistent_start, integrate_segment
-from ..engine.shooting import Condition, ShootingSystem, problem
+from ..engine.layout import Condition, problem
+from ..engine.shooting import ShootingSystem
 from ..engine.tolerances import Tolerances
 from ..model.params import Params
 from ..model.state import State

@@ -30,7 +30,15 @@ STAGES: list[tuple[str, ...]] = [
 #: Inside a folder, the order of its modules, lowest first (siblings of one tuple do not import each other).
 INSIDE: dict[str, list[tuple[str, ...]]] = {
     "model": [("state", "inputs"), ("params",), ("regions",), ("walls", "interface")],
-    "engine": [("tolerances", "capture"), ("aot",), ("compiled",), ("integrate",), ("shooting",), ("newton",)],
+    "engine": [
+        ("tolerances", "capture"),
+        ("aot",),
+        ("compiled",),
+        ("integrate",),
+        ("layout",),
+        ("shooting",),
+        ("newton",),
+    ],
     "results": [("files", "record"), ("dataset",)],
     "chute": [
         ("guess",),
@@ -43,12 +51,12 @@ INSIDE: dict[str, list[tuple[str, ...]]] = {
         ("continuation",),
         ("families",),
     ],
-    "plane_shear": [("solve",)],
+    "plane_shear": [("problem",), ("result", "check"), ("solve",)],
     "stability": [("spectral", "plot"), ("base",), ("operator",), ("polynomial",), ("spectrum",), ("api",)],
-    "runs": [("runner",), ("sweep_dataset",), ("sweep",)],
-    "views": [("plotting",), ("compare",)],
+    "runs": [("store",), ("runner",), ("sweep_dataset",), ("sweep",)],
+    "views": [("plotting", "members"), ("compare", "export")],
     "paper": [("runs",), ("figures",), ("stability_figures", "validation"), ("report",)],
-    "cli": [("stability",), ("app",)],
+    "cli": [("common",), ("summaries",), ("stability",), ("compute", "files"), ("app",)],
 }
 STAGE = {name: i for i, layer in enumerate(STAGES) for name in layer}
 

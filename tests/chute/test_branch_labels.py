@@ -14,7 +14,7 @@ import ektdae
 from ektdae import Params
 from ektdae.chute.branches import nearest_fold
 from ektdae.chute.point import FamilyPoint
-from ektdae.engine.shooting import Condition, problem
+from ektdae.engine.layout import Condition, problem
 from ektdae.results.dataset import stored_solution
 
 N_EXAMPLES = int(os.environ.get("EKTDAE_LABEL_EXAMPLES", "2"))  # each costs a coarse trace and two solves

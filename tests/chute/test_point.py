@@ -10,7 +10,7 @@ import pytest
 
 from ektdae.chute.point import FamilyPoint
 from ektdae.engine.integrate import MAX_NUM_STEPS, IntegrationOptions
-from ektdae.engine.shooting import Condition, problem
+from ektdae.engine.layout import Condition, problem
 from ektdae.engine.tolerances import Tolerances
 
 PROB = problem(20.0, False, Condition("p", 10.0), (3, 4))

@@ -16,8 +16,9 @@ import ektdae.chute.solve as chute
 import ektdae.chute.walk as walk
 from ektdae import Params, SolveError
 from ektdae.chute.solution import N_OUT
+from ektdae.engine.layout import Condition, problem
 from ektdae.engine.newton import newton_exact, newton_warm
-from ektdae.engine.shooting import Condition, ShootingSystem, problem
+from ektdae.engine.shooting import ShootingSystem
 from ektdae.engine.tolerances import Tolerances
 
 KEYS = ("p", "Q", "nu_bar", "h2")

@@ -17,8 +17,9 @@ HEAVY = ("xarray", "pandas", "dask", "distributed", "numba", "scipy", "sksundae"
 PARSER = f"""
 import sys
 from ektdae.cli import app as cli
+from ektdae.cli.common import params_of_args
 a = cli.build_parser().parse_args(["solve", "--R", "14", "--Q", "150"])
-cli._params(a)
+params_of_args(a)
 print(sorted(m for m in {HEAVY!r} if m in sys.modules))
 """
 

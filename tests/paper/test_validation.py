@@ -10,7 +10,7 @@ import pytest
 
 from ektdae.cli.app import build_parser
 from ektdae.paper import validation as v
-from ektdae.plane_shear.solve import full_gap
+from ektdae.plane_shear import full_gap
 
 
 @pytest.fixture(scope="module")

@@ -14,16 +14,9 @@ import ektdae
 from ektdae import Params, SolveError
 from ektdae import _generated as generated
 from ektdae.model.params import kernels_of
-from ektdae.plane_shear.solve import (
-    IDENTITY_TOL,
-    N_OUT,
-    ImposedWall,
-    check_plane_shear,
-    full_gap,
-    identity_errors,
-    plane_shear_kernels,
-    solve_plane_shear,
-)
+from ektdae.plane_shear import ImposedWall, check_plane_shear, full_gap, identity_errors, solve_plane_shear
+from ektdae.plane_shear.check import IDENTITY_TOL
+from ektdae.plane_shear.problem import N_OUT, plane_shear_kernels
 from ektdae.results.dataset import write_netcdf
 
 FRICTIONLESS = dict(mu=0.0, nu_c=0.636, k_n=1e6, theta=math.pi / 6)

@@ -49,7 +49,7 @@ TESTS = _doctests()
 
 def test_the_examples_were_found():
     names = {t.name for t in TESTS}
-    assert "ektdae.views.compare.parse_spec" in names and "ektdae.views.compare.to_table" in names
+    assert "ektdae.views.members.parse_spec" in names and "ektdae.views.export.to_table" in names
 
 
 @pytest.mark.parametrize("test", TESTS, ids=[t.name for t in TESTS])

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 import ektdae
-from ektdae.runs.runner import Job, Store, run
+from ektdae.runs.runner import run
+from ektdae.runs.store import Job, Store
 
 
 def test_a_study_of_ones_own_runs_stores_and_resumes(tmp_path):

@@ -17,7 +17,7 @@ import pytest
 import xarray as xr
 
 import ektdae
-from ektdae.runs.runner import Outcome
+from ektdae.runs.store import Outcome
 from ektdae.runs.sweep import sweep_summary
 from ektdae.runs.sweep_dataset import combine
 
@@ -319,7 +319,8 @@ def test_a_truncated_failure_record_is_computed_again(tmp_path, caplog):
 
 
 def test_a_store_or_output_in_use_is_refused(tmp_path):
-    from ektdae.runs.runner import Busy, lock
+    from ektdae.errors import Busy
+    from ektdae.runs.store import lock
 
     out = tmp_path / "s.nc"
     store = tmp_path / "s.nc.parts"

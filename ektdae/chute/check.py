@@ -285,11 +285,13 @@ def _check_reintegrated(ds: xr.Dataset, prm: Params, failures: list[str], verify
     _check_slope_and_branch(ds, prm, system, X, failures, verify_branch)
 
 
-def reintegrated(system: ShootingSystem, X: np.ndarray, Q: float, p: float) -> tuple[Evaluation, list[str]]:
+def reintegrated(
+    system: ShootingSystem, X: np.ndarray, Q: float, p: float, n_out: int | None = None
+) -> tuple[Evaluation, list[str]]:
     """The shooting equations re-integrated at the stored unknowns X, and what they say against the stored
     solution (nothing if it is one): the integration failed, the residual is not below root_tol, I(R) != Q
-    (1e-8), the wall pressure != p (1e-9)."""
-    ev = system.evaluate(X, jac=False)
+    (1e-8), the wall pressure != p (1e-9). n_out: output points per segment (the integration is the same)."""
+    ev = system.evaluate(X, jac=False, n_out=n_out)
     if ev.failure is not None:
         return ev, [f"re-integration at the stored unknowns failed: {ev.failure}"]
     out = []

@@ -197,3 +197,13 @@ def _solve_attrs(nr: NewtonResult, ev: Evaluation, params: Params, tol: Toleranc
         }
     )
     return attrs
+
+
+def dense_profile(ev: Evaluation, params: Params, R: float) -> tuple[dict[str, np.ndarray], float]:
+    """The profile on y that `build_record` stores (PROFILE_NAMES, T, region, y), from an evaluation with N_OUT
+    points per segment, and nu_bar by the same quadrature: what a re-integration at stored unknowns gives."""
+    profs = [_segment_profile(sg, params) for sg in ev.segments]
+    regions = [sg.region for sg in ev.segments]
+    prof = _one_profile(profs, regions)
+    prof["T"] = prof["w"] ** 2
+    return prof, _integral(profs, "nu", regions) / R

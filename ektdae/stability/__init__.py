@@ -7,8 +7,9 @@ collocation nodes and the discretised operator (A, B, nodes, layout) for other u
 from __future__ import annotations
 
 from .api import stability
-from .base import BaseState, Steady, base_state, steady_of, steady_points
+from .base import BaseState, base_state
 from .operator import Discretisation, discretise, reduce
+from .steady import Steady, steady_of, steady_points
 
 __all__ = [
     "BaseState",

@@ -11,16 +11,8 @@ import numpy as np
 import xarray as xr
 
 from ..results.dataset import KIND_SOLVE, KIND_TRACE, annotate, base_attrs, clean_attrs, param_attrs
-from .base import (
-    DEGREE_LADDER,
-    MIN_DEGREE,
-    SMOOTH_TOL,
-    BaseState,
-    Steady,
-    base_state,
-    steady_of,
-    steady_points,
-)
+from .base import DEGREE_LADDER, MIN_DEGREE, SMOOTH_TOL, BaseState, base_state
+from .steady import Steady, steady_of, steady_points
 from .operator import FIELDS, PARITIES
 from .polynomial import OperatorPolynomial
 from .spectrum import dense_modes, eigenfunctions, leading_modes, mass_content, one_blas_thread, with_vectors

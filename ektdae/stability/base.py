@@ -10,7 +10,6 @@ interpolant; the material functions and their partial derivatives from the gener
 from __future__ import annotations
 
 import importlib
-import json
 import math
 from dataclasses import dataclass, field
 
@@ -18,15 +17,12 @@ import numpy as np
 import xarray as xr
 
 from .. import _generated
-from ..chute.check import reintegrated
 from ..engine.integrate import BED, COLLISIONAL, consistent_start, integrate_segment
-from ..engine.layout import Condition, problem
 from ..engine.shooting import ShootingSystem
-from ..engine.tolerances import Tolerances
 from ..model.params import Params
 from ..model.state import State
-from ..results.dataset import params_of
 from .spectral import Chebyshev
+from .steady import Steady, steady_of
 
 #: The stability kernels of each model (generated registry).
 _REGISTRY = importlib.import_module(f"{_generated.__name__}.stab_registry").STAB_MODELS
@@ -72,104 +68,6 @@ class BaseState:
     @property
     def has_bed(self) -> bool:
         return self.h2 > 0.0
-
-
-@dataclass(frozen=True)
-class Steady:
-    """What the stability analysis needs of one steady solution: the shooting unknowns and their setting."""
-
-    params: Params
-    R: float
-    X: np.ndarray
-    has_bed: bool
-    segments: tuple[int, int]
-    tol: Tolerances
-    scales: np.ndarray
-    p: float
-    Q: float
-    nu_bar: float
-    h2: float
-    tangent: np.ndarray | None  # dX/dlnp along the family (NaN-free), or None
-    branch: str
-
-    def system(self) -> ShootingSystem:
-        prob = problem(self.R, self.has_bed, Condition("p", self.p), self.segments)
-        if len(self.X) != prob.n:
-            raise ValueError(f"{len(self.X)} shooting unknowns, the layout needs {prob.n}: not a steady solution")
-        return ShootingSystem(prob, self.params, self.tol, self.scales)
-
-
-def _finite(name: str, value: float) -> float:
-    v = float(value)
-    if not np.isfinite(v):
-        raise ValueError(f"ds: {name} = {v!r} is not finite: not a steady solution")
-    return v
-
-
-def verified(steady: Steady, model_hash: object, where: str) -> Steady:
-    """The steady solution, once it is shown to be one of today's model (ValueError naming what fails): it was
-    computed with today's kernels of its model (the recorded model hash), and its shooting unknowns,
-    re-integrated at its tolerances, solve the shooting equations to root_tol with its recorded p and Q. A
-    spectrum about anything else would be labelled with a state it is not about."""
-    today = steady.params.kernels.model_hash
-    if str(model_hash) != today:
-        raise ValueError(
-            f"{where} was computed with model hash {model_hash!r}, not today's {today!r} of model "
-            f"{steady.params.model!r}: solve it again"
-        )
-    _, failures = reintegrated(steady.system(), steady.X, steady.Q, steady.p)
-    if failures:
-        raise ValueError(f"{where} is not a steady solution of its model: {'; '.join(failures)}")
-    return steady
-
-
-def steady_of(ds: xr.Dataset) -> Steady:
-    """The steady solution held by a solve Dataset (ValueError if it is not one, `verified`)."""
-    if not isinstance(ds, xr.Dataset):
-        raise ValueError(f"ds must be an xarray.Dataset from ektdae.solve or ektdae.trace, not {type(ds).__name__}")
-    a = ds.attrs
-    if a.get("ektdae_kind") != "solve":
-        raise ValueError(f"ds is not a steady solution (ektdae_kind = {a.get('ektdae_kind')!r})")
-    for key in ("shooting_unknowns", "segments", "state_scales", "ida_rtol", "ida_atol", "root_tol", "R"):
-        if key not in a:
-            raise ValueError(f"ds lacks the attribute {key!r}: not a steady solution of ektdae.solve")
-    X = np.atleast_1d(np.asarray(a["shooting_unknowns"], dtype=float))
-    if not np.all(np.isfinite(X)):
-        raise ValueError("ds: its shooting unknowns are not finite: not a steady solution")
-    segments = json.loads(a["segments"]) if isinstance(a["segments"], str) else list(a["segments"])
-    tangent = np.asarray(a["shooting_tangent"], dtype=float) if "shooting_tangent" in a else None
-    steady = Steady(
-        params_of(ds), _finite("R", a["R"]), X, bool(int(a["has_bed"])), (int(segments[0]), int(segments[1])),
-        Tolerances(rtol=float(a["ida_rtol"]), atol=float(a["ida_atol"]), root_tol=float(a["root_tol"])),
-        np.asarray(a["state_scales"], dtype=float), _finite("p", ds["p"]), _finite("Q", ds["Q"]),
-        _finite("nu_bar", ds["nu_bar"]), _finite("h2", ds["h2"]), tangent, str(a.get("branch", "")),
-    )  # fmt: skip
-    return verified(steady, a.get("model_hash"), "ds")
-
-
-def steady_points(tr: xr.Dataset) -> list[Steady]:
-    """The steady solutions of a trace Dataset, point by point (it keeps each point's shooting unknowns), each
-    `verified`."""
-    a = tr.attrs
-    if "shooting_unknowns" not in tr:
-        raise ValueError("the trace Dataset keeps no shooting unknowns (made by an older ektdae): re-run the trace")
-    prm = params_of(tr)
-    segments = json.loads(a["segments"]) if isinstance(a["segments"], str) else list(a["segments"])
-    tol = Tolerances(rtol=float(a["ida_rtol"]), atol=float(a.get("ida_atol", a["ida_rtol"] / 1000)),
-                     root_tol=float(a["root_tol"]))  # fmt: skip
-    out = []
-    for i in range(tr.sizes["point"]):
-        pt = tr.isel(point=i)
-        X = np.asarray(pt["shooting_unknowns"].values, dtype=float)
-        X = X[np.isfinite(X)]
-        tangent = np.asarray(pt["shooting_tangent"].values, dtype=float)[: len(X)]
-        steady = Steady(
-            prm, float(a["R"]), X, bool(int(pt["has_bed"])), (int(segments[0]), int(segments[1])), tol,
-            np.asarray(pt["state_scales"].values, dtype=float), float(pt["p"]), float(pt["Q"]),
-            float(pt["nu_bar"]), float(pt["h2"]), tangent, str(pt["branch"].values),
-        )  # fmt: skip
-        out.append(verified(steady, a.get("model_hash"), f"the trace's point {i}"))
-    return out
 
 
 def states_at(system: ShootingSystem, X: np.ndarray, region: str, y: np.ndarray) -> np.ndarray:

@@ -258,3 +258,26 @@ def dissipation_bed(nu=nu, w=w, e_n=e_n, eps=eps, nu_c=nu_c, k_n=k_n):
 def conductivity_bed(nu=nu, e_n=e_n, k_n=k_n):
     """(2.15): q = -kappa T' with kappa = 5 M_inf nu k_n^(1/2) / (3 pi^(1/2))."""
     return 5 * M_inf(e_n) * nu / (3 * sp.sqrt(sp.pi)) * sp.sqrt(k_n)
+
+
+# --- The singular line of (3.11) next to nu_c --------------------------------------------------------------
+
+
+def dense_flux_coefficient(e_n=e_n):
+    """b_inf: the brace of N (table 1) divided by G^2/C as G -> infinity, for g0 ~ C / (nu_c - nu) near nu_c
+    (dG/dnu ~ G^2 / (C nu)): 60 (2 e_n - 1)(1 + e_n)^2 / (48 - 21 (1 - e_n)) - e_n (1 + e_n). N ~ G^2 grows one power
+    of G faster than M: the f5 (volume-fraction gradient) flux of (2.8) dominates next to nu_c where b_inf > 0."""
+    return 60 * (2 * e_n - 1) * (1 + e_n) ** 2 / (48 - 21 * (1 - e_n)) - e_n * (1 + e_n)
+
+
+def singular_line_slope(e_n=e_n):
+    """A(e_n) in the singular ratio next to nu_c, 1 - pT f5 w^2 / (pn f4) -> 1 - (2 + a) / A as G -> infinity at
+    fixed a = (12/5) G w / k_n^(1/2) (the contact-duration group of (2.1)):
+
+        A = 16 M_inf (19 - 3 e_n) / (9 pi (1 - e_n) b_inf).
+
+    From (2.3), (3.12), (3.13) and table 1 with G large: pT = f1 (2 + a) / (2 (1 + a)^2), pn = f1 w^2 G' / (G (1 + a)^2),
+    f4 = 4 M_inf nu G / pi^(1/2), f5 = (25 pi^(1/2) / (128 nu)) N; the residue C of g0 cancels, so A is the same for
+    every g0 with a simple pole at nu_c (the paper's and Torquato's). The singular line lies at a* = A - 2 (56.7 - 2
+    at e_n = 0.85, 77.0 - 2 at 0.7) where A > 0, i.e. for e_n above the root 0.6297 of b_inf (docs/model.md)."""
+    return 16 * M_inf(e_n) * (19 - 3 * e_n) / (9 * sp.pi * (1 - e_n) * dense_flux_coefficient(e_n))

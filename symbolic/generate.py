@@ -299,7 +299,8 @@ def _region_module(region: r.Region, extras_order: Sequence[str], inversions: Se
         ]
     for name in inversions:
         inv_args, expr, doc = table[name]
-        fns.append(_function(name, inv_args, [expr], doc, p, returns_tuple=False))
+        many = isinstance(expr, tuple)  # a value with its partial derivatives
+        fns.append(_function(name, inv_args, list(expr) if many else [expr], doc, p, returns_tuple=many))
     states = ", ".join(str(s_) for s_ in region.states)
     consts = (
         f"STATES = {tuple(str(s_) for s_ in region.states)!r}\n"
@@ -330,6 +331,16 @@ def inversion_table() -> dict[str, tuple[list[sp.Symbol], sp.Expr, str]]:
             [c.w, *PARAMS],
             r.bed_surface_pressure(),
             "p_bed(nu_c, w) (2.12), the bed pressure at its surface.",
+        ),
+        "singular_ratio_of_state": (
+            [r.x, r.lw, *PARAMS],
+            r.singular_ratio_of_state(),
+            "(sr, d sr/dx, d sr/dlw): the relative denominator of (3.11) at the state (x, lw); 0 on the singular line.",
+        ),
+        "log_pressure_of_state": (
+            [r.x, r.lw, *PARAMS],
+            r.log_pressure_of_state(),
+            "(ln p, d ln p/dx, d ln p/dlw) of (2.3) at the state (x, lw).",
         ),
     }
 
@@ -405,6 +416,8 @@ def closure_table(variant: vr.Variant) -> dict[str, tuple[list[sp.Symbol], sp.Ex
         "pressure_bed": ([nu, w, e_n, nu_c, k_n], c.pressure_bed(), "(2.12)"),
         "dissipation_bed": ([nu, w, e_n, eps, nu_c, k_n], c.dissipation_bed(), "(2.14)"),
         "conductivity_bed": ([nu, e_n, k_n], c.conductivity_bed(), "(2.15): q = -kappa T'"),
+        "dense_flux_coefficient": ([e_n], c.dense_flux_coefficient(), "b_inf of N next to nu_c, docs/model.md"),
+        "singular_line_slope": ([e_n], c.singular_line_slope(), "A: singular ratio -> 1 - (2 + a)/A next to nu_c"),
     }
     table.update(variant.wall.closures())
     return table
@@ -430,7 +443,9 @@ def variant_bodies(variant: vr.Variant) -> dict[str, Body]:
     """Kind -> body of the kernel modules of one variant (KINDS)."""
     with variant.active():
         return {
-            "collisional": region_module(r.collisional_region(), COLL_EXTRAS, ["w_of_pressure"]),
+            "collisional": region_module(
+                r.collisional_region(), COLL_EXTRAS, ["w_of_pressure", "singular_ratio_of_state", "log_pressure_of_state"]
+            ),
             "bed": region_module(r.bed_region(), BED_EXTRAS, ["nu_of_pressure", "surface_pressure"]),
             "wall": wall_module(variant),
             "closures": closures_module(variant),
@@ -525,7 +540,7 @@ def texts_digest(files: dict[str, str]) -> str:
 
 def record(files: dict[str, str]) -> dict[str, str | None]:
     """What `--check --record` writes where the check passed: the process's PYTHONHASHSEED, the source hash and
-    the digest of the texts it built (tests/unit/test_generate.py counts such a run as its generation under
+    the digest of the texts it built (tests/symbolic/test_generate.py counts such a run as its generation under
     that seed, where the sources and the committed files are still those)."""
     return {"hash_seed": os.environ.get("PYTHONHASHSEED"), "source_hash": _source_hash(), "texts": texts_digest(files)}
 

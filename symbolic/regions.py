@@ -239,6 +239,24 @@ def bed_nu_of_pressure():
     return _bed_nu_root(c.pressure_bed(nu_s, c.w, c.e_n, c.nu_c, c.k_n))
 
 
+# --- The bed surface's collisional side and the singular line of (3.11) ---------------------------------
+
+
+def singular_ratio_of_state():
+    """(sr, d sr/dx, d sr/dlw): the relative denominator of (3.11), 1 - pT f5 w^2 / (pn f4), in the collisional
+    state (x, lw). It depends on (nu, w) alone (not on q or L): it vanishes on the singular line, where nu' of
+    (3.11) is infinite. Its zero near nu_c fixes the smallest offset of the bed surface (docs/model.md, "The
+    interface offset and its limit")."""
+    sr = in_collisional_state(collisional_rates(sp.Symbol("q"))["singular_ratio"])
+    return (sr, sp.diff(sr, x), sp.diff(sr, lw))
+
+
+def log_pressure_of_state():
+    """(ln p, d ln p/dx, d ln p/dlw) of (2.3) in the collisional state (x, lw)."""
+    lp = in_collisional_state(sp.log(c.pressure_collisional(c.nu, c.w, c.e_n, c.nu_c, c.k_n)))
+    return (lp, sp.diff(lp, x), sp.diff(lp, lw))
+
+
 def bed_surface_pressure():
     """p_bed(nu_c, w) (2.12): the bed pressure at its surface, where the rate-independent part vanishes."""
     return c.pressure_bed(c.nu_c, c.w, c.e_n, c.nu_c, c.k_n)

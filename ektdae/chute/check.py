@@ -6,7 +6,8 @@ Three kinds of evidence, each independent of the labels the Dataset carries:
    parametrising condition), re-integrated from scratch, and the Dataset's own p and Q against them;
 2. identities of the stored profiles: the wall conditions (4.1), (4.3) on the stored wall state,
    I(R) = Q, s(R) = -R nu_bar (the momentum balance (3.9) integrated), nu = nu_c on the bed side of
-   the bed surface and p_coll(nu_c - eps_i, w_i) = p on its collisional side;
+   the bed surface and p_coll = p on its collisional side (nu_c - eps_i, or the limit's: model/interface.py),
+   which lies off the singular line (at SR_FLOOR for the limit);
 3. finiteness and physical ranges (0 < nu < nu_c in the collisional flow, nu >= nu_c in the bed,
    w > 0, s <= 0, u decreasing to a non-negative slip velocity, 0 <= h2 < R);
 4. the schema (names, units, long names, dims: `dataset.VARIABLES`), the model hash against the model
@@ -31,7 +32,9 @@ from ..engine.layout import Condition, problem
 from ..engine.shooting import Evaluation, ShootingSystem
 from ..engine.tolerances import Tolerances
 from ..errors import SolveError
+from ..model.interface import SR_FLOOR, interface_singular_ratio, surface
 from ..model.params import Params
+from ..model.regions import SINGULAR_RATIO_MIN
 from ..model.state import N_STATE, State
 from ..model.walls import wall_quantities, wall_residuals
 from ..results.dataset import VARIABLES, params_of, stored_solution
@@ -53,7 +56,7 @@ KERNEL_RTOL = 1e-9
 #: Relative tolerance of the stored slope against the one of a fresh Jacobian (integration noise ~1e-7).
 SLOPE_RTOL = 1e-4
 
-_NAN_ALLOWED = {"p_bed", "u_bar_bed", "dlnQ_dlnp", "singular_ratio"}
+_NAN_ALLOWED = {"p_bed", "u_bar_bed", "interface_offset", "dlnQ_dlnp", "singular_ratio"}
 
 #: what a solve Dataset holds: its profiles on y, its scalars (dims ()), its coordinates
 SOLVE_PROFILES = ("nu", "s", "u", "q", "w", "T", "I", "region", "gamma", "L", "singular_ratio")
@@ -193,6 +196,8 @@ def _check_ranges(ds: xr.Dataset, prm: Params, failures: list[str]) -> None:
             failures.append(f"{name} is not finite")
     if has_bed and not math.isfinite(float(ds["p_bed"])):
         failures.append("p_bed is not finite although the solution has a bed")
+    if has_bed != math.isfinite(float(ds["interface_offset"])):
+        failures.append("interface_offset is finite exactly where the solution has a bed: it is not")
     y = ds["y"].values
     nu, w, s, u = (ds[k].values for k in ("nu", "w", "s", "u"))
     region = ds["region"].values.astype(str)
@@ -257,9 +262,15 @@ def _check_identities(ds: xr.Dataset, prm: Params, failures: list[str]) -> None:
         if not math.isclose(nu[i_surface], prm.nu_c, rel_tol=1e-7):
             failures.append(f"nu = {nu[i_surface]:.10g} on the bed side of the bed surface, not nu_c")
         w_i = w[i_surface]
-        p_coll = float(_cl.pressure_collisional(prm.nu_c - prm.eps_i, w_i, prm.e_n, prm.nu_c, prm.k_n))
+        srf = surface(math.log(w_i), prm)  # its collisional side: nu_c - eps_i, or the limit's (eps_i = 0)
+        p_coll = float(_cl.pressure_collisional(prm.nu_c - srf.offset, w_i, prm.e_n, prm.nu_c, prm.k_n))
         if not math.isclose(p_coll, p, rel_tol=1e-7):
-            failures.append(f"p_coll(nu_c - eps_i, w_i) = {p_coll:.10g} != p = {p:.10g} at the bed surface")
+            failures.append(f"p_coll(nu_c - {srf.offset:.6g}, w_i) = {p_coll:.10g} != p = {p:.10g} at the bed surface")
+        ratio = interface_singular_ratio(math.log(w_i), prm)
+        if not ratio > SINGULAR_RATIO_MIN:
+            failures.append(f"the bed surface's collisional side is on or past the singular line (ratio {ratio:.3g})")
+        elif prm.eps_i == 0 and not math.isclose(ratio, SR_FLOOR, rel_tol=1e-6):
+            failures.append(f"the limit surface's singular ratio is {ratio:.6g}, not {SR_FLOOR:g}")
         if not math.isclose(abs(y[i_surface] - h2), 0.0, abs_tol=1e-9 * R):
             failures.append("the bed surface is not at y = h2")
 
@@ -400,14 +411,16 @@ def _derived_scalars(ds, prm: Params, y, region, du, singular_ratio, gamma) -> d
     if has_bed:
         ic = np.concatenate([[ic[0] - 1], ic])  # the bed surface starts the collisional flow
     nu_c_side = nu[ic].copy()
-    if has_bed:
-        nu_c_side[0] = prm.nu_c - prm.eps_i
+    srf = surface(math.log(float(w[ic[0]])), prm) if has_bed else None  # the bed surface's collisional side
+    if srf is not None:
+        nu_c_side[0] = prm.nu_c - srf.offset
     h2 = float(y[ic[0]]) if has_bed else 0.0
     h1 = R - h2
     ib = np.nonzero(bed)[0]
     out = {
         "h1": h1,
         "h2": h2,
+        "interface_offset": srf.offset if srf is not None else math.nan,
         "Q": float(ds["I"].values[-1]),
         "nu_bar": (_simpson(y[ib], nu[ib]) if has_bed else 0.0) / R + _simpson(y[ic], nu_c_side) / R,
         "nu_bar_coll": _simpson(y[ic], nu_c_side) / h1,
@@ -426,7 +439,7 @@ def _derived_scalars(ds, prm: Params, y, region, du, singular_ratio, gamma) -> d
     g_coll = gamma[ic].copy()
     if has_bed:  # the collisional side of the bed surface: nu = nu_c - eps_i, the rest continuous
         row = _region_rows(ds, prm, COLLISIONAL, ic[:1])
-        row[:, State.V] = math.log(prm.eps_i)
+        row[:, State.V] = srf.x
         ex = _extras(row, COLLISIONAL, prm)
         cl, (e_n, eps, k_n, nu_c) = prm.kernels.closures, prm.kernel_args
         g_coll[0] = float(np.asarray(cl.dissipation_collisional(ex["nu"], ex["w"], ex["du"], e_n, eps, nu_c, k_n))[0])

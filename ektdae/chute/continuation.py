@@ -16,6 +16,7 @@ from ..engine.layout import Condition, ShootingProblem, problem
 from ..engine.newton import newton_chord, newton_exact
 from ..engine.tolerances import GUESS_TOL, Tolerances
 from ..errors import SolveError
+from ..model.interface import onset_x0
 from ..model.params import Params
 from .guess import initial_unknowns, single_shoot_given_p, state_scales
 from .point import SAME_POINT_LNP, FamilyPoint
@@ -117,7 +118,7 @@ class Tracer:
 
     def onset(self, base: FamilyPoint) -> FamilyPoint | None:
         """The bed onset from a fully collisional point: nu(0) = nu_c - eps_i with p free."""
-        X0 = base.predict(base.dlnp_to_x0(math.log(self.params.eps_i)))  # along the tangent alone
+        X0 = base.predict(base.dlnp_to_x0(onset_x0(base.lnP, self.params)))  # along the tangent alone
         return self.point(self.problem(False, "onset"), X0, base.own_scales, base)
 
     def fold(self, a: FamilyPoint, b: FamilyPoint) -> FamilyPoint | None:

@@ -19,6 +19,7 @@ import xarray as xr
 from ..engine.tolerances import Tolerances
 from ..errors import SolveError
 from ..model.inputs import check_R, check_segments
+from ..model.interface import onset_x0
 from ..model.params import Params
 from ..progress import bar, logger
 from ..results.dataset import (
@@ -196,7 +197,7 @@ def _follow(tr: Tracer, params: Params, p_start, Q_end_fraction: float, step: fl
                 fam.stop_reason = "step failure" if nxt is None else "bed fills the chute"
                 break
             continue
-        if not nxt.has_bed and nxt.x0 < math.log(params.eps_i):
+        if not nxt.has_bed and nxt.x0 < onset_x0(nxt.lnP, params):
             tr.log(f"  stepped past the bed onset from p = {math.exp(cur.lnP):.6g}; halving the step")
             fam.h /= 2  # stepped past the bed onset: retry smaller, the onset check above catches it
             continue
@@ -222,14 +223,15 @@ def _towards_onset(tr: Tracer, params: Params, fam: _Family, cur: FamilyPoint, u
     dlnP = -fam.h / cur.dlnQ_dlnp if use_Q else fam.h  # the step in ln p either way
     x_pred = cur.x0 + dlnP * cur.tangent[ix0]
     near = fam.fold is not None and fam.failures >= 1 and cur.tangent[ix0] < 0
-    if not (x_pred < math.log(params.eps_i) or near):
+    x_onset = onset_x0(cur.lnP, params)  # ln eps_i, or the limit's (eps_i = 0), which moves little with p
+    if not (x_pred < x_onset or near):
         return None
     fam.onset = tr.onset(cur)
     if fam.onset is not None and fam.onset.lnP < cur.lnP:
         fam.onset = None  # not ahead on the family
-    if fam.onset is None and near and cur.x0 > math.log(params.eps_i) + ONSET_MARGIN:
+    if fam.onset is None and near and cur.x0 > x_onset + ONSET_MARGIN:
         # approach the onset in the centreline volume fraction, which changes fastest here
-        x_t = max(math.log(params.eps_i), cur.x0 - ONSET_STEP)
+        x_t = max(x_onset, cur.x0 - ONSET_STEP)
         stepped = tr.at_x0(cur, x_t)
         if stepped is not None and stepped.lnP > cur.lnP:
             tr.previous[id(stepped)] = cur

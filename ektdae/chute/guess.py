@@ -19,7 +19,7 @@ from ..engine.layout import ShootingProblem
 from ..engine.shooting import ShootingSystem
 from ..engine.tolerances import GUESS_TOL, Tolerances
 from ..errors import SolveError
-from ..model.interface import interface_pressures, interface_singular_ratio, interface_w
+from ..model.interface import interface_singular_ratio, interface_w, onset_x0, surface
 from ..model.params import Params
 from ..model.state import N_STATE, State
 from ..model.walls import slip_velocity, wall_residuals
@@ -56,7 +56,8 @@ def shoot_collisional(x0: float, P: float, R: float, params: Params, tol: Tolera
 
 def shoot_bed(lw0: float, lw_i: float, R: float, params: Params, tol: Tolerances) -> SingleShot:
     """Integrate a bed from the centreline (w(0) = exp(lw0)) to its surface, then the collisional flow."""
-    lnP, _, P_bed = interface_pressures(lw_i, params)
+    srf = surface(lw_i, params)
+    lnP, P_bed = srf.lnP, srf.P_bed
     Y0 = consistent_start(BED, np.array([0.0, 0.0, 0.0, lw0, 0.0]), P_bed, params)
     rb = integrate_segment(BED, Y0, 0.0, R, P_bed, params, tol=tol, max_num_steps=PROBE_STEPS)
     if not rb.success:
@@ -65,7 +66,7 @@ def shoot_bed(lw0: float, lw_i: float, R: float, params: Params, tol: Tolerances
         return SingleShot(True, math.exp(lnP), None, "bed_reaches_wall", [rb], lw_i=lw_i)
     h2 = float(rb.y[-1])
     eb = rb.end
-    start = np.array([math.log(params.eps_i), eb[State.S], eb[State.U], eb[State.Z], eb[State.I]])
+    start = np.array([srf.x, eb[State.S], eb[State.U], eb[State.Z], eb[State.I]])
     Yc = consistent_start(COLLISIONAL, start, lnP, params)
     rc = integrate_segment(COLLISIONAL, Yc, h2, R, lnP, params, tol=tol, max_num_steps=PROBE_STEPS)
     out = _finish(True, math.exp(lnP), [rb, rc], params)
@@ -204,7 +205,7 @@ def single_shoot_given_p(
             cache[key] = shoot_bed(lw0, lw_i, R, params, tol)
         return cache[key].energy
 
-    x_lo, x_hi = math.log(params.eps_i), math.log(params.nu_c - 1e-3)
+    x_lo, x_hi = onset_x0(math.log(P), params), math.log(params.nu_c - 1e-3)
     lw_lo, lw_hi = lw_i - 40.0, lw_i - 1e-9
 
     # the 1-d roots only seed multiple shooting, which polishes them: a loose tolerance is enough
@@ -248,7 +249,7 @@ def single_shoot_given_p(
             raise SolveError(
                 f"at wall pressure p = {P:.6g} the collisional side of the bed surface (nu = nu_c - eps_i, "
                 f"eps_i = {params.eps_i:g}) lies on or past the singular line of (3.11): relative denominator "
-                f"{ratio:.3g}; use a larger eps_i",
+                f"{ratio:.3g}; use a larger eps_i, or eps_i = 0 for the limit (docs/model.md)",
                 reason="singular_line",
             )
         raise SolveError(f"no steady solution found at wall pressure p = {P:.6g} for R = {R:g}", reason="no_solution")

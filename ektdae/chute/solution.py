@@ -133,6 +133,7 @@ def _scalars(nr: NewtonResult, ev: Evaluation, profs: list[dict], regions: list[
         "p": P,
         "p_bed": P_bed,
         "pressure_jump": (P_bed - P) / P_bed if lay.has_bed else 0.0,
+        "interface_offset": system.surface(nr.X).offset if lay.has_bed else math.nan,
         "Q": float(profs[-1]["I"][-1]),
         "h1": h1,
         "h2": h2,

@@ -22,6 +22,7 @@ from ..engine.layout import Condition, ShootingProblem, problem
 from ..engine.newton import NewtonResult, newton, newton_warm
 from ..engine.tolerances import GUESS_TOL, Tolerances
 from ..errors import SolveError
+from ..model.interface import onset_x0
 from ..model.params import Params
 from .guess import SingleShot, initial_unknowns, single_shoot_given_p, state_scales
 from .point import FamilyPoint
@@ -79,7 +80,10 @@ def past_onset(prob: ShootingProblem, X: np.ndarray, params: Params) -> bool:
     """A fully collisional solution with nu(0) above nu_c - eps_i: past the bed onset, where the model has a
     bed. Newton in the layout without a bed can converge there (the flow integrates until nu_c - nu <
     eps_i / 2); single shooting never starts there (its grid ends at x0 = ln eps_i) and picks the bed."""
-    return not prob.has_bed and float(X[prob.unknowns.index("x0")]) < math.log(params.eps_i)
+    if prob.has_bed:
+        return False
+    lay = prob.unknowns
+    return float(X[lay.index("x0")]) < onset_x0(float(X[lay.index("lnP")]), params)
 
 
 def step(

@@ -27,6 +27,7 @@ from types import FunctionType, ModuleType
 
 import numpy as np
 
+from ..model.interface import SEARCH_END
 from ..model.params import Params
 from ..model.regions import (
     BED,
@@ -413,7 +414,8 @@ def userdata(
     n_par = 1 + kargs.size
     rows[:, n_par + _P_PRESSURE_COLUMN] = 1.0 if pressure_column else 0.0
     rows[:, n_par + _P_NU_C] = params.nu_c
-    rows[:, n_par + _P_LOG_EPS_HALF] = math.log(params.eps_i / 2.0)
+    # the nu_reaches_nu_c event: half the offset (the limit, eps_i = 0: past its floor the singular line stops first)
+    rows[:, n_par + _P_LOG_EPS_HALF] = math.log((params.eps_i or SEARCH_END) / 2.0)
     rows[:, n_par + _P_LENGTH] = lengths
     n_guards = len(REGIONS[region].event_names) * lengths.size if watch else 0
     return rows, np.zeros(3, dtype=np.int64), np.full(n_guards, math.inf)

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.interface import interface_pressures
+from ..model.interface import Surface, onset_residual, surface
 from ..model.params import Params
 from ..model.state import N_STATE, State
 from ..model.walls import wall_jacobian, wall_residuals
@@ -100,6 +100,7 @@ class ShootingSystem:
         self.n_integrations = 0
         self.nfev = 0
         self.plain_calls = plain_calls
+        self._surface: tuple[float, Surface] | None = None  # (lw_i, the bed surface's collisional side)
 
     def _sens_budget(self) -> int:
         """IDA's step budget per output interval for the integrations with the variational equations.
@@ -122,14 +123,22 @@ class ShootingSystem:
         lay, eye = self.unknowns, np.eye(self.n)
         if lay.has_bed:
             i = lay.index("lw_i")
-            lnP, dlnP_dlwi, P_bed = interface_pressures(float(X[i]), self.params)
-            return lnP, dlnP_dlwi * eye[i], P_bed
+            srf = self.surface(X)
+            return srf.lnP, srf.dlnP_dlw * eye[i], srf.P_bed
         i = lay.index("lnP")
         return float(X[i]), eye[i], math.nan
 
+    def surface(self, X: np.ndarray) -> Surface:
+        """The collisional side of the bed surface of an iterate with a bed (model/interface.py), kept for the last
+        lw_i: the limit surface (eps_i = 0) is a root search."""
+        lw_i = float(X[self.unknowns.index("lw_i")])
+        if self._surface is None or self._surface[0] != lw_i:
+            self._surface = (lw_i, surface(lw_i, self.params))
+        return self._surface[1]
+
     def segments(self, X: np.ndarray) -> list[Segment]:
         """The segments that the unknowns X define, from the centreline to the wall."""
-        lay, prm, n = self.unknowns, self.params, self.n
+        lay, n = self.unknowns, self.n
         R = self.problem.R
         eye = np.eye(n)
         lnP, dlnP, P_bed = self.wall_pressure(X)
@@ -149,9 +158,11 @@ class ShootingSystem:
                 start, dstart = full[list(diff)], dfull[list(diff)]
             else:
                 join = lay.joins[i - 1]
-                if join.surface:
-                    start = np.concatenate([[math.log(prm.eps_i)], X[join.unknowns]])
+                if join.surface:  # x of the collisional side: ln eps_i, or the limit surface's x(lw_i)
+                    srf = self.surface(X)
+                    start = np.concatenate([[srf.x], X[join.unknowns]])
                     dstart = np.zeros((len(diff), n))
+                    dstart[0] = srf.dx_dlw * eye[lay.index("lw_i")]
                     dstart[1:] = eye[join.unknowns]
                 else:
                     start, dstart = X[join.unknowns].copy(), eye[join.unknowns]
@@ -357,8 +368,10 @@ class ShootingSystem:
             add(lnP - math.log(cond.value), dlnP)
         elif cond.kind == "x0":
             add(X[lay.index("x0")] - cond.value, eye[lay.index("x0")])
-        else:  # onset: nu(0) = nu_c - eps_i
-            add(X[lay.index("x0")] - math.log(prm.eps_i), eye[lay.index("x0")])
+        else:  # onset: nu(0) = nu_c - eps_i, or the limit's centreline state next to the singular line
+            i0 = lay.index("x0")
+            r, r_x0, r_lnP = onset_residual(float(X[i0]), lnP, prm)
+            add(r, r_x0 * eye[i0] + r_lnP * dlnP)
         J = np.vstack(Jrows) if jac else None
         return Evaluation(np.asarray(F), J, results, Q=float(e[State.I]), dQ=dQ, lnP=lnP, dlnP=dlnP)
 

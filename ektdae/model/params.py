@@ -21,6 +21,10 @@ from .._generated import closures as _k
 #: the paper's defaults and for mu = 0.5, e_n = 0.7, k_n = 1.2e6 (3e-6 .. 3e-5).
 DEFAULT_EPS_I = 1e-5
 
+#: eps_i = 0 (the limit of the offset family) needs the singular line of (3.11) next to nu_c: its slope A(e_n)
+#: (symbolic/closures.py, singular_line_slope) is positive for e_n above this root of b_inf (docs/model.md).
+LIMIT_MIN_RESTITUTION = 0.6297
+
 #: f0's bracket (2.11) at nu = 0 is 1 - 26 (1 - eps) 0.49 / (15 * 0.64); it is negative for eps below this.
 MIN_EFFECTIVE_RESTITUTION = 1.0 - 15.0 * 0.64 / (26.0 * 0.49)
 
@@ -43,7 +47,7 @@ ALLOWED = {
     "k_n": "[1e2, 1e16]",
     "theta": "[0.01, pi/2)",
     "nu_c": "(0.49, 0.64)",
-    "eps_i": "[1e-10, 0.01)",
+    "eps_i": "[1e-10, 0.01)",  # or 0: the limit of the offset family (docs/model.md)
     "specularity": "(0, 1]",
     "wall_restitution": "(0, 1]",
 }
@@ -138,7 +142,8 @@ class Params:
     k_n: dimensionless contact stiffness k_n = E d / (rho_s g d^2) ..., in [1e2, 1e16].
     theta: wall bumpiness (radians), in [0.01, pi/2); sin theta = (d + l) / 2d (Richman's wall).
     nu_c: critical volume fraction; default from mu (section 5, ERRATA 3), in (0.49, 0.64).
-    eps_i: interface offset, nu = nu_c - eps_i on the collisional side of the bed surface, in [1e-10, 0.01).
+    eps_i: interface offset, nu = nu_c - eps_i on the collisional side of the bed surface, in [1e-10, 0.01); 0 for
+        the limit of the offset family, the bed surface next to the singular line of (3.11) (docs/model.md).
     model: closure variant, "ekt" (the paper's) or e.g. "kt", "torquato", "johnson-jackson", "kt+torquato".
     specularity: phi' of the Johnson & Jackson wall, in (0, 1]; only for models with "johnson-jackson".
     wall_restitution: e_w of the Johnson & Jackson wall, in (0, 1]; only for models with "johnson-jackson".
@@ -187,8 +192,17 @@ class Params:
             if value is None and (name == "nu_c" or name in _VARIANT_ONLY):  # from mu; not used by the model
                 continue
             x = _real(name, value)
-            _check(_IN_RANGE[name](x), name, value)
+            limit = name == "eps_i" and x == 0.0
+            _check(limit or _IN_RANGE[name](x), name, value)
             object.__setattr__(self, name, x)
+        if self.eps_i == 0.0:
+            slope = float(_k.singular_line_slope(self.e_n))
+            if not slope > 0:
+                raise ValueError(
+                    "eps_i = 0 (the limit of the interface offset) needs the singular line of (3.11) next to nu_c, "
+                    f"which exists for e_n above {LIMIT_MIN_RESTITUTION} (e_n = {self.e_n:g}: its slope A = "
+                    f"{slope:.3g} is not positive; docs/model.md); pass eps_i > 0"
+                )
         if self.nu_c is None:
             nu_c = float(_k.critical_volume_fraction(self.mu))
             if not _IN_RANGE["nu_c"](nu_c):
@@ -255,6 +269,10 @@ def with_followers(changes: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+#: What a range admits besides its interval.
+_ALSO = {"eps_i": " or 0 (the limit of the offset family)"}
+
+
 def _check(ok: bool, name: str, value: object) -> None:
     if not ok:
-        raise ValueError(f"{name} = {_shown(value)} is outside the allowed range {ALLOWED[name]}")
+        raise ValueError(f"{name} = {_shown(value)} is outside the allowed range {ALLOWED[name]}{_ALSO.get(name, '')}")

@@ -67,6 +67,10 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "p": ("rho_s g d", "wall pressure (uniform in the collisional flow)"),
     "p_bed": ("rho_s g d", "pressure in the erodible bed (NaN without a bed)"),
     "pressure_jump": ("1", "relative pressure jump across the bed surface (p_bed - p)/p_bed (0 without a bed)"),
+    "interface_offset": (
+        "1",
+        "nu_c - nu on the collisional side of the bed surface: eps_i, or the limit's at eps_i = 0 (NaN without bed)",
+    ),
     "Q": ("(g d)^(1/2) d", "total volume flow rate over the half width I(R)"),
     "h1": ("d", "width of the collisional flow"),
     "h2": ("d", "width of the erodible bed"),
@@ -136,6 +140,7 @@ SCALARS = (
     "p",
     "p_bed",
     "pressure_jump",
+    "interface_offset",
     "Q",
     "h1",
     "h2",

@@ -287,6 +287,20 @@ def close(actual, expected, rtol=RTOL, atol=0.0):
 
 
 # name -> (generated call, paper value, absolute-tolerance scale or None)
+def paper_dense_flux_coefficient(e_n):
+    """b_inf, the brace of N per G^2/C next to nu_c, expanded by hand: 3 (33 e^3 + 44 e^2 - 9 e - 20) / (27 + 21 e)."""
+    return 3.0 * (33.0 * e_n**3 + 44.0 * e_n**2 - 9.0 * e_n - 20.0) / (27.0 + 21.0 * e_n)
+
+
+def paper_singular_line_slope(e_n):
+    """A(e_n) as SymPy's limit gives it (sympy.limit of the exact singular ratio of symbolic/regions.py with
+    g0 = C / (nu_c - nu) and w = a k_n^(1/2) 5 / (12 G), as nu -> nu_c): a rational function, not the closed form
+    of symbolic/closures.py."""
+    pi, e = math.pi, e_n
+    num = 54 * pi * e**3 - 315 * pi * e**2 + 84 * e**2 - 198 * pi * e - 424 * e - 684 + 171 * pi
+    return 2.0 * num / (9.0 * pi * (33 * e**3 - 22 * e**2 - 31 * e + 20))
+
+
 CASES = {
     "effective_restitution": (lambda P: k.effective_restitution(P.e_n, P.mu), lambda P: paper_eps(P.e_n, P.mu), None),
     "critical_volume_fraction": (lambda P: k.critical_volume_fraction(P.mu), lambda P: paper_nu_c(P.mu), None),
@@ -311,6 +325,17 @@ CASES = {
     "J_inf": (lambda P: k.J_inf(P.e_n), lambda P: paper_J_inf(P.e_n), None),
     "M": (lambda P: k.M(P.nu, P.e_n, P.nu_c), lambda P: paper_M(P.nu, P.e_n, P.nu_c), None),
     "M_inf": (lambda P: k.M_inf(P.e_n), lambda P: paper_M_inf(P.e_n), None),
+    "dense_flux_coefficient": (
+        lambda P: k.dense_flux_coefficient(P.e_n),
+        lambda P: paper_dense_flux_coefficient(P.e_n),
+        None,
+    ),
+    # 1/A: A has poles at e_n = 1 and at the root of b_inf, where two forms of it round differently; 1/A is smooth
+    "singular_line_slope": (
+        lambda P: 1.0 / k.singular_line_slope(P.e_n),
+        lambda P: 1.0 / paper_singular_line_slope(P.e_n),
+        lambda P: 1.0,
+    ),
     "N": (
         lambda P: k.N(P.nu, P.e_n, P.nu_c),
         lambda P: paper_N(P.nu, P.e_n, P.nu_c),

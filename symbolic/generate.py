@@ -347,6 +347,8 @@ def inversion_table() -> dict[str, tuple[list[sp.Symbol], sp.Expr, str]]:
 
 COLL_EXTRAS = ("nu", "w", "p", "dnu", "dlw", "du", "dq", "denominator", "singular_ratio", "L", "chi")
 BED_EXTRAS = ("nu", "w", "p", "dnu", "dlw", "du")
+#: the collisional region's closed-form kernels besides rhs, jac, jac_p and extras (inversion_table)
+COLL_INVERSIONS = ("w_of_pressure", "singular_ratio_of_state", "log_pressure_of_state")
 
 
 def wall_module(variant: vr.Variant) -> Body:
@@ -443,9 +445,7 @@ def variant_bodies(variant: vr.Variant) -> dict[str, Body]:
     """Kind -> body of the kernel modules of one variant (KINDS)."""
     with variant.active():
         return {
-            "collisional": region_module(
-                r.collisional_region(), COLL_EXTRAS, ["w_of_pressure", "singular_ratio_of_state", "log_pressure_of_state"]
-            ),
+            "collisional": region_module(r.collisional_region(), COLL_EXTRAS, COLL_INVERSIONS),
             "bed": region_module(r.bed_region(), BED_EXTRAS, ["nu_of_pressure", "surface_pressure"]),
             "wall": wall_module(variant),
             "closures": closures_module(variant),

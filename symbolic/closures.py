@@ -277,7 +277,8 @@ def singular_line_slope(e_n=e_n):
         A = 16 M_inf (19 - 3 e_n) / (9 pi (1 - e_n) b_inf).
 
     From (2.3), (3.12), (3.13) and table 1 with G large: pT = f1 (2 + a) / (2 (1 + a)^2),
-    pn = f1 w^2 G' / (G (1 + a)^2), f4 = 4 M_inf nu G / pi^(1/2), f5 = (25 pi^(1/2) / (128 nu)) N; the residue C of g0 cancels, so A is the same for
-    every g0 with a simple pole at nu_c (the paper's and Torquato's). The singular line lies at a* = A - 2 (56.7 - 2
-    at e_n = 0.85, 77.0 - 2 at 0.7) where A > 0, i.e. for e_n above the root 0.6297 of b_inf (docs/model.md)."""
+    pn = f1 w^2 G' / (G (1 + a)^2), f4 = 4 M_inf nu G / pi^(1/2), f5 = (25 pi^(1/2) / (128 nu)) N; the residue C
+    of g0 cancels, so A is the same for every g0 with a simple pole at nu_c (the paper's and Torquato's). The
+    singular line lies at a* = A - 2 (56.7 - 2 at e_n = 0.85, 77.0 - 2 at 0.7) where A > 0, i.e. for e_n above the
+    root 0.6297 of b_inf (docs/model.md)."""
     return 16 * M_inf(e_n) * (19 - 3 * e_n) / (9 * sp.pi * (1 - e_n) * dense_flux_coefficient(e_n))

@@ -8,7 +8,7 @@ from . import bed, closures, collisional, plane_shear, wall
 
 __all__ = ['bed', 'closures', 'collisional', 'plane_shear', 'wall']
 MODEL = 'ekt'
-MODEL_HASH = '9b5b2f72678a1951'
+MODEL_HASH = '034568bae1910e65'
 
 #: The components a model name may join with '+', in canonical order; 'ekt' alone is the paper's model.
 COMPONENTS = ('kt', 'torquato', 'johnson-jackson')
@@ -16,12 +16,12 @@ COMPONENTS = ('kt', 'torquato', 'johnson-jackson')
 #: region parameters (e_n, eps, k_n, nu_c), and the module of ektdae/_generated/ of each kind (models with
 #: the same closures where a kind depends on them share its module).
 MODELS = {
-    'ekt': {'model_hash': '9b5b2f72678a1951', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional', 'bed': 'bed', 'wall': 'wall', 'closures': 'closures', 'plane_shear': 'plane_shear'}},
-    'kt': {'model_hash': '265f7f607070aebd', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_kt', 'bed': 'bed', 'wall': 'wall_kt', 'closures': 'closures_kt', 'plane_shear': 'plane_shear_kt'}},
-    'torquato': {'model_hash': 'b6742b5f7513f1fd', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_torquato', 'bed': 'bed', 'wall': 'wall_torquato', 'closures': 'closures_torquato', 'plane_shear': 'plane_shear_torquato'}},
-    'johnson-jackson': {'model_hash': '69fdcc69861f5166', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional', 'bed': 'bed', 'wall': 'wall_johnson_jackson', 'closures': 'closures_johnson_jackson', 'plane_shear': 'plane_shear'}},
-    'kt+torquato': {'model_hash': '6e6c8fe617e39d5e', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_kt_torquato', 'bed': 'bed', 'wall': 'wall_kt_torquato', 'closures': 'closures_kt_torquato', 'plane_shear': 'plane_shear_kt_torquato'}},
-    'kt+johnson-jackson': {'model_hash': '717a6a98a5555aae', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_kt', 'bed': 'bed', 'wall': 'wall_johnson_jackson', 'closures': 'closures_kt_johnson_jackson', 'plane_shear': 'plane_shear_kt'}},
-    'torquato+johnson-jackson': {'model_hash': '27a2af366df9a1c6', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_torquato', 'bed': 'bed', 'wall': 'wall_torquato_johnson_jackson', 'closures': 'closures_torquato_johnson_jackson', 'plane_shear': 'plane_shear_torquato'}},
-    'kt+torquato+johnson-jackson': {'model_hash': '62cc72c114f5bf07', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_kt_torquato', 'bed': 'bed', 'wall': 'wall_torquato_johnson_jackson', 'closures': 'closures_kt_torquato_johnson_jackson', 'plane_shear': 'plane_shear_kt_torquato'}},
+    'ekt': {'model_hash': '034568bae1910e65', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional', 'bed': 'bed', 'wall': 'wall', 'closures': 'closures', 'plane_shear': 'plane_shear'}},
+    'kt': {'model_hash': 'a7763d5ba6ba922d', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_kt', 'bed': 'bed', 'wall': 'wall_kt', 'closures': 'closures_kt', 'plane_shear': 'plane_shear_kt'}},
+    'torquato': {'model_hash': '78e5e9086904f266', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_torquato', 'bed': 'bed', 'wall': 'wall_torquato', 'closures': 'closures_torquato', 'plane_shear': 'plane_shear_torquato'}},
+    'johnson-jackson': {'model_hash': '3cb4bfa4998d8841', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional', 'bed': 'bed', 'wall': 'wall_johnson_jackson', 'closures': 'closures_johnson_jackson', 'plane_shear': 'plane_shear'}},
+    'kt+torquato': {'model_hash': 'bc71e10fcdf5739f', 'wall_params': ('theta',), 'modules': {'collisional': 'collisional_kt_torquato', 'bed': 'bed', 'wall': 'wall_kt_torquato', 'closures': 'closures_kt_torquato', 'plane_shear': 'plane_shear_kt_torquato'}},
+    'kt+johnson-jackson': {'model_hash': '965054cd6533cc29', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_kt', 'bed': 'bed', 'wall': 'wall_johnson_jackson', 'closures': 'closures_kt_johnson_jackson', 'plane_shear': 'plane_shear_kt'}},
+    'torquato+johnson-jackson': {'model_hash': '88e139a73e3af8ae', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_torquato', 'bed': 'bed', 'wall': 'wall_torquato_johnson_jackson', 'closures': 'closures_torquato_johnson_jackson', 'plane_shear': 'plane_shear_torquato'}},
+    'kt+torquato+johnson-jackson': {'model_hash': '8e19961ba211dfb7', 'wall_params': ('specularity', 'wall_restitution'), 'modules': {'collisional': 'collisional_kt_torquato', 'bed': 'bed', 'wall': 'wall_torquato_johnson_jackson', 'closures': 'closures_kt_torquato_johnson_jackson', 'plane_shear': 'plane_shear_kt_torquato'}},
 }

@@ -355,6 +355,14 @@ def _region_rows(ds: xr.Dataset, prm: Params, region: str, idx: np.ndarray) -> n
     return Y
 
 
+def _gap_floor(nu: np.ndarray, prm: Params) -> np.ndarray:
+    """What the singular ratio can move by where it is recomputed from the stored nu: nu_c - nu is known to a few
+    ulp of nu, so x = ln(nu_c - nu) to ~4 ulp / (nu_c - nu), and |d ratio / dx| is at most ~1 next to nu_c
+    (1 - (2 + a)/A with a ~ 1/(nu_c - nu)); 1e-12 relative at nu_c - nu = 1e-4, 1e-9 at the limit surface."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.nan_to_num(4.0 * np.spacing(nu) / np.abs(prm.nu_c - nu), nan=0.0, posinf=0.0)
+
+
 def _extras(Y: np.ndarray, region: str, prm: Params) -> dict[str, np.ndarray]:
     k = region_kernels(region, prm)
     pressure = 0.0 if region == COLLISIONAL else 1.0  # enters only the algebraic residual
@@ -389,7 +397,7 @@ def _check_recomputed(ds: xr.Dataset, prm: Params, failures: list[str]) -> None:
         if not np.allclose(stored, want, rtol=KERNEL_RTOL, atol=0):
             failures.append(f"{name} differs from the closures at the stored states")
     sr = ds["singular_ratio"].values
-    if not np.allclose(sr, sr_expected, rtol=KERNEL_RTOL, atol=0, equal_nan=True):
+    if not np.all((np.abs(sr - sr_expected) <= KERNEL_RTOL * np.abs(sr_expected) + _gap_floor(nu, prm)) | np.isnan(sr)):
         failures.append("singular_ratio differs from the closures at the stored states")
     for name, want in _derived_scalars(ds, prm, y, region, du, sr_expected, gamma_expected).items():
         got = float(ds[name])

@@ -229,8 +229,10 @@ def _towards_onset(tr: Tracer, params: Params, fam: _Family, cur: FamilyPoint, u
     fam.onset = tr.onset(cur)
     if fam.onset is not None and fam.onset.lnP < cur.lnP:
         fam.onset = None  # not ahead on the family
-    if fam.onset is None and near and cur.x0 > x_onset + ONSET_MARGIN:
-        # approach the onset in the centreline volume fraction, which changes fastest here
+    crossing = x_pred < x_onset and cur.tangent[ix0] * dlnP < 0
+    if fam.onset is None and (near or crossing) and cur.x0 > x_onset + ONSET_MARGIN:
+        # approach the onset in the centreline volume fraction, which changes fastest here (the onset of the
+        # limit, eps_i = 0, lies ~3 units of ln(nu_c - nu(0)) beyond eps_i = 1e-5's, too far for one prediction)
         x_t = max(x_onset, cur.x0 - ONSET_STEP)
         stepped = tr.at_x0(cur, x_t)
         if stepped is not None and stepped.lnP > cur.lnP:

@@ -392,7 +392,7 @@ def open_dataset(path: str | Path) -> xr.Dataset:
     if not path.exists():
         raise FileNotFoundError(f"no such file: {path}")
     try:
-        with xr.open_dataset(path) as ds:
+        with xr.open_dataset(path, engine="netcdf4", auto_complex=True) as ds:  # complex k of a stability result
             ds = ds.load()
     except Exception as exc:
         raise ValueError(f"{path} is not a readable netCDF file ({exc})") from exc

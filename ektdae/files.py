@@ -114,8 +114,11 @@ def write_netcdf(ds: xr.Dataset, path: str | os.PathLike) -> Path:
     """
     path = output_path(path)
     try:
+        # netCDF4 has no native complex type: complex variables (a stability result at complex k) as the
+        # netCDF4 library's compound type (auto_complex), which `ektdae.open_dataset` reads back
+        complex_ = any(v.dtype.kind == "c" for v in ds.variables.values())
         with interrupts_deferred(), atomic_output(path) as tmp:
-            ds.to_netcdf(tmp)
+            ds.to_netcdf(tmp, **({"auto_complex": True} if complex_ else {}))
     except (OSError, RuntimeError) as exc:
         state = "the old file is unchanged" if path.exists() else "nothing was written"
         raise OSError(f"cannot write {path}: {' '.join(str(exc).split())} ({state})") from exc

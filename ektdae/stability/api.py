@@ -23,7 +23,7 @@ from .base import (
 )
 from .operator import FIELDS, PARITIES
 from .polynomial import OperatorPolynomial
-from .spectrum import dense_modes, eigenfunctions, leading_modes, mass_content, one_blas_thread, with_vectors
+from .spectrum import dense_modes, eigenfunctions, mass_content, one_blas_thread, with_vectors
 
 KIND_STABILITY = "stability"
 #: Chebyshev degree per piece by default: the 5 least stable eigenvalues at it and at 1.5 times it agree to
@@ -38,19 +38,9 @@ DISCRETISATION = (
 )
 #: The least stable eigenvalues compared between n and 1.5 n (the convergence estimate).
 CHECKED_MODES = 5
-#: Shift of the shift-invert solves (method="shift-invert"): they find the eigenvalues nearest to it, which are the
-#: least stable only where no mode lies farther to its right. That holds near the paper's R = 14, Q = 150 low
-#: solution at long waves, not in general: the high one grows at 3.84 at k = 0.1, and the R = 12 family's point
-#: 90 has a mode growing at 11-33 at k = 0.27-0.72 that the shift-invert solve does not find (docs/stability.md).
-STABILITY_SHIFT = 1.0
-#: What each method's `mode` dimension holds (the Dataset says which, attrs["modes_found"]).
-MODES_FOUND = {
-    "dense": "every eigenvalue of the discrete operator, the least stable kept",
-    "shift-invert": (
-        f"the eigenvalues nearest sigma = {STABILITY_SHIFT:g} (shift-invert Arnoldi): a mode farther from the "
-        "shift, however unstable, is not found"
-    ),
-}
+#: What the `mode` dimension holds (attrs["modes_found"]): the dense solve is the one method, since a method
+#: that can miss the least stable mode cannot order the modes least stable first.
+MODES_FOUND = {"dense": "every eigenvalue of the discrete operator, the least stable kept"}
 #: Points of the common grid r = y / R on which the eigenfunctions are given.
 N_Y = 101
 
@@ -61,7 +51,7 @@ UNITS = {
     "check": ("1", "index of a least stable mode compared between two resolutions"),
     "growth_rate": ("(g/d)^(1/2)", "growth rate Re sigma of the normal mode exp(i k x + sigma t)"),
     "frequency": ("(g/d)^(1/2)", "frequency Im sigma of the normal mode exp(i k x + sigma t)"),
-    "phase_speed": ("(g d)^(1/2)", "phase speed -Im sigma / k along the flow (NaN at k = 0)"),
+    "phase_speed": ("(g d)^(1/2)", "phase speed -Im sigma / k along the flow (NaN at k = 0 and at complex k)"),
     "parity": ("1", "parity about the centreline: symmetric (nu, u, T even, v odd) or antisymmetric"),
     "mass_content": ("1", "|integral of the volume-fraction perturbation| / (R max|nu'|): mass moved by the mode"),
     "growth_rate_fine": ("(g/d)^(1/2)", "growth rate of the least stable modes at the finer resolution"),
@@ -84,17 +74,21 @@ UNITS = {
 
 
 def _wavenumbers(k) -> np.ndarray:
+    """The wavenumbers as a float array, or complex where one has an imaginary part (the spectrum continued in k)."""
     try:
-        ks = np.atleast_1d(np.asarray(k, dtype=float))
+        ks = np.atleast_1d(np.asarray(k, dtype=complex))
     except (TypeError, ValueError) as exc:
         raise ValueError(f"k = {k!r} must be a number or a sequence of numbers") from exc
     if ks.ndim != 1 or ks.size == 0:
         raise ValueError(f"k = {k!r} must be a number or a non-empty sequence of numbers")
     if not np.all(np.isfinite(ks)):
         raise ValueError(f"k = {k!r} must be finite (no NaN or inf)")
-    if np.any(ks < 0):
-        raise ValueError(f"k = {k!r} must be >= 0 (the modes exp(i k x) and exp(-i k x) are complex conjugates)")
-    return ks
+    if np.any(ks.real < 0):
+        raise ValueError(
+            f"k = {k!r} must have Re k >= 0 (the operator is real: sigma(-conj k) = conj sigma(k), so the modes at "
+            "-conj k are the complex conjugates of those at k)"
+        )
+    return ks if np.any(ks.imag) else ks.real.copy()
 
 
 def _resolution(n) -> int:
@@ -113,24 +107,20 @@ def _parities(parity) -> tuple[str, ...]:
     raise ValueError(f"parity = {parity!r} must be 'both', 'symmetric' or 'antisymmetric'")
 
 
-def _spectra(base: BaseState, k: float, parities, count: int | None, vectors: int = 0, polys=None):
-    """Per parity the modes (dense: every eigenvalue; count: the `count` nearest to STABILITY_SHIFT).
-    polys: per parity the `OperatorPolynomial` of the base state (dense only), else each k is assembled."""
+def _spectra(base: BaseState, k: complex, parities, vectors: int = 0, polys=None):
+    """Per parity every eigenvalue (dense). polys: per parity the `OperatorPolynomial` of the base state, else
+    each k is assembled."""
     out = []
     for par in parities:
-        if count is None:
-            disc = polys[par].at(k) if polys else None
-            m = dense_modes(base, k, par, vectors=vectors, disc=disc)
-        else:
-            m = leading_modes(base, k, par, count, STABILITY_SHIFT)
-        out.append((par, m))
+        disc = polys[par].at(k) if polys else None
+        out.append((par, dense_modes(base, k, par, vectors=vectors, disc=disc)))
     return out
 
 
-def _one_k(base: BaseState, fine: BaseState | None, k: float, parities, modes: int, lead: int, y, count, polys):
+def _one_k(base: BaseState, fine: BaseState | None, k: complex, parities, modes: int, lead: int, y, polys):
     # the eigenvalues first; eigenvectors only of the kept modes that need one (mass content: symmetric;
     # eigenfunctions: the first `lead`), by inverse iteration (`with_vectors`)
-    spectra = _spectra(base, k, parities, count, vectors=0 if count is None else modes, polys=polys)
+    spectra = _spectra(base, k, parities, vectors=0, polys=polys)
     sig = np.concatenate([m.sigma for _, m in spectra])
     par = np.concatenate([[p] * len(m.sigma) for p, m in spectra])
     order = np.lexsort((sig.imag, -sig.real))[:modes]
@@ -161,8 +151,7 @@ def _one_k(base: BaseState, fine: BaseState | None, k: float, parities, modes: i
             funcs[f][j] = ef[f][0]
     row["functions"] = funcs
     if fine is not None:
-        fs = _spectra(fine, k, parities, CHECKED_MODES + 4 if count is not None else None, vectors=0,
-                      polys=polys and polys.get("fine"))  # fmt: skip
+        fs = _spectra(fine, k, parities, vectors=0, polys=polys and polys.get("fine"))
         sig_f = np.concatenate([m.sigma for _, m in fs])
         checked = row["sigma"][:CHECKED_MODES]
         nearest = np.array([sig_f[np.argmin(np.abs(sig_f - s_))] for s_ in checked])
@@ -170,23 +159,24 @@ def _one_k(base: BaseState, fine: BaseState | None, k: float, parities, modes: i
     return row
 
 
-def _analyse(steady: Steady, ks, n, parities, modes, lead, check, count) -> dict:
+def _analyse(steady: Steady, ks, n, parities, modes, lead, check) -> dict:
     with one_blas_thread():  # every product and solve below is small: one BLAS thread (spectrum.BLAS_THREADS)
-        return _analysed(steady, ks, n, parities, modes, lead, check, count)
+        return _analysed(steady, ks, n, parities, modes, lead, check)
 
 
-def _analysed(steady: Steady, ks, n, parities, modes, lead, check, count) -> dict:
+def _analysed(steady: Steady, ks, n, parities, modes, lead, check) -> dict:
     t0 = time.perf_counter()
     base = base_state(steady, n)
     fine = base_state(steady, int(math.ceil(1.5 * n)), like=base) if check else None
     y = np.linspace(0.0, steady.R, N_Y)
     # several wavenumbers: the operator assembled once per parity as a polynomial in k (exact; docs/stability.md)
     polys = None
-    if count is None and len(ks) > 2:
+    if len(ks) > 2:
         polys = {par: OperatorPolynomial.of(base, par) for par in parities}
         if fine is not None:
             polys["fine"] = {par: OperatorPolynomial.of(fine, par) for par in parities}
-    rows = [_one_k(base, fine, float(k), parities, modes, lead, y, count, polys) for k in ks]
+    kind = complex if np.iscomplexobj(ks) else float  # real k: the real path as before, bit for bit
+    rows = [_one_k(base, fine, kind(k), parities, modes, lead, y, polys) for k in ks]
     degrees = "/".join(str(rb.grid.n) for rb in base.regions)
     return {"rows": rows, "pieces": len(base.regions), "degrees": degrees, "seconds": time.perf_counter() - t0, "y": y}
 
@@ -194,8 +184,9 @@ def _analysed(steady: Steady, ks, n, parities, modes, lead, check, count) -> dic
 def _variables(result: dict, ks: np.ndarray, modes: int, lead: int, check: bool) -> dict:
     rows = result["rows"]
     sig = np.array([r["sigma"] for r in rows])
+    real = (ks.imag == 0) & (ks.real > 0)  # the phase speed of a real wavenumber only
     with np.errstate(invalid="ignore", divide="ignore"):
-        c = np.where(ks[:, None] > 0, -sig.imag / np.where(ks[:, None] > 0, ks[:, None], 1.0), np.nan)
+        c = np.where(real[:, None], -sig.imag / np.where(real, ks.real, 1.0)[:, None], np.nan)
     data = {
         "growth_rate": (("k", "mode"), sig.real),
         "frequency": (("k", "mode"), sig.imag),
@@ -229,7 +220,7 @@ def _annotate(ds: xr.Dataset) -> xr.Dataset:
 
 def stability(
     ds: xr.Dataset,
-    k: float | Sequence[float] = (0.0, 1e-3, 1e-2, 1e-1, 1.0),
+    k: complex | Sequence[complex] = (0.0, 1e-3, 1e-2, 1e-1, 1.0),
     n: int | None = None,
     parity: str = "both",
     *,
@@ -245,8 +236,11 @@ def stability(
     ----------
     ds : xarray.Dataset
         A result of `ektdae.solve` (or `ektdae.trace`: every point of the family, on a dimension `point`).
-    k : float or sequence of float
-        Wavenumbers along the chute, per particle diameter, >= 0.
+    k : float, complex or a sequence of them
+        Wavenumbers along the chute, per particle diameter, Re k >= 0. Complex k continues the temporal spectrum
+        in k (`ektdae.absolute_instability`); the Dataset's k is then complex and phase_speed NaN where k is not
+        real. Write such a Dataset with ``to_netcdf(path, auto_complex=True)`` (or `ektdae.dataset.write_netcdf`);
+        `ektdae.open_dataset` reads it back.
     n : int, optional
         Chebyshev degree per piece (default DEFAULT_N).
     parity : {"both", "symmetric", "antisymmetric"}
@@ -257,11 +251,9 @@ def stability(
         How many of those with their eigenfunctions on y.
     check : bool
         Also solve at 1.5 n and compare the 5 least stable eigenvalues (the convergence estimate).
-    method : {"dense", "shift-invert"}, optional
-        The full spectrum (default), or the modes nearest to STABILITY_SHIFT by shift-invert Arnoldi. The
-        latter misses a mode far to the right of the shift however unstable it is, so its `mode` ordering is
-        "least stable of those found" (attrs["modes_found"] says which); the dense solve is also the faster
-        one at the default sizes.
+    method : {"dense"}, optional
+        The eigenvalue solver: the full spectrum of the reduced matrix (LAPACK), the one method (a solver that
+        can miss the least stable mode has no place behind modes ordered least stable first).
     jobs : int
         Worker processes over the points of a trace.
 
@@ -290,13 +282,12 @@ def stability(
     kind = ds.attrs.get("ektdae_kind")
     if kind not in (KIND_SOLVE, KIND_TRACE):
         raise ValueError(f"ds is not a steady solution or a family (ektdae_kind = {kind!r})")
-    method = method or "dense"  # measured faster than shift-invert at these sizes (docs/stability.md)
-    if method not in ("dense", "shift-invert"):
-        raise ValueError(f"method = {method!r} must be 'dense' or 'shift-invert'")
-    count = None if method == "dense" else max(modes, CHECKED_MODES) // len(parities) + 2
+    method = method or "dense"
+    if method != "dense":
+        raise ValueError(f"method = {method!r} must be 'dense' (or None)")
     t0 = time.perf_counter()
     steadies = [steady_of(ds)] if kind == KIND_SOLVE else steady_points(ds)
-    args = (ks, n, parities, modes, functions, check, count)
+    args = (ks, n, parities, modes, functions, check)
     if jobs > 1 and len(steadies) > 1:
         with ProcessPoolExecutor(max_workers=jobs) as pool:
             results = list(pool.map(_analyse, steadies, *[[a] * len(steadies) for a in args]))
@@ -306,7 +297,7 @@ def stability(
     out = per_point[0] if kind == KIND_SOLVE else xr.concat(per_point, dim="point")
     out = out.assign_coords(k=ks, mode=np.arange(modes), lead=np.arange(functions), y=results[0]["y"])
     if check:
-        out = out.assign_coords(check=np.arange(CHECKED_MODES))
+        out = out.assign_coords(check=np.arange(min(CHECKED_MODES, modes)))  # modes < 5: the modes there are
     attrs = base_attrs(KIND_STABILITY)
     s0 = steadies[0]
     attrs.update(param_attrs(s0.params))

@@ -1,4 +1,4 @@
-"""Eigenvalues and eigenfunctions of the discretised operator: the full (dense) spectrum or the leading modes."""
+"""Eigenvalues and eigenfunctions of the discretised operator: the full (dense) spectrum."""
 
 from __future__ import annotations
 
@@ -6,7 +6,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg as sla
-from scipy.sparse.linalg import ArpackNoConvergence, LinearOperator, eigs
 from threadpoolctl import ThreadpoolController
 
 from .base import BaseState
@@ -76,7 +75,7 @@ def _inverse_iteration(M: np.ndarray, sigma: np.ndarray) -> np.ndarray:
 
 
 def dense_modes(
-    base: BaseState, k: float, parity: str, vectors: int | None = None, disc: Discretisation | None = None
+    base: BaseState, k: complex, parity: str, vectors: int | None = None, disc: Discretisation | None = None
 ) -> Modes:
     """The full spectrum (LAPACK on the reduced standard eigenproblem), least stable first, with the
     eigenvectors of the first `vectors` modes (all if None). `disc`: the discretisation at k if already made
@@ -94,35 +93,6 @@ def dense_modes(
             Z = _inverse_iteration(red.M, sigma[:vectors])
         x = red.P @ Z
     return Modes(sigma, x, disc, red)
-
-
-def leading_modes(base: BaseState, k: float, parity: str, count: int, shift: complex) -> Modes:
-    """The `count` eigenvalues nearest to `shift` by shift-invert Arnoldi (ARPACK), least stable first.
-
-    They are the least stable modes only where no eigenvalue lies farther to the right than the shift's
-    distance to them (api.STABILITY_SHIFT says where that fails); a dense solve replaces it where ARPACK does
-    not converge or the system is small.
-    """
-    disc = discretise(base, k, parity)
-    red = reduce(disc)
-    m = red.M.shape[0]
-    if m <= 4 * count + 2:
-        return dense_modes(base, k, parity, vectors=count)
-    lu = sla.lu_factor(red.M - shift * np.eye(m), check_finite=False)
-
-    def apply(v):
-        return sla.lu_solve(lu, v, check_finite=False)
-
-
-
-    op = LinearOperator((m, m), matvec=apply, dtype=complex)
-    try:
-        mu, Z = eigs(op, k=count, which="LM", tol=1e-13, ncv=min(m - 1, max(2 * count + 1, 24)))
-    except ArpackNoConvergence:
-        return dense_modes(base, k, parity)
-    sigma = shift + 1.0 / mu
-    sigma, Z = _ordered(sigma, Z)
-    return Modes(sigma, red.P @ Z, disc)
 
 
 def eigenfunctions(base: BaseState, modes: Modes, which: np.ndarray, y: np.ndarray) -> dict[str, np.ndarray]:

@@ -139,6 +139,7 @@ def test_dataset_layout_units_and_attrs(low_no_bed):
         ({"n": 3}, "n = "),
         ({"modes": 0}, "modes"),
         ({"method": "qr"}, "method"),
+        ({"method": "shift-invert"}, "method"),  # the dense solve is the one method
     ],
 )
 def test_bad_arguments_are_named(low_no_bed, kwargs, named):
@@ -189,13 +190,10 @@ def test_operator_has_no_algebraic_row_left(low_no_bed):
     assert np.all(np.isfinite(np.linalg.eigvals(red.M)))
 
 
-def test_a_family_gains_the_point_dimension_and_shift_invert_matches_dense():
+def test_a_family_gains_the_point_dimension():
     tr = ektdae.trace(8.0, max_points=3)
-    st = ektdae.stability(tr, k=[0.0, 0.1], n=16, modes=3, functions=1, check=False, method="shift-invert")
+    st = ektdae.stability(tr, k=[0.0, 0.1], n=16, modes=3, functions=1, check=False)
     assert st.growth_rate.dims == ("point", "k", "mode") and st.sizes["point"] == tr.sizes["point"]
-    assert st.attrs["method"] == "shift-invert" and np.allclose(st["p"], tr["p"])
-    dense = ektdae.stability(tr, k=[0.1], n=16, modes=3, functions=0, check=False)
-    assert np.allclose(dense.growth_rate.sel(k=0.1), st.growth_rate.sel(k=0.1), rtol=0, atol=1e-10)
-    # what each mode dimension holds is said, not implied: shift-invert finds the modes nearest its shift
-    assert "nearest" in st.attrs["modes_found"] and "every eigenvalue" in dense.attrs["modes_found"]
+    assert st.attrs["method"] == "dense" and np.allclose(st["p"], tr["p"])
+    assert "every eigenvalue" in st.attrs["modes_found"]
     assert np.all(np.abs(st.growth_rate.sel(k=0.0).max("mode")) < 1e-8)  # every point's mass mode

@@ -1,0 +1,370 @@
+"""Absolute or convective instability of one flow, on any set of `Pencil`s (docs/absolute.md).
+
+`analyse` works on labelled pencils (the chute: one per parity; a model dispersion relation: one), so that the
+closed-form model problems of the tests go through the same code as the chute:
+
+1. the temporal spectrum on real k (every eigenvalue, `Pencil.eigenvalues`): the largest growth rate over real
+   k and modes (refined by Newton on d Re sigma/dk = 0 along real k), and the start points of step 2;
+2. saddles of sigma(k) by Newton on d sigma/dk = 0 (`saddle.find_saddle`) from the `count` least stable modes
+   at k = 0 (on the mass mode the first step is the long-wave expansion's k0 = i c0 / (2 D)), from the least
+   stable mode at each local maximum of the growth rate along real k, and from a grid of complex k;
+3. the pinching test of each saddle (`saddle.pinch_test`), to Re sigma above the largest temporal growth; the
+   absolutely relevant saddle is the pinching one with the largest Re sigma0;
+4. the contour check: the largest Re sigma over every mode on the line Im k = Im k0 (`line_maximum`). The
+   impulse response at fixed x is an integral over that line too (the operator is entire in k), so it grows
+   at most at this rate; where it equals Re sigma0 (attained at k0), the pinching saddle is the highest point
+   of the deformed contour and Re sigma0 is the absolute growth rate;
+5. the regime, and the edge speeds of the wavepacket (`edges`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .pencil import Eigenpair, Pencil
+from .saddle import BranchLost, Pinch, Saddle, curvature, find_saddle, follow, pinch_test, ray_growth
+
+#: A flow whose largest temporal growth rate over real k is at most this is `stable` (the mass mode at k = 0 is
+#: neutral to the resolution: ~1e-10).
+NEUTRAL = 1e-8
+#: Two saddles closer than this (relative to max(|k|, scale) and max(|sigma|, 1)) are one.
+SAME = 1e-7
+#: The pinching test ends PINCH_MARGIN (relative, at least 1) above the largest temporal growth rate.
+PINCH_MARGIN = 0.25
+#: The contour check holds where the line's maximum exceeds Re sigma0 by at most this (relative to |sigma0|, 1).
+CONTOUR_TOL = 1e-6
+REGIMES = ("stable", "convective", "absolute")
+
+
+@dataclass
+class Start:
+    """A start point of the saddle search: a mode of one pencil at a wavenumber."""
+
+    label: str
+    k: complex
+    sigma: complex
+    rank: int  # among the least stable of its pencil at k
+    origin: str
+
+
+@dataclass
+class Candidate:
+    """A start, the saddle Newton reached from it (or why not), and its pinching test."""
+
+    start: Start
+    saddle: Saddle | None = None
+    failure: str = ""
+    pinch: Pinch | None = None
+    duplicates: int = 0
+
+
+@dataclass
+class Scan:
+    """The temporal spectrum on real k: the `count` least stable eigenvalues of each pencil at each k."""
+
+    k: np.ndarray
+    sigma: dict[str, np.ndarray]  # label -> (len(k), count)
+    growth_max: float = math.nan  # refined over real k and every mode
+    k_max: float = math.nan
+    label_max: str = ""
+    peaks: list[tuple[str, Eigenpair]] = field(default_factory=list)  # the refined local maxima above NEUTRAL
+
+
+@dataclass
+class Edges:
+    """The rays x/t on which the wavepacket's growth rate vanishes, from the ray saddles of one branch."""
+
+    trailing: float = math.nan
+    leading: float = math.nan
+    group_velocity: float = math.nan  # at the temporal maximum the rays start from
+    rays: list[tuple[float, complex, float]] = field(default_factory=list)  # (v, k*, growth rate) visited
+    failure: str = ""
+
+
+@dataclass
+class OpenFlow:
+    """What `analyse` found for one flow."""
+
+    scan: Scan
+    candidates: list[Candidate]
+    relevant: Candidate | None
+    regime: str
+    edges: Edges  # of the whole packet: the union over peak_edges
+    peak_edges: list[Edges] = field(default_factory=list)  # per temporal maximum (Scan.peaks)
+    contour: tuple[float, complex, str] = (math.nan, complex(math.nan), "")  # (max Re sigma, k, label) on Im k0
+    seconds: float = 0.0
+
+    @property
+    def absolute_growth_rate(self) -> float:
+        return self.relevant.saddle.sigma.real if self.relevant is not None else math.nan
+
+    @property
+    def contour_holds(self) -> bool:
+        s0 = self.relevant.saddle.sigma if self.relevant is not None else complex(math.nan)
+        return bool(self.contour[0] <= s0.real + CONTOUR_TOL * max(1.0, abs(s0)))
+
+
+# --- 1. the temporal spectrum on real k -----------------------------------------------------------------
+
+
+def temporal_scan(pencils: dict[str, Pencil], k: np.ndarray, count: int, scale: float) -> Scan:
+    """Every eigenvalue at each real k (the `count` least stable kept); each local maximum of a pencil's growth
+    rate above NEUTRAL refined (`refine_maximum`), and the largest growth rate over them and the grid."""
+    sig = {}
+    for label, pencil in pencils.items():
+        rows = []
+        for kk in k:
+            s = pencil.eigenvalues(kk)[:count]
+            rows.append(np.concatenate([s, np.full(count - len(s), np.nan + 0j)]))
+        sig[label] = np.array(rows)
+    scan = Scan(np.asarray(k, float), sig)
+    for label, pencil in pencils.items():
+        for j in local_maxima(scan, label, pencil.real):
+            if sig[label][j, 0].real > NEUTRAL:
+                pair = pencil.eigenpair(k[j], sig[label][j, 0])
+                bracket = (k[max(j - 1, 0)], k[min(j + 1, len(k) - 1)])
+                scan.peaks.append((label, refine_maximum(pencil, pair, scale, bracket)))
+    label, j = max(((lb, int(np.nanargmax(s[:, 0].real))) for lb, s in sig.items()),
+                   key=lambda t: sig[t[0]][t[1], 0].real)  # fmt: skip
+    scan.growth_max, scan.k_max, scan.label_max = float(sig[label][j, 0].real), float(k[j]), label
+    for label, pair in scan.peaks:
+        if pair.sigma.real >= scan.growth_max:
+            scan.growth_max, scan.k_max, scan.label_max = pair.sigma.real, pair.k.real, label
+    return scan
+
+
+def refine_maximum(pencil: Pencil, pair: Eigenpair, scale: float, bracket: tuple[float, float]) -> Eigenpair:
+    """Newton on d Re sigma/dk = 0 along real k inside the bracket (the grid's neighbours), following the branch;
+    the grid point itself where Newton leaves the bracket or fails."""
+    cur = pair
+    for _ in range(30):
+        c = curvature(pencil, cur, scale).real
+        if not c < 0:
+            return pair
+        dk = -cur.slope.real / c
+        k_new = cur.k.real + dk
+        if not bracket[0] <= k_new <= bracket[1]:
+            return pair
+        try:
+            cur = follow(pencil, cur, k_new)
+        except BranchLost:
+            return pair
+        if abs(dk) <= 1e-10 * max(abs(cur.k), scale):
+            break
+    return cur if cur.sigma.real >= pair.sigma.real else pair
+
+
+def local_maxima(scan: Scan, label: str, symmetric: bool = False) -> list[int]:
+    """Grid indices where the least stable growth rate of a pencil has a local maximum: interior ones, and the
+    first k where it is 0 of a pencil with real coefficients (symmetric about k = 0 in growth rate)."""
+    g = scan.sigma[label][:, 0].real
+    out = [j for j in range(1, len(g) - 1) if g[j] >= g[j - 1] and g[j] > g[j + 1]]
+    if symmetric and scan.k[0] == 0 and len(g) > 1 and g[0] > g[1]:
+        out.insert(0, 0)
+    return out
+
+
+# --- 2. start points and saddles --------------------------------------------------------------------------
+
+
+def starts(scan: Scan, count: int, grid: tuple[complex, ...] = ()) -> list[Start]:
+    """The start points: the `count` least stable modes at the scan's k nearest 0, the least stable mode at each
+    local maximum of the growth rate, and the least stable mode at each k of `grid` (complex)."""
+    out = []
+    j0 = int(np.argmin(np.abs(scan.k)))
+    for label, sig in scan.sigma.items():
+        for r in range(min(count, sig.shape[1])):
+            if np.isfinite(sig[j0, r]):
+                origin = f"mode {r} at k = {scan.k[j0]:g}"
+                out.append(Start(label, complex(scan.k[j0]), complex(sig[j0, r]), r, origin))
+        for j in local_maxima(scan, label):  # (k = 0 is a start already)
+            origin = f"growth maximum at k = {scan.k[j]:.4g}"
+            out.append(Start(label, complex(scan.k[j]), complex(sig[j, 0]), 0, origin))
+        for kk in grid:
+            out.append(Start(label, complex(kk), complex(math.nan), 0, f"grid point k = {complex(kk):.4g}"))
+    return out
+
+
+def canonical(pencil: Pencil, s: Saddle) -> Saddle:
+    """The saddle with Re k0 >= 0: for a pencil with real coefficients sigma(-conj k) = conj sigma(k), so the
+    saddle at -conj k0 is the mirror image of the one at k0 (the same growth rate, the opposite frequency)."""
+    if not (pencil.real and s.k.real < 0):
+        return s
+    p = s.pair
+    mirrored = Eigenpair(-p.k.conjugate(), p.sigma.conjugate(), p.x.conj(), p.u.conj(), -p.slope.conjugate(),
+                         p.residual)  # fmt: skip
+    return Saddle(mirrored, s.curvature.conjugate(), s.iterations)
+
+
+def search(pencils: dict[str, Pencil], points: list[Start], scale: float, max_step: float) -> list[Candidate]:
+    """Newton from every start; saddles reached twice (to SAME) are kept once."""
+    found: list[Candidate] = []
+    for st in points:
+        pencil = pencils[st.label]
+        cand = Candidate(st)
+        try:
+            if np.isfinite(st.sigma):
+                pair = pencil.eigenpair(st.k, st.sigma)
+            else:
+                pair = pencil.leading_pairs(st.k, 1)[0]
+                st.sigma = pair.sigma
+            cand.saddle = canonical(pencil, find_saddle(pencil, pair, scale, max_step=max_step))
+        except (BranchLost, RuntimeError, np.linalg.LinAlgError) as exc:
+            cand.failure = str(exc)
+            found.append(cand)
+            continue
+        twin = next((c for c in found if c.saddle is not None and c.start.label == st.label
+                     and _same(c.saddle, cand.saddle, scale)), None)  # fmt: skip
+        if twin is not None:
+            twin.duplicates += 1
+        else:
+            found.append(cand)
+    return found
+
+
+def _same(a: Saddle, b: Saddle, scale: float) -> bool:
+    return abs(a.k - b.k) <= SAME * max(abs(a.k), scale) and abs(a.sigma - b.sigma) <= SAME * max(abs(a.sigma), 1.0)
+
+
+# --- 3.-5. pinching, the contour check, the regime and the edges -----------------------------------------
+
+
+def line_maximum(pencils: dict[str, Pencil], k_i: float, k_r: np.ndarray) -> tuple[float, complex, str]:
+    """The largest Re sigma over every mode of every pencil on the line k = k_r + i k_i (the grid k_r, both signs
+    for a pencil without real coefficients), with where it is reached."""
+    best = (-math.inf, complex(math.nan), "")
+    for label, pencil in pencils.items():
+        grid = k_r if pencil.real else np.concatenate([-k_r[::-1], k_r])
+        for kr in grid:
+            s = pencil.eigenvalues(complex(kr, k_i))[0]
+            if s.real > best[0]:
+                best = (float(s.real), complex(kr, k_i), label)
+    return best
+
+
+def regime(growth_max: float, absolute_growth: float) -> str:
+    """stable (no temporal growth over real k, to NEUTRAL), convective (temporal growth, the relevant saddle
+    decays: Re sigma0 < 0) or absolute (Re sigma0 > 0)."""
+    if growth_max <= NEUTRAL:
+        return "stable"
+    return "absolute" if absolute_growth > 0 else "convective"
+
+
+def analyse(
+    pencils: dict[str, Pencil],
+    k_real: np.ndarray,
+    scale: float,
+    *,
+    count: int = 3,
+    grid: tuple[complex, ...] = (),
+    max_step: float = math.inf,
+    line: np.ndarray | None = None,
+) -> OpenFlow:
+    """The open-flow analysis of one flow (module doc): k_real the real wavenumbers of the temporal scan (the
+    first one 0 for the chute), scale the wavenumber scale, `line` the k_r of the contour check (default k_real)."""
+    import time
+
+    t0 = time.perf_counter()
+    scan = temporal_scan(pencils, k_real, count, scale)
+    found = search(pencils, starts(scan, count, grid), scale, max_step)
+    re_end = max(scan.growth_max, *(c.saddle.sigma.real for c in found if c.saddle is not None), 0.0)
+    re_end += PINCH_MARGIN * max(1.0, abs(re_end))
+    for cand in sorted((c for c in found if c.saddle is not None), key=lambda c: -c.saddle.sigma.real):
+        try:
+            cand.pinch = pinch_test(pencils[cand.start.label], cand.saddle, re_end, scale)
+        except (BranchLost, RuntimeError, np.linalg.LinAlgError) as exc:
+            cand.failure = f"pinching test: {exc}"
+    pinching = [c for c in found if c.pinch is not None and c.pinch.pinches]
+    relevant = max(pinching, key=lambda c: c.saddle.sigma.real, default=None)
+    a = relevant.saddle.sigma.real if relevant is not None else math.nan
+    out = OpenFlow(scan, found, relevant, regime(scan.growth_max, a) if relevant is not None else "", Edges())
+    if relevant is not None:
+        out.contour = line_maximum(pencils, relevant.saddle.k.imag, k_real if line is None else line)
+    if scan.growth_max > NEUTRAL:
+        out.peak_edges = [edges(pencils[label], pair, scale) for label, pair in scan.peaks]
+        out.edges = union(out.peak_edges)
+    out.seconds = time.perf_counter() - t0
+    return out
+
+
+def union(parts: list[Edges]) -> Edges:
+    """The edges of a packet made of several branches' packets: the outermost of theirs (NaN if one is NaN)."""
+    if not parts:
+        return Edges(failure="no temporal maximum above NEUTRAL")
+    out = Edges(min(e.trailing for e in parts), max(e.leading for e in parts))
+    if any(math.isnan(e.trailing) or math.isnan(e.leading) for e in parts):
+        out.trailing = out.leading = math.nan
+    out.failure = "; ".join(e.failure for e in parts if e.failure)
+    return out
+
+
+def edges(pencil: Pencil, peak: Eigenpair, scale: float, max_rays: int = 80) -> Edges:
+    """The edge speeds of the wavepacket of the branch through the temporal maximum `peak` (real k, growth > 0).
+
+    On the ray x = v t the growth rate is lambda(v) = Re[sigma(k*) + i k* v] at the saddle k* of sigma + i k v
+    (d sigma/dk = -i v); at the maximum v is the group velocity -Im sigma' and lambda the maximum growth rate.
+    k*(v) is continued from there to each side (dk*/dv = -i / sigma''), with d lambda/dv = -Im k*, until lambda
+    changes sign; Newton in v then gives the edge. trailing < leading (x along the flow).
+    """
+    out = Edges(group_velocity=-peak.slope.imag)
+    c = curvature(pencil, peak, scale)
+    start = Saddle(peak, c, 0)
+    for direction in (-1.0, 1.0):
+        try:
+            v = _edge(pencil, start, out.group_velocity, direction, scale, max_rays, out.rays)
+        except (BranchLost, RuntimeError, np.linalg.LinAlgError) as exc:
+            out.failure += f"{'trailing' if direction < 0 else 'leading'}: {exc}; "
+            continue
+        if direction < 0:
+            out.trailing = v
+        else:
+            out.leading = v
+    return out
+
+
+def _edge(pencil: Pencil, start: Saddle, v0: float, direction: float, scale: float, max_rays: int, rays) -> float:
+    cur, v = start, v0
+    lam = ray_growth(cur, v)
+    for _ in range(max_rays):
+        dv_step = 0.3 * max(abs(cur.k), scale) * abs(cur.curvature)
+        slope = -cur.k.imag  # d lambda / dv
+        dv = direction * dv_step
+        if direction * slope < 0 and lam > 0:  # Newton towards the zero, no farther than a step beyond it
+            dv = direction * min(dv_step, 1.5 * lam / abs(slope))
+        k_pred = cur.k - 1j * dv / cur.curvature
+        pair = follow(pencil, cur.pair, k_pred)
+        nxt = find_saddle(pencil, pair, scale, v=v + dv)
+        v_new, lam_new = v + dv, ray_growth(nxt, v + dv)
+        rays.append((v_new, nxt.k, lam_new))
+        if lam_new <= 0 < lam or (lam_new < 0 and abs(lam_new) < 1e-10 * max(1.0, abs(v_new))):
+            return _edge_root(pencil, cur, v, nxt, v_new, scale)
+        cur, v, lam = nxt, v_new, lam_new
+    raise RuntimeError(f"the growth rate along the rays did not vanish within {max_rays} rays (last v = {v:.6g})")
+
+
+def _edge_root(pencil: Pencil, a: Saddle, va: float, b: Saddle, vb: float, scale: float) -> float:
+    """The zero of lambda(v) between va (lambda > 0) and vb (lambda <= 0): Newton (d lambda/dv = -Im k*),
+    bisection where a Newton step leaves the bracket; each ray's saddle continued from the nearer end."""
+    pos, neg = (a, va), (b, vb)
+    cur = neg
+    for _ in range(60):
+        s, v = cur
+        lam, slope = ray_growth(s, v), -s.k.imag
+        v_new = v - lam / slope if slope != 0 else math.nan
+        if not min(pos[1], neg[1]) < v_new < max(pos[1], neg[1]):
+            v_new = 0.5 * (pos[1] + neg[1])
+        near = pos if abs(v_new - pos[1]) < abs(v_new - neg[1]) else neg
+        pair = follow(pencil, near[0].pair, near[0].k - 1j * (v_new - near[1]) / near[0].curvature)
+        nxt = find_saddle(pencil, pair, scale, v=v_new)
+        lam_new = ray_growth(nxt, v_new)
+        cur = (nxt, v_new)
+        if lam_new > 0:
+            pos = cur
+        else:
+            neg = cur
+        if abs(lam_new) <= 1e-12 * max(1.0, abs(nxt.sigma)) or abs(pos[1] - neg[1]) <= 1e-12 * max(1.0, abs(v_new)):
+            return v_new
+    return cur[1]

@@ -21,7 +21,7 @@ if TYPE_CHECKING:  # for type checkers and readers: what each public name is
     from .params import Params
     from .plotting import plot
     from .solver import solve
-    from .stability import stability
+    from .stability import absolute_instability, spatial_growth, stability
     from .sweep import sweep
     from .tolerances import Tolerances
 
@@ -29,12 +29,14 @@ if TYPE_CHECKING:  # for type checkers and readers: what each public name is
 _PUBLIC = {
     "Params": "params",
     "SolveError": "errors",
+    "absolute_instability": "stability",
     "Tolerances": "tolerances",
     "check": "check",
     "open_dataset": "dataset",
     "params_of": "dataset",
     "plot": "plotting",
     "solve": "solver",
+    "spatial_growth": "stability",
     "stability": "stability",
     "sweep": "sweep",
     "trace": "families",
@@ -45,11 +47,13 @@ __all__ = [
     "SolveError",
     "Tolerances",
     "__version__",
+    "absolute_instability",
     "check",
     "open_dataset",
     "params_of",
     "plot",
     "solve",
+    "spatial_growth",
     "stability",
     "sweep",
     "trace",

@@ -39,6 +39,8 @@ KIND_TRACE = "trace"
 KIND_SWEEP = "sweep"
 KIND_PLANE_SHEAR = "plane-shear"  # a solution of the plane-shear geometry (ektdae.plane_shear)
 KIND_STABILITY = "stability"  # ektdae.stability (the kind's name is also ektdae.stability.api.KIND_STABILITY)
+KIND_ABSOLUTE = "absolute-instability"  # ektdae.absolute_instability (ektdae.stability.absolute)
+KIND_SPATIAL = "spatial-growth"  # ektdae.spatial_growth (ektdae.stability.absolute)
 #: The dimensions of a trace's solver state per point (its shooting unknowns, tangent and residual scales, from
 #: which ektdae.stability re-integrates each point): not cases of a comparison, an export or a sweep.
 SOLVER_STATE_DIMS = ("unknown", "state")
@@ -169,6 +171,8 @@ REQUIRED: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     KIND_SWEEP: (("failed", "failure_reason"), ("sweep_kind", "swept_dims")),
     KIND_PLANE_SHEAR: (("nu", "u", "T", "q", "s", "p", "nu_mean_solution"), ("geometry", "H", "nu_mean", "wall")),
     KIND_STABILITY: (("growth_rate", "frequency", "phase_speed", "parity"), ("R", "base_kind")),
+    KIND_ABSOLUTE: (("k0", "sigma0", "absolute_growth_rate", "regime"), ("R", "base_kind")),
+    KIND_SPATIAL: (("omega", "k_spatial", "spatial_growth_rate", "downstream"), ("R", "base_kind")),
 }
 
 

@@ -10,10 +10,10 @@ closed-form model problems of the tests go through the same code as the chute:
    stable mode at each local maximum of the growth rate along real k, and from a grid of complex k;
 3. the pinching test of each saddle (`saddle.pinch_test`), to Re sigma above the largest temporal growth; the
    absolutely relevant saddle is the pinching one with the largest Re sigma0;
-4. the contour check: the largest Re sigma over every mode on the line Im k = Im k0 (`line_maximum`). The
-   impulse response at fixed x is an integral over that line too (the operator is entire in k), so it grows
-   at most at this rate; where it equals Re sigma0 (attained at k0), the pinching saddle is the highest point
-   of the deformed contour and Re sigma0 is the absolute growth rate;
+4. the contour check: the largest Re sigma over every mode on a contour deformed from the real axis through the
+   saddles found (`contour_maximum`). The response of each pencil at a fixed station is an integral over any
+   such contour (it is entire in k), so it grows at most at that rate; where the largest is Re sigma0, reached
+   at k0, the pinching saddle is the highest point of the contour and Re sigma0 the absolute growth rate;
 5. the regime, and the edge speeds of the wavepacket (`edges`).
 """
 
@@ -82,6 +82,7 @@ class Edges:
     group_velocity: float = math.nan  # at the temporal maximum the rays start from
     rays: list[tuple[float, complex, float]] = field(default_factory=list)  # (v, k*, growth rate) visited
     failure: str = ""
+    complete: bool = True  # (a union: every branch's edges found)
 
 
 @dataclass
@@ -96,6 +97,7 @@ class OpenFlow:
     peak_edges: list[Edges] = field(default_factory=list)  # per temporal maximum (Scan.peaks)
     contour: tuple[float, complex, str] = (math.nan, complex(math.nan), "")  # (max Re sigma, k, label) on Im k0
     seconds: float = 0.0
+    phases: dict[str, float] = field(default_factory=dict)  # seconds per step
 
     @property
     def absolute_growth_rate(self) -> float:
@@ -199,7 +201,7 @@ def canonical(pencil: Pencil, s: Saddle) -> Saddle:
     return Saddle(mirrored, s.curvature.conjugate(), s.iterations)
 
 
-def search(pencils: dict[str, Pencil], points: list[Start], scale: float, max_step: float) -> list[Candidate]:
+def search(pencils: dict[str, Pencil], points: list[Start], scale: float, max_step: float, say) -> list[Candidate]:
     """Newton from every start; saddles reached twice (to SAME) are kept once."""
     found: list[Candidate] = []
     for st in points:
@@ -215,7 +217,9 @@ def search(pencils: dict[str, Pencil], points: list[Start], scale: float, max_st
         except (BranchLost, RuntimeError, np.linalg.LinAlgError) as exc:
             cand.failure = str(exc)
             found.append(cand)
+            say(f"{st.label} {st.origin}: {exc}")
             continue
+        say(f"{st.label} {st.origin}: saddle k0 = {cand.saddle.k:.6g}, sigma0 = {cand.saddle.sigma:.6g}")
         twin = next((c for c in found if c.saddle is not None and c.start.label == st.label
                      and _same(c.saddle, cand.saddle, scale)), None)  # fmt: skip
         if twin is not None:
@@ -232,16 +236,38 @@ def _same(a: Saddle, b: Saddle, scale: float) -> bool:
 # --- 3.-5. pinching, the contour check, the regime and the edges -----------------------------------------
 
 
-def line_maximum(pencils: dict[str, Pencil], k_i: float, k_r: np.ndarray) -> tuple[float, complex, str]:
-    """The largest Re sigma over every mode of every pencil on the line k = k_r + i k_i (the grid k_r, both signs
-    for a pencil without real coefficients), with where it is reached."""
+def contour_path(saddles: list[Saddle], relevant: Saddle, k_r: np.ndarray) -> np.ndarray:
+    """Im k along a contour over k_r: the polyline through the saddles (k0 with Re k0 >= 0) whose Re sigma0 is at
+    most the relevant one's, constant beyond the first and the last (the relevant saddle's line if it is alone)."""
+    pts: dict[float, float] = {relevant.k.real: relevant.k.imag}
+    for s in sorted(saddles, key=lambda s: -s.sigma.real):  # one point per Re k: the relevant, else the highest
+        if s.sigma.real <= relevant.sigma.real and not any(abs(s.k.real - x) <= 1e-9 for x in pts):
+            pts[s.k.real] = s.k.imag
+    xs = sorted(pts)
+    return np.interp(k_r, xs, [pts[x] for x in xs])
+
+
+def contour_maximum(
+    pencils: dict[str, Pencil], found: list[Candidate], relevant: Candidate, k_r: np.ndarray
+) -> tuple[float, complex, str]:
+    """The largest Re sigma over every mode on a deformed contour k = k_r + i c(k_r), per pencil its
+    `contour_path` through that pencil's saddles (each pencil's response is entire in k: any contour from the
+    real axis's ends will do); k_r >= 0 for a pencil with real coefficients (the other half is the mirror
+    image), both signs else. An upper bound on the growth rate of the response at a fixed station."""
     best = (-math.inf, complex(math.nan), "")
     for label, pencil in pencils.items():
-        grid = k_r if pencil.real else np.concatenate([-k_r[::-1], k_r])
-        for kr in grid:
-            s = pencil.eigenvalues(complex(kr, k_i))[0]
+        own = [c.saddle for c in found if c.saddle is not None and c.start.label == label]
+        grid = np.asarray(k_r, float) if pencil.real else np.concatenate([-np.asarray(k_r, float)[::-1], k_r])
+        path = contour_path(own, relevant.saddle, grid)
+        for kr, ki in zip(grid, path, strict=True):
+            s = pencil.eigenvalues(complex(kr, ki))[0]
             if s.real > best[0]:
-                best = (float(s.real), complex(kr, k_i), label)
+                best = (float(s.real), complex(kr, ki), label)
+        k0 = relevant.saddle.k  # the relevant saddle itself, which a grid may miss
+        if label == relevant.start.label:
+            s = pencil.eigenvalues(k0)[0]
+            if s.real > best[0]:
+                best = (float(s.real), k0, label)
     return best
 
 
@@ -262,42 +288,64 @@ def analyse(
     grid: tuple[complex, ...] = (),
     max_step: float = math.inf,
     line: np.ndarray | None = None,
+    log=None,
 ) -> OpenFlow:
     """The open-flow analysis of one flow (module doc): k_real the real wavenumbers of the temporal scan (the
-    first one 0 for the chute), scale the wavenumber scale, `line` the k_r of the contour check (default k_real)."""
+    first one 0 for the chute), scale the wavenumber scale, `line` the k_r of the contour check (default k_real);
+    log: a callable given a line of progress, or None."""
     import time
 
     t0 = time.perf_counter()
+    say = log or (lambda line: None)
+    clock = [time.perf_counter()]
+
+    def lap(name: str) -> None:
+        clock.append(time.perf_counter())
+        out.phases[name] = clock[-1] - clock[-2]
+
     scan = temporal_scan(pencils, k_real, count, scale)
-    found = search(pencils, starts(scan, count, grid), scale, max_step)
+    t_scan = time.perf_counter() - t0
+    say(f"temporal scan: largest growth rate {scan.growth_max:.6g} at k = {scan.k_max:.6g} ({scan.label_max})")
+    found = search(pencils, starts(scan, count, grid), scale, max_step, say)
     re_end = max(scan.growth_max, *(c.saddle.sigma.real for c in found if c.saddle is not None), 0.0)
     re_end += PINCH_MARGIN * max(1.0, abs(re_end))
+    relevant = None
     for cand in sorted((c for c in found if c.saddle is not None), key=lambda c: -c.saddle.sigma.real):
+        if relevant is not None:  # below a pinching saddle: not the relevant one, whether it pinches or not
+            cand.failure = "pinching not tested: below the relevant saddle"
+            continue
         try:
             cand.pinch = pinch_test(pencils[cand.start.label], cand.saddle, re_end, scale)
         except (BranchLost, RuntimeError, np.linalg.LinAlgError) as exc:
             cand.failure = f"pinching test: {exc}"
-    pinching = [c for c in found if c.pinch is not None and c.pinch.pinches]
-    relevant = max(pinching, key=lambda c: c.saddle.sigma.real, default=None)
+        say(f"pinching test of k0 = {cand.saddle.k:.6g}: {cand.pinch and cand.pinch.pinches} {cand.failure}")
+        if cand.pinch is not None and cand.pinch.pinches:
+            relevant = cand
     a = relevant.saddle.sigma.real if relevant is not None else math.nan
     out = OpenFlow(scan, found, relevant, regime(scan.growth_max, a) if relevant is not None else "", Edges())
+    out.phases["temporal scan"] = t_scan
+    clock[0] = t0 + t_scan
+    lap("saddles and pinching")
     if relevant is not None:
-        out.contour = line_maximum(pencils, relevant.saddle.k.imag, k_real if line is None else line)
+        out.contour = contour_maximum(pencils, found, relevant, k_real if line is None else line)
+        say(f"contour check: largest Re sigma {out.contour[0]:.8g} at k = {out.contour[1]:.6g} ({out.contour[2]})")
+    lap("contour check")
     if scan.growth_max > NEUTRAL:
         out.peak_edges = [edges(pencils[label], pair, scale) for label, pair in scan.peaks]
         out.edges = union(out.peak_edges)
+        say(f"edge speeds {out.edges.trailing:.6g}, {out.edges.leading:.6g}")
+    lap("edges")
     out.seconds = time.perf_counter() - t0
     return out
 
 
 def union(parts: list[Edges]) -> Edges:
-    """The edges of a packet made of several branches' packets: the outermost of theirs (NaN if one is NaN)."""
-    if not parts:
-        return Edges(failure="no temporal maximum above NEUTRAL")
-    out = Edges(min(e.trailing for e in parts), max(e.leading for e in parts))
-    if any(math.isnan(e.trailing) or math.isnan(e.leading) for e in parts):
-        out.trailing = out.leading = math.nan
-    out.failure = "; ".join(e.failure for e in parts if e.failure)
+    """The edges of a packet made of several branches' packets: the outermost of those found (a branch whose
+    edges were not found is named in `failure`; `complete` says whether every branch's were)."""
+    ok = [e for e in parts if not (math.isnan(e.trailing) or math.isnan(e.leading))]
+    out = Edges(min((e.trailing for e in ok), default=math.nan), max((e.leading for e in ok), default=math.nan))
+    out.failure = "; ".join(e.failure for e in parts if e.failure) or ("" if parts else "no temporal maximum")
+    out.complete = bool(parts) and len(ok) == len(parts)
     return out
 
 
@@ -334,8 +382,10 @@ def _edge(pencil: Pencil, start: Saddle, v0: float, direction: float, scale: flo
         dv = direction * dv_step
         if direction * slope < 0 and lam > 0:  # Newton towards the zero, no farther than a step beyond it
             dv = direction * min(dv_step, 1.5 * lam / abs(slope))
-        k_pred = cur.k - 1j * dv / cur.curvature
-        pair = follow(pencil, cur.pair, k_pred)
+        try:  # the predictor dk*/dv = -i / sigma'', else Newton from the previous ray's saddle
+            pair = follow(pencil, cur.pair, cur.k - 1j * dv / cur.curvature)
+        except BranchLost:
+            pair = cur.pair
         nxt = find_saddle(pencil, pair, scale, v=v + dv)
         v_new, lam_new = v + dv, ray_growth(nxt, v + dv)
         rays.append((v_new, nxt.k, lam_new))
@@ -357,7 +407,10 @@ def _edge_root(pencil: Pencil, a: Saddle, va: float, b: Saddle, vb: float, scale
         if not min(pos[1], neg[1]) < v_new < max(pos[1], neg[1]):
             v_new = 0.5 * (pos[1] + neg[1])
         near = pos if abs(v_new - pos[1]) < abs(v_new - neg[1]) else neg
-        pair = follow(pencil, near[0].pair, near[0].k - 1j * (v_new - near[1]) / near[0].curvature)
+        try:
+            pair = follow(pencil, near[0].pair, near[0].k - 1j * (v_new - near[1]) / near[0].curvature)
+        except BranchLost:
+            pair = near[0].pair
         nxt = find_saddle(pencil, pair, scale, v=v_new)
         lam_new = ray_growth(nxt, v_new)
         cur = (nxt, v_new)

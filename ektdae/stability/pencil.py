@@ -24,9 +24,15 @@ import scipy.linalg as sla
 
 #: Relative change of the eigenvalue (and of K) at which the local iterations stop.
 LOCAL_TOL = 1e-13
+#: ... or where the backward errors of both vectors are at rounding (`_backward`).
+BACKWARD_TOL = 1e-14
 LOCAL_ITERATIONS = 20
 #: Above this modulus a generalised eigenvalue counts as infinite (B singular: the algebraic rows).
 INFINITE = 1e12
+
+
+class OutOfSolves(RuntimeError):
+    """A search took more local solves than it was allowed (`Pencil.limit`)."""
 
 
 @dataclass
@@ -65,6 +71,15 @@ def _solve_both(M: np.ndarray, b: np.ndarray, c: np.ndarray) -> tuple[np.ndarray
     return x / nx, u / nu
 
 
+def _backward(M: np.ndarray, norm: float, x: np.ndarray, u: np.ndarray) -> float:
+    """The larger backward error of the right and left null vectors of M (A - s B, or T(K)): |M x| / (norm |x|)
+    and |u^H M| / (norm |u|), norm the size of the terms of M. At rounding level the iteration has converged
+    (the eigenvalue is then as accurate as its condition number allows: ~1e-11 absolute for the chute's
+    leading modes)."""
+    right, left = np.linalg.norm(M @ x) / np.linalg.norm(x), np.linalg.norm(u.conj() @ M) / np.linalg.norm(u)
+    return float(max(right, left) / (norm or 1.0))
+
+
 def overlap(a: np.ndarray, b: np.ndarray) -> float:
     """|a^H b| / (|a| |b|): 1 for parallel vectors, the measure of continuity between neighbouring solves."""
     return float(abs(np.vdot(a, b)) / (np.linalg.norm(a) * np.linalg.norm(b)))
@@ -85,6 +100,7 @@ class Pencil:
     label: str = ""
     all_eigenvalues: Callable[[complex], np.ndarray] | None = field(default=None, repr=False)
     solves: int = field(default=0, repr=False, compare=False)  # local solves so far (`eigenpair`, `spatial_pair`)
+    limit: int | None = field(default=None, repr=False, compare=False)  # `OutOfSolves` past this many solves
 
     @property
     def size(self) -> int:
@@ -114,12 +130,17 @@ class Pencil:
 
     # --- local solves ---------------------------------------------------------------------------------
 
+    def _count(self) -> None:
+        self.solves += 1
+        if self.limit is not None and self.solves > self.limit:
+            raise OutOfSolves(f"more than {self.limit} local solves")
+
     def eigenpair(
         self, k: complex, sigma: complex, x: np.ndarray | None = None, u: np.ndarray | None = None, fixed: int = 1
     ) -> Eigenpair:
         """The eigenvalue nearest sigma at k, refined with its right and left vectors (start vectors x, u: the
         neighbouring solve's; None: random). The first `fixed` iterations keep the shift at sigma."""
-        self.solves += 1
+        self._count()
         A, B = self.A(k), self.B
         rng = np.random.default_rng(11)
         m = self.size
@@ -134,7 +155,8 @@ class Pencil:
                 break
             x, u = solved
             new = complex(np.vdot(u, A @ x) / np.vdot(u, B @ x))
-            done = abs(new - s) <= LOCAL_TOL * max(1.0, abs(new))
+            norm = np.linalg.norm(A, 1) + abs(new) * np.linalg.norm(B, 1)
+            done = abs(new - s) <= LOCAL_TOL * max(1.0, abs(new)) or _backward(A - new * B, norm, x, u) <= BACKWARD_TOL
             if it >= fixed - 1:
                 s = new
             if done and it >= fixed - 1:
@@ -157,7 +179,7 @@ class Pencil:
     ) -> SpatialPair:
         """The root K = i k of T(K) = A0 - sigma B + K A1 + K^2 A2 nearest the guess k (the local solve of the
         linearised quadratic eigenvalue problem), with T's right and left null vectors."""
-        self.solves += 1
+        self._count()
         base = self.A0 - sigma * self.B
         rng = np.random.default_rng(13)
         m = self.size
@@ -174,7 +196,9 @@ class Pencil:
             x, u = solved
             step = complex(np.vdot(u, T @ x) / np.vdot(u, dT @ x))
             K = K - step
-            if abs(step) <= LOCAL_TOL * max(scale, abs(K)):
+            T = base + K * self.A1 + (K * K) * self.A2
+            norm = sum(abs(K) ** j * np.linalg.norm(M, 1) for j, M in enumerate((base, self.A1, self.A2)))
+            if abs(step) <= LOCAL_TOL * max(scale, abs(K)) or _backward(T, norm, x, u) <= BACKWARD_TOL:
                 break
         kk = complex(K / 1j)
         T = base + K * self.A1 + (K * K) * self.A2

@@ -33,8 +33,11 @@ CURVATURE_STEP = 1e-4
 NEWTON_TOL = 1e-11
 NEWTON_ITERATIONS = 40
 NEWTON_HALVINGS = 12
+#: Where no shorter step reduces |d sigma/dk| (its rounding: the chute's eigenvalues carry ~1e-11 absolute), a
+#: Newton step below NEWTON_FLOOR of max(|k|, scale) counts as converged.
+NEWTON_FLOOR = 1e-7
 #: Local solves one Newton run may take (a start far from any saddle is abandoned).
-NEWTON_BUDGET = 400
+NEWTON_BUDGET = 80
 #: The pinching test starts its two spatial branches PINCH_SPLIT of the wavenumber scale from k0.
 PINCH_SPLIT = 1e-3
 
@@ -47,10 +50,13 @@ def _floor(*values: complex) -> float:
     return 1e-11 * max(1.0, *(abs(v) for v in values))
 
 
-def follow(pencil: Pencil, pair: Eigenpair, k_to: complex, max_steps: int = 400) -> Eigenpair:
-    """The branch of `pair` continued along the straight segment from pair.k to k_to (module doc)."""
+def follow(
+    pencil: Pencil, pair: Eigenpair, k_to: complex, max_steps: int = 400, path: list | None = None, longest: float = 1.0
+) -> Eigenpair:
+    """The branch of `pair` continued along the straight segment from pair.k to k_to (module doc); every kept solve
+    appended to `path` if given; no step longer than the fraction `longest` of the segment."""
     k_from = pair.k
-    cur, t, dt = pair, 0.0, 1.0
+    cur, t, dt = pair, 0.0, longest
     for _ in range(max_steps):
         if t >= 1.0:
             return cur
@@ -61,7 +67,9 @@ def follow(pencil: Pencil, pair: Eigenpair, k_to: complex, max_steps: int = 400)
         change = abs(new.sigma - cur.sigma) + 0.5 * (abs(cur.slope) + abs(new.slope)) * abs(dk)
         mismatch = abs(new.sigma - cur.sigma - 0.5 * (cur.slope + new.slope) * dk)
         if overlap(cur.x, new.x) >= OVERLAP_MIN and mismatch <= TRAPEZOID_TOL * change + _floor(new.sigma):
-            cur, t, dt = new, t + dt, 2.0 * dt
+            cur, t, dt = new, t + dt, min(2.0 * dt, longest)
+            if path is not None:
+                path.append(cur)
         else:
             dt *= 0.5
             if dt < MIN_FRACTION:
@@ -101,17 +109,24 @@ def find_saddle(pencil: Pencil, pair: Eigenpair, scale: float, v: float = 0.0, m
     scale: the wavenumber scale of the problem (the least |k| that counts as a change of k); max_step: the
     longest Newton step.
     """
-    cur, first = pair, pencil.solves
+    outer = pencil.limit
+    pencil.limit = pencil.solves + NEWTON_BUDGET if outer is None else min(outer, pencil.solves + NEWTON_BUDGET)
+    try:
+        return _newton(pencil, pair, scale, v, max_step)
+    finally:
+        pencil.limit = outer
+
+
+def _newton(pencil: Pencil, pair: Eigenpair, scale: float, v: float, max_step: float) -> Saddle:
+    cur = pair
     for it in range(NEWTON_ITERATIONS):
-        if pencil.solves - first > NEWTON_BUDGET:
-            raise RuntimeError(f"Newton on d sigma/dk = {-1j * v:.6g} took {NEWTON_BUDGET} solves (at k = {cur.k:.6g})")
         c = curvature(pencil, cur, scale)
         if c == 0 or not np.isfinite(c):
             raise RuntimeError(f"d2 sigma/dk2 = {c} at k = {cur.k:.6g}: no Newton step")
         dk = -(cur.slope + 1j * v) / c
         if abs(dk) > max_step:
             dk *= max_step / abs(dk)
-        residual = abs(cur.slope + 1j * v)
+        residual, full = abs(cur.slope + 1j * v), abs(dk)
         for _ in range(NEWTON_HALVINGS):
             try:
                 new = follow(pencil, cur, cur.k + dk)
@@ -122,6 +137,8 @@ def find_saddle(pencil: Pencil, pair: Eigenpair, scale: float, v: float = 0.0, m
                 break
             dk *= 0.5
         else:
+            if full <= NEWTON_FLOOR * max(abs(cur.k), scale):  # |d sigma/dk| at its rounding: converged
+                return Saddle(cur, c, it + 1)
             raise RuntimeError(f"Newton on d sigma/dk = {-1j * v:.6g} stalled at k = {cur.k:.6g}")
         cur = new
         if abs(dk) <= NEWTON_TOL * max(abs(cur.k), scale):

@@ -386,13 +386,53 @@ def _edge(pencil: Pencil, start: Saddle, v0: float, direction: float, scale: flo
             pair = follow(pencil, cur.pair, cur.k - 1j * dv / cur.curvature)
         except BranchLost:
             pair = cur.pair
-        nxt = find_saddle(pencil, pair, scale, v=v + dv)
+        nxt = _ray_saddle(pencil, pair, scale, v + dv, landing=not _on_axis(pencil, cur, scale))
         v_new, lam_new = v + dv, ray_growth(nxt, v + dv)
         rays.append((v_new, nxt.k, lam_new))
         if lam_new <= 0 < lam or (lam_new < 0 and abs(lam_new) < 1e-10 * max(1.0, abs(v_new))):
             return _edge_root(pencil, cur, v, nxt, v_new, scale)
+        if 0 <= lam_new <= TOUCH * max(1.0, abs(nxt.sigma)):  # the growth rate reaches zero without changing sign:
+            return v_new  # (a neutral mode at k = 0, the mass mode: lambda(dQ/dM) = sigma(0) = 0)
         cur, v, lam = nxt, v_new, lam_new
     raise RuntimeError(f"the growth rate along the rays did not vanish within {max_rays} rays (last v = {v:.6g})")
+
+
+#: A growth rate along a ray below this (relative to max(1, |sigma|)) is zero: the packet's edge.
+TOUCH = 1e-8
+#: A ray saddle within this of max(|k|, scale) of the imaginary axis is on it.
+ON_AXIS = 1e-9
+AXIS_SAMPLES = 16
+
+
+def _on_axis(pencil: Pencil, s: Saddle, scale: float) -> bool:
+    return pencil.real and abs(s.k.real) <= ON_AXIS * max(abs(s.k), scale)
+
+
+def _ray_saddle(pencil: Pencil, pair: Eigenpair, scale: float, v: float, landing: bool = True) -> Saddle:
+    """The saddle of sigma + i k v reached by Newton from `pair`. For a pencil with real coefficients, where it
+    lands on the imaginary axis (a ray saddle meets its mirror image there, and two saddles go on along the
+    axis, one up and one down), the saddle on the axis between 0 and twice its height with the largest growth
+    rate Re[sigma + i k v] (the larger of the two contributions); once on the axis, continued."""
+    s = find_saddle(pencil, pair, scale, v=v)
+    if not (landing and _on_axis(pencil, s, scale)):
+        return s
+    best = s
+    for end in (0.0, 2j * s.k.imag):
+        path: list[Eigenpair] = [s.pair]
+        try:
+            follow(pencil, s.pair, end, max_steps=4 * AXIS_SAMPLES, path=path, longest=1.0 / AXIS_SAMPLES)
+        except BranchLost:
+            pass
+        gap = [(1j * p.slope).real - v for p in path]  # d/dy [sigma(i y) - v y] along the axis
+        for a, b, ga, gb in zip(path[:-1], path[1:], gap[:-1], gap[1:], strict=True):
+            if ga * gb < 0:
+                try:
+                    other = find_saddle(pencil, a if abs(ga) < abs(gb) else b, scale, v=v)
+                except (BranchLost, RuntimeError):
+                    continue
+                if ray_growth(other, v) > ray_growth(best, v):
+                    best = other
+    return best
 
 
 def _edge_root(pencil: Pencil, a: Saddle, va: float, b: Saddle, vb: float, scale: float) -> float:
@@ -411,7 +451,7 @@ def _edge_root(pencil: Pencil, a: Saddle, va: float, b: Saddle, vb: float, scale
             pair = follow(pencil, near[0].pair, near[0].k - 1j * (v_new - near[1]) / near[0].curvature)
         except BranchLost:
             pair = near[0].pair
-        nxt = find_saddle(pencil, pair, scale, v=v_new)
+        nxt = _ray_saddle(pencil, pair, scale, v_new, landing=not _on_axis(pencil, near[0], scale))
         lam_new = ray_growth(nxt, v_new)
         cur = (nxt, v_new)
         if lam_new > 0:

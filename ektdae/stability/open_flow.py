@@ -349,7 +349,7 @@ def union(parts: list[Edges]) -> Edges:
     return out
 
 
-def edges(pencil: Pencil, peak: Eigenpair, scale: float, max_rays: int = 80) -> Edges:
+def edges(pencil: Pencil, peak: Eigenpair, scale: float, max_rays: int = 80, directions=(-1.0, 1.0)) -> Edges:
     """The edge speeds of the wavepacket of the branch through the temporal maximum `peak` (real k, growth > 0).
 
     On the ray x = v t the growth rate is lambda(v) = Re[sigma(k*) + i k* v] at the saddle k* of sigma + i k v
@@ -360,7 +360,7 @@ def edges(pencil: Pencil, peak: Eigenpair, scale: float, max_rays: int = 80) -> 
     out = Edges(group_velocity=-peak.slope.imag)
     c = curvature(pencil, peak, scale)
     start = Saddle(peak, c, 0)
-    for direction in (-1.0, 1.0):
+    for direction in directions:  # -1: the trailing edge, +1 the leading
         try:
             v = _edge(pencil, start, out.group_velocity, direction, scale, max_rays, out.rays)
         except (BranchLost, RuntimeError, np.linalg.LinAlgError) as exc:

@@ -36,8 +36,10 @@ NEWTON_HALVINGS = 12
 #: Where no shorter step reduces |d sigma/dk| (its rounding: the chute's eigenvalues carry ~1e-11 absolute), a
 #: Newton step below NEWTON_FLOOR of max(|k|, scale) counts as converged.
 NEWTON_FLOOR = 1e-7
-#: Local solves one Newton run may take (a start far from any saddle is abandoned).
+#: Local solves one Newton run may take, and the iterations in which it must halve |d sigma/dk| (a start far
+#: from any saddle is abandoned).
 NEWTON_BUDGET = 80
+NEWTON_STALL = 8
 #: The pinching test starts its two spatial branches PINCH_SPLIT of the wavenumber scale from k0.
 PINCH_SPLIT = 1e-3
 
@@ -58,16 +60,16 @@ def follow(
     k_from = pair.k
     cur, t, dt = pair, 0.0, longest
     for _ in range(max_steps):
-        if t >= 1.0:
+        if t >= 1.0 - 1e-12:
             return cur
         dt = min(dt, 1.0 - t)
-        k_new = k_from + (t + dt) * (k_to - k_from) if t + dt < 1.0 else complex(k_to)
+        k_new = k_from + (t + dt) * (k_to - k_from) if t + dt < 1.0 - 1e-12 else complex(k_to)
         dk = k_new - cur.k
         new = pencil.eigenpair(k_new, cur.sigma + cur.slope * dk, cur.x, cur.u)
         change = abs(new.sigma - cur.sigma) + 0.5 * (abs(cur.slope) + abs(new.slope)) * abs(dk)
         mismatch = abs(new.sigma - cur.sigma - 0.5 * (cur.slope + new.slope) * dk)
         if overlap(cur.x, new.x) >= OVERLAP_MIN and mismatch <= TRAPEZOID_TOL * change + _floor(new.sigma):
-            cur, t, dt = new, t + dt, min(2.0 * dt, longest)
+            cur, t, dt = new, (t + dt if k_new != k_to else 1.0), min(2.0 * dt, longest)
             if path is not None:
                 path.append(cur)
         else:
@@ -119,7 +121,11 @@ def find_saddle(pencil: Pencil, pair: Eigenpair, scale: float, v: float = 0.0, m
 
 def _newton(pencil: Pencil, pair: Eigenpair, scale: float, v: float, max_step: float) -> Saddle:
     cur = pair
+    history = [abs(pair.slope + 1j * v)]
     for it in range(NEWTON_ITERATIONS):
+        if len(history) > NEWTON_STALL and history[-1] > 0.5 * history[-1 - NEWTON_STALL]:
+            raise RuntimeError(f"Newton on d sigma/dk = {-1j * v:.6g}: |d sigma/dk| not halved in {NEWTON_STALL} "
+                               f"steps (at k = {cur.k:.6g})")  # fmt: skip
         c = curvature(pencil, cur, scale)
         if c == 0 or not np.isfinite(c):
             raise RuntimeError(f"d2 sigma/dk2 = {c} at k = {cur.k:.6g}: no Newton step")
@@ -141,6 +147,7 @@ def _newton(pencil: Pencil, pair: Eigenpair, scale: float, v: float, max_step: f
                 return Saddle(cur, c, it + 1)
             raise RuntimeError(f"Newton on d sigma/dk = {-1j * v:.6g} stalled at k = {cur.k:.6g}")
         cur = new
+        history.append(abs(cur.slope + 1j * v))
         if abs(dk) <= NEWTON_TOL * max(abs(cur.k), scale):
             return Saddle(cur, curvature(pencil, cur, scale), it + 1)
     raise RuntimeError(f"Newton on d sigma/dk = 0 did not converge from k = {pair.k:.6g} in {NEWTON_ITERATIONS} steps")

@@ -33,19 +33,21 @@ def sample(pencil: Pencil, pair: Eigenpair, k_to: complex, step: float) -> tuple
     return (np.array([p.k for p in path]), np.array([p.sigma for p in path]), np.array([p.slope for p in path]))
 
 
-def packet(k: np.ndarray, sigma: np.ndarray, slope: np.ndarray, v: float, t: float, centre: float, width: float,
-           points: int = 40001) -> complex:  # fmt: skip
-    """The integral of W(k) exp(t [sigma + i k v]) dk_r over the sampled stretch of a horizontal line."""
+def log_packet(k: np.ndarray, sigma: np.ndarray, slope: np.ndarray, v: float, t: float, centre: float,
+               width: float, points: int = 40001) -> float:  # fmt: skip
+    """ln|integral of W(k) exp(t [sigma + i k v]) dk_r| over the sampled stretch of a horizontal line (the largest
+    exponent factored out, so that neither exp(t sigma) overflows nor underflows)."""
     order = np.argsort(k.real)
     kr, sig, d = k.real[order], sigma[order], slope[order]  # d sigma/dk = d sigma/dk_r along the line
     spline = CubicHermiteSpline(kr, sig, d)
     x = np.linspace(kr[0], kr[-1], points)
     kk = x + 1j * k.imag[0]
-    f = np.exp(t * (spline(x) + 1j * kk * v) - (kk - centre) ** 2 / (2.0 * width**2))
-    return complex(np.trapezoid(f, x))
+    exponent = t * (spline(x) + 1j * kk * v) - (kk - centre) ** 2 / (2.0 * width**2)
+    top = float(np.max(exponent.real))
+    return top + math.log(abs(complex(np.trapezoid(np.exp(exponent - top), x))))
 
 
 def ray_growth_rate(samples, v: float, t1: float, t2: float, centre: float, width: float) -> float:
     """The growth rate along the ray x = v t from the quadrature at two times (module doc)."""
-    a, b = (abs(packet(*samples, v, t, centre, width)) for t in (t1, t2))
-    return (math.log(b) - math.log(a) + 0.5 * math.log(t2 / t1)) / (t2 - t1)
+    a, b = (log_packet(*samples, v, t, centre, width) for t in (t1, t2))
+    return (b - a + 0.5 * math.log(t2 / t1)) / (t2 - t1)

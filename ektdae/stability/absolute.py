@@ -14,7 +14,7 @@ import time
 import numpy as np
 import xarray as xr
 
-from ..dataset import KIND_ABSOLUTE, KIND_SOLVE, KIND_SPATIAL, annotate, base_attrs, clean_attrs, param_attrs
+from ..results.dataset import KIND_ABSOLUTE, KIND_SOLVE, KIND_SPATIAL, annotate, base_attrs, clean_attrs, param_attrs
 from .api import DEFAULT_N, DISCRETISATION, _parities, _resolution
 from .base import BaseState, Steady, base_state, steady_of
 from .open_flow import NEUTRAL, PINCH_MARGIN, OpenFlow, analyse

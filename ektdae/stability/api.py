@@ -10,7 +10,7 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 import xarray as xr
 
-from ..dataset import KIND_SOLVE, KIND_TRACE, annotate, base_attrs, clean_attrs, param_attrs
+from ..results.dataset import KIND_SOLVE, KIND_TRACE, annotate, base_attrs, clean_attrs, param_attrs
 from .base import (
     DEGREE_LADDER,
     MIN_DEGREE,
@@ -239,7 +239,7 @@ def stability(
     k : float, complex or a sequence of them
         Wavenumbers along the chute, per particle diameter, Re k >= 0. Complex k continues the temporal spectrum
         in k (`ektdae.absolute_instability`); the Dataset's k is then complex and phase_speed NaN where k is not
-        real. Write such a Dataset with ``to_netcdf(path, auto_complex=True)`` (or `ektdae.dataset.write_netcdf`);
+        real. Write such a Dataset with ``to_netcdf(path, auto_complex=True)`` (or `ektdae.results.dataset.write_netcdf`);
         `ektdae.open_dataset` reads it back.
     n : int, optional
         Chebyshev degree per piece (default DEFAULT_N).

@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from ektdae.cli import build_parser
+from ektdae.cli.app import build_parser
 from ektdae.paper import validation as v
 from ektdae.plane_shear import full_gap
 

@@ -208,7 +208,7 @@ def test_the_dataset_says_what_was_found(small_absolute):
 
 
 def test_an_absolute_instability_dataset_round_trips_through_netcdf(small_absolute, tmp_path):
-    from ektdae.dataset import write_netcdf
+    from ektdae.results.dataset import write_netcdf
 
     write_netcdf(small_absolute, tmp_path / "a.nc")
     back = ektdae.open_dataset(tmp_path / "a.nc")

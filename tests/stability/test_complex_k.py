@@ -7,7 +7,7 @@ import pytest
 import xarray as xr
 
 import ektdae
-from ektdae.dataset import write_netcdf
+from ektdae.results.dataset import write_netcdf
 from ektdae.stability import polynomial
 
 N = 32  # the default: the convergence estimate holds at these k

@@ -83,12 +83,16 @@ def _wavenumbers(k) -> np.ndarray:
         raise ValueError(f"k = {k!r} must be a number or a non-empty sequence of numbers")
     if not np.all(np.isfinite(ks)):
         raise ValueError(f"k = {k!r} must be finite (no NaN or inf)")
+    if not np.any(ks.imag):
+        if np.any(ks.real < 0):
+            raise ValueError(f"k = {k!r} must be >= 0 (the modes exp(i k x) and exp(-i k x) are complex conjugates)")
+        return ks.real.copy()
     if np.any(ks.real < 0):
         raise ValueError(
             f"k = {k!r} must have Re k >= 0 (the operator is real: sigma(-conj k) = conj sigma(k), so the modes at "
             "-conj k are the complex conjugates of those at k)"
         )
-    return ks if np.any(ks.imag) else ks.real.copy()
+    return ks
 
 
 def _resolution(n) -> int:
@@ -239,8 +243,8 @@ def stability(
     k : float, complex or a sequence of them
         Wavenumbers along the chute, per particle diameter, Re k >= 0. Complex k continues the temporal spectrum
         in k (`ektdae.absolute_instability`); the Dataset's k is then complex and phase_speed NaN where k is not
-        real. Write such a Dataset with ``to_netcdf(path, auto_complex=True)`` (or `ektdae.results.dataset.write_netcdf`);
-        `ektdae.open_dataset` reads it back.
+        real. Write such a Dataset with ``to_netcdf(path, auto_complex=True)`` (or
+        `ektdae.results.dataset.write_netcdf`); `ektdae.open_dataset` reads it back.
     n : int, optional
         Chebyshev degree per piece (default DEFAULT_N).
     parity : {"both", "symmetric", "antisymmetric"}

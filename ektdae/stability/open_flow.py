@@ -7,9 +7,11 @@ closed-form model problems of the tests go through the same code as the chute:
    k and modes (refined by Newton on d Re sigma/dk = 0 along real k), and the start points of step 2;
 2. saddles of sigma(k) by Newton on d sigma/dk = 0 (`saddle.find_saddle`) from the `count` least stable modes
    at k = 0 (on the mass mode the first step is the long-wave expansion's k0 = i c0 / (2 D)), from the least
-   stable mode at each local maximum of the growth rate along real k, and from a grid of complex k;
-3. the pinching test of each saddle (`saddle.pinch_test`), to Re sigma above the largest temporal growth; the
-   absolutely relevant saddle is the pinching one with the largest Re sigma0;
+   stable mode at each local maximum of the growth rate along real k, and from a grid of complex k if given
+   (`ektdae.absolute_instability` gives none: its contour check says whether the saddles found suffice);
+3. the pinching test (`saddle.pinch_test`, to Re sigma above the largest temporal growth) of the saddles from
+   the highest Re sigma0 down, until one pinches: that one is the absolutely relevant saddle (the pinching one
+   with the largest Re sigma0); the lower ones are not tested;
 4. the contour check: the largest Re sigma over every mode on a contour deformed from the real axis through the
    saddles found (`contour_maximum`). The response of each pencil at a fixed station is an integral over any
    such contour (it is entire in k), so it grows at most at that rate; where the largest is Re sigma0, reached

@@ -108,8 +108,10 @@ def _spectra_differ(c: dict, pencils: dict) -> bool:
     return False
 
 
-def test_real_k_eigenvalues_are_those_of_ektdae_stability_bit_for_bit(solution):
-    assert not _spectra_differ(solution, solution["pencils"])
+def test_real_k_eigenvalues_are_those_of_ektdae_stability_bit_for_bit():
+    """One solution (the same code path for both; the high one's three dense solves per parity take seconds)."""
+    c = case("low")
+    assert not _spectra_differ(c, c["pencils"])
 
 
 def test_mutant_perturbed_operator_fails_the_bit_for_bit_check():

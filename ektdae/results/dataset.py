@@ -395,14 +395,11 @@ def open_dataset(path: str | Path) -> xr.Dataset:
     >>> ektdae.open_dataset(path).attrs["ektdae_kind"]
     'solve'
     """
-    import xarray as xr
-
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"no such file: {path}")
     try:
-        with xr.open_dataset(path, engine="netcdf4", auto_complex=True) as ds:  # complex k of a stability result
-            ds = ds.load()
+        ds = _read(path)
     except Exception as exc:
         raise ValueError(f"{path} is not a readable netCDF file ({exc})") from exc
     if "ektdae_kind" not in ds.attrs:
@@ -414,6 +411,19 @@ def open_dataset(path: str | Path) -> xr.Dataset:
             ds[name] = ds[name].astype(str)
             ds[name].attrs = attrs
     return ds
+
+
+def _read(path: Path) -> xr.Dataset:
+    """The file loaded; complex variables (a stability result at complex k) back as complex, where xarray and
+    netCDF4 are recent enough to read them (auto_complex: xarray >= 2024.10, netCDF4 >= 1.7)."""
+    import xarray as xr
+
+    try:
+        opened = xr.open_dataset(path, engine="netcdf4", auto_complex=True)
+    except TypeError:  # an older xarray or netCDF4: no complex variables, the rest as before
+        opened = xr.open_dataset(path)
+    with opened as ds:
+        return ds.load()
 
 
 def validate(ds: xr.Dataset, where: str = "the Dataset") -> None:

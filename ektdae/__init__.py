@@ -22,7 +22,7 @@ if TYPE_CHECKING:  # for type checkers and readers: what each public name is
     from .results.dataset import open_dataset, params_of
     from .runs.sweep import sweep
     from .solver import solve
-    from .stability import stability
+    from .stability import absolute_instability, spatial_growth, stability
     from .views.plotting import plot
 
 #: public name -> the module that defines it
@@ -30,11 +30,13 @@ _PUBLIC = {
     "Params": "model.params",
     "SolveError": "errors",
     "Tolerances": "engine.tolerances",
+    "absolute_instability": "stability",
     "check": "chute.check",
     "open_dataset": "results.dataset",
     "params_of": "results.dataset",
     "plot": "views.plotting",
     "solve": "solver",
+    "spatial_growth": "stability",
     "stability": "stability",
     "sweep": "runs.sweep",
     "trace": "chute.families",
@@ -45,11 +47,13 @@ __all__ = [
     "SolveError",
     "Tolerances",
     "__version__",
+    "absolute_instability",
     "check",
     "open_dataset",
     "params_of",
     "plot",
     "solve",
+    "spatial_growth",
     "stability",
     "sweep",
     "trace",

@@ -269,7 +269,9 @@ SLIVER = 1e-6
 #: Sub-samples of a bracket of a switch, and how many times a bracket is narrowed so: twice by 64 from the
 #: 400 samples leaves ~1e-7 of the region, inside one step of the integrator (whose output between steps is
 #: one polynomial; across steps its derivative jumps at the tolerance, which a cubic over wider intervals
-#: would see); the root is that of the cubic through the four sub-samples around the sign change.
+#: would see); the root is that of the cubic through four sub-samples on one side of the sign change: where a
+#: closure's derivative jumps at the switch (Torquato's g0), nu' jumps at the root, and a cubic across it misses
+#: the root by ~ the jump times the spacing (up to 4e-7 of the chute; one side: 4e-10; docs/stability.md).
 REFINE = 64
 REFINE_LEVELS = 2
 
@@ -307,7 +309,7 @@ def breakpoints(system: ShootingSystem, X: np.ndarray, region: str, a: float, b:
             if level < REFINE_LEVELS - 1:
                 narrowed.append((j, t[q], t[q + 1]))
                 continue
-            pick = np.unique(np.clip(np.arange(q - 1, q + 3), 0, REFINE))
+            pick = np.arange(q - 3, q + 1) if q >= 3 else np.arange(q + 1, q + 5)  # one side of the root
             out.append(_cubic_root(t[pick], f[pick], t[q], t[q + 1]))
         brackets = narrowed
     return sorted(r for r in out if a + SLIVER * (b - a) < r < b - SLIVER * (b - a))

@@ -17,6 +17,20 @@ def solved(R: float, p: float, model: str = "ekt", guess=None):
     return _CACHE[key]
 
 
+def at_flow_rate(R: float, Q: float, branch: str):
+    """ektdae.solve at a given flow rate on one branch, memoised."""
+    key = (R, "Q", Q, branch)
+    if key not in _CACHE:
+        _CACHE[key] = ektdae.solve(R, Q=Q, branch=branch)
+    return _CACHE[key]
+
+
+@pytest.fixture(scope="session")
+def paper_flows():
+    """The two steady flows at R = 14, Q = 150 (the paper's defaults): {"low": no bed, "high": a bed}."""
+    return {branch: at_flow_rate(14.0, 150.0, branch) for branch in ("low", "high")}
+
+
 @pytest.fixture(scope="session")
 def low_no_bed():
     """R = 14, p = 6.2: the low branch next to Q = 150 (fully collisional)."""

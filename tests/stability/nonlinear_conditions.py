@@ -130,6 +130,11 @@ def responses(samples: dict, k: float) -> dict:
     return {name: complex(np.ravel(first_harmonic(v, k))[0]) for name, v in samples.items()}
 
 
+def amplitudes(samples: dict, k: float) -> dict:
+    """The first-order amplitudes of each condition, flattened (e.g. one per probe of finite_differences)."""
+    return {name: np.ravel(first_harmonic(v, k)) for name, v in samples.items()}
+
+
 def at_ends(jets: list[dict], perts: list[dict], k: float) -> list[Fields]:
     """Perturbed fields of each piece (jets, pert at its nodes), sigma = 0 (conditions carry no sigma)."""
     return [perturbed(j, p, k, 0.0) for j, p in zip(jets, perts, strict=True)]

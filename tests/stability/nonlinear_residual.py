@@ -23,6 +23,7 @@ state by the steady balances (3.8)-(3.10), (3.18) and the relations (2.4), (2.8)
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -124,6 +125,7 @@ def base_jets(side: Side, Y: np.ndarray) -> dict[str, np.ndarray]:
 # --- perturbed fields at NX points over a wavelength ---------------------------------------------------
 
 
+@functools.lru_cache(maxsize=64)
 def x_points(k: float) -> tuple[np.ndarray, np.ndarray]:
     """The phases exp(i k x_j) and the matrix of d/dx on them (exact on 1, cos kx, sin kx); one point at k = 0."""
     if k == 0.0:

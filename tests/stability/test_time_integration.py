@@ -1,65 +1,49 @@
-"""Check 4 of issue 17: an independent time integration grows or decays at the leading eigenvalue's rate.
+"""Check 4: an independent time integration grows or decays at the leading eigenvalue's rate.
 
-One steady solution per branch at R = 14, Q = 150 (the paper's defaults): the low branch (no bed) and the
-high branch (with a bed). The linearised equations are integrated in time from a random perturbation on a
-staggered finite-difference grid, the boundary and join conditions kept as algebraic equations of the DAE
-that IDA integrates (finite_differences.py). The exponents of the modes that make up the late snapshots
+The two steady flows at R = 14, Q = 150 (the paper's defaults): the low branch (no bed) and the high branch
+(with a bed). The linearised equations on the staggered finite-difference grid (finite_differences.py: its
+coefficients from the independent residual, not the generated kernels) are integrated in time by IDA as a
+DAE from a random perturbation (fd_time.py). The exponents of the modes that make up the late snapshots
 (dynamic mode decomposition) must match the least stable eigenvalue of `ektdae.stability` (Chebyshev
-collocation) to 1e-3 relative. The grids are moderate: the finite-difference eigenvalues differ from the
-Chebyshev ones by ~1e-5 to 4e-4 relative there (docs/stability.md, "Check 4").
+collocation, default n) to 1e-3 relative: at k = 0 (the antisymmetric class, whose leading pair is discrete;
+the symmetric one leads with the mass mode, exactly 0) and at k = 0.1 on each branch.
 """
 
 from __future__ import annotations
 
+import fd_time
 import finite_differences as fd
+import mutants
 import numpy as np
 import pytest
 
-import ektdae
 from ektdae.stability import stability
 
-R, Q = 14.0, 150.0
 RELATIVE = 1e-3
-#: The case of each branch: the wavenumber, the parity, the cells over the half width and the time window
-#: (after the faster modes have decayed by e^-15 or more) where the snapshots are taken. The cells: the
-#: grid's own eigenvalue within 1e-4 (low) and 4.4e-4 (high: its small growth rate converges like the
-#: grid spacing squared, 1.2e-3 off at 120 cells) of the Chebyshev one, for a couple of seconds of IDA.
-CASES = {
-    "low": dict(k=0.0, parity="antisymmetric", cells=120, t=(60.0, 64.0)),
-    "high": dict(k=0.0, parity="antisymmetric", cells=200, t=(40.0, 44.0)),
-}
 SNAPSHOTS = 9
-#: Modes kept in the decomposition of the snapshots: the leading pair (k = 0: sigma and its conjugate) and
-#: the next slowest (a real mode: -0.154 on the low branch, -0.566 on the high one).
-RANK = 3
+#: Per case: branch, k, parity, cells over the half width (nodes crowded at the piece ends by `grading`), the
+#: time window of the snapshots (after the next modes have decayed by e^-15 or more relative to the leading
+#: one) and the rank of the decomposition (k = 0: the leading pair and the next, real, mode: -0.154 low,
+#: -0.566 high; k = 0.1: the leading mode and the next, 0.40 (low) and 4.1 (high) below it).
+CASES = {
+    "low-k0": dict(branch="low", k=0.0, parity="antisymmetric", cells=120, grading=0.0, t=(60.0, 64.0), rank=3),
+    "high-k0": dict(branch="high", k=0.0, parity="antisymmetric", cells=200, grading=0.0, t=(40.0, 44.0), rank=3),
+    "low-k0.1": dict(branch="low", k=0.1, parity="antisymmetric", cells=200, grading=0.5, t=(40.0, 42.0), rank=2),
+    "high-k0.1": dict(branch="high", k=0.1, parity="symmetric", cells=120, grading=0.5, t=(3.0, 5.0), rank=2),
+}
 
 
-_SOLVED: dict = {}
+def agrees(measured: complex, sigma: complex, k: float) -> bool:
+    """The check: growth rate within RELATIVE of |Re sigma|, frequency within RELATIVE of |sigma| (at k = 0
+    the pair sigma, conj(sigma) is one oscillation: the frequency's sign is not compared)."""
+    im = (abs(measured.imag), abs(sigma.imag)) if k == 0.0 else (measured.imag, sigma.imag)
+    return abs(measured.real - sigma.real) < RELATIVE * abs(sigma.real) and abs(im[0] - im[1]) < RELATIVE * abs(sigma)
 
 
-def _solved(branch: str):
-    if branch not in _SOLVED:
-        _SOLVED[branch] = ektdae.solve(R, Q=Q, branch=branch)
-    return _SOLVED[branch]
-
-
-_SPECTRA: dict = {}
-
-
-def _spectrum(branch: str, parity: str) -> np.ndarray:
-    """The Chebyshev eigenvalues at k = 0 of one branch and parity (default n), least stable first."""
-    if (branch, parity) not in _SPECTRA:
-        st = stability(_solved(branch), k=[0.0], parity=parity, modes=4, functions=0, check=False)
-        _SPECTRA[branch, parity] = st.growth_rate.values[0] + 1j * st.frequency.values[0]
-    return _SPECTRA[branch, parity]
-
-
-@pytest.fixture(scope="module", params=sorted(CASES))
-def case(request):
-    branch = request.param
-    ds = _solved(branch)
-    assert bool(ds["has_bed"]) == (branch == "high")
-    return branch, ds
+def leading(ds, k: float, parity: str) -> complex:
+    """The least stable Chebyshev eigenvalue of one parity (ektdae.stability, default n)."""
+    st = stability(ds, k=[k], parity=parity, modes=4, functions=0, check=False)
+    return complex(st.growth_rate.values[0, 0], st.frequency.values[0, 0])
 
 
 def _random_perturbation(size: int, seed: int) -> np.ndarray:
@@ -67,30 +51,56 @@ def _random_perturbation(size: int, seed: int) -> np.ndarray:
     return rng.standard_normal(size) + 1j * rng.standard_normal(size)
 
 
-def test_time_integration_follows_the_leading_eigenvalue(case):
-    branch, ds = case
-    c = CASES[branch]
-    assert c["k"] == 0.0
-    sigma = complex(_spectrum(branch, c["parity"])[0])
-    asm = fd.chute(ds, c["cells"], c["k"], c["parity"])
-    times = np.linspace(*c["t"], SNAPSHOTS)
-    X = fd.integrate(asm, _random_perturbation(asm.size, seed=17), times)
-    rates = fd.dmd_rates(X, times[1] - times[0], RANK)
-    measured = rates[0]
-    assert abs(measured.real - sigma.real) < RELATIVE * abs(sigma.real), (branch, measured, sigma)
-    assert abs(abs(measured.imag) - abs(sigma.imag)) < RELATIVE * abs(sigma), (branch, measured, sigma)
+@pytest.fixture(scope="module")
+def integrated(paper_flows):
+    """Per case: the measured exponent, the Chebyshev eigenvalue and the finite-difference assembly."""
+    out = {}
+    for name, c in CASES.items():
+        ds = paper_flows[c["branch"]]
+        asm = fd.chute(ds, c["cells"], c["k"], c["parity"], c["grading"])
+        times = np.linspace(*c["t"], SNAPSHOTS)
+        X = fd_time.integrate(asm, _random_perturbation(asm.size, seed=17), times)
+        rates = fd_time.dmd_rates(X, times[1] - times[0], c["rank"])
+        out[name] = complex(rates[0]), leading(ds, c["k"], c["parity"]), asm
+    return out
 
 
-def test_the_decomposition_detects_a_wrong_rate():
-    """The check can fail: snapshots of a known two-mode signal give back its exponents, not others."""
+@pytest.mark.parametrize("name", list(CASES))
+def test_time_integration_follows_the_leading_eigenvalue(integrated, name):
+    measured, sigma, _ = integrated[name]
+    assert agrees(measured, sigma, CASES[name]["k"]), (name, measured, sigma)
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_the_integration_reproduces_its_grids_eigenvalue(integrated, name):
+    """The rate is the finite-difference grid's own eigenvalue to 1e-6 (docs/stability-checks.md); the rest
+    of the difference from the Chebyshev one is the grid's (check 7)."""
+    measured, _, asm = integrated[name]
+    own = fd_time.nearest(asm, measured)
+    assert abs(measured - own) < 1e-6 * abs(own), (name, measured, own)
+
+
+def test_the_decomposition_and_the_criterion_detect_a_wrong_rate():
+    """Snapshots of a known two-mode signal give back its exponents; a signal growing 1 % faster fails the
+    criterion against the true rate, the true one passes it."""
     t = np.linspace(0.0, 4.0, SNAPSHOTS)
     rng = np.random.default_rng(3)
     a, b = rng.standard_normal(40), rng.standard_normal(40)
     s1, s2 = -0.09 + 0.63j, -0.154
-    X = np.exp(s1 * t)[:, None] * a + np.exp(s2 * t)[:, None] * b
-    rates = fd.dmd_rates(X, t[1] - t[0], 2)
-    assert abs(rates[0] - s1) < 1e-10 and abs(rates[1] - s2) < 1e-10
-    assert abs(rates[0].real - 1.01 * s1.real) > RELATIVE * abs(s1.real)
+    for rate, expected in ((s1, True), (1.01 * s1.real + 1j * s1.imag, False), (s1.real + 1.01j * s1.imag, False)):
+        X = np.exp(rate * t)[:, None] * a + np.exp(s2 * t)[:, None] * b
+        rates = fd_time.dmd_rates(X, t[1] - t[0], 2)
+        assert abs(rates[0] - rate) < 1e-10 and abs(rates[1] - s2) < 1e-10
+        assert agrees(complex(rates[0]), s1, 0.1) is expected
+
+
+def test_the_check_fails_when_the_energy_balance_has_a_wrong_time_coefficient(integrated, paper_flows):
+    """(1/2) nu dT/dt for (3/2) nu dT/dt in the generated operator: the Chebyshev eigenvalue leaves the rate
+    of the time integration (which does not use the generated operator: check 7) in every case."""
+    with mutants.energy_time_coefficient():
+        for name, c in CASES.items():
+            measured, _, _ = integrated[name]
+            assert not agrees(measured, leading(paper_flows[c["branch"]], c["k"], c["parity"]), c["k"]), name
 
 
 #: |sigma| below which an eigenvalue at k = 0 counts as neutral (the next ones are 0.0079 +- 1.66i and -0.108).
@@ -98,14 +108,15 @@ NEUTRAL = 1e-6
 
 
 @pytest.mark.parametrize("parity", ["symmetric", "antisymmetric"])
-def test_both_discretisations_have_the_same_neutral_modes_with_a_bed(parity):
+def test_both_discretisations_have_the_same_neutral_modes_with_a_bed(paper_flows, parity):
     """At k = 0 a neutral mode is a neighbouring steady solution: the mass mode (symmetric) and nothing else
     (the family has one parameter; docs/stability.md, check 4). The finite-difference grid had one more per
-    parity (a spurious pressure mode above the bed surface) before nu at the surface replaced the first
+    parity (a spurious pressure mode above the bed surface) when nu at the surface did not replace the first
     cell centre there; this holds the two discretisations to the same count, on a coarse grid."""
-    ds = _solved("high")
-    fd_sigma = fd.eigenvalues(fd.chute(ds, 60, 0.0, parity))
-    cheb = _spectrum("high", parity)
+    ds = paper_flows["high"]
+    fd_sigma = fd_time.eigenvalues(fd.chute(ds, 60, 0.0, parity))
+    st = stability(ds, k=[0.0], parity=parity, modes=4, functions=0, check=False)
+    cheb = st.growth_rate.values[0] + 1j * st.frequency.values[0]
     expected = 1 if parity == "symmetric" else 0
     assert np.sum(np.abs(cheb) < NEUTRAL) == expected, cheb
     assert np.sum(np.abs(fd_sigma) < NEUTRAL) == expected, fd_sigma[:4]

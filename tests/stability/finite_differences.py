@@ -135,9 +135,14 @@ def region(side: nr.Side, nodes: np.ndarray, states, offset: int, nu_at_start: b
     centres = 0.5 * (nodes[1:] + nodes[:-1])
     if nu_at_start:  # the surface instead of the first centre: M values of nu for M - 1 interior rows
         centres = np.concatenate([[nodes[0]], centres[1:]])
-    name = "bed" if side.bed else "collisional"
-    return Region(side, nodes, centres, nr.base_jets(side, states(name, nodes)),
-                  nr.base_jets(side, states(name, centres)), offset)  # fmt: skip
+    y = np.concatenate([nodes, centres])
+    order = np.argsort(y, kind="stable")
+    Y = np.empty((len(y), 6))
+    Y[order] = states("bed" if side.bed else "collisional", y[order])  # one integration for both
+    jets = nr.base_jets(side, Y)
+    m = len(nodes)
+    return Region(side, nodes, centres, {n: v[:m] for n, v in jets.items()}, {n: v[m:] for n, v in jets.items()},
+                  offset)  # fmt: skip
 
 
 #: The probes: one unit derivative (order 0-2) of one field; the linearisation's coefficient of it.
@@ -315,13 +320,20 @@ def chute(ds, cells: int, k: float, parity: str, grading: float = 0.0) -> Assemb
     def states(name, y):
         return sb.states_at(system, X, name, y)
 
-    regions, offset = [], 0
-    for name, a, b in _pieces(ds):
-        M = max(2 * WIDTH, round(cells * (b - a) / steady.R))
-        mid = states(name, np.array([0.5 * (a + b)]))
-        side = nr.side_of(closures, name, np.repeat(mid, 3, axis=0))
-        above_bed = bool(regions) and regions[-1].side.bed and not side.bed
-        rg = region(side, graded(a, b, M, grading), states, offset, nu_at_start=above_bed)
-        regions.append(rg)
-        offset += rg.size
-    return assemble(regions, k, parity)
+    key = (id(ds), cells, grading)
+    if key not in _GRIDS:  # the grids and the base state on them do not depend on k or the parity
+        regions, offset = [], 0
+        for name, a, b in _pieces(ds):
+            M = max(2 * WIDTH, round(cells * (b - a) / steady.R))
+            mid = states(name, np.array([0.5 * (a + b)]))
+            side = nr.side_of(closures, name, np.repeat(mid, 3, axis=0))
+            above_bed = bool(regions) and regions[-1].side.bed and not side.bed
+            rg = region(side, graded(a, b, M, grading), states, offset, nu_at_start=above_bed)
+            regions.append(rg)
+            offset += rg.size
+        _GRIDS[key] = (ds, regions)
+    return assemble(_GRIDS[key][1], k, parity)
+
+
+#: (id of the Dataset, cells, grading) -> (the Dataset, kept alive so its id stays its own; its regions).
+_GRIDS: dict = {}

@@ -146,7 +146,14 @@ class Fields:
     Dx: np.ndarray
 
     def dx(self, F):
-        return linear(F, lambda a: np.tensordot(self.Dx, a, axes=(1, 0)) if np.ndim(a) else 0.0 * a)
+        return linear(F, lambda a: _along_x(self.Dx, a))
+
+
+def _along_x(D: np.ndarray, a) -> np.ndarray:
+    """D (x points by x points) applied along the first axis of a (a scalar: a constant, derivative 0)."""
+    if not np.ndim(a):
+        return 0.0 * a
+    return (D @ a.reshape(a.shape[0], -1)).reshape(a.shape)
 
 
 def perturbed(jets: dict, pert: dict, k: float, sigma: complex) -> Fields:
@@ -175,7 +182,7 @@ def first_harmonic(r: np.ndarray, k: float) -> np.ndarray:
     if k == 0.0:
         return lin[0] + 0j
     phase, _ = x_points(k)
-    return 2.0 / NX * np.tensordot(np.conj(phase), lin, axes=(0, 0))
+    return 2.0 / NX * (np.conj(phase) @ lin.reshape(NX, -1)).reshape(lin.shape[1:])
 
 
 # --- stresses, fluxes and the balances ----------------------------------------------------------------------

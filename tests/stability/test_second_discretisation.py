@@ -5,7 +5,7 @@ the paper, not from the generated kernels) on three grids, 100, 200 and 400 cell
 crowded at the ends of each piece, grading 0.5), gives the eigenvalue nearest the Chebyshev one
 (`ektdae.stability`'s discretisation, default n = 32); its convergence order is measured from the three and its
 Richardson extrapolation must equal the Chebyshev eigenvalue to 1e-5 relative. At R = 14, Q = 150, the least
-stable mode of both parities at k = 0.01, 0.1 and 1, except on the low branch at k = 1 (below).
+stable mode of both parities at k = 1e-3, 0.01, 0.1 and 1, except on the low branch at k = 1 (below).
 """
 
 from __future__ import annotations
@@ -27,8 +27,9 @@ GRADING = 0.5
 RELATIVE = 1e-5
 #: (branch, k, parity): the least stable mode of both parities (docs/stability.md, results); on the low branch
 #: at k = 1 the least stable mode outside the wall family, whose members depend on the discretisation (below).
-CASES = [("low", 0.01, "symmetric"), ("low", 0.1, "antisymmetric"), ("low", 1.0, "symmetric"),
-         ("high", 0.01, "symmetric"), ("high", 0.1, "symmetric"), ("high", 1.0, "antisymmetric")]  # fmt: skip
+CASES = [("low", 1e-3, "symmetric"), ("low", 0.01, "symmetric"), ("low", 0.1, "antisymmetric"),
+         ("low", 1.0, "symmetric"), ("high", 1e-3, "symmetric"), ("high", 0.01, "symmetric"),
+         ("high", 0.1, "symmetric"), ("high", 1.0, "antisymmetric")]  # fmt: skip
 #: The isolated mode of the low branch at k = 1 (phase speed 57.7, the core's velocity; Chebyshev, n = 32).
 LOW_SHORT_WAVE = -3.99869 - 57.73961j
 
@@ -59,19 +60,24 @@ def finite_difference(ds, k: float, parity: str, shift: complex) -> Convergence:
     return Convergence.of([fd_time.nearest(fd.chute(ds, cells, k, parity, GRADING), shift) for cells in GRIDS])
 
 
+def chebyshev_all(flows, near: dict | None = None) -> dict:
+    """Per case the Chebyshev eigenvalue: the least stable of its parity (the least stable of both: the results
+    table, test_results_table.py), or on the low branch at k = 1 the one nearest LOW_SHORT_WAVE; near: per case
+    the one nearest that value instead (for mutants). One base state per branch."""
+    out, bases = {}, {}
+    for case in CASES:
+        branch, k, parity = case
+        base = bases.setdefault(branch, base_state(flows[branch], 32))
+        target = near[case] if near else (LOW_SHORT_WAVE if (branch, k) == ("low", 1.0) else None)
+        out[case] = chebyshev(base, k, parity, target)
+    return out
+
+
 @pytest.fixture(scope="module")
 def measured(paper_flows):
     """Per case: the Chebyshev eigenvalue and the finite-difference convergence towards it."""
-    out = {}
-    for branch, k, parity in CASES:
-        base = base_state(paper_flows[branch], 32)
-        near = LOW_SHORT_WAVE if (branch, k) == ("low", 1.0) else None
-        sigma = chebyshev(base, k, parity, near)
-        if near is None:  # the least stable of both parities
-            other = chebyshev(base, k, "antisymmetric" if parity == "symmetric" else "symmetric")
-            assert sigma.real > other.real, (branch, k, sigma, other)
-        out[branch, k, parity] = sigma, finite_difference(paper_flows[branch], k, parity, sigma)
-    return out
+    sigma = chebyshev_all(paper_flows)
+    return {case: (sigma[case], finite_difference(paper_flows[case[0]], *case[1:], sigma[case])) for case in CASES}
 
 
 @pytest.mark.parametrize("case", CASES, ids=lambda c: f"{c[0]}-k{c[1]}-{c[2][:4]}")
@@ -125,13 +131,9 @@ def test_the_check_fails_on_a_mutant_coefficient(measured, paper_flows, mutant):
     """(1/2) nu dT/dt for (3/2) nu dT/dt, or the advection of u dropped: the Chebyshev eigenvalue leaves the
     finite differences' limit (which does not depend on it) in every case but the bed's cluster (measured:
     moved by 2e-3 to 0.3)."""
-    failing = set()
     with getattr(mutants, mutant)():
-        for case in CASES:
-            sigma_plain, conv = measured[case]
-            if not conv.agrees(chebyshev(base_state(paper_flows[case[0]], 32), case[1], case[2], sigma_plain)):
-                failing.add(case)
-    assert failing == set(CASES) - BLIND
+        sigma = chebyshev_all(paper_flows, near={case: measured[case][0] for case in CASES})
+    assert {case for case in CASES if not measured[case][1].agrees(sigma[case])} == set(CASES) - BLIND
 
 
 def test_the_check_fails_on_a_wrong_sign_in_the_surface_traction(measured, paper_flows):

@@ -79,7 +79,7 @@ def integrate(asm, x0: np.ndarray, times: np.ndarray, rtol: float = 1e-8) -> np.
     return Y[:, :n] + 1j * Y[:, n:]
 
 
-def nearest(asm, shift: complex, iterations: int = 60) -> complex:
+def nearest(asm, shift: complex, iterations: int = 500) -> complex:
     """The eigenvalue of the pencil (A, B) nearest to shift: inverse iteration x <- (A - shift B)^-1 B x
     (the conditions' infinite eigenvalues go to 0), stopped when it moves by less than 1e-13 of itself."""
     A, B = sps.csc_matrix(asm.A), sps.csc_matrix(asm.B)

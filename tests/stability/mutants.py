@@ -11,8 +11,6 @@ import importlib
 from contextlib import contextmanager
 from dataclasses import replace
 
-import numpy as np
-
 from ektdae import _generated
 
 OPERATOR = importlib.import_module(f"{_generated.__name__}.stab_operator")
@@ -69,11 +67,4 @@ def surface_traction_sign(base, disc):
     row = disc.layouts[i].row("y_momentum", lo.grid.n)
     A = disc.A.copy()
     A[row] -= 2j * disc.k * (lo.args["p"][-1] - hi.args["p"][0]) * disc.surface
-    return replace(disc, A=A)
-
-
-def perturbed_matrix(disc, rel: float, seed: int = 5):
-    """disc with every nonzero entry of A multiplied by (1 + rel r), r standard normal: a check's resolution."""
-    rng = np.random.default_rng(seed)
-    A = disc.A * (1.0 + rel * rng.standard_normal(disc.A.shape))
     return replace(disc, A=A)

@@ -75,8 +75,9 @@ def side_of(closures: Closures, region: str, Y: np.ndarray) -> Side:
 def on_its_side(side: Side, Y: np.ndarray) -> np.ndarray:
     """Y with every node whose nu lies beyond its piece's switch of g0 moved to the switch (1e-13 inside).
 
-    Where the core evaluates the closures of such a node (an end node of a piece at a kink, which the core
-    locates to ~1e-12 of the chute where nu' is continuous and to ~2e-7 at Torquato's kink, where it is not)."""
+    Where the core evaluates the closures of such a node: an end node of a piece at a kink, which the core
+    locates to ~1e-12 of the chute where nu' is continuous and to 4e-10 at Torquato's kink, where it jumps
+    (its own nu would put 1e-9 of the jump of N'' into the comparison)."""
     if side.bed:
         return Y
     c = side.closures

@@ -19,7 +19,7 @@ import numpy as np
 from numpy.polynomial import polynomial as P
 from paper_closures import Closures
 
-from ektdae.stability import base_state, discretise
+from ektdae.stability import discretise
 
 #: The criterion, per row, part and matrix: max|mine - operator| <= TOLERANCE max|operator| over the perturbations
 #: (at least FLOOR of the row's largest part: where a part vanishes, as the imaginary part at k = 0).
@@ -139,8 +139,3 @@ def _errors(mine: dict, label: str) -> Comparison:
                 scale = max(float(np.max(np.abs(part(v[:, o])))), FLOOR * top)
                 out.add(kind, err / scale if err else 0.0, f"{label}, row {r} ({group}), {name} {part.__name__}")
     return out
-
-
-def base_of(ds, n: int = 32):
-    """The core's base state of a solve Dataset (its pieces, nodes and steady state are what is shared)."""
-    return base_state(ds, n)

@@ -75,9 +75,9 @@ def test_every_closure_variant(model, solve_at):
 def test_the_base_derivatives_are_the_steady_models(bases, solve_at):
     """The generated base derivatives (N', N'', U', U'', T', T'') equal those the independent steady relations
     give from the state (nonlinear_residual.base_jets), to 1e-10 of each field's size on the piece. A node
-    whose nu lies beyond its piece's switch is evaluated where the core evaluates it, at the switch: at
-    Torquato's kink, which the core places 2e-7 (in y) off the root of nu = 0.49, the first node of the piece
-    below it has nu = 0.49 + 2.2e-8 (its own nu would give N' 2e-7 and N'' 1e-6 apart)."""
+    whose nu lies beyond its piece's switch of g0 is evaluated where the core evaluates it, at the switch
+    (`on_its_side`): at Torquato's kink, where nu' jumps, the core places the kink within 4e-10 of the chute,
+    and the node's own nu would bring up to 1.4e-9 of the jumps into the comparison."""
     cases = [*bases.values(), base_state(solve_at(8.0, 6.0, "torquato"), 32)]
     for base in cases:
         closures = Closures.of(base.params)

@@ -47,8 +47,8 @@ class Convergence:
         return cls(tuple(values), order, c + (c - b) / (2.0**order - 1.0))
 
     def agrees(self, sigma: complex) -> bool:
-        """The check: converging (order between 1.5 and 6) to sigma within RELATIVE."""
-        return 1.5 <= self.order <= 6.0 and abs(self.extrapolated - sigma) <= RELATIVE * abs(sigma)
+        """The check: converging (order between 1.5 and 6) to sigma within RELATIVE (False for NaN)."""
+        return bool(1.5 <= self.order <= 6.0 and abs(self.extrapolated - sigma) <= RELATIVE * abs(sigma))
 
 
 def chebyshev(base, k: float, parity: str, near: complex | None = None) -> complex:
@@ -57,7 +57,15 @@ def chebyshev(base, k: float, parity: str, near: complex | None = None) -> compl
 
 
 def finite_difference(ds, k: float, parity: str, shift: complex) -> Convergence:
-    return Convergence.of([fd_time.nearest(fd.chute(ds, cells, k, parity, GRADING), shift) for cells in GRIDS])
+    """The finite-difference eigenvalue nearest `shift` on each grid (NaN where none is near enough for inverse
+    iteration to settle: then the check fails)."""
+    values = []
+    for cells in GRIDS:
+        try:
+            values.append(fd_time.nearest(fd.chute(ds, cells, k, parity, GRADING), shift))
+        except RuntimeError:
+            values.append(complex(np.nan, np.nan))
+    return Convergence.of(values)
 
 
 def chebyshev_all(flows, near: dict | None = None) -> dict:

@@ -142,8 +142,7 @@ class Params:
     k_n: dimensionless contact stiffness k_n = E d / (rho_s g d^2) ..., in [1e2, 1e16].
     theta: wall bumpiness (radians), in [0.01, pi/2); sin theta = (d + l) / 2d (Richman's wall).
     nu_c: critical volume fraction; default from mu (section 5, ERRATA 3), in (0.49, 0.64).
-    eps_i: interface offset, nu = nu_c - eps_i on the collisional side of the bed surface, in [1e-10, 0.01); 0 for
-        the limit of the offset family, the bed surface next to the singular line of (3.11) (docs/model.md).
+    eps_i: interface offset (nu = nu_c - eps_i on the bed surface's collisional side), in [1e-10, 0.01); 0: the limit.
     model: closure variant, "ekt" (the paper's) or e.g. "kt", "torquato", "johnson-jackson", "kt+torquato".
     specularity: phi' of the Johnson & Jackson wall, in (0, 1]; only for models with "johnson-jackson".
     wall_restitution: e_w of the Johnson & Jackson wall, in (0, 1]; only for models with "johnson-jackson".

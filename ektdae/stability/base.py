@@ -23,7 +23,6 @@ from ..engine.integrate import BED, COLLISIONAL, consistent_start, integrate_seg
 from ..engine.layout import Condition, problem
 from ..engine.shooting import ShootingSystem
 from ..engine.tolerances import Tolerances
-from ..model.interface import singular_ratio
 from ..model.params import Params
 from ..model.state import State
 from ..results.dataset import params_of
@@ -121,6 +120,14 @@ def verified(steady: Steady, model_hash: object, where: str) -> Steady:
     _, failures = reintegrated(steady.system(), steady.X, steady.Q, steady.p)
     if failures:
         raise ValueError(f"{where} is not a steady solution of its model: {'; '.join(failures)}")
+    if steady.has_bed and steady.params.eps_i == 0:
+        # the limit surface sits next to the singular line of (3.11): a layer in which nu' ~ 1/(singular ratio)
+        # that the collocation does not resolve, and a surface condition (the singular ratio held, not nu) that the
+        # operator does not linearise (docs/stability.md, "The interface offset")
+        raise ValueError(
+            f"{where} has a bed at the limit of the interface offset (eps_i = 0): its linear stability is not "
+            "available (docs/stability.md); a fully collisional flow's is, and a bed's at eps_i > 0"
+        )
     return steady
 
 
@@ -317,32 +324,6 @@ def breakpoints(system: ShootingSystem, X: np.ndarray, region: str, a: float, b:
     return sorted(r for r in out if a + SLIVER * (b - a) < r < b - SLIVER * (b - a))
 
 
-#: A bed surface whose collisional side lies this close to the singular line of (3.11) (the limit of the offset,
-#: eps_i = 0, at model/interface.SR_FLOOR) starts a layer in which the singular ratio grows like the square root of
-#: the distance from the surface, sr ~ (sr_i^2 + c^2 (y - h2))^(1/2), over ~10 decades of y - h2: the collisional
-#: flow is cut there at distances LAYER_RATIO^-k (R - h2) from the surface down to the layer's inner scale
-#: (sr_i / c)^2 / LAYER_RATIO, so that each piece holds one decade and the state is analytic well around it.
-LAYER_SINGULAR_RATIO = 0.05
-LAYER_RATIO = 10.0
-
-
-def surface_layer_cuts(system: ShootingSystem, X: np.ndarray, a: float, b: float) -> list[float]:
-    """Graded cuts of the collisional flow [a, b] next to a bed surface on (or next to) the singular line of
-    (3.11), or none where the surface lies off it (sr_i >= LAYER_SINGULAR_RATIO)."""
-    span = b - a
-    probe = a + np.array([0.0, 1e-2 * span])
-    Y = states_at(system, X, COLLISIONAL, probe)
-    sr0, sr1 = (singular_ratio(float(r[State.V]), float(r[State.LW]), system.params)[0] for r in Y)
-    if not sr0 < LAYER_SINGULAR_RATIO or not sr1 > sr0:
-        return []
-    inner = sr0**2 / ((sr1**2 - sr0**2) / (1e-2 * span))  # where sr has grown by sqrt(2): the layer's scale
-    cuts, d = [], span / LAYER_RATIO
-    while d > inner / LAYER_RATIO:
-        cuts.append(a + d)
-        d /= LAYER_RATIO
-    return cuts
-
-
 #: Fewer nodes on smooth collisional pieces. The base state (N, U, T0) of a piece has no Chebyshev coefficient
 #: above SMOOTH_TOL of its size beyond its `smooth_degree` d (from the values at its n + 1 nodes); the piece
 #: gets the least degree q n of DEGREE_LADDER whose limit it meets, d <= limit n (n if none), at least
@@ -406,10 +387,7 @@ def base_state(steady: Steady | xr.Dataset, n: int, like: BaseState | None = Non
     regions = []
     for region, a, b in spans:
         if like is None:
-            inner = breakpoints(system, X, region, a, b, kernels)
-            if region == COLLISIONAL and h2 > 0:
-                inner = sorted({*inner, *surface_layer_cuts(system, X, a, b)})
-            cuts = [a, *inner, b]
+            cuts = [a, *breakpoints(system, X, region, a, b, kernels), b]
         else:  # the pieces of `like`
             cuts = [like.regions[len(regions)].grid.a] + [rb.grid.b for rb in like.regions if rb.region == region]
         grids = [Chebyshev(n, lo, hi) for lo, hi in zip(cuts[:-1], cuts[1:], strict=True)]

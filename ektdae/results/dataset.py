@@ -39,6 +39,8 @@ KIND_TRACE = "trace"
 KIND_SWEEP = "sweep"
 KIND_PLANE_SHEAR = "plane-shear"  # a solution of the plane-shear geometry (ektdae.plane_shear)
 KIND_STABILITY = "stability"  # ektdae.stability (the kind's name is also ektdae.stability.api.KIND_STABILITY)
+KIND_ABSOLUTE = "absolute-instability"  # ektdae.absolute_instability (ektdae.stability.absolute)
+KIND_SPATIAL = "spatial-growth"  # ektdae.spatial_growth (ektdae.stability.absolute)
 #: The dimensions of a trace's solver state per point (its shooting unknowns, tangent and residual scales, from
 #: which ektdae.stability re-integrates each point): not cases of a comparison, an export or a sweep.
 SOLVER_STATE_DIMS = ("unknown", "state")
@@ -67,6 +69,10 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "p": ("rho_s g d", "wall pressure (uniform in the collisional flow)"),
     "p_bed": ("rho_s g d", "pressure in the erodible bed (NaN without a bed)"),
     "pressure_jump": ("1", "relative pressure jump across the bed surface (p_bed - p)/p_bed (0 without a bed)"),
+    "interface_offset": (
+        "1",
+        "nu_c - nu on the collisional side of the bed surface: eps_i, or the limit's at eps_i = 0 (NaN without bed)",
+    ),
     "Q": ("(g d)^(1/2) d", "total volume flow rate over the half width I(R)"),
     "h1": ("d", "width of the collisional flow"),
     "h2": ("d", "width of the erodible bed"),
@@ -136,6 +142,7 @@ SCALARS = (
     "p",
     "p_bed",
     "pressure_jump",
+    "interface_offset",
     "Q",
     "h1",
     "h2",
@@ -169,6 +176,8 @@ REQUIRED: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     KIND_SWEEP: (("failed", "failure_reason"), ("sweep_kind", "swept_dims")),
     KIND_PLANE_SHEAR: (("nu", "u", "T", "q", "s", "p", "nu_mean_solution"), ("geometry", "H", "nu_mean", "wall")),
     KIND_STABILITY: (("growth_rate", "frequency", "phase_speed", "parity"), ("R", "base_kind")),
+    KIND_ABSOLUTE: (("k0", "sigma0", "absolute_growth_rate", "regime"), ("R", "base_kind")),
+    KIND_SPATIAL: (("omega", "k_spatial", "spatial_growth_rate", "downstream"), ("R", "base_kind")),
 }
 
 
@@ -386,14 +395,11 @@ def open_dataset(path: str | Path) -> xr.Dataset:
     >>> ektdae.open_dataset(path).attrs["ektdae_kind"]
     'solve'
     """
-    import xarray as xr
-
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"no such file: {path}")
     try:
-        with xr.open_dataset(path) as ds:
-            ds = ds.load()
+        ds = _read(path)
     except Exception as exc:
         raise ValueError(f"{path} is not a readable netCDF file ({exc})") from exc
     if "ektdae_kind" not in ds.attrs:
@@ -405,6 +411,19 @@ def open_dataset(path: str | Path) -> xr.Dataset:
             ds[name] = ds[name].astype(str)
             ds[name].attrs = attrs
     return ds
+
+
+def _read(path: Path) -> xr.Dataset:
+    """The file loaded; complex variables (a stability result at complex k) back as complex, where xarray and
+    netCDF4 are recent enough to read them (auto_complex: xarray >= 2024.10, netCDF4 >= 1.7)."""
+    import xarray as xr
+
+    try:
+        opened = xr.open_dataset(path, engine="netcdf4", auto_complex=True)
+    except TypeError:  # an older xarray or netCDF4: no complex variables, the rest as before
+        opened = xr.open_dataset(path)
+    with opened as ds:
+        return ds.load()
 
 
 def validate(ds: xr.Dataset, where: str = "the Dataset") -> None:

@@ -156,6 +156,18 @@ def _refuse(where: str, failures: list[str]) -> None:
         raise ValueError(f"{where} is not the steady solution its shooting unknowns give: {'; '.join(failures)}")
 
 
+def _available(steady: Steady, where: str) -> None:
+    """A bed at the limit of the interface offset has no spectrum here (ValueError saying so)."""
+    if steady.has_bed and steady.params.eps_i == 0:
+        # the limit surface sits next to the singular line of (3.11): a layer in which nu' ~ 1/(singular ratio)
+        # that the collocation does not resolve, and a surface condition (the singular ratio held, not nu) that the
+        # operator does not linearise (docs/stability.md, "The interface offset")
+        raise ValueError(
+            f"{where} has a bed at the limit of the interface offset (eps_i = 0): its linear stability is not "
+            "available (docs/stability.md); a fully collisional flow's is, and a bed's at eps_i > 0"
+        )
+
+
 def _model_hash(params: Params, model_hash: object, where: str) -> None:
     today = params.kernels.model_hash
     if str(model_hash) != today:
@@ -204,6 +216,7 @@ def steady_of(ds: xr.Dataset) -> Steady:
         branch, found = _solve_branch(steady, stored.branch)
         failures += found
     _refuse("ds", failures)
+    _available(steady, "ds")
     return replace(steady, branch=branch)
 
 
@@ -269,4 +282,6 @@ def steady_points(tr: xr.Dataset) -> list[Steady]:
     if len(problems) > NAMED_POINTS:
         problems = [*problems[:NAMED_POINTS], f"and {len(problems) - NAMED_POINTS} more"]
     _refuse("the trace", problems)
+    for i, steady in enumerate(out):
+        _available(steady, f"the trace's point {i}")
     return out

@@ -101,8 +101,10 @@ def test_the_family_rule_for_branch_labels():
     p, Q = np.array([1.0, 2.0, 3.0, 4.0, 5.0]), np.array([1.0, 2.0, 3.0, 2.5, 2.0])
     assert family_labels(["low", "low", "fold", "high", "high"], p, Q) == []
     assert family_labels(["unknown"] * 5, p, Q) == []
-    assert "point 2 has Q = 3, more than the fold point 1" in family_labels(["low", "fold", "high", "high", "high"], p, Q)[0]
+    early = ["low", "fold", "high", "high", "high"]
+    assert "point 2 has Q = 3, more than the fold point 1" in family_labels(early, p, Q)[0]
     p_falls = np.array([1.0, 3.0, 2.0, 4.0, 5.0])
-    assert "do not rise together from point 1 to 2" in family_labels(["low", "low", "fold", "high", "high"], p_falls, Q)[0]
+    labels = ["low", "low", "fold", "high", "high"]
+    assert "do not rise together from point 1 to 2" in family_labels(labels, p_falls, Q)[0]
     assert "2 points labelled 'fold'" in family_labels(["low", "fold", "fold", "high", "high"], p, Q)[0]
     assert "'medium'" in family_labels(["low", "medium", "fold", "high", "high"], p, Q)[0]

@@ -1,0 +1,465 @@
+"""Absolute or convective instability of one flow, on any set of `Pencil`s (docs/absolute.md).
+
+`analyse` works on labelled pencils (the chute: one per parity; a model dispersion relation: one), so that the
+closed-form model problems of the tests go through the same code as the chute:
+
+1. the temporal spectrum on real k (every eigenvalue, `Pencil.eigenvalues`): the largest growth rate over real
+   k and modes (refined by Newton on d Re sigma/dk = 0 along real k), and the start points of step 2;
+2. saddles of sigma(k) by Newton on d sigma/dk = 0 (`saddle.find_saddle`) from the `count` least stable modes
+   at k = 0 (on the mass mode the first step is the long-wave expansion's k0 = i c0 / (2 D)), from the least
+   stable mode at each local maximum of the growth rate along real k, and from a grid of complex k if given
+   (`ektdae.absolute_instability` gives none: its contour check says whether the saddles found suffice);
+3. the pinching test (`saddle.pinch_test`, to Re sigma above the largest temporal growth) of the saddles from
+   the highest Re sigma0 down, until one pinches: that one is the absolutely relevant saddle (the pinching one
+   with the largest Re sigma0); the lower ones are not tested;
+4. the contour check: the largest Re sigma over every mode on a contour deformed from the real axis through the
+   saddles found (`contour_maximum`). The response of each pencil at a fixed station is an integral over any
+   such contour (it is entire in k), so it grows at most at that rate; where the largest is Re sigma0, reached
+   at k0, the pinching saddle is the highest point of the contour and Re sigma0 the absolute growth rate;
+5. the regime, and the edge speeds of the wavepacket (`edges`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .pencil import Eigenpair, Pencil
+from .saddle import BranchLost, Pinch, Saddle, curvature, find_saddle, follow, pinch_test, ray_growth
+
+#: A flow whose largest temporal growth rate over real k is at most this is `stable` (the mass mode at k = 0 is
+#: neutral to the resolution: ~1e-10).
+NEUTRAL = 1e-8
+#: Two saddles closer than this (relative to max(|k|, scale) and max(|sigma|, 1)) are one.
+SAME = 1e-7
+#: The pinching test ends PINCH_MARGIN (relative, at least 1) above the largest temporal growth rate.
+PINCH_MARGIN = 0.25
+#: The contour check holds where the line's maximum exceeds Re sigma0 by at most this (relative to |sigma0|, 1).
+CONTOUR_TOL = 1e-6
+REGIMES = ("stable", "convective", "absolute")
+
+
+@dataclass
+class Start:
+    """A start point of the saddle search: a mode of one pencil at a wavenumber."""
+
+    label: str
+    k: complex
+    sigma: complex
+    rank: int  # among the least stable of its pencil at k
+    origin: str
+
+
+@dataclass
+class Candidate:
+    """A start, the saddle Newton reached from it (or why not), and its pinching test."""
+
+    start: Start
+    saddle: Saddle | None = None
+    failure: str = ""
+    pinch: Pinch | None = None
+    duplicates: int = 0
+
+
+@dataclass
+class Scan:
+    """The temporal spectrum on real k: the `count` least stable eigenvalues of each pencil at each k."""
+
+    k: np.ndarray
+    sigma: dict[str, np.ndarray]  # label -> (len(k), count)
+    growth_max: float = math.nan  # refined over real k and every mode
+    k_max: float = math.nan
+    label_max: str = ""
+    peaks: list[tuple[str, Eigenpair]] = field(default_factory=list)  # the refined local maxima above NEUTRAL
+
+
+@dataclass
+class Edges:
+    """The rays x/t on which the wavepacket's growth rate vanishes, from the ray saddles of one branch."""
+
+    trailing: float = math.nan
+    leading: float = math.nan
+    group_velocity: float = math.nan  # at the temporal maximum the rays start from
+    rays: list[tuple[float, complex, float]] = field(default_factory=list)  # (v, k*, growth rate) visited
+    failure: str = ""
+    complete: bool = True  # (a union: every branch's edges found)
+
+
+@dataclass
+class OpenFlow:
+    """What `analyse` found for one flow."""
+
+    scan: Scan
+    candidates: list[Candidate]
+    relevant: Candidate | None
+    regime: str
+    edges: Edges  # of the whole packet: the union over peak_edges
+    peak_edges: list[Edges] = field(default_factory=list)  # per temporal maximum (Scan.peaks)
+    contour: tuple[float, complex, str] = (math.nan, complex(math.nan), "")  # (max Re sigma, k, label) on Im k0
+    seconds: float = 0.0
+    phases: dict[str, float] = field(default_factory=dict)  # seconds per step
+
+    @property
+    def absolute_growth_rate(self) -> float:
+        return self.relevant.saddle.sigma.real if self.relevant is not None else math.nan
+
+    @property
+    def contour_holds(self) -> bool:
+        s0 = self.relevant.saddle.sigma if self.relevant is not None else complex(math.nan)
+        return bool(self.contour[0] <= s0.real + CONTOUR_TOL * max(1.0, abs(s0)))
+
+
+# --- 1. the temporal spectrum on real k -----------------------------------------------------------------
+
+
+def temporal_scan(pencils: dict[str, Pencil], k: np.ndarray, count: int, scale: float) -> Scan:
+    """Every eigenvalue at each real k (the `count` least stable kept); each local maximum of a pencil's growth
+    rate above NEUTRAL refined (`refine_maximum`), and the largest growth rate over them and the grid."""
+    sig = {}
+    for label, pencil in pencils.items():
+        rows = []
+        for kk in k:
+            s = pencil.eigenvalues(kk)[:count]
+            rows.append(np.concatenate([s, np.full(count - len(s), np.nan + 0j)]))
+        sig[label] = np.array(rows)
+    scan = Scan(np.asarray(k, float), sig)
+    for label, pencil in pencils.items():
+        for j in local_maxima(scan, label, pencil.real):
+            if sig[label][j, 0].real > NEUTRAL:
+                pair = pencil.eigenpair(k[j], sig[label][j, 0])
+                bracket = (k[max(j - 1, 0)], k[min(j + 1, len(k) - 1)])
+                scan.peaks.append((label, refine_maximum(pencil, pair, scale, bracket)))
+    label, j = max(((lb, int(np.nanargmax(s[:, 0].real))) for lb, s in sig.items()),
+                   key=lambda t: sig[t[0]][t[1], 0].real)  # fmt: skip
+    scan.growth_max, scan.k_max, scan.label_max = float(sig[label][j, 0].real), float(k[j]), label
+    for label, pair in scan.peaks:
+        if pair.sigma.real >= scan.growth_max:
+            scan.growth_max, scan.k_max, scan.label_max = pair.sigma.real, pair.k.real, label
+    return scan
+
+
+def refine_maximum(pencil: Pencil, pair: Eigenpair, scale: float, bracket: tuple[float, float]) -> Eigenpair:
+    """Newton on d Re sigma/dk = 0 along real k inside the bracket (the grid's neighbours), following the branch;
+    the grid point itself where Newton leaves the bracket or fails."""
+    cur = pair
+    for _ in range(30):
+        c = curvature(pencil, cur, scale).real
+        if not c < 0:
+            return pair
+        dk = -cur.slope.real / c
+        k_new = cur.k.real + dk
+        if not bracket[0] <= k_new <= bracket[1]:
+            return pair
+        try:
+            cur = follow(pencil, cur, k_new)
+        except BranchLost:
+            return pair
+        if abs(dk) <= 1e-10 * max(abs(cur.k), scale):
+            break
+    return cur if cur.sigma.real >= pair.sigma.real else pair
+
+
+def local_maxima(scan: Scan, label: str, symmetric: bool = False) -> list[int]:
+    """Grid indices where the least stable growth rate of a pencil has a local maximum: interior ones, and the
+    first k where it is 0 of a pencil with real coefficients (symmetric about k = 0 in growth rate)."""
+    g = scan.sigma[label][:, 0].real
+    out = [j for j in range(1, len(g) - 1) if g[j] >= g[j - 1] and g[j] > g[j + 1]]
+    if symmetric and scan.k[0] == 0 and len(g) > 1 and g[0] > g[1]:
+        out.insert(0, 0)
+    return out
+
+
+# --- 2. start points and saddles --------------------------------------------------------------------------
+
+
+def starts(scan: Scan, count: int, grid: tuple[complex, ...] = ()) -> list[Start]:
+    """The start points: the `count` least stable modes at the scan's k nearest 0, the least stable mode at each
+    local maximum of the growth rate, and the least stable mode at each k of `grid` (complex)."""
+    out = []
+    j0 = int(np.argmin(np.abs(scan.k)))
+    for label, sig in scan.sigma.items():
+        for r in range(min(count, sig.shape[1])):
+            if np.isfinite(sig[j0, r]):
+                origin = f"mode {r} at k = {scan.k[j0]:g}"
+                out.append(Start(label, complex(scan.k[j0]), complex(sig[j0, r]), r, origin))
+        for j in local_maxima(scan, label):  # (k = 0 is a start already)
+            origin = f"growth maximum at k = {scan.k[j]:.4g}"
+            out.append(Start(label, complex(scan.k[j]), complex(sig[j, 0]), 0, origin))
+        for kk in grid:
+            out.append(Start(label, complex(kk), complex(math.nan), 0, f"grid point k = {complex(kk):.4g}"))
+    return out
+
+
+def canonical(pencil: Pencil, s: Saddle) -> Saddle:
+    """The saddle with Re k0 >= 0: for a pencil with real coefficients sigma(-conj k) = conj sigma(k), so the
+    saddle at -conj k0 is the mirror image of the one at k0 (the same growth rate, the opposite frequency)."""
+    if not (pencil.real and s.k.real < 0):
+        return s
+    p = s.pair
+    mirrored = Eigenpair(-p.k.conjugate(), p.sigma.conjugate(), p.x.conj(), p.u.conj(), -p.slope.conjugate(),
+                         p.residual)  # fmt: skip
+    return Saddle(mirrored, s.curvature.conjugate(), s.iterations)
+
+
+def search(pencils: dict[str, Pencil], points: list[Start], scale: float, max_step: float, say) -> list[Candidate]:
+    """Newton from every start; saddles reached twice (to SAME) are kept once."""
+    found: list[Candidate] = []
+    for st in points:
+        pencil = pencils[st.label]
+        cand = Candidate(st)
+        try:
+            if np.isfinite(st.sigma):
+                pair = pencil.eigenpair(st.k, st.sigma)
+            else:
+                pair = pencil.leading_pairs(st.k, 1)[0]
+                st.sigma = pair.sigma
+            cand.saddle = canonical(pencil, find_saddle(pencil, pair, scale, max_step=max_step))
+        except (BranchLost, RuntimeError, np.linalg.LinAlgError) as exc:
+            cand.failure = str(exc)
+            found.append(cand)
+            say(f"{st.label} {st.origin}: {exc}")
+            continue
+        say(f"{st.label} {st.origin}: saddle k0 = {cand.saddle.k:.6g}, sigma0 = {cand.saddle.sigma:.6g}")
+        twin = next((c for c in found if c.saddle is not None and c.start.label == st.label
+                     and _same(c.saddle, cand.saddle, scale)), None)  # fmt: skip
+        if twin is not None:
+            twin.duplicates += 1
+        else:
+            found.append(cand)
+    return found
+
+
+def _same(a: Saddle, b: Saddle, scale: float) -> bool:
+    return abs(a.k - b.k) <= SAME * max(abs(a.k), scale) and abs(a.sigma - b.sigma) <= SAME * max(abs(a.sigma), 1.0)
+
+
+# --- 3.-5. pinching, the contour check, the regime and the edges -----------------------------------------
+
+
+def contour_path(saddles: list[Saddle], relevant: Saddle, k_r: np.ndarray) -> np.ndarray:
+    """Im k along a contour over k_r: the polyline through the saddles (k0 with Re k0 >= 0) whose Re sigma0 is at
+    most the relevant one's, constant beyond the first and the last (the relevant saddle's line if it is alone)."""
+    pts: dict[float, float] = {relevant.k.real: relevant.k.imag}
+    for s in sorted(saddles, key=lambda s: -s.sigma.real):  # one point per Re k: the relevant, else the highest
+        if s.sigma.real <= relevant.sigma.real and not any(abs(s.k.real - x) <= 1e-9 for x in pts):
+            pts[s.k.real] = s.k.imag
+    xs = sorted(pts)
+    return np.interp(k_r, xs, [pts[x] for x in xs])
+
+
+def contour_maximum(
+    pencils: dict[str, Pencil], found: list[Candidate], relevant: Candidate, k_r: np.ndarray
+) -> tuple[float, complex, str]:
+    """The largest Re sigma over every mode on a deformed contour k = k_r + i c(k_r), per pencil its
+    `contour_path` through that pencil's saddles (each pencil's response is entire in k: any contour from the
+    real axis's ends will do); k_r >= 0 for a pencil with real coefficients (the other half is the mirror
+    image), both signs else. An upper bound on the growth rate of the response at a fixed station."""
+    best = (-math.inf, complex(math.nan), "")
+    for label, pencil in pencils.items():
+        own = [c.saddle for c in found if c.saddle is not None and c.start.label == label]
+        grid = np.asarray(k_r, float) if pencil.real else np.concatenate([-np.asarray(k_r, float)[::-1], k_r])
+        path = contour_path(own, relevant.saddle, grid)
+        for kr, ki in zip(grid, path, strict=True):
+            s = pencil.eigenvalues(complex(kr, ki))[0]
+            if s.real > best[0]:
+                best = (float(s.real), complex(kr, ki), label)
+        k0 = relevant.saddle.k  # the relevant saddle itself, which a grid may miss
+        if label == relevant.start.label:
+            s = pencil.eigenvalues(k0)[0]
+            if s.real > best[0]:
+                best = (float(s.real), k0, label)
+    return best
+
+
+def regime(growth_max: float, absolute_growth: float) -> str:
+    """stable (no temporal growth over real k, to NEUTRAL), convective (temporal growth, the relevant saddle
+    decays: Re sigma0 < 0) or absolute (Re sigma0 > 0)."""
+    if growth_max <= NEUTRAL:
+        return "stable"
+    return "absolute" if absolute_growth > 0 else "convective"
+
+
+def analyse(
+    pencils: dict[str, Pencil],
+    k_real: np.ndarray,
+    scale: float,
+    *,
+    count: int = 3,
+    grid: tuple[complex, ...] = (),
+    max_step: float = math.inf,
+    line: np.ndarray | None = None,
+    log=None,
+) -> OpenFlow:
+    """The open-flow analysis of one flow (module doc): k_real the real wavenumbers of the temporal scan (the
+    first one 0 for the chute), scale the wavenumber scale, `line` the k_r of the contour check (default k_real);
+    log: a callable given a line of progress, or None."""
+    import time
+
+    t0 = time.perf_counter()
+    say = log or (lambda line: None)
+    clock = [time.perf_counter()]
+
+    def lap(name: str) -> None:
+        clock.append(time.perf_counter())
+        out.phases[name] = clock[-1] - clock[-2]
+
+    scan = temporal_scan(pencils, k_real, count, scale)
+    t_scan = time.perf_counter() - t0
+    say(f"temporal scan: largest growth rate {scan.growth_max:.6g} at k = {scan.k_max:.6g} ({scan.label_max})")
+    found = search(pencils, starts(scan, count, grid), scale, max_step, say)
+    re_end = max(scan.growth_max, *(c.saddle.sigma.real for c in found if c.saddle is not None), 0.0)
+    re_end += PINCH_MARGIN * max(1.0, abs(re_end))
+    relevant = None
+    for cand in sorted((c for c in found if c.saddle is not None), key=lambda c: -c.saddle.sigma.real):
+        if relevant is not None:  # below a pinching saddle: not the relevant one, whether it pinches or not
+            cand.failure = "pinching not tested: below the relevant saddle"
+            continue
+        try:
+            cand.pinch = pinch_test(pencils[cand.start.label], cand.saddle, re_end, scale)
+        except (BranchLost, RuntimeError, np.linalg.LinAlgError) as exc:
+            cand.failure = f"pinching test: {exc}"
+        say(f"pinching test of k0 = {cand.saddle.k:.6g}: {cand.pinch and cand.pinch.pinches} {cand.failure}")
+        if cand.pinch is not None and cand.pinch.pinches:
+            relevant = cand
+    a = relevant.saddle.sigma.real if relevant is not None else math.nan
+    out = OpenFlow(scan, found, relevant, regime(scan.growth_max, a) if relevant is not None else "", Edges())
+    out.phases["temporal scan"] = t_scan
+    clock[0] = t0 + t_scan
+    lap("saddles and pinching")
+    if relevant is not None:
+        out.contour = contour_maximum(pencils, found, relevant, k_real if line is None else line)
+        say(f"contour check: largest Re sigma {out.contour[0]:.8g} at k = {out.contour[1]:.6g} ({out.contour[2]})")
+    lap("contour check")
+    if scan.growth_max > NEUTRAL:
+        out.peak_edges = [edges(pencils[label], pair, scale) for label, pair in scan.peaks]
+        out.edges = union(out.peak_edges)
+        say(f"edge speeds {out.edges.trailing:.6g}, {out.edges.leading:.6g}")
+    lap("edges")
+    out.seconds = time.perf_counter() - t0
+    return out
+
+
+def union(parts: list[Edges]) -> Edges:
+    """The edges of a packet made of several branches' packets: the outermost of those found (a branch whose
+    edges were not found is named in `failure`; `complete` says whether every branch's were)."""
+    ok = [e for e in parts if not (math.isnan(e.trailing) or math.isnan(e.leading))]
+    out = Edges(min((e.trailing for e in ok), default=math.nan), max((e.leading for e in ok), default=math.nan))
+    out.failure = "; ".join(e.failure for e in parts if e.failure) or ("" if parts else "no temporal maximum")
+    out.complete = bool(parts) and len(ok) == len(parts)
+    return out
+
+
+def edges(pencil: Pencil, peak: Eigenpair, scale: float, max_rays: int = 80, directions=(-1.0, 1.0)) -> Edges:
+    """The edge speeds of the wavepacket of the branch through the temporal maximum `peak` (real k, growth > 0).
+
+    On the ray x = v t the growth rate is lambda(v) = Re[sigma(k*) + i k* v] at the saddle k* of sigma + i k v
+    (d sigma/dk = -i v); at the maximum v is the group velocity -Im sigma' and lambda the maximum growth rate.
+    k*(v) is continued from there to each side (dk*/dv = -i / sigma''), with d lambda/dv = -Im k*, until lambda
+    changes sign; Newton in v then gives the edge. trailing < leading (x along the flow).
+    """
+    out = Edges(group_velocity=-peak.slope.imag)
+    c = curvature(pencil, peak, scale)
+    start = Saddle(peak, c, 0)
+    for direction in directions:  # -1: the trailing edge, +1 the leading
+        try:
+            v = _edge(pencil, start, out.group_velocity, direction, scale, max_rays, out.rays)
+        except (BranchLost, RuntimeError, np.linalg.LinAlgError) as exc:
+            out.failure += f"{'trailing' if direction < 0 else 'leading'}: {exc}; "
+            continue
+        if direction < 0:
+            out.trailing = v
+        else:
+            out.leading = v
+    return out
+
+
+def _edge(pencil: Pencil, start: Saddle, v0: float, direction: float, scale: float, max_rays: int, rays) -> float:
+    cur, v = start, v0
+    lam = ray_growth(cur, v)
+    for _ in range(max_rays):
+        dv_step = 0.3 * max(abs(cur.k), scale) * abs(cur.curvature)
+        slope = -cur.k.imag  # d lambda / dv
+        dv = direction * dv_step
+        if direction * slope < 0 and lam > 0:  # Newton towards the zero, no farther than a step beyond it
+            dv = direction * min(dv_step, 1.5 * lam / abs(slope))
+        try:  # the predictor dk*/dv = -i / sigma'', else Newton from the previous ray's saddle
+            pair = follow(pencil, cur.pair, cur.k - 1j * dv / cur.curvature)
+        except BranchLost:
+            pair = cur.pair
+        nxt = _ray_saddle(pencil, pair, scale, v + dv, landing=not _on_axis(pencil, cur, scale))
+        v_new, lam_new = v + dv, ray_growth(nxt, v + dv)
+        rays.append((v_new, nxt.k, lam_new))
+        if lam_new <= 0 < lam or (lam_new < 0 and abs(lam_new) < 1e-10 * max(1.0, abs(v_new))):
+            return _edge_root(pencil, cur, v, nxt, v_new, scale)
+        if 0 <= lam_new <= TOUCH * max(1.0, abs(nxt.sigma)):  # the growth rate reaches zero without changing sign:
+            return v_new  # (a neutral mode at k = 0, the mass mode: lambda(dQ/dM) = sigma(0) = 0)
+        cur, v, lam = nxt, v_new, lam_new
+    raise RuntimeError(f"the growth rate along the rays did not vanish within {max_rays} rays (last v = {v:.6g})")
+
+
+#: A growth rate along a ray below this (relative to max(1, |sigma|)) is zero: the packet's edge.
+TOUCH = 1e-8
+#: A ray saddle within this of max(|k|, scale) of the imaginary axis is on it.
+ON_AXIS = 1e-9
+AXIS_SAMPLES = 16
+
+
+def _on_axis(pencil: Pencil, s: Saddle, scale: float) -> bool:
+    return pencil.real and abs(s.k.real) <= ON_AXIS * max(abs(s.k), scale)
+
+
+def _ray_saddle(pencil: Pencil, pair: Eigenpair, scale: float, v: float, landing: bool = True) -> Saddle:
+    """The saddle of sigma + i k v reached by Newton from `pair`. For a pencil with real coefficients, where it
+    lands on the imaginary axis (a ray saddle meets its mirror image there, and two saddles go on along the
+    axis, one up and one down), the saddle on the axis between 0 and twice its height with the largest growth
+    rate Re[sigma + i k v] (the larger of the two contributions); once on the axis, continued."""
+    s = find_saddle(pencil, pair, scale, v=v)
+    if not (landing and _on_axis(pencil, s, scale)):
+        return s
+    best = s
+    for end in (0.0, 2j * s.k.imag):
+        path: list[Eigenpair] = [s.pair]
+        try:
+            follow(pencil, s.pair, end, max_steps=4 * AXIS_SAMPLES, path=path, longest=1.0 / AXIS_SAMPLES)
+        except BranchLost:
+            pass
+        gap = [(1j * p.slope).real - v for p in path]  # d/dy [sigma(i y) - v y] along the axis
+        for a, b, ga, gb in zip(path[:-1], path[1:], gap[:-1], gap[1:], strict=True):
+            if ga * gb < 0:
+                try:
+                    other = find_saddle(pencil, a if abs(ga) < abs(gb) else b, scale, v=v)
+                except (BranchLost, RuntimeError):
+                    continue
+                if ray_growth(other, v) > ray_growth(best, v):
+                    best = other
+    return best
+
+
+def _edge_root(pencil: Pencil, a: Saddle, va: float, b: Saddle, vb: float, scale: float) -> float:
+    """The zero of lambda(v) between va (lambda > 0) and vb (lambda <= 0): Newton (d lambda/dv = -Im k*),
+    bisection where a Newton step leaves the bracket; each ray's saddle continued from the nearer end."""
+    pos, neg = (a, va), (b, vb)
+    cur = neg
+    for _ in range(60):
+        s, v = cur
+        lam, slope = ray_growth(s, v), -s.k.imag
+        v_new = v - lam / slope if slope != 0 else math.nan
+        if not min(pos[1], neg[1]) < v_new < max(pos[1], neg[1]):
+            v_new = 0.5 * (pos[1] + neg[1])
+        near = pos if abs(v_new - pos[1]) < abs(v_new - neg[1]) else neg
+        try:
+            pair = follow(pencil, near[0].pair, near[0].k - 1j * (v_new - near[1]) / near[0].curvature)
+        except BranchLost:
+            pair = near[0].pair
+        nxt = _ray_saddle(pencil, pair, scale, v_new, landing=not _on_axis(pencil, near[0], scale))
+        lam_new = ray_growth(nxt, v_new)
+        cur = (nxt, v_new)
+        if lam_new > 0:
+            pos = cur
+        else:
+            neg = cur
+        if abs(lam_new) <= 1e-12 * max(1.0, abs(nxt.sigma)) or abs(pos[1] - neg[1]) <= 1e-12 * max(1.0, abs(v_new)):
+            return v_new
+    return cur[1]

@@ -21,6 +21,7 @@ stream is a terminal.
 from __future__ import annotations
 
 import logging
+import os
 import sys
 from typing import IO, Any
 
@@ -66,6 +67,20 @@ def is_terminal(stream: IO[str] | None) -> bool:
         return False
 
 
+#: The size a bar assumes on a terminal that reports none (columns, lines).
+UNSIZED = (80, 24)
+
+
+def _unsized(stream: IO[str]) -> bool:
+    """A terminal that reports no size (0 x 0: a pseudo-terminal opened without one, as many tools open them).
+    tqdm reads the size again at every update and draws nothing on it."""
+    try:
+        size = os.get_terminal_size(stream.fileno())
+    except (AttributeError, OSError, ValueError):  # no descriptor (a stream in memory): tqdm's own defaults
+        return False
+    return size.columns <= 0 or size.lines <= 0
+
+
 def bar(total: int | None, desc: str = "", unit: str = "it", enabled: bool = True, file: IO[str] | None = None) -> Any:
     """A tqdm progress bar on `file` (default stderr) if enabled and it is a terminal, else a silent stand-in."""
     stream = sys.stderr if file is None else file
@@ -78,7 +93,9 @@ def bar(total: int | None, desc: str = "", unit: str = "it", enabled: bool = Tru
     # mininterval 0: every update is drawn. With tqdm's default 0.1 s a job finishing sooner after the
     # previous one was not, and the bar (leave=False) was cleared before it showed the last count (a sweep
     # of two solves given p, ~0.06 s each, ended at 1/2 on the terminal)
-    return tqdm(total=total, desc=desc, unit=unit, file=stream, leave=False, dynamic_ncols=True, mininterval=0)
+    size = {"ncols": UNSIZED[0], "nrows": UNSIZED[1], "dynamic_ncols": False} if _unsized(stream) else {}
+    return tqdm(**{"dynamic_ncols": True, **size}, total=total, desc=desc, unit=unit, file=stream, leave=False,
+                mininterval=0)  # fmt: skip
 
 
 class _OneLine(logging.Formatter):

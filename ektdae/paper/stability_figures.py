@@ -19,7 +19,8 @@ import hashlib
 import numpy as np
 import xarray as xr
 
-from ..stability.plot import draw_eigenfunction, draw_growth, draw_map, draw_phase_speed, verdict
+from ..stability.plot import draw_eigenfunction, draw_growth, draw_map, draw_phase_speed
+from ..stability.verdict import verdict
 from .figures import Figure, Results, RunFailed
 from .runs import solve_run, trace_run
 

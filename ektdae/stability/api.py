@@ -10,12 +10,14 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 import xarray as xr
 
+from ..progress import bar
 from ..results.dataset import KIND_SOLVE, KIND_TRACE, annotate, base_attrs, clean_attrs, param_attrs
 from .base import DEGREE_LADDER, MIN_DEGREE, SMOOTH_TOL, BaseState, base_state
 from .operator import FIELDS, PARITIES
 from .polynomial import OperatorPolynomial
 from .spectrum import dense_modes, eigenfunctions, mass_content, one_blas_thread, with_vectors
 from .steady import Steady, steady_of, steady_points
+from .verdict import resolved, verdict_at_k
 
 KIND_STABILITY = "stability"
 #: Chebyshev degree per piece by default: the 5 least stable eigenvalues at it and at 1.5 times it agree to
@@ -49,7 +51,9 @@ UNITS = {
     "growth_rate_fine": ("(g/d)^(1/2)", "growth rate of the least stable modes at the finer resolution"),
     "frequency_fine": ("(g/d)^(1/2)", "frequency of the least stable modes at the finer resolution"),
     "resolution_difference": ("(g/d)^(1/2)", "|sigma(n) - sigma(1.5 n)| of the least stable modes"),
+    "resolved": ("1", "1 where that least stable mode agrees between n and 1.5 n (1e-6 relative or 1e-8 absolute)"),
     "converged": ("1", "1 if the least stable modes agree between n and 1.5 n (1e-6 relative or 1e-8 absolute)"),
+    "verdict": ("1", "unstable, neutral, stable, or unresolved where n and 1.5 n disagree (stability/verdict.py)"),
     "nu_mode_re": ("1", "eigenfunction of the volume fraction, real part (normalised, docs/stability.md)"),
     "nu_mode_im": ("1", "eigenfunction of the volume fraction, imaginary part"),
     "u_mode_re": ("(g d)^(1/2)", "eigenfunction of the velocity along the chute, real part"),
@@ -66,7 +70,10 @@ UNITS = {
 
 
 def _wavenumbers(k) -> np.ndarray:
-    """The wavenumbers as a float array, or complex where one has an imaginary part (the spectrum continued in k)."""
+    """The wavenumbers as a float array sorted by value, or complex (in the order given) where one has an
+    imaginary part (the spectrum continued in k); a repeated wavenumber is refused."""
+    if k is None:
+        raise ValueError("k = None: k must be a wavenumber >= 0 per particle diameter, or a sequence of them")
     try:
         ks = np.atleast_1d(np.asarray(k, dtype=complex))
     except (TypeError, ValueError) as exc:
@@ -75,10 +82,14 @@ def _wavenumbers(k) -> np.ndarray:
         raise ValueError(f"k = {k!r} must be a number or a non-empty sequence of numbers")
     if not np.all(np.isfinite(ks)):
         raise ValueError(f"k = {k!r} must be finite (no NaN or inf)")
+    values, counts = np.unique(ks, return_counts=True)
+    if np.any(counts > 1):
+        twice = ", ".join(f"{v.real:g}" if v.imag == 0 else f"{v:g}" for v in values[counts > 1])
+        raise ValueError(f"k = {k!r} repeats {twice}: give each wavenumber once")
     if not np.any(ks.imag):
         if np.any(ks.real < 0):
             raise ValueError(f"k = {k!r} must be >= 0 (the modes exp(i k x) and exp(-i k x) are complex conjugates)")
-        return ks.real.copy()
+        return np.sort(ks.real)
     if np.any(ks.real < 0):
         raise ValueError(
             f"k = {k!r} must have Re k >= 0 (the operator is real: sigma(-conj k) = conj sigma(k), so the modes at "
@@ -113,45 +124,59 @@ def _spectra(base: BaseState, k: complex, parities, vectors: int = 0, polys=None
     return out
 
 
-def _one_k(base: BaseState, fine: BaseState | None, k: complex, parities, modes: int, lead: int, y, polys):
-    # the eigenvalues first; eigenvectors only of the kept modes that need one (mass content: symmetric;
-    # eigenfunctions: the first `lead`), by inverse iteration (`with_vectors`)
-    spectra = _spectra(base, k, parities, vectors=0, polys=polys)
+def _kept(spectra, modes: int) -> list[tuple[int, int]]:
+    """(parity index, index in its spectrum) of the `modes` least stable eigenvalues of both parities merged."""
     sig = np.concatenate([m.sigma for _, m in spectra])
-    par = np.concatenate([[p] * len(m.sigma) for p, m in spectra])
-    order = np.lexsort((sig.imag, -sig.real))[:modes]
     offsets = np.cumsum([0] + [len(m.sigma) for _, m in spectra])
-    where = [(int(np.searchsorted(offsets, idx, side="right") - 1), idx) for idx in order]
-    chosen = {}  # (parity index, mode index) -> (Modes of the needed ones with vectors, column)
-    for s in range(len(spectra)):
-        need = [idx - offsets[s] for j, (s_, idx) in enumerate(where)
-                if s_ == s and (j < lead or par[idx] == "symmetric")]  # fmt: skip
-        sub = with_vectors(spectra[s][1], np.array(need, dtype=int))
-        chosen.update({(s, i): (sub, c) for c, i in enumerate(need)})
-    mass = np.zeros(len(order))  # antisymmetric modes move no mass (odd nu)
-    for j, (s, idx) in enumerate(where):
-        if par[idx] == "symmetric":
-            sub, c = chosen[s, idx - offsets[s]]
-            mass[j] = mass_content(base, sub)[c]
+    order = np.lexsort((sig.imag, -sig.real))[:modes]
+    return [(int(s), int(i - offsets[s])) for i in order for s in [np.searchsorted(offsets, i, side="right") - 1]]
+
+
+def _refined_kept(spectra, modes: int) -> list[tuple[complex, str, object, int]]:
+    """The kept modes, each refined with its eigenvector (`spectrum.with_vectors`), least stable first by the
+    refined eigenvalues: (sigma, parity, the Modes holding its vector, its column there)."""
+    kept = _kept(spectra, modes)
+    out = []
+    for s, (par, m) in enumerate(spectra):
+        sub = with_vectors(m, np.array([i for s_, i in kept if s_ == s], dtype=int))
+        out += [(complex(sub.sigma[c]), par, sub, c) for c in range(len(sub.sigma))]
+    return sorted(out, key=lambda e: (-e[0].real, e[0].imag))
+
+
+def _fine_match(fine: BaseState, k: complex, parities, polys, checked) -> np.ndarray:
+    """Per checked mode (sigma, parity, ...) the nearest eigenvalue of the same parity at the finer resolution,
+    refined as the coarse one was."""
+    fs = dict(_spectra(fine, k, parities, vectors=0, polys=polys))
+    out = np.full(len(checked), np.nan + 0j)
+    for par, m in fs.items():
+        mine = [j for j, e in enumerate(checked) if e[1] == par]
+        nearest = [int(np.argmin(np.abs(m.sigma - checked[j][0]))) for j in mine]
+        if mine:
+            out[mine] = with_vectors(m, np.array(nearest, dtype=int)).sigma
+    return out
+
+
+def _one_k(base: BaseState, fine: BaseState | None, k: complex, parities, modes: int, lead: int, y, polys):
+    # the eigenvalues first; then the kept modes refined, with their eigenvectors (mass content, eigenfunctions)
+    kept = _refined_kept(_spectra(base, k, parities, vectors=0, polys=polys), modes)
     row = {"sigma": np.full(modes, np.nan + 0j), "parity": np.full(modes, "", dtype=object),
            "mass": np.full(modes, np.nan)}  # fmt: skip
-    row["sigma"][: len(order)] = sig[order]
-    row["parity"][: len(order)] = par[order]
-    row["mass"][: len(order)] = mass
+    masses = {}  # id of a Modes -> the mass content of its columns
+    for j, (sig, par, sub, c) in enumerate(kept):
+        row["sigma"][j], row["parity"][j] = sig, par
+        if par == "symmetric":  # antisymmetric modes move no mass (odd nu)
+            row["mass"][j] = masses.setdefault(id(sub), mass_content(base, sub))[c]
+        else:
+            row["mass"][j] = 0.0
     funcs = {f: np.full((lead, len(y)), np.nan + 0j) for f in FIELDS}
     funcs["eta"] = np.full(lead, np.nan + 0j)
-    for j, (s, idx) in enumerate(where[:lead]):
-        sub, c = chosen[s, idx - offsets[s]]
+    for j, (_, _, sub, c) in enumerate(kept[:lead]):
         ef = eigenfunctions(base, sub, np.array([c]), y)
         for f in (*FIELDS, "eta"):
             funcs[f][j] = ef[f][0]
     row["functions"] = funcs
     if fine is not None:
-        fs = _spectra(fine, k, parities, vectors=0, polys=polys and polys.get("fine"))
-        sig_f = np.concatenate([m.sigma for _, m in fs])
-        checked = row["sigma"][:CHECKED_MODES]
-        nearest = np.array([sig_f[np.argmin(np.abs(sig_f - s_))] for s_ in checked])
-        row["fine"] = nearest
+        row["fine"] = _fine_match(fine, k, parities, polys and polys.get("fine"), kept[:CHECKED_MODES])
     return row
 
 
@@ -198,11 +223,14 @@ def _variables(result: dict, ks: np.ndarray, modes: int, lead: int, check: bool)
     if check:
         fine = np.array([r["fine"] for r in rows])
         diff = np.abs(fine - sig[:, :CHECKED_MODES])
-        ok = (diff <= 1e-6 * np.abs(sig[:, :CHECKED_MODES])) | (diff <= 1e-8)
+        ok = resolved(diff, sig[:, :CHECKED_MODES])
         data["growth_rate_fine"] = (("k", "check"), fine.real)
         data["frequency_fine"] = (("k", "check"), fine.imag)
         data["resolution_difference"] = (("k", "check"), diff)
+        data["resolved"] = (("k", "check"), ok.astype(np.int8))
         data["converged"] = ("k", np.all(ok, axis=1).astype(np.int8))
+    words = [verdict_at_k(sig[i].real, diff[i] if check else None, sig[i, :CHECKED_MODES]) for i in range(len(rows))]
+    data["verdict"] = ("k", np.array(words))
     return data
 
 
@@ -225,6 +253,7 @@ def stability(
     check: bool = True,
     method: str | None = None,
     jobs: int = 1,
+    progress: bool = False,
 ) -> xr.Dataset:
     """The linear stability of a steady solution to normal modes exp(i k x + sigma t) (docs/stability.md).
 
@@ -252,6 +281,8 @@ def stability(
         can miss the least stable mode has no place behind modes ordered least stable first).
     jobs : int
         Worker processes over the points of a trace.
+    progress : bool
+        Progress bars on stderr when it is a terminal (a trace: its points verified, then their spectra).
 
     Returns
     -------
@@ -272,6 +303,10 @@ def stability(
     for name, v, lo in (("modes", modes, 1), ("functions", functions, 0), ("jobs", jobs, 1)):
         if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < lo:
             raise ValueError(f"{name} = {v!r} must be an integer >= {lo}")
+    for name, v in (("check", check), ("progress", progress)):
+        if not isinstance(v, bool | np.bool_):
+            raise ValueError(f"{name} = {v!r} must be True or False")
+    check = bool(check)
     functions = min(functions, modes)
     if not isinstance(ds, xr.Dataset):
         raise ValueError(f"ds must be an xarray.Dataset from ektdae.solve or ektdae.trace, not {type(ds).__name__}")
@@ -282,13 +317,21 @@ def stability(
     if method != "dense":
         raise ValueError(f"method = {method!r} must be 'dense' (or None)")
     t0 = time.perf_counter()
-    steadies = [steady_of(ds)] if kind == KIND_SOLVE else steady_points(ds)
+    steadies = [steady_of(ds)] if kind == KIND_SOLVE else steady_points(ds, progress=progress)
     args = (ks, n, parities, modes, functions, check)
-    if jobs > 1 and len(steadies) > 1:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
-            results = list(pool.map(_analyse, steadies, *[[a] * len(steadies) for a in args]))
-    else:
-        results = [_analyse(s_, *args) for s_ in steadies]
+    shown = progress and kind == KIND_TRACE
+    with bar(len(steadies), desc=f"stability R={steadies[0].R:g}", unit="point", enabled=shown) as pb:
+        if jobs > 1 and len(steadies) > 1:
+            with ProcessPoolExecutor(max_workers=jobs) as pool:
+                results = []
+                for r in pool.map(_analyse, steadies, *[[a] * len(steadies) for a in args]):
+                    results.append(r)
+                    pb.update(1)
+        else:
+            results = []
+            for s_ in steadies:
+                results.append(_analyse(s_, *args))
+                pb.update(1)
     per_point = [xr.Dataset(_variables(r, ks, modes, functions, check)) for r in results]
     out = per_point[0] if kind == KIND_SOLVE else xr.concat(per_point, dim="point")
     out = out.assign_coords(k=ks, mode=np.arange(modes), lead=np.arange(functions), y=results[0]["y"])

@@ -9,22 +9,9 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-#: |growth rate| at or below this is reported as neutral (the mass mode at k = 0 sits at ~1e-10), unless
-#: the convergence estimate of that mode is larger.
-NEUTRAL = 1e-8
 PARITY_STYLE = {"symmetric": ("tab:blue", "-", "o"), "antisymmetric": ("tab:red", "--", "s")}
 #: The eigenfunction components drawn, with their labels.
 MODE_FIELDS = (("nu", r"$|\nu'|$"), ("u", r"$|u'|$"), ("v", r"$|v'|$"), ("T", r"$|T'|$"))
-
-
-def verdict(growth_rate: float, uncertainty: float = 0.0) -> str:
-    """'unstable', 'neutral' or 'stable' for a growth rate known to within `uncertainty`."""
-    if not np.isfinite(growth_rate):
-        return "no mode"
-    tol = max(NEUTRAL, uncertainty if np.isfinite(uncertainty) else 0.0)
-    if growth_rate > tol:
-        return "unstable"
-    return "neutral" if growth_rate >= -tol else "stable"
 
 
 def _pyplot():

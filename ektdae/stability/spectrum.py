@@ -24,15 +24,16 @@ class Modes:
 
 
 def with_vectors(modes: Modes, which: np.ndarray) -> Modes:
-    """The modes `which` (indices into modes.sigma) with their eigenvectors (inverse iteration on the reduced
-    problem kept by `dense_modes`); as they are if their vectors are there already."""
+    """The modes `which` (indices into modes.sigma) with their eigenvectors and their eigenvalues refined
+    (`refined`: inverse iteration on the reduced problem kept by `dense_modes`); as they are if their vectors
+    are there already."""
     which = np.asarray(which, dtype=int)
     if modes.vectors.shape[1] >= len(modes.sigma) or modes.reduced is None:
         return Modes(modes.sigma[which], modes.vectors[:, which], modes.disc, modes.reduced)
     with one_blas_thread():
-        Z = _inverse_iteration(modes.reduced.M, modes.sigma[which])
+        sigma, Z = refined(modes.reduced.M, modes.sigma, which)
         x = modes.reduced.P @ Z
-    return Modes(modes.sigma[which], x, modes.disc, modes.reduced)
+    return Modes(sigma, x, modes.disc, modes.reduced)
 
 
 def _ordered(sigma: np.ndarray, Z: np.ndarray | None) -> tuple[np.ndarray, np.ndarray | None]:
@@ -58,28 +59,49 @@ def one_blas_thread():
     return _CONTROLLER[0].limit(limits=BLAS_THREADS, user_api="blas")
 
 
-def _inverse_iteration(M: np.ndarray, sigma: np.ndarray) -> np.ndarray:
-    """Eigenvectors of M for the eigenvalues sigma (columns), by two steps of inverse iteration each."""
+#: Inverse iterations per mode (from one fixed start vector): the shift is LAPACK's eigenvalue, within ~1e-7 of
+#: the true one, so each iteration multiplies the other modes' share by ~1e-7 / their distance.
+INVERSE_ITERATIONS = 3
+
+
+def refined(M: np.ndarray, spectrum: np.ndarray, which: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The eigenvalues spectrum[which] of M refined, and their right eigenvectors (columns).
+
+    LAPACK's QR iteration is backward stable in norm: its eigenvalues are off by ~ eps |M| times their condition,
+    and |M| grows like n^4 / h^2 with the degree n of a piece of width h (the second derivatives): at k = 0.01 on
+    the high branch at R = 14, Q = 150 the leading modes moved by 2e-9 (n = 24) to 2e-7 (n = 96) under the
+    refinement, which made a finer n look less accurate (docs/stability.md, "Resolution"). Inverse iteration on
+    M - s I from LAPACK's eigenvalue s gives the right and left vectors x, u, and the two-sided Rayleigh quotient
+    u^H M x / u^H x is accurate to eps |u|^T |M| |x| / |u^H x| (the rounding of M x, entry by entry; ~1e-10 there).
+    The quotient is kept only where it stays nearer to s than half the distance to the next eigenvalue of the
+    spectrum (it then belongs to s's mode)."""
     m = M.shape[0]
-    rng = np.random.default_rng(17)
-    Z = np.empty((m, len(sigma)), dtype=complex)
-    scale = max(1.0, float(np.max(np.abs(sigma)))) if len(sigma) else 1.0
-    for j, s_ in enumerate(sigma):
-        lu = sla.lu_factor(M - (s_ + 1e-10 * scale) * np.eye(m), check_finite=False)
-        z = rng.standard_normal(m) + 0j
-        for _ in range(3):
-            z = sla.lu_solve(lu, z, check_finite=False)
-            z /= np.linalg.norm(z)
-        Z[:, j] = z
-    return Z
+    start = np.random.default_rng(17).standard_normal(m) + 0j  # one start for every mode: the same vector whatever
+    # the other modes asked for
+    out = np.asarray(spectrum, dtype=complex)[which].copy()
+    Z = np.empty((m, len(out)), dtype=complex)
+    for j, (i, s_) in enumerate(zip(which, out, strict=True)):
+        lu = sla.lu_factor(M - (s_ + 1e-10 * max(1.0, abs(s_))) * np.eye(m), check_finite=False)
+        x, u = start, start
+        for _ in range(INVERSE_ITERATIONS):
+            x = sla.lu_solve(lu, x, check_finite=False)
+            x /= np.linalg.norm(x)
+            u = sla.lu_solve(lu, u, trans=2, check_finite=False)
+            u /= np.linalg.norm(u)
+        Z[:, j] = x
+        quotient = complex(np.vdot(u, M @ x) / np.vdot(u, x))
+        others = np.abs(np.delete(spectrum, i) - s_)
+        if np.isfinite(quotient) and (not len(others) or abs(quotient - s_) < 0.5 * float(np.min(others))):
+            out[j] = quotient
+    return out, Z
 
 
 def dense_modes(
     base: BaseState, k: complex, parity: str, vectors: int | None = None, disc: Discretisation | None = None
 ) -> Modes:
     """The full spectrum (LAPACK on the reduced standard eigenproblem), least stable first, with the
-    eigenvectors of the first `vectors` modes (all if None). `disc`: the discretisation at k if already made
-    (`OperatorPolynomial.at`)."""
+    eigenvectors of the first `vectors` modes (all if None; those `vectors` eigenvalues `refined`). `disc`: the
+    discretisation at k if already made (`OperatorPolynomial.at`)."""
     disc = discretise(base, k, parity) if disc is None else disc
     with one_blas_thread():
         red = reduce(disc)  # (its products are BLAS calls too)
@@ -90,7 +112,7 @@ def dense_modes(
             # at k = 0 the matrix is real: LAPACK's real solver, about half the work of the complex one
             M = red.M.real if not np.any(red.M.imag) else red.M
             sigma, _ = _ordered(sla.eigvals(M, check_finite=False), None)
-            Z = _inverse_iteration(red.M, sigma[:vectors])
+            sigma[:vectors], Z = refined(red.M, sigma, np.arange(min(vectors, len(sigma))))
         x = red.P @ Z
     return Modes(sigma, x, disc, red)
 

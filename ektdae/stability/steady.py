@@ -34,6 +34,7 @@ from ..engine.shooting import ShootingSystem
 from ..engine.tolerances import Tolerances
 from ..errors import SolveError
 from ..model.params import Params
+from ..progress import bar
 from ..results.dataset import PROFILES, common_r, params_of
 
 
@@ -245,14 +246,31 @@ def family_labels(labels: list[str], p: np.ndarray, Q: np.ndarray) -> list[str]:
     return out
 
 
+def _point(pt: xr.Dataset, i: int, prm: Params, R: float, segments, tol: Tolerances, problems: list[str]) -> Steady:
+    """One point of a trace, re-derived; what fails is added to problems."""
+    X = np.asarray(pt["shooting_unknowns"].values, dtype=float)
+    X = X[np.isfinite(X)]
+    tangent = np.asarray(pt["shooting_tangent"].values, dtype=float)[: len(X)]
+    stored = Steady(
+        prm, R, X, bool(int(pt["has_bed"])), segments, tol, np.asarray(pt["state_scales"].values, dtype=float),
+        float(pt["p"]), float(pt["Q"]), float(pt["nu_bar"]), float(pt["h2"]), tangent, str(pt["branch"].values),
+    )  # fmt: skip
+    steady, profile, failures = rederived(stored)
+    if steady is not None:
+        on_r = {k: np.interp(common_r(), profile["y"] / R, profile[k]) for k in PROFILES}
+        _compare_profiles({k: pt[f"{k}_profile"].values for k in PROFILES if f"{k}_profile" in pt}, on_r, failures)
+    problems += [f"point {i}: {f}" for f in failures]
+    return steady or stored
+
+
 #: Failures named per point before the message says how many more there are.
 NAMED_POINTS = 6
 
 
-def steady_points(tr: xr.Dataset) -> list[Steady]:
+def steady_points(tr: xr.Dataset, progress: bool = False) -> list[Steady]:
     """The steady solutions of a trace Dataset, point by point (it keeps each point's shooting unknowns), each
     with what its re-integration gives; ValueError naming every point whose stored p, Q, nu_bar, h2, has_bed,
-    profiles or branch label differ from it."""
+    profiles or branch label differ from it. progress: a bar on stderr when it is a terminal."""
     a = tr.attrs
     if "shooting_unknowns" not in tr:
         raise ValueError("the trace Dataset keeps no shooting unknowns (made by an older ektdae): re-run the trace")
@@ -260,23 +278,12 @@ def steady_points(tr: xr.Dataset) -> list[Steady]:
     _model_hash(prm, a.get("model_hash"), "the trace")
     tol = Tolerances(rtol=float(a["ida_rtol"]), atol=float(a.get("ida_atol", a["ida_rtol"] / 1000)),
                      root_tol=float(a["root_tol"]))  # fmt: skip
-    R, r = _finite("the trace", "R", a["R"]), common_r()
+    R = _finite("the trace", "R", a["R"])
     out, problems = [], []
-    for i in range(tr.sizes["point"]):
-        pt = tr.isel(point=i)
-        X = np.asarray(pt["shooting_unknowns"].values, dtype=float)
-        X = X[np.isfinite(X)]
-        tangent = np.asarray(pt["shooting_tangent"].values, dtype=float)[: len(X)]
-        stored = Steady(
-            prm, R, X, bool(int(pt["has_bed"])), _segments(a), tol, np.asarray(pt["state_scales"].values, dtype=float),
-            float(pt["p"]), float(pt["Q"]), float(pt["nu_bar"]), float(pt["h2"]), tangent, str(pt["branch"].values),
-        )  # fmt: skip
-        steady, profile, failures = rederived(stored)
-        if steady is not None:
-            on_r = {k: np.interp(r, profile["y"] / R, profile[k]) for k in PROFILES}
-            _compare_profiles({k: pt[f"{k}_profile"].values for k in PROFILES if f"{k}_profile" in pt}, on_r, failures)
-        problems += [f"point {i}: {f}" for f in failures]
-        out.append(steady or stored)
+    with bar(tr.sizes["point"], desc="stability: verifying the points", unit="point", enabled=progress) as pb:
+        for i in range(tr.sizes["point"]):
+            out.append(_point(tr.isel(point=i), i, prm, R, _segments(a), tol, problems))
+            pb.update(1)
     if not problems:
         problems = family_labels([s.branch for s in out], np.array([s.p for s in out]), np.array([s.Q for s in out]))
     if len(problems) > NAMED_POINTS:

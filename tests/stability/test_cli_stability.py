@@ -48,7 +48,7 @@ def test_the_table_is_the_least_stable_mode_of_the_file(stab_file, capsys):
         assert float(row[0]) == pytest.approx(float(st["k"].values[ik]))
         assert float(row[1]) == pytest.approx(g, rel=1e-5, abs=1e-12)
         assert row[3] == str(st["parity"].values[ik, 0])
-        assert row[4] == verdict(g)
+        assert row[4] == "-" and row[5] == verdict(g) == str(st["verdict"].values[ik])  # (--no-check: no estimate)
     assert rows[0][2] == "-"  # no phase speed at k = 0
 
 

@@ -23,6 +23,9 @@ KIND_STABILITY = "stability"
 #: Chebyshev degree per piece by default: the 5 least stable eigenvalues at it and at 1.5 times it agree to
 #: ~1e-8 on the paper's defaults (docs/stability.md).
 DEFAULT_N = 32
+#: The degrees allowed (docs/stability.md, "Resolution"): up to N_MAX (and its check at 1.5 N_MAX) a finer n was
+#: measured never less accurate.
+N_MIN, N_MAX = 8, 96
 #: The discretisation's settings that the results depend on besides the call's arguments (the default degree
 #: and the rule that lowers it per piece, `base.piece_degree`): in the attrs, and part of the keys of stored
 #: results (`ektdae.paper.stability_figures`), so that a change of them is never mistaken for the old results.
@@ -101,8 +104,11 @@ def _wavenumbers(k) -> np.ndarray:
 def _resolution(n) -> int:
     if n is None:
         return DEFAULT_N
-    if isinstance(n, bool) or not isinstance(n, int | np.integer) or not 8 <= int(n) <= 200:
-        raise ValueError(f"n = {n!r} must be an integer in [8, 200] (Chebyshev degree per piece) or None")
+    if isinstance(n, bool) or not isinstance(n, int | np.integer) or not N_MIN <= int(n) <= N_MAX:
+        raise ValueError(
+            f"n = {n!r} must be an integer in [{N_MIN}, {N_MAX}] (Chebyshev degree per piece; docs/stability.md, "
+            "'Resolution', says why no finer) or None"
+        )
     return int(n)
 
 

@@ -103,3 +103,32 @@ def test_cli_progress_on_a_terminal_logs_with_v_and_nothing_otherwise(tmp_path):
     verbose = _sweep_cli(tmp_path, "-v")
     assert "[2/2] R=5, p=4: Q = " in verbose
     assert all(line.startswith("ektdae: ") for line in verbose.splitlines())
+
+
+def _on_unsized_terminal(args: list[str]) -> str:
+    """What a command writes to stderr on a pseudo-terminal opened without a size (0 x 0, as many tools open
+    them): tqdm, left to read the size, drew nothing there."""
+    master, slave = pty.openpty()
+    proc = subprocess.Popen([sys.executable, "-m", "ektdae", *args], stdout=subprocess.DEVNULL, stderr=slave, env=ENV)
+    os.close(slave)
+    chunks = []
+    while True:
+        try:
+            data = os.read(master, 4096)
+        except OSError:
+            break
+        if not data:
+            break
+        chunks.append(data)
+    os.close(master)
+    assert proc.wait(timeout=300) == 0
+    return b"".join(chunks).decode(errors="replace")
+
+
+def test_a_trace_and_a_familys_stability_draw_their_bars_on_a_terminal_of_no_size(tmp_path):
+    family = tmp_path / "tr.nc"
+    shown = _on_unsized_terminal(["trace", "--R", "5", "--max-points", "3", "-o", str(family)])
+    assert "trace R=5" in shown and "3/3" in shown
+    shown = _on_unsized_terminal(["stability", str(family), "--k", "0", "--n", "8", "--no-check"])
+    assert "stability: verifying the points" in shown and "stability R=5" in shown and "3/3" in shown
+

@@ -71,3 +71,10 @@ def dQ_dM():
 def solve_at():
     """solved: a memoised solve at a given wall pressure (R, p, model)."""
     return solved
+
+
+@pytest.fixture(scope="session")
+def short_waves(low_no_bed):
+    """The low branch's spectrum at a long wave (resolved) and at k = 1 and 1e3 (n = 32 and 48 disagree)."""
+    return ektdae.stability(low_no_bed, k=[0.01, 1.0, 1e3], modes=6, functions=0)
+

@@ -120,3 +120,26 @@ def test_family_table_and_map():
     assert family_marks(st) == {"fold": 2.0, "bed onset": 4.0}
     fig = plot_stability(st)
     assert "wall pressure" in fig.axes[0].get_ylabel()
+
+
+def test_the_table_says_which_k_is_unresolved(short_waves):
+    """`ektdae stability`'s table: per k the leading mode's difference between n and 1.5 n and its verdict; the
+    header names the unresolved k (k = 1e3 on the low branch read "neutral", k = 1 "stable")."""
+    from ektdae.cli.stability import summary
+
+    text = summary(short_waves)
+    assert "converged: NO at k = 1, 1000 (max |sigma(n) - sigma(1.5 n)| " in text.splitlines()[0]
+    rows = _rows(text)
+    assert [r[-1] for r in rows] == ["unstable", "unresolved", "unresolved"]
+    assert float(rows[1][4]) == pytest.approx(float(short_waves["resolution_difference"].sel(k=1.0)[0]), rel=0.05)
+
+
+def test_the_help_says_the_librarys_default_degree_and_range(capsys):
+    from ektdae.cli import stability as cli_stability
+    from ektdae.stability import api
+
+    assert (cli_stability.DEFAULT_N, cli_stability.N_RANGE) == (api.DEFAULT_N, f"{api.N_MIN} to {api.N_MAX}")
+    with pytest.raises(SystemExit):
+        main(["stability", "--help"])
+    assert f"(default {api.DEFAULT_N})" in " ".join(capsys.readouterr().out.split())
+

@@ -139,6 +139,10 @@ def test_dataset_layout_units_and_attrs(low_no_bed):
         ({"n": 3}, "n = "),
         ({"modes": 0}, "modes"),
         ({"method": "qr"}, "method"),
+        ({"k": None}, "k = None: k must be a wavenumber >= 0 per particle diameter, or a sequence of them"),
+        ({"k": [0.01, 0.1, 0.01]}, "repeats 0.01: give each wavenumber once"),
+        ({"check": "no"}, "check = 'no' must be True or False"),
+        ({"check": 1}, "check = 1 must be True or False"),
         ({"method": "shift-invert"}, "method"),  # the dense solve is the one method
     ],
 )
@@ -197,3 +201,36 @@ def test_a_family_gains_the_point_dimension():
     assert st.attrs["method"] == "dense" and np.allclose(st["p"], tr["p"])
     assert "every eigenvalue" in st.attrs["modes_found"]
     assert np.all(np.abs(st.growth_rate.sel(k=0.0).max("mode")) < 1e-8)  # every point's mass mode
+
+
+def test_wavenumbers_are_sorted_and_few_modes_keep_their_check(solve_at):
+    """k in any order gives the spectrum on k sorted (st.sel(k=...) is that k's row); modes below the 5 checked
+    modes check those there are (it was xarray's "conflicting sizes for dimension 'check'")."""
+    ds = solve_at(5.0, 2.0)
+    st = ektdae.stability(ds, k=[0.1, 0.0], n=16, modes=4, functions=1)  # (two k: the same assembly as one)
+    assert list(st["k"].values) == [0.0, 0.1] and st.sizes["check"] == 4
+    alone = ektdae.stability(ds, k=[0.1], n=16, modes=4, functions=1)
+    assert np.array_equal(st.growth_rate.sel(k=0.1).values, alone.growth_rate.sel(k=0.1).values)
+    assert np.array_equal(st.resolved.sel(k=0.1).values, alone.resolved.sel(k=0.1).values)
+
+
+def test_unresolved_values_are_labelled_unresolved(short_waves):
+    st = short_waves
+    assert list(st["verdict"].values) == ["unstable", "unresolved", "unresolved"]
+    assert list(st["converged"].values) == [1, 0, 0] and st["resolved"].dims == ("k", "check")
+    assert np.all(st["resolved"].sel(k=0.01) == 1) and st["resolved"].sel(k=1.0)[0] == 0  # the leading mode's
+    assert float(st["resolution_difference"].sel(k=1.0)[0]) > 1e-2  # 0.14: not a verdict's worth
+    assert np.all(st["growth_rate"].sel(k=[1.0, 1e3])[:, 0] < -1.0)  # which alone would read "stable"
+
+
+def test_the_verdict_rests_on_resolved_modes():
+    from ektdae.stability.verdict import verdict_at_k
+
+    g, sig = np.array([0.5, -1.0]), np.array([0.5 + 1j, -1.0])
+    assert verdict_at_k(g, np.array([1e-12, 1e-12]), sig) == "unstable"
+    assert verdict_at_k(g, np.array([1e-12, 0.3]), sig) == "unstable"  # a resolved mode grows
+    assert verdict_at_k(-g, np.array([1e-12, 0.3]), -sig) == "unresolved"  # the second mode may be the first
+    assert verdict_at_k(np.array([-4.0]), np.array([36.0]), np.array([-4.0])) == "unresolved"  # not "neutral"
+    assert verdict_at_k(np.array([-4.0]), None) == "stable"  # no estimate asked for: the least stable mode alone
+    assert verdict_at_k(np.array([1e-10]), np.array([1e-10]), np.array([1e-10])) == "neutral"
+

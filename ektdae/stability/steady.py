@@ -11,9 +11,11 @@ The branch label: a solve's "low" or "high" is verified as the solve verified it
 (`chute.branches.side_of_fold` from a fresh Jacobian at the stored unknowns: d ln Q / d ln p < 0 is the high
 side; otherwise a short walk towards higher Q, ~0.4 s on the paper's low branch); labels that claim no side
 ("n/a (p given)", a trace point's) are kept. A trace's labels follow from its points in family order: its
-"fold" point must carry the largest re-integrated Q of the family, p and Q must rise together over the points
+"fold" point must carry the largest re-integrated Q of the points, p and Q must rise together over the points
 before it ("low", the part of the family between the dilute end and the first maximum of Q), and the points
-after it are "high"; a trace whose fold was not found labels every point "unknown", which claims nothing.
+after it are "high". A trace whose fold was not found labels every point "unknown", which claims nothing, and so
+does the spectrum of a part of a trace without its fold point (`Dataset.isel`, the map's chunks): which side of
+the fold such points lie on is not re-derived from them.
 """
 
 from __future__ import annotations
@@ -284,8 +286,11 @@ def steady_points(tr: xr.Dataset, progress: bool = False) -> list[Steady]:
         for i in range(tr.sizes["point"]):
             out.append(_point(tr.isel(point=i), i, prm, R, _segments(a), tol, problems))
             pb.update(1)
-    if not problems:
-        problems = family_labels([s.branch for s in out], np.array([s.p for s in out]), np.array([s.Q for s in out]))
+    labels = [s.branch for s in out]
+    if not problems and "fold" not in labels:  # a part of a trace without its fold: no side re-derived from it
+        out = [replace(s, branch=UNKNOWN) for s in out]
+    elif not problems:
+        problems = family_labels(labels, np.array([s.p for s in out]), np.array([s.Q for s in out]))
     if len(problems) > NAMED_POINTS:
         problems = [*problems[:NAMED_POINTS], f"and {len(problems) - NAMED_POINTS} more"]
     _refuse("the trace", problems)

@@ -96,6 +96,18 @@ def test_an_edited_trace_is_refused_naming_the_point(family, variable, point, ed
     assert named in str(info.value)
 
 
+def test_a_part_of_a_trace_keeps_only_the_labels_it_can_verify(family):
+    """With its fold point a part of a trace keeps its labels (verified by the family rule); without it the
+    points' side of the fold is not re-derived, and the spectrum says "unknown"."""
+    with_fold = [s.branch for s in steady_points(family.isel(point=[7, 8, 9, 10]))]
+    assert with_fold == ["low", "low", "fold", "high"]
+    assert [s.branch for s in steady_points(family.isel(point=[2, 3, 12]))] == ["unknown"] * 3
+    edited = family.isel(point=[7, 8, 9, 10]).copy(deep=True)
+    edited["branch"] = ("point", np.array(["low", "high", "fold", "high"]))
+    with pytest.raises(ValueError, match="point 1: branch = 'high', but it lies before the fold"):
+        steady_points(edited)
+
+
 def test_the_family_rule_for_branch_labels():
     """The fold carries the largest Q; p and Q rise together before it; 'unknown' everywhere claims nothing."""
     p, Q = np.array([1.0, 2.0, 3.0, 4.0, 5.0]), np.array([1.0, 2.0, 3.0, 2.5, 2.0])

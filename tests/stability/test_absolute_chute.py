@@ -18,6 +18,7 @@ from impulse import ray_growth_rate, sample  # tests/stability/impulse.py
 import ektdae
 from ektdae.stability import open_flow
 from ektdae.stability import pencil as pencil_module
+from ektdae.stability import spectrum as spectrum_module
 from ektdae.stability.absolute import SCALE
 from ektdae.stability.base import base_state
 from ektdae.stability.open_flow import edges, refine_maximum
@@ -96,10 +97,22 @@ def test_mutant_right_vector_for_the_left_fails_the_derivative_check(monkeypatch
     assert max(_slope_errors(case("high"))) > 1e-3
 
 
+def _unrefined(M, spectrum, which):
+    """`spectrum.refined` with LAPACK's eigenvalues kept (the vectors as before): the spectrum the pencil sees."""
+    return np.asarray(spectrum, dtype=complex)[which], _REFINED(M, spectrum, which)[1]
+
+
+_REFINED = spectrum_module.refined
+
+
 def _spectra_differ(c: dict, pencils: dict) -> bool:
+    """ektdae.stability refines its kept eigenvalues (`spectrum.refined`); before that they are the ones the
+    pencil solves for, which is what is compared here bit for bit."""
     ks = [0.0, 0.01, 0.1]
     for label, p in pencils.items():
-        st = ektdae.stability(c["ds"], k=ks, parity=label, modes=6, functions=0, check=False)
+        with pytest.MonkeyPatch.context() as mp:
+            mp.setattr(spectrum_module, "refined", _unrefined)
+            st = ektdae.stability(c["ds"], k=ks, parity=label, modes=6, functions=0, check=False)
         for k in ks:
             ours = p.eigenvalues(k)[:6]
             theirs = st.growth_rate.sel(k=k).values + 1j * st.frequency.sel(k=k).values

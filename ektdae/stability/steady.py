@@ -112,7 +112,7 @@ def rederived(steady: Steady) -> tuple[Steady | None, dict[str, np.ndarray], lis
     if system is None:
         return None, {}, failures
     ev, failures = reintegrated(system, steady.X, steady.Q, steady.p, n_out=N_OUT)
-    if ev.failure is not None:
+    if failures:  # not a solution with its p and Q: what it holds besides would differ only as a consequence
         return None, {}, failures
     profile, nu_bar = dense_profile(ev, steady.params, steady.R)
     h2 = float(steady.X[system.unknowns.index("h2")]) if steady.has_bed else 0.0
@@ -156,7 +156,7 @@ def _solve_branch(steady: Steady, claimed: str) -> tuple[str, list[str]]:
 
 def _refuse(where: str, failures: list[str]) -> None:
     if failures:
-        raise ValueError(f"{where} is not the steady solution its shooting unknowns give: {'; '.join(failures)}")
+        raise ValueError(f"{where} is not a steady solution as stored: {'; '.join(failures)}")
 
 
 def _available(steady: Steady, where: str) -> None:

@@ -173,7 +173,7 @@ def test_unknowns_that_do_not_solve_todays_model_are_refused(low_no_bed):
     X = np.array(low_no_bed.attrs["shooting_unknowns"], dtype=float)
     X[0] *= 1.01
     moved.attrs = dict(low_no_bed.attrs, shooting_unknowns=X)
-    with pytest.raises(ValueError, match="ds is not the steady solution its shooting unknowns give: shooting residual"):
+    with pytest.raises(ValueError, match="ds is not a steady solution as stored: shooting residual"):
         ektdae.stability(moved, k=0.1)
     other = low_no_bed.copy()
     other.attrs = dict(low_no_bed.attrs, model_hash="0000000000000000")
@@ -181,7 +181,7 @@ def test_unknowns_that_do_not_solve_todays_model_are_refused(low_no_bed):
         ektdae.stability(other, k=0.1)
     wrong_q = low_no_bed.copy()
     wrong_q["Q"] = low_no_bed["Q"] * (1 + 1e-6)
-    with pytest.raises(ValueError, match=r"its shooting unknowns give: re-integrated I\(R\) = "):
+    with pytest.raises(ValueError, match=r"as stored: re-integrated I\(R\) = "):
         ektdae.stability(wrong_q, k=0.1)
 
 

@@ -57,7 +57,7 @@ def test_an_untouched_file_keeps_its_verified_labels(low, family):
     ids=["branch", "h2", "nu_bar", "nu", "u", "has_bed"],
 )
 def test_an_edited_solve_is_refused_naming_what_was_edited(low, changes, named):
-    with pytest.raises(ValueError, match="^ds is not the steady solution its shooting unknowns give: ") as info:
+    with pytest.raises(ValueError, match="^ds is not a steady solution as stored: ") as info:
         ektdae.stability(_edited(low, **changes), k=[0.01])
     assert named in str(info.value)
 
@@ -91,7 +91,7 @@ def test_an_edited_trace_is_refused_naming_the_point(family, variable, point, ed
     values = bad[variable].values.copy()
     values[point] = edit(values[point])
     bad[variable] = (bad[variable].dims, values)
-    with pytest.raises(ValueError, match="^the trace is not the steady solution its shooting unknowns give: ") as info:
+    with pytest.raises(ValueError, match="^the trace is not a steady solution as stored: ") as info:
         ektdae.stability(bad, k=[0.0], check=False)
     assert named in str(info.value)
 

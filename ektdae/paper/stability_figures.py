@@ -19,7 +19,7 @@ import hashlib
 import numpy as np
 import xarray as xr
 
-from ..stability.plot import draw_eigenfunction, draw_growth, draw_map, draw_phase_speed
+from ..stability.plot import GROWTH_LABEL, draw_eigenfunction, draw_growth, draw_map, draw_phase_speed, legend
 from ..stability.verdict import verdict
 from .figures import Figure, Results, RunFailed
 from .runs import solve_run, trace_run
@@ -146,12 +146,12 @@ def _growth_figure(results: Results):
         name = f"{label} ({bed}, p = {float(st.attrs['p']):.3g})"
         draw_growth(a1, st, name, color)
         draw_phase_speed(a2, st, name, color)
-    a1.legend(fontsize=7)
-    a1.set_yscale("symlog", linthresh=1e-4)
-    a2.legend(fontsize=7)
+    legend(a1, fontsize=7)
+    legend(a2, fontsize=7)
     a1.grid(alpha=0.3)
     a2.grid(alpha=0.3)
-    fig.suptitle("Linear stability of the two flows at R = 14, Q = 150 (solid: symmetric, dashed: antisymmetric)")
+    fig.suptitle(r"Linear stability of the two flows at R = 14 d, Q = 150 $(g d)^{1/2} d$ (solid: symmetric, "
+                 "dashed: antisymmetric)")  # fmt: skip
     return fig
 
 
@@ -164,8 +164,8 @@ def _map_figure(results: Results):
         marks = {k: v for k, v in marks.items() if np.isfinite(v)}
     fig, ax = _pyplot().subplots(figsize=(7, 5), layout="constrained")
     mesh = draw_map(ax, st, "p", marks or None)
-    fig.colorbar(mesh, ax=ax, label=r"leading growth rate Re $\sigma$ (both parities)")
-    ax.set_title("R = 12 family: leading growth rate; black: neutral curve Re sigma = 0", fontsize=10)
+    fig.colorbar(mesh, ax=ax, label=GROWTH_LABEL + ", both parities")
+    ax.set_title("The R = 12 d family: leading growth rate over the wall pressure and the wavenumber", fontsize=10)
     return fig
 
 
@@ -183,7 +183,8 @@ def _modes_figure(results: Results):
         row[0].legend(fontsize=7)
         for ax in row:
             ax.grid(alpha=0.3)
-    fig.suptitle("Leading eigenfunctions at R = 14, Q = 150 (moduli, each scaled by its maximum)")
+    fig.suptitle(r"Leading eigenfunctions at R = 14 d, Q = 150 $(g d)^{1/2} d$ (moduli, each scaled by its maximum; "
+                 r"$\sigma$ in $(g/d)^{1/2}$)")  # fmt: skip
     return fig
 
 

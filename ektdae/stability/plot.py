@@ -95,6 +95,17 @@ def _mark_unresolved(ax, k: np.ndarray, values: np.ndarray, where: np.ndarray) -
                 UNRESOLVED_LABEL)  # fmt: skip
 
 
+def legend(ax, **kw) -> None:
+    """The axes' legend with the unresolved marker's entry last."""
+    handles, labels = ax.get_legend_handles_labels()
+    order = sorted(range(len(labels)), key=lambda i: labels[i] == UNRESOLVED_LABEL)
+    ax.legend([handles[i] for i in order], [labels[i] for i in order], **kw)
+
+
+#: The growth rates are drawn on a symlog scale, linear within +-GROWTH_LINEAR: they span 1e-3 ... 10 at once.
+GROWTH_LINEAR = 1e-4
+
+
 def draw_growth(ax, st: xr.Dataset, label: str = "", color=None, parities=None) -> None:
     """The leading growth rate against k, one line per parity; unresolved values marked."""
     k = st["k"].values
@@ -107,6 +118,7 @@ def draw_growth(ax, st: xr.Dataset, label: str = "", color=None, parities=None) 
         ax.plot(k, g, ls=ls, marker=m, ms=4, color=color or c, label=name)
         _mark_unresolved(ax, k, g, unresolved(st, par))
     ax.axhline(0.0, color="0.5", lw=0.8)
+    ax.set_yscale("symlog", linthresh=GROWTH_LINEAR)
     symlog_k(ax, k)
     ax.set_ylabel(GROWTH_LABEL)
 
@@ -152,8 +164,8 @@ def describe(st: xr.Dataset) -> str:
     bed = f"a bed of width h2 = {h2:.3g} d" if h2 > 0 else "no bed"
     branch = str(a.get("branch", "?"))
     branch = f"{branch} branch" if branch in ("low", "high") else f"branch {branch}"
-    return (f"{branch}, {bed}: R = {a.get('R')} d, Q = {float(a.get('Q', np.nan)):.4g} $(g d)^{{1/2}} d$, "
-            f"p = {float(a.get('p', np.nan)):.4g} $\\rho_s g d$; n = {a.get('n')}")  # fmt: skip
+    R, Q, p = (float(a.get(name, np.nan)) for name in ("R", "Q", "p"))
+    return f"{branch}, {bed}: R = {R:g} d, Q = {Q:.4g} $(g d)^{{1/2}} d$, p = {p:.4g} $\\rho_s g d$; n = {a.get('n')}"
 
 
 def family_marks(st: xr.Dataset, y: str = "p") -> dict[str, float]:
@@ -251,6 +263,6 @@ def plot_stability(st: xr.Dataset):
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2), layout="constrained")
     draw_growth(a1, st)
     draw_phase_speed(a2, st)
-    a1.legend(fontsize=8)
+    legend(a1, fontsize=8)
     fig.suptitle(describe(st), fontsize=10)
     return fig

@@ -143,3 +143,53 @@ def test_the_help_says_the_librarys_default_degree_and_range(capsys):
         main(["stability", "--help"])
     assert f"(default {api.DEFAULT_N})" in " ".join(capsys.readouterr().out.split())
 
+
+def _one_solution(k: np.ndarray, resolved: np.ndarray | None = None) -> xr.Dataset:
+    """A synthetic stability file of one solution: two modes per k, the first symmetric."""
+    g = np.stack([0.1 - k, -1.0 - k], axis=-1)
+    f = np.stack([-50.0 * k, 1.66 + 0 * k], axis=-1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        c = np.where(k[:, None] > 0, -f / np.where(k[:, None] > 0, k[:, None], 1.0), np.nan)
+    par = np.broadcast_to(np.array(["symmetric", "antisymmetric"]), g.shape)
+    data = {"growth_rate": (("k", "mode"), g), "frequency": (("k", "mode"), f), "phase_speed": (("k", "mode"), c),
+            "parity": (("k", "mode"), par)}  # fmt: skip
+    if resolved is not None:
+        data["resolved"] = (("k", "check"), resolved)
+        data["resolution_difference"] = (("k", "check"), np.where(resolved == 1, 1e-12, 0.3))
+    attrs = {"ektdae_kind": "stability", "R": 14.0, "p": 19.7, "Q": 150.0, "h2": 1.81, "branch": "high", "n": 32}
+    return xr.Dataset(data, coords={"k": k}, attrs=attrs)
+
+
+def test_a_plot_says_the_branch_and_units_and_marks_what_is_unresolved():
+    from ektdae.stability.plot import UNRESOLVED_LABEL
+
+    k = np.array([0.0, 1e-3, 0.01, 1.0])
+    resolved = np.ones((4, 2), dtype=np.int8)
+    resolved[3, 0] = 0  # the leading (symmetric) mode at k = 1
+    fig = plot_stability(_one_solution(k, resolved))
+    title = fig._suptitle.get_text()
+    assert "high branch" in title and "h2 = 1.81 d" in title and "R = 14 d" in title
+    growth, speed = fig.axes
+    assert "(g/d)^{1/2}" in growth.get_ylabel() and "(g d)^{1/2}" in speed.get_ylabel()
+    marks = [ln for ln in growth.get_lines() if ln.get_label() == UNRESOLVED_LABEL]
+    assert len(marks) == 1 and list(marks[0].get_xdata()) == [1.0]
+    # the antisymmetric oscillation's -Im sigma / k ~ 1/k: a symlog scale keeps the travelling modes readable
+    assert speed.get_yscale() == "symlog"
+
+
+def test_a_plot_of_k_0_alone_is_the_spectrum():
+    fig = plot_stability(_one_solution(np.array([0.0])))
+    assert len(fig.axes) == 1  # no phase-speed panel: there is none at k = 0
+    ax = fig.axes[0]
+    assert "frequency" in ax.get_xlabel() and "k = 0" in ax.get_title()
+    assert [len(ln.get_xdata()) for ln in ax.get_lines() if ln.get_label() in ("symmetric", "antisymmetric")] == [1, 1]
+
+
+def test_the_map_has_a_legend_and_one_size_of_p_labels():
+    fig = plot_stability(_family())
+    ax = fig.axes[0]
+    assert any("neutral curve" in t.get_text() for t in ax.get_legend().get_texts())
+    assert {"fold (p = 2)", "bed onset (p = 4)"} <= {t.get_text() for t in ax.get_legend().get_texts()}
+    sizes = {t.get_fontsize() for t in ax.get_yticklabels(which="both") if t.get_text()}
+    assert len(sizes) == 1
+

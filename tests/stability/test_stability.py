@@ -234,3 +234,17 @@ def test_the_verdict_rests_on_resolved_modes():
     assert verdict_at_k(np.array([-4.0]), None) == "stable"  # no estimate asked for: the least stable mode alone
     assert verdict_at_k(np.array([1e-10]), np.array([1e-10]), np.array([1e-10])) == "neutral"
 
+
+def test_a_finer_resolution_is_never_less_accurate(high_bed):
+    """|sigma(n) - sigma(1.5 n)| at k = 0.01 on the high branch, antisymmetric (the modes where LAPACK's QR error,
+    ~ eps |M| with |M| ~ n^4, made the difference grow with n: 2.6e-8 at n = 32, 5.8e-8 at 48 unrefined) does not
+    grow with n beyond the estimate's absolute tolerance (docs/stability.md, "Resolution": measured to n = 200)."""
+    from ektdae.stability.verdict import RESOLVED_ATOL
+
+    diffs = []
+    for n in (24, 32, 48):
+        st = ektdae.stability(high_bed, k=[0.01], n=n, parity="antisymmetric", modes=3, functions=0)
+        diffs.append(float(st["resolution_difference"].max()))
+    for i in range(1, len(diffs)):
+        assert diffs[i] <= max(min(diffs[:i]), RESOLVED_ATOL), diffs
+

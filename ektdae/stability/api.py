@@ -15,7 +15,7 @@ from ..results.dataset import KIND_SOLVE, KIND_TRACE, annotate, base_attrs, clea
 from .base import DEGREE_LADDER, MIN_DEGREE, SMOOTH_TOL, BaseState, base_state
 from .operator import FIELDS, PARITIES
 from .polynomial import OperatorPolynomial
-from .spectrum import dense_modes, eigenfunctions, mass_content, one_blas_thread, with_vectors
+from .spectrum import INVERSE_ITERATIONS, dense_modes, eigenfunctions, mass_content, one_blas_thread, with_vectors
 from .steady import Steady, steady_of, steady_points
 from .verdict import resolved, verdict_at_k
 
@@ -31,7 +31,8 @@ N_MIN, N_MAX = 8, 96
 #: results (`ektdae.paper.stability_figures`), so that a change of them is never mistaken for the old results.
 DISCRETISATION = (
     f"chebyshev n={DEFAULT_N}; collisional pieces q n for (q, limit) in {DEGREE_LADDER} where the base state's "
-    f"degree above {SMOOTH_TOL:g} is <= limit n, at least {MIN_DEGREE}; the bed n"
+    f"degree above {SMOOTH_TOL:g} is <= limit n, at least {MIN_DEGREE}; the bed n; the kept eigenvalues refined "
+    f"by {INVERSE_ITERATIONS} two-sided inverse iterations (spectrum.refined)"
 )
 #: The least stable eigenvalues compared between n and 1.5 n (the convergence estimate).
 CHECKED_MODES = 5
@@ -248,6 +249,63 @@ def _annotate(ds: xr.Dataset) -> xr.Dataset:
     return annotate(ds)
 
 
+def _kind(ds) -> str:
+    if not isinstance(ds, xr.Dataset):
+        raise ValueError(f"ds must be an xarray.Dataset from ektdae.solve or ektdae.trace, not {type(ds).__name__}")
+    kind = ds.attrs.get("ektdae_kind")
+    if kind not in (KIND_SOLVE, KIND_TRACE):
+        raise ValueError(f"ds is not a steady solution or a family (ektdae_kind = {kind!r})")
+    return kind
+
+
+def _counts_and_switches(**given) -> None:
+    """modes >= 1, functions >= 0, jobs >= 1 integers; check and progress True or False (ValueError naming it)."""
+    for name, lo in (("modes", 1), ("functions", 0), ("jobs", 1)):
+        v = given[name]
+        if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < lo:
+            raise ValueError(f"{name} = {v!r} must be an integer >= {lo}")
+    for name in ("check", "progress"):
+        if not isinstance(given[name], bool | np.bool_):
+            raise ValueError(f"{name} = {given[name]!r} must be True or False")
+
+
+def _run(steadies: list[Steady], args: tuple, jobs: int, shown: bool) -> list[dict]:
+    """`_analyse` of every steady solution (over `jobs` processes), with a bar per point where shown."""
+    results = []
+    with bar(len(steadies), desc=f"stability R={steadies[0].R:g}", unit="point", enabled=shown) as pb:
+        if jobs > 1 and len(steadies) > 1:
+            with ProcessPoolExecutor(max_workers=jobs) as pool:
+                for r in pool.map(_analyse, steadies, *[[a] * len(steadies) for a in args]):
+                    results.append(r)
+                    pb.update(1)
+        else:
+            for s_ in steadies:
+                results.append(_analyse(s_, *args))
+                pb.update(1)
+    return results
+
+
+def _attrs(kind: str, s0: Steady, n: int, check: bool, method: str, parities, results, seconds: float) -> dict:
+    attrs = base_attrs(KIND_STABILITY)
+    attrs.update(param_attrs(s0.params))
+    attrs.update(
+        {
+            "base_kind": kind,
+            "R": s0.R,
+            "n": n,
+            "n_fine": int(math.ceil(1.5 * n)) if check else 0,
+            "method": method,
+            "modes_found": MODES_FOUND[method],
+            "parities": ",".join(parities),
+            "pieces": ",".join(str(r["pieces"]) for r in results),
+            "degrees": ",".join(r["degrees"] for r in results),
+            "discretisation": DISCRETISATION,
+            "wall_time_s": seconds,
+        }
+    )
+    return attrs
+
+
 def stability(
     ds: xr.Dataset,
     k: complex | Sequence[complex] = (0.0, 1e-3, 1e-2, 1e-1, 1.0),
@@ -303,64 +361,22 @@ def stability(
     >>> bool(abs(st.growth_rate.sel(k=0.0).max()) < 1e-8)  # the mass mode: neutral at k = 0
     True
     """
-    ks = _wavenumbers(k)
-    n = _resolution(n)
-    parities = _parities(parity)
-    for name, v, lo in (("modes", modes, 1), ("functions", functions, 0), ("jobs", jobs, 1)):
-        if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < lo:
-            raise ValueError(f"{name} = {v!r} must be an integer >= {lo}")
-    for name, v in (("check", check), ("progress", progress)):
-        if not isinstance(v, bool | np.bool_):
-            raise ValueError(f"{name} = {v!r} must be True or False")
-    check = bool(check)
-    functions = min(functions, modes)
-    if not isinstance(ds, xr.Dataset):
-        raise ValueError(f"ds must be an xarray.Dataset from ektdae.solve or ektdae.trace, not {type(ds).__name__}")
-    kind = ds.attrs.get("ektdae_kind")
-    if kind not in (KIND_SOLVE, KIND_TRACE):
-        raise ValueError(f"ds is not a steady solution or a family (ektdae_kind = {kind!r})")
+    ks, n, parities, kind = _wavenumbers(k), _resolution(n), _parities(parity), _kind(ds)
+    _counts_and_switches(modes=modes, functions=functions, jobs=jobs, check=check, progress=progress)
+    check, functions = bool(check), min(functions, modes)
     method = method or "dense"
     if method != "dense":
         raise ValueError(f"method = {method!r} must be 'dense' (or None)")
     t0 = time.perf_counter()
     steadies = [steady_of(ds)] if kind == KIND_SOLVE else steady_points(ds, progress=progress)
-    args = (ks, n, parities, modes, functions, check)
-    shown = progress and kind == KIND_TRACE
-    with bar(len(steadies), desc=f"stability R={steadies[0].R:g}", unit="point", enabled=shown) as pb:
-        if jobs > 1 and len(steadies) > 1:
-            with ProcessPoolExecutor(max_workers=jobs) as pool:
-                results = []
-                for r in pool.map(_analyse, steadies, *[[a] * len(steadies) for a in args]):
-                    results.append(r)
-                    pb.update(1)
-        else:
-            results = []
-            for s_ in steadies:
-                results.append(_analyse(s_, *args))
-                pb.update(1)
+    results = _run(steadies, (ks, n, parities, modes, functions, check), jobs, progress and kind == KIND_TRACE)
     per_point = [xr.Dataset(_variables(r, ks, modes, functions, check)) for r in results]
     out = per_point[0] if kind == KIND_SOLVE else xr.concat(per_point, dim="point")
     out = out.assign_coords(k=ks, mode=np.arange(modes), lead=np.arange(functions), y=results[0]["y"])
     if check:
         out = out.assign_coords(check=np.arange(min(CHECKED_MODES, modes)))  # modes < 5: the modes there are
-    attrs = base_attrs(KIND_STABILITY)
+    attrs = _attrs(kind, steadies[0], n, check, method, parities, results, time.perf_counter() - t0)
     s0 = steadies[0]
-    attrs.update(param_attrs(s0.params))
-    attrs.update(
-        {
-            "base_kind": kind,
-            "R": s0.R,
-            "n": n,
-            "n_fine": int(math.ceil(1.5 * n)) if check else 0,
-            "method": method,
-            "modes_found": MODES_FOUND[method],
-            "parities": ",".join(parities),
-            "pieces": ",".join(str(r["pieces"]) for r in results),
-            "degrees": ",".join(r["degrees"] for r in results),
-            "discretisation": DISCRETISATION,
-            "wall_time_s": time.perf_counter() - t0,
-        }
-    )
     if kind == KIND_SOLVE:
         attrs.update({"p": s0.p, "Q": s0.Q, "nu_bar": s0.nu_bar, "h2": s0.h2, "branch": s0.branch})
     else:

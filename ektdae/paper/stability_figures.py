@@ -162,7 +162,7 @@ def _map_figure(results: Results):
     if tr is not None:
         marks = {"fold": float(tr["p_fold"]), "bed onset": float(tr["p_onset"])}
         marks = {k: v for k, v in marks.items() if np.isfinite(v)}
-    fig, ax = _pyplot().subplots(figsize=(7, 5), layout="constrained")
+    fig, ax = _pyplot().subplots(figsize=(7, 5.6), layout="constrained")
     mesh = draw_map(ax, st, "p", marks or None)
     fig.colorbar(mesh, ax=ax, label=GROWTH_LABEL + ", both parities")
     ax.set_title("The R = 12 d family: leading growth rate over the wall pressure and the wavenumber", fontsize=10)

@@ -222,8 +222,8 @@ def draw_map(ax, st: xr.Dataset, y: str = "p", marks: dict[str, float] | None = 
     for (name, val), ls in zip((marks or family_marks(st, y)).items(), (":", "-."), strict=False):
         ax.axhline(val, color="k", ls=ls, lw=1.2)
         handles.append(Line2D([], [], color="k", ls=ls, lw=1.2, label=f"{name} ({y} = {val:.4g})"))
-    if handles:
-        ax.legend(handles=handles, fontsize=8, loc="upper left", framealpha=0.85)
+    if handles:  # below the map: inside it would hide a corner of it
+        ax.legend(handles=handles, fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2, frameon=False)
     return mesh
 
 
@@ -247,10 +247,11 @@ def plot_stability(st: xr.Dataset):
     plt = _pyplot()
     a = st.attrs
     if "point" in st.dims:
-        fig, ax = plt.subplots(figsize=(7, 5), layout="constrained")
+        fig, ax = plt.subplots(figsize=(7, 5.6), layout="constrained")
         mesh = draw_map(ax, st)
         fig.colorbar(mesh, ax=ax, label=GROWTH_LABEL + ", both parities")
-        ax.set_title(f"stability of the family at R = {a.get('R')} d ({st.sizes['point']} points, n = {a.get('n')})",
+        R = float(a.get("R", np.nan))
+        ax.set_title(f"stability of the family at R = {R:g} d ({st.sizes['point']} points, n = {a.get('n')})",
                      fontsize=10)  # fmt: skip
         return fig
     k = st["k"].values

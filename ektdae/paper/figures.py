@@ -72,6 +72,8 @@ FIG08 = (solve_run(14, 150, "low"), solve_run(14, 150, "high"))
 FAMILY = tuple(trace_run(R) for R in R_FAMILY)
 FIG09 = tuple(trace_run(20.0, e_n=e) for e in E_N_CASES)
 FIG10 = tuple(solve_run(20, Q, **MAT_51) for Q, _ in SECTION_51)
+#: the same flows at the limit of the interface offset (eps_i = 0, docs/model.md), drawn dashed beside them
+FIG10_LIMIT = tuple(solve_run(20, Q, eps_i=0.0, **MAT_51) for Q, _ in SECTION_51)
 FIG11 = (solve_run(15, 105, **MAT_51), solve_run(20, 105, **MAT_51)) + tuple(
     trace_run(R, **MAT_51) for R in (15.0, 20.0)
 )
@@ -194,8 +196,17 @@ def uv_profiles(dss: list[xr.Dataset], labels: list[str], title: str):
 
 def _fig10(results: Results):
     dss = [results.need(r) for r in FIG10]
+    eps_i = dss[0].attrs["param_eps_i"]
     labels = [f"Q = {Q:g}: nu_bar = {float(d.nu_bar):.4f}" for (Q, _), d in zip(SECTION_51, dss, strict=True)]
-    return uv_profiles(dss, labels, "Figure 10: R = 20, mu = 0.5, e_n = 0.7, k_n = 1.2e6")
+    fig = uv_profiles(dss, labels, f"Figure 10: R = 20, mu = 0.5, e_n = 0.7, k_n = 1.2e6; solid eps_i = {eps_i:g}, "
+                      "dashed the limit eps_i -> 0")  # fmt: skip
+    colors = _colors()
+    for i, run in enumerate(FIG10_LIMIT):
+        ds = results.need(run)
+        R = ds.attrs["R"]
+        for ax, v in zip(fig.axes, (ds["u"].values / math.sqrt(R), ds["nu"].values), strict=True):
+            ax.plot(ds["r"].values, v, color=colors[i % len(colors)], lw=1.0, ls="--")
+    return fig
 
 
 def _mu_index(run: Run) -> int:
@@ -294,7 +305,7 @@ FIGURES: dict[str, Figure] = {
         _profiles(FIG08, ["low", "high"], "Figure 8: Q = 150, R = 14"),
     ),
     "9": Figure("pressure against Q for three e_n", FIG09, _fig09),
-    "10": Figure("section 5.1 profiles", FIG10, _fig10),
+    "10": Figure("section 5.1 profiles", FIG10 + FIG10_LIMIT, _fig10),
     "11": Figure("shear stress, p/R and h1 for mu = 0.5", FIG11, _fig11),
     "12": Figure("families for three k_n", FIG12, _fig12),
     "13": Figure("profiles at Q = 600, R = 20, three k_n", FIG13, _fig13),

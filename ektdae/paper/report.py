@@ -13,7 +13,7 @@ import xarray as xr
 from ..model.params import Params
 from ..results.dataset import params_of
 from ..results.files import write_text
-from .figures import FAMILY, FIG02, FIG08, FIG09, FIG10, VARIANT_51, VARIANT_FAMILIES, Results
+from .figures import FAMILY, FIG02, FIG08, FIG09, FIG10, FIG10_LIMIT, VARIANT_51, VARIANT_FAMILIES, Results
 from .runs import E_N_CASES, MAT_51, MU_CASES, R_FAMILY, SECTION_51, VARIANTS, solve_run
 from .stability_figures import stability_section
 from .validation import report_section as validation_section
@@ -104,24 +104,43 @@ def _critical_volume_fraction(results: Results) -> Section:
     return Section(lines)
 
 
+def _limit_cells(lim, ref: float) -> dict[str, str]:
+    """The table cells of a flow at the limit of the offset ("failed" where its run failed)."""
+    if lim is None:
+        return dict.fromkeys(("nu_bar", "difference", "h2", "p", "pressure_jump", "offset"), "failed")
+    return {
+        "nu_bar": f"{float(lim.nu_bar):.4f}",
+        "difference": f"{float(lim.nu_bar) - ref:+.4f}",
+        "h2": f"{float(lim.h2):.3f}",
+        "p": f"{float(lim.p):.3f}",
+        "pressure_jump": f"{float(lim.pressure_jump):.3f}",
+        "offset": f"{float(lim.interface_offset):.3g}",
+    }
+
+
 def _section_51(results: Results) -> Section:
     r10 = [results.get(r) for r in FIG10]
     if not all(d is not None for d in r10):
         return Section()
     eps_i = params_of(r10[0]).eps_i
-    lines = ["", f"## Section 5.1 (figure 10): R = 20, mu = 0.5, e_n = 0.7, k_n = 1.2e6, eps_i = {eps_i:g}", ""]
+    limit = [results.get(r) for r in FIG10_LIMIT]
+    lines = ["", "## Section 5.1 (figure 10): R = 20, mu = 0.5, e_n = 0.7, k_n = 1.2e6", ""]
     lines += [
-        _row(["Q", "paper nu_bar", "ektdae nu_bar", "difference", "h2", "p", "pressure jump"]),
-        "|---|---|---|---|---|---|---|",
-    ]
-    for (Q, ref), d in zip(SECTION_51, r10, strict=True):
+        _row(["Q", "paper nu_bar", f"nu_bar, eps_i = {eps_i:g}", "nu_bar, eps_i -> 0", "difference (limit - paper)",
+              "h2", "h2 (limit)", "p", "p (limit)", "pressure jump", "jump (limit)", "the limit's offset"]),
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]  # fmt: skip
+    for (Q, ref), d, lim in zip(SECTION_51, r10, limit, strict=True):
         nb = float(d.nu_bar)
-        cells = [f"{Q:g}", ref, f"{nb:.4f}", f"{nb - ref:+.4f}", f"{float(d.h2):.3f}", f"{float(d.p):.3f}"]
-        lines.append(_row([*cells, f"{float(d.pressure_jump):.3f}"]))
+        at = _limit_cells(lim, ref)
+        cells = [f"{Q:g}", ref, f"{nb:.4f}", at["nu_bar"], at["difference"], f"{float(d.h2):.3f}", at["h2"]]
+        cells += [f"{float(d.p):.3f}", at["p"], f"{float(d.pressure_jump):.3f}", at["pressure_jump"], at["offset"]]
+        lines.append(_row(cells))
     lines += [
         "",
-        "The paper does not state its interface offset eps_i; ours is the documented default (docs/model.md",
-        "gives the eps_i dependence). No closure was adjusted to match.",
+        f"The paper does not state its interface offset eps_i; eps_i = {eps_i:g} is the documented default, and",
+        "eps_i -> 0 is the limit of the offset family: the bed surface's collisional side on the singular line of",
+        "(3.11), at the offset the state itself sets (the last column; docs/model.md). No closure was adjusted.",
     ]
     bed = (
         "every section 5.1 case has a bed",

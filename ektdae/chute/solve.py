@@ -77,9 +77,34 @@ def solve_chute(
         ) from exc
 
 
+#: Below this offset a cold solve first solves the limit (eps_i = 0) of the same flow: the offset family ends at
+#: the limit's own offset, 3e-7 to 1.2e-6 on the paper's flows (docs/model.md), and a solve asked below it would
+#: search for a solution that does not exist (minutes); above it, the limit is the warm start.
+NEAR_THE_FLOOR = 3e-6
+
+
+def _below_the_floor(R, condition, params, branch, segments, tol):
+    """For a cold solve at a small offset: the limit of the same flow as its warm start (a Record), after a
+    SolveError(reason="singular_line") naming the smallest offset where eps_i lies below the limit's own."""
+    limit = solve_chute(R, condition.value if condition.kind == "Q" else None,
+                        condition.value if condition.kind == "p" else None, params.replace(eps_i=0.0), branch,
+                        segments=segments, tol=tol)  # fmt: skip
+    floor = float(limit["interface_offset"].values) if bool(int(limit["has_bed"].values)) else 0.0
+    if params.eps_i <= floor:
+        raise SolveError(
+            f"eps_i = {params.eps_i:g} is below the smallest interface offset this flow admits, {floor:.3g}: there "
+            "the bed surface's collisional side reaches the singular line of (3.11) (docs/model.md); use eps_i above "
+            f"{floor:.3g}, or eps_i = 0 for the limit",
+            reason="singular_line",
+        )
+    return limit
+
+
 def _solve(R, condition, params, branch, guess, segments, tol, t0) -> Record:
     asked = branch if condition.kind == "Q" else P_GIVEN
     found = None
+    if guess is None and 0.0 < params.eps_i < NEAR_THE_FLOOR:
+        guess = _below_the_floor(R, condition, params, branch, segments, tol).to_dataset()
     if guess is not None:
         found = _warm_start(guess, R, condition, params, tol, segments, asked)
     if found is None:

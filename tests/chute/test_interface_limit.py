@@ -197,3 +197,13 @@ def test_stability_of_a_bed_at_the_limit_is_refused_with_its_reason():
     ds = ektdae.solve(14, Q=150, params=Params(eps_i=0.0))
     with pytest.raises(ValueError, match="limit of the interface offset"):
         ektdae.stability(ds, k=[0.0], check=False)
+
+
+def test_an_offset_below_the_floor_is_refused_naming_the_floor():
+    """eps_i below the limit's own offset (3.81e-7 at R = 14, Q = 150): no solution exists; the solve says so with
+    the smallest offset this flow admits (the limit solve it made first), instead of searching for minutes."""
+    with pytest.raises(SolveError, match=r"eps_i = 3e-07 is below the smallest interface offset .* 3\.8\de-07") as e:
+        ektdae.solve(14, Q=150, params=Params(eps_i=3e-7))
+    assert e.value.reason == "singular_line"
+    ok = ektdae.solve(14, Q=150, params=Params(eps_i=5e-7))  # above it: solved, from the limit as its start
+    assert ok.attrs["start"].startswith("warm") and float(ok.interface_offset) == 5e-7

@@ -153,9 +153,14 @@ SUMMARIES = {
 }
 
 
+#: the markers around the table and its runs in RESULTS.md
+SUMMARY_START, SUMMARY_END = "<!-- the table -->", "<!-- end of the table -->"
+
+
 def summary(merged: dict) -> list[str]:
     """The one table of RESULTS.md, then the runs it comes from."""
     lines = [
+        SUMMARY_START,  # docs/performance.md includes what lies between the two markers
         "| what | wall (s) | process (s) | work | run |",
         "|---|---|---|---|---|",
     ]
@@ -171,7 +176,7 @@ def summary(merged: dict) -> list[str]:
         "|---|---|---|---|---|---|",
     ]
     lines += [run_row(name, sec) for name, sec in merged.items()]
-    return lines
+    return lines + [SUMMARY_END]
 
 
 def startup_table(sec: dict) -> list[str]:

@@ -89,7 +89,7 @@ NOT_DIARY = [
     "the round-off of the logarithms; rounded to 6 digits; a netCDF round trip; a second round of bisection",
     "main() called in a Python session changes nothing; pytest's session fixtures; scope='session'",
     "the extension modules load in 2 ms; load_callbacks(Params()); the loaded kernels",
-    "`X[1:10]` and `a[:, 12:30]`",
+    "`X[1:10]`, `a[:, 12:30]` and `a[12:30, :]`",
     "the leading mode of the lead-in; the mode 0 at k = 0",
     "## 5. Tests",
     "Alternatives considered: complex64 eigenvalues (no faster: 0.39 s against 0.39 s).",

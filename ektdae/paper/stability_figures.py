@@ -220,11 +220,12 @@ def stability_section(results: Results) -> list[str]:
             diff = float(st["resolution_difference"].values[ik, 0]) if "resolution_difference" in st else 0.0
             conv = "yes" if "converged" not in st or int(st["converged"].values[ik]) else f"no ({diff:.1g})"
             speed = "-" if not np.isfinite(c) else f"{c:.5g}"
+            said = str(st["verdict"].values[ik]) if "verdict" in st else verdict(g, diff)  # (older files: from g)
             L.append(f"| {head} | {k:g} | {g:.6g} | {speed} | {st.parity.values[ik, 0]} | "
-                     f"{stable_word(g, diff)} | {conv} |")  # fmt: skip
+                     f"{stable_word(said)} | {conv} |")  # fmt: skip
     return L
 
 
-def stable_word(g: float, uncertainty: float = 0.0) -> str:
-    """The REPORT's 'stable' column: yes, no (grows), neutral (within the convergence estimate)."""
-    return {"unstable": "no (grows)", "stable": "yes"}.get(verdict(g, uncertainty), verdict(g, uncertainty))
+def stable_word(said: str) -> str:
+    """The REPORT's 'stable' column from a verdict (`stability.verdict`): yes, no (grows), neutral, unresolved."""
+    return {"unstable": "no (grows)", "stable": "yes"}.get(said, said)

@@ -108,3 +108,14 @@ def test_a_stored_spectrum_of_another_discretisation_is_never_reused(monkeypatch
     monkeypatch.setattr(api, "DISCRETISATION", api.DISCRETISATION.replace("n=32", "n=24"))
     after = [j.key for j in sf._jobs(["stability-map"], res)], sf._branch_key(sf.HIGH)
     assert set(after[0]).isdisjoint(before[0]) and after[1] != before[1]
+
+
+def test_the_report_says_unresolved_where_the_spectrum_does(results):
+    """The REPORT's 'stable' column is the spectrum's verdict: 'unresolved' where n and 1.5 n disagree (it read
+    'yes' from the growth rate's sign alone)."""
+    st = results.stability["low"]
+    words = np.where(K == 1.0, "unresolved", np.where(st.growth_rate[:, 0] > 0, "unstable", "stable"))
+    results.stability["low"] = st.assign(verdict=("k", words))
+    rows = [ln.split("|")[1:-1] for ln in sf.stability_section(results) if ln.startswith("| low")]
+    stable = {float(r[1]): r[5].strip() for r in rows}
+    assert stable[1.0] == "unresolved" and stable[0.01] == "yes"

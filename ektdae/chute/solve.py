@@ -90,7 +90,7 @@ def _below_the_floor(R, condition, params, branch, segments, tol):
                         condition.value if condition.kind == "p" else None, params.replace(eps_i=0.0), branch,
                         segments=segments, tol=tol)  # fmt: skip
     floor = float(limit["interface_offset"].values) if bool(int(limit["has_bed"].values)) else 0.0
-    if params.eps_i <= floor:
+    if params.eps_i < floor:
         raise SolveError(
             f"eps_i = {params.eps_i:g} is below the smallest interface offset this flow admits, {floor:.3g}: there "
             "the bed surface's collisional side reaches the singular line of (3.11) (docs/model.md); use eps_i above "

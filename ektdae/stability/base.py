@@ -106,6 +106,18 @@ def _finite(name: str, value: float) -> float:
     return v
 
 
+def refuse_the_limit(steady: Steady, where: str) -> None:
+    """A bed at the limit of the interface offset (eps_i = 0) has no spectrum here (ValueError, docs/stability.md)."""
+    if steady.has_bed and steady.params.eps_i == 0:
+        # the limit surface sits next to the singular line of (3.11): the layer next to it, in which nu' grows like
+        # 1/(singular ratio), is not resolved by the collocation (at R = 14, Q = 150: two spurious eigenvalues
+        # ~1e12 and the kinematic wave 0.4 % off dQ/dM; graded pieces in the layer made it worse)
+        raise ValueError(
+            f"{where} has a bed at the limit of the interface offset (eps_i = 0): its linear stability is not "
+            "available (docs/stability.md); a fully collisional flow's is, and a bed's at eps_i > 0"
+        )
+
+
 def verified(steady: Steady, model_hash: object, where: str) -> Steady:
     """The steady solution, once it is shown to be one of today's model (ValueError naming what fails): it was
     computed with today's kernels of its model (the recorded model hash), and its shooting unknowns,
@@ -120,14 +132,7 @@ def verified(steady: Steady, model_hash: object, where: str) -> Steady:
     _, failures = reintegrated(steady.system(), steady.X, steady.Q, steady.p)
     if failures:
         raise ValueError(f"{where} is not a steady solution of its model: {'; '.join(failures)}")
-    if steady.has_bed and steady.params.eps_i == 0:
-        # the limit surface sits next to the singular line of (3.11): a layer in which nu' ~ 1/(singular ratio)
-        # that the collocation does not resolve, and a surface condition (the singular ratio held, not nu) that the
-        # operator does not linearise (docs/stability.md, "The interface offset")
-        raise ValueError(
-            f"{where} has a bed at the limit of the interface offset (eps_i = 0): its linear stability is not "
-            "available (docs/stability.md); a fully collisional flow's is, and a bed's at eps_i > 0"
-        )
+    refuse_the_limit(steady, where)
     return steady
 
 

@@ -207,3 +207,4 @@ def test_an_offset_below_the_floor_is_refused_naming_the_floor():
     assert e.value.reason == "singular_line"
     ok = ektdae.solve(14, Q=150, params=Params(eps_i=5e-7))  # above it: solved, from the limit as its start
     assert ok.attrs["start"].startswith("warm") and float(ok.interface_offset) == pytest.approx(5e-7, rel=1e-12)
+

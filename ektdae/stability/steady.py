@@ -159,12 +159,12 @@ def _refuse(where: str, failures: list[str]) -> None:
         raise ValueError(f"{where} is not a steady solution as stored: {'; '.join(failures)}")
 
 
-def _available(steady: Steady, where: str) -> None:
-    """A bed at the limit of the interface offset has no spectrum here (ValueError saying so)."""
+def refuse_the_limit(steady: Steady, where: str) -> None:
+    """A bed at the limit of the interface offset (eps_i = 0) has no spectrum here (ValueError, docs/stability.md)."""
     if steady.has_bed and steady.params.eps_i == 0:
-        # the limit surface sits next to the singular line of (3.11): a layer in which nu' ~ 1/(singular ratio)
-        # that the collocation does not resolve, and a surface condition (the singular ratio held, not nu) that the
-        # operator does not linearise (docs/stability.md, "The interface offset")
+        # the limit surface sits next to the singular line of (3.11): the layer next to it, in which nu' grows like
+        # 1/(singular ratio), is not resolved by the collocation (at R = 14, Q = 150: two spurious eigenvalues
+        # ~1e12 and the kinematic wave 0.4 % off dQ/dM; graded pieces in the layer made it worse)
         raise ValueError(
             f"{where} has a bed at the limit of the interface offset (eps_i = 0): its linear stability is not "
             "available (docs/stability.md); a fully collisional flow's is, and a bed's at eps_i > 0"
@@ -219,7 +219,7 @@ def steady_of(ds: xr.Dataset) -> Steady:
         branch, found = _solve_branch(steady, stored.branch)
         failures += found
     _refuse("ds", failures)
-    _available(steady, "ds")
+    refuse_the_limit(steady, "ds")
     return replace(steady, branch=branch)
 
 
@@ -295,5 +295,5 @@ def steady_points(tr: xr.Dataset, progress: bool = False) -> list[Steady]:
         problems = [*problems[:NAMED_POINTS], f"and {len(problems) - NAMED_POINTS} more"]
     _refuse("the trace", problems)
     for i, steady in enumerate(out):
-        _available(steady, f"the trace's point {i}")
+        refuse_the_limit(steady, f"the trace's point {i}")
     return out

@@ -110,7 +110,8 @@ def test_processes_on_one_fresh_cache_build_once_and_load_without_numba(tmp_path
     the other waits on the lock, then imports it without importing numba at all. The build itself is the
     extension this test process built or loaded (its real build is the first solve's on an empty cache)."""
     assert compile_region(region_kernels(BED, PRM), BED, ahead_of_time=True).ahead_of_time
-    built = next(kernel_cache_dir().glob(f"ektdae_jit_bed_bed_*{aot.SUFFIX}{aot._EXT}"))
+    # the newest: a cache that outlived a change of the kernels also holds the extensions of their earlier digests
+    built = max(kernel_cache_dir().glob(f"ektdae_jit_bed_bed_*{aot.SUFFIX}{aot._EXT}"), key=lambda f: f.stat().st_mtime)
     code = _COMPILE_BED.format(built=str(built), ext_name=built.name)
     env = {**os.environ, "EKTDAE_CACHE_DIR": str(tmp_path)}
     env.pop(aot.ENV_SWITCH, None)

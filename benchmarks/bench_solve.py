@@ -13,6 +13,7 @@ residual_evaluations: the multiple shooting only) are kept beside them.
 The solve_bvp trace follows the wall pressures of `ektdae.trace(R=12)` (collocation.py), each point from
 the previous point's mesh and solution, and compares p, Q and nu_bar per point with the trace.
 --quick: the cold and warm solves given p only, and the first points of the collocation trace.
+--smoke: the same paths on a tiny chute (R = 5, a 4-point trace, 2 collocation points): that they run.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ import time
 
 import numpy as np
 import xarray as xr
-from common import Counter, floor_per_call, machine, timed, write_section
+from common import SMOKE, Counter, floor_per_call, machine, timed, write_section
 
 import ektdae
 from ektdae.engine import integrate as ig
@@ -148,7 +149,11 @@ def collocation_trace(tr, R: float, row_ektdae: dict, n_points: int | None, tol:
     return row
 
 
-def main(quick: bool = False) -> None:
+#: --smoke: (R, cold p, warm p, trace points, collocation points)
+SMOKE_CASE = (5.0, 2.0, 2.1, 4, 2)
+
+
+def main(quick: bool = False, smoke: bool = False) -> None:
     for region in ig.REGIONS:  # load the compiled callbacks: their load is in the fresh processes
         ig.compile_region(ig.region_kernels(region, Params()), region)
     # xarray imports its duck-array modules (dask, ~0.2 s) when the first Dataset is made: once per process,
@@ -163,8 +168,10 @@ def main(quick: bool = False) -> None:
         rows.append(r)
         return out
 
-    cold_p = run("cold p", lambda: ektdae.solve(R=20, p=10.0), R=20, p=10.0)
-    run("warm p", lambda: ektdae.solve(R=20, p=10.5, guess=cold_p), R=20, p=10.5, guess="cold p")
+    quick = quick or smoke
+    R, p_cold, p_warm, trace_points, colloc_points = SMOKE_CASE if smoke else (20.0, 10.0, 10.5, None, 5)
+    cold_p = run("cold p", lambda: ektdae.solve(R=R, p=p_cold), R=R, p=p_cold)
+    run("warm p", lambda: ektdae.solve(R=R, p=p_warm, guess=cold_p), R=R, p=p_warm, guess="cold p")
     if not quick:
         high = run(
             "cold Q high (bed)", lambda: ektdae.solve(R=14, Q=150.0, branch="high"), R=14, Q=150.0, branch="high"
@@ -191,10 +198,12 @@ def main(quick: bool = False) -> None:
             r["cold_same_case_process_s"] = proc
             r["rel_diff_vs_cold"] = max(abs(r[k] / float(ds[k]) - 1.0) for k in ("p", "Q", "nu_bar"))
             print(f"  {name}: vs a cold solve of the same case {r['rel_diff_vs_cold']:.2e}; cold {proc:.2f} s")
-    tr12 = run("trace R=12", lambda: ektdae.trace(R=12), R=12)
+    R_trace = SMOKE_CASE[0] if smoke else 12.0
+    more = {} if trace_points is None else {"max_points": trace_points}
+    tr12 = run(f"trace R={R_trace:g}", lambda: ektdae.trace(R=R_trace, **more), R=R_trace, **more)
     if not quick:
         run("trace R=20", lambda: ektdae.trace(R=20), R=20)
-    r12 = next(x for x in rows if x["case"] == "trace R=12")
+    r12 = next(x for x in rows if x["case"] == f"trace R={R_trace:g}")
     # the tolerance solve_bvp needs: its own (1e-6, the test's), then looser ones on the same points; the
     # node loops in Python (the test's formulation) and compiled (numba, the package's compiled kernels)
     import collocation
@@ -202,7 +211,7 @@ def main(quick: bool = False) -> None:
     (kernels_c, _), _, compile_s = timed(lambda: (collocation.compiled_kernels(), None))
     for kernels, label in ((collocation.PYTHON, "Python"), (kernels_c, "numba")):
         for tol in (1e-6,) if quick else (1e-6, 1e-5, 1e-4):
-            row = collocation_trace(tr12, 12.0, r12, 5 if quick else None, tol, kernels, label)
+            row = collocation_trace(tr12, R_trace, r12, colloc_points if quick else None, tol, kernels, label)
             if label == "numba":
                 row["compile_process_s"] = compile_s  # once per process, not in the per-point times
             rows.append(row)
@@ -211,6 +220,7 @@ def main(quick: bool = False) -> None:
     result = {
         "script": "benchmarks/bench_solve.py",
         "quick": quick,
+        "smoke": smoke,
         "machine": machine(),
         "ektdae": ektdae.__file__,
         "floor": floor,
@@ -220,4 +230,4 @@ def main(quick: bool = False) -> None:
 
 
 if __name__ == "__main__":
-    main(quick="--quick" in sys.argv)
+    main(quick="--quick" in sys.argv, smoke=SMOKE)

@@ -107,13 +107,17 @@ def compiled_kernels() -> Kernels:
     compiles every function of the generated modules): what solve_bvp costs without Python per node."""
     import numba
 
+    from ektdae.engine import aot
     from ektdae.engine import integrate as ig
 
-    ig.compile_region(collk, ig.COLLISIONAL)
-    ig.compile_region(bedk, ig.BED)
+    # numba's path (not the extension built ahead of time, which holds only IDA's callbacks): it imports the
+    # wrapper module, whose helpers (the kernels' functions, numba-compiled) the loops below call
+    ig.compile_region(collk, ig.COLLISIONAL, ahead_of_time=False)
+    ig.compile_region(bedk, ig.BED, ahead_of_time=False)
 
     def module(region: str) -> dict:
-        (name,) = (n for n in sys.modules if n.startswith(f"ektdae_jit_{region}_{region}_"))
+        prefix = f"ektdae_jit_{region}_{region}_"
+        (name,) = (n for n in sys.modules if n.startswith(prefix) and not n.endswith(aot.SUFFIX))
         return sys.modules[name].__dict__
 
     c, b = module(ig.COLLISIONAL), module(ig.BED)

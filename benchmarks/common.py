@@ -135,8 +135,27 @@ def timed(fn: Callable[[], Any]) -> tuple[Any, float, float]:
     return out, time.perf_counter() - w0, time.process_time() - p0
 
 
+#: `--smoke`: every script runs one tiny case of each of its paths, so that the suite notices when one stops running
+#: (tests/project/test_benchmarks.py); nothing is timed against a target and the benchmark's results are left alone
+SMOKE = "--smoke" in sys.argv
+#: where the results go: benchmarks/, or the folder this variable names (a smoke run without it: a temporary one)
+OUT_ENV = "EKTDAE_BENCH_OUT"
+
+
+def out_dir() -> Path:
+    """The folder of the results_<name>.json files (and of report.py's results.json and RESULTS.md)."""
+    if os.environ.get(OUT_ENV):
+        return Path(os.environ[OUT_ENV])
+    if SMOKE:
+        import tempfile
+
+        os.environ[OUT_ENV] = tempfile.mkdtemp(prefix="ektdae-bench-smoke-")
+        return Path(os.environ[OUT_ENV])
+    return HERE
+
+
 def write_section(name: str, data: dict[str, Any]) -> Path:
-    """benchmarks/results_<name>.json: one script's results, merged by report.py."""
-    path = HERE / f"results_{name}.json"
+    """results_<name>.json in `out_dir()`: one script's results, merged by report.py."""
+    path = out_dir() / f"results_{name}.json"
     path.write_text(json.dumps(data, indent=1, default=float))
     return path

@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import json
 import math
-from pathlib import Path
 
-HERE = Path(__file__).resolve().parent
+from common import HERE, out_dir
+
 SECTIONS = ("startup", "solve", "engine")
 
 
@@ -179,12 +179,13 @@ def engine_table(sec: dict) -> list[str]:
 
 
 def main() -> None:
+    here = out_dir()  # benchmarks/, or EKTDAE_BENCH_OUT (a smoke run's folder)
     merged: dict = {}
     for name in SECTIONS:
-        path = HERE / f"results_{name}.json"
+        path = here / f"results_{name}.json"
         if path.exists():
             merged[name] = json.loads(path.read_text())
-    (HERE / "results.json").write_text(json.dumps(merged, indent=1))
+    (here / "results.json").write_text(json.dumps(merged, indent=1))
     lines = [
         "# Benchmarks (`make bench`)",
         "",
@@ -200,14 +201,14 @@ def main() -> None:
         lines += solve_tables(merged["solve"]) + [""]
     if "engine" in merged:
         lines += engine_table(merged["engine"]) + [""]
-    before = HERE / "RESULTS_before.md"
+    before = HERE / "RESULTS_before.md"  # committed, read only
     if before.exists():
         lines += [
             "## Engine before (bench_engine.py on the tree before the compiled callbacks, commit 0d09643)",
             "",
             before.read_text().replace("# Engine", "### Engine", 1),
         ]
-    (HERE / "RESULTS.md").write_text("\n".join(lines))
+    (here / "RESULTS.md").write_text("\n".join(lines))
     print("\n".join(lines))
 
 

@@ -14,14 +14,13 @@ from typing import TYPE_CHECKING
 from ._version import __version__
 
 if TYPE_CHECKING:  # for type checkers and readers: what each public name is
-    from .chute.check import check
     from .chute.families import trace
     from .engine.tolerances import Tolerances
     from .errors import SolveError
     from .model.params import Params
     from .results.dataset import open_dataset, params_of
     from .runs.sweep import sweep
-    from .solver import solve
+    from .solver import check, solve
     from .stability import stability
     from .views.plotting import plot
 
@@ -30,7 +29,7 @@ _PUBLIC = {
     "Params": "model.params",
     "SolveError": "errors",
     "Tolerances": "engine.tolerances",
-    "check": "chute.check",
+    "check": "solver",
     "open_dataset": "results.dataset",
     "params_of": "results.dataset",
     "plot": "views.plotting",

@@ -1,8 +1,9 @@
 """`ektdae.solve`: one steady, fully developed chute flow for a given flow rate Q or wall pressure p, as a
-labelled Dataset.
+labelled Dataset; and `ektdae.check`, its verification.
 
 The solve itself is `chute.solve_chute` (inputs, warm or cold start, Newton, the branch, the verified Record);
-this module makes its Dataset and dispatches the other geometry (`plane_shear`).
+this module makes its Dataset and dispatches the other geometry (`plane_shear`); `check` dispatches by the
+kind of the result (`chute.check.check`, `plane_shear.check_plane_shear`).
 """
 
 from __future__ import annotations
@@ -10,10 +11,12 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from .chute.check import check as check_chute
 from .chute.solve import solve_chute
 from .engine.integrate import load_callbacks
 from .engine.tolerances import Tolerances
 from .model.params import Params
+from .results.dataset import KIND_PLANE_SHEAR
 
 # the default model's compiled callbacks (a few ms from their extension modules, `aot`; numba's start where they
 # are not built ahead of time) and xarray's first Variable (which imports its duck-array modules, dask.array where
@@ -114,3 +117,44 @@ def _other_geometry(geometry, params, segments, tol, geometry_args, chute_args) 
     return solve_plane_shear(params=params, tol=tol, **geometry_args, **more)
 
 
+def check(ds, *, reintegrate: bool = True, verify_branch: bool | None = None) -> None:
+    """Raise SolveError(reason="check_failed") naming every check a result fails: a chute solve
+    (`ektdae.chute.check.check`) or a plane-shear solve (`ektdae.plane_shear.check_plane_shear`), by its kind.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A result of `ektdae.solve` (either geometry, or `ektdae.open_dataset` of one), or the `record.Record` a
+        chute solve is made from.
+    reintegrate : bool
+        Also re-integrate the shooting equations at the stored unknowns (a few integrations).
+    verify_branch : bool, optional
+        A chute solve's branch label verified on its family (a short walk from the solution; default: with
+        reintegrate). `ektdae.solve` has just established it and skips it. Plane shear has no branch.
+
+    Raises
+    ------
+    SolveError
+        With ``reason="check_failed"`` and every failed check in its message.
+
+    Examples
+    --------
+    >>> import ektdae
+    >>> ds = ektdae.solve(5.0, p=2.0)
+    >>> ektdae.check(ds)  # passes silently
+    >>> bad = ds.copy(deep=True)
+    >>> bad["Q"] = bad["Q"] * 1.01
+    >>> try:
+    ...     ektdae.check(bad)
+    ... except ektdae.SolveError as exc:
+    ...     print(exc.reason, "I(R) != Q" in str(exc))
+    check_failed True
+    """
+    if getattr(ds, "attrs", {}).get("ektdae_kind") == KIND_PLANE_SHEAR:
+        from .plane_shear import check_plane_shear  # here: a chute check does not import it
+
+        if verify_branch:
+            raise ValueError("verify_branch: a plane-shear result has no branch to verify")
+        check_plane_shear(ds, reintegrate=reintegrate)
+        return
+    check_chute(ds, reintegrate=reintegrate, verify_branch=verify_branch)

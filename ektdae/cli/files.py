@@ -34,22 +34,30 @@ def add_info(sub) -> None:
     i.set_defaults(func=_cmd_info)
 
 
+#: what `ektdae check` verified, by the kind of the file
+VERIFIED = {
+    "solve": "wall conditions, I(R) = Q, s(R) = -R nu_bar, interface, ranges",
+    "plane-shear": "uniform p(nu, T), s = eta u' and q' = s u' - gamma integrated from the profiles, I = int nu dy, "
+    "the wall conditions, every stored quantity",
+}
+
+
 def _cmd_check(a) -> int:
-    from ..chute.check import check
     from ..results.dataset import open_dataset
+    from ..solver import check
 
     ds = open_dataset(a.file)
     kind = ds.attrs["ektdae_kind"]
-    if kind != "solve":
-        raise ValueError(f"{a.file} is a {kind} result: ektdae check verifies solve results")
+    if kind not in VERIFIED:
+        raise ValueError(f"{a.file} is a {kind} result: ektdae check verifies solve and plane-shear results")
     check(ds, reintegrate=not a.no_integrate)  # SolveError (exit 3) naming what failed
     what = "re-integrated shooting residuals, " if not a.no_integrate else ""
-    print(f"{a.file}: verified ({what}wall conditions, I(R) = Q, s(R) = -R nu_bar, interface, ranges)")
+    print(f"{a.file}: verified ({what}{VERIFIED[kind]})")
     return 0
 
 
 def add_check(sub) -> None:
-    c = sub.add_parser("check", help="verify a solve result from what it holds (exit 3 naming what fails)")
+    c = sub.add_parser("check", help="verify a chute or plane-shear solve from what it holds (exit 3 naming a failure)")
     c.add_argument("file")
     c.add_argument("--no-integrate", action="store_true", help="skip re-integrating the shooting equations")
     c.set_defaults(func=_cmd_check)

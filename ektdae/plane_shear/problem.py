@@ -109,15 +109,33 @@ class Case:
         return len(self.bounds) - 1
 
 
-def segment_tasks(case: Case, X: np.ndarray) -> list[SegmentTask]:
+@dataclass(frozen=True)
+class Segment:
+    """One shooting segment of an iterate: its differential start components (x, s, u, z, I), ln p, ends."""
+
+    start: np.ndarray
+    pressure: float
+    y_a: float
+    y_b: float
+    region: str = COLLISIONAL
+
+
+def segments(case: Case, X: np.ndarray) -> list[Segment]:
+    """The segments the unknowns X define, from the centre plane to the wall."""
     x0, s0, lnP = X[:3]
     starts = [np.array([x0, s0, 0.0, 0.0, 0.0])]  # the centre plane: u = 0 (odd), q = 0 (T even), I = 0
     for k in range(case.m - 1):
         x, u, z, I_ = X[3 + 4 * k : 7 + 4 * k]
         starts.append(np.array([x, s0, u, z, I_]))
+    ends = zip(case.bounds[:-1], case.bounds[1:], strict=True)
+    return [Segment(d, float(lnP), float(a), float(b)) for d, (a, b) in zip(starts, ends, strict=True)]
+
+
+def segment_tasks(case: Case, X: np.ndarray) -> list[SegmentTask]:
     return [
-        SegmentTask(COLLISIONAL, consistent_start(COLLISIONAL, d, lnP, case.params), a, b, lnP)
-        for d, a, b in zip(starts, case.bounds[:-1], case.bounds[1:], strict=True)
+        SegmentTask(COLLISIONAL, consistent_start(COLLISIONAL, sg.start, sg.pressure, case.params), sg.y_a, sg.y_b,
+                    sg.pressure)  # fmt: skip
+        for sg in segments(case, X)
     ]
 
 

@@ -10,7 +10,7 @@ import xarray as xr
 
 from ..engine.integrate import integrate_segments
 from ..errors import SolveError
-from ..model.state import State
+from ..model.state import N_STATE, State
 from ..model.walls import wall_quantities
 from ..results.dataset import KIND_PLANE_SHEAR, base_attrs, clean_attrs, param_attrs
 from .problem import BUMPY, GEOMETRY, N_OUT, WALL_SPEED, Case, ImposedWall, seen_from_wall, segment_tasks
@@ -35,6 +35,24 @@ VARIABLES = {
     "T_wall": ("U^2", "granular temperature at the wall"),
     "slip": ("U", "slip velocity at the wall U/2 - u(H/2)"),
 }
+#: the scalars (dims ()) of a result
+SCALARS = ("p", "s_wall", "stress_ratio", "nu_mean_solution", "nu_centre", "u_wall", "T_wall", "slip")
+#: name -> (units, long_name) of every variable a result holds
+SCHEMA = {
+    **VARIABLES,
+    "p_profile": ("rho_s U^2", "pressure p(nu, T) (2.3) at each point"),
+    "s_wall": VARIABLES["s"],
+}
+
+
+def wall_state(ds: xr.Dataset, params) -> np.ndarray:
+    """The state (x, s, u, z, lw, I) at the wall from the stored profiles."""
+    Y = np.zeros(N_STATE)
+    Y[State.X] = math.log(params.nu_c - float(ds["nu"].values[-1]))
+    Y[State.S], Y[State.U] = float(ds["s"].values[-1]), float(ds["u"].values[-1])
+    T = float(ds["T"].values[-1])
+    Y[State.Z], Y[State.LW], Y[State.I] = float(ds["q"].values[-1]) / T, 0.5 * math.log(T), float(ds["I"].values[-1])
+    return Y
 
 
 def dataset_of(case: Case, X: np.ndarray, residual: float, iterations: int, seconds: float) -> xr.Dataset:
@@ -78,10 +96,8 @@ def dataset_of(case: Case, X: np.ndarray, residual: float, iterations: int, seco
         "slip": WALL_SPEED - float(wall[State.U]),
     }
     ds = xr.Dataset({**data, **{k: ((), v) for k, v in scalars.items()}}, coords={"y": y})
-    names = {**VARIABLES, "p_profile": ("rho_s U^2", "pressure p(nu, T) (2.3) at each point"),
-             "s_wall": VARIABLES["s"]}  # fmt: skip
     for k in ds.variables:
-        units, long_name = names[k]
+        units, long_name = SCHEMA[k]
         ds[k].attrs.update(units=units, long_name=long_name)
     ds.attrs.update(clean_attrs(attrs_of(case, X, residual, iterations, seconds, wall)))
     return ds

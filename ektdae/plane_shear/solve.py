@@ -29,6 +29,7 @@ import xarray as xr
 
 from ..engine.integrate import integrate_segments
 from ..engine.tolerances import Tolerances
+from ..engine.variational import SegmentRuns
 from ..errors import SolveError
 from ..model.inputs import positive, real
 from ..model.params import Params
@@ -46,6 +47,7 @@ from .problem import (
     ImposedWall,
     as_plane_shear,
     segment_tasks,
+    segments,
     wall_conditions,
 )
 from .result import dataset_of
@@ -105,7 +107,7 @@ def solve_plane_shear(
         ) from exc
     ds = dataset_of(case, X, residual, iterations, time.perf_counter() - t0)
     ds.attrs["start"] = start
-    check_plane_shear(ds)
+    check_plane_shear(ds, reintegrate=False)  # its profiles are the integration from X
     return ds
 
 
@@ -158,51 +160,78 @@ def _solve_shooting(case: Case) -> tuple[np.ndarray, float, int, str]:
                      residual=worst.residual)  # fmt: skip
 
 
-def _evaluate(case: Case, X: np.ndarray, jacobian: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
-    """F(X) (continuity at the joins, the wall conditions, the mean volume fraction) and its Jacobian.
+class Shooting(SegmentRuns):
+    """The plane-shear shooting equations of one case: F(X) (continuity at the joins, the wall conditions, the
+    mean volume fraction) and its exact Jacobian, with the chute's treatment of a stalled variational
+    integration (`engine.variational`: Torquato's g0 at nu = 0.49)."""
 
-    SolveError(guess_failed) if a segment stops (an event, a failure) before its end.
-    """
-    tol = case.tol
-    out = integrate_segments(
-        segment_tasks(case, X), case.params, sensitivities=jacobian, tol=tol
-    )
-    bad = [r for r in out if not r.success or r.stopped_by_event]
-    if bad:
-        raise SolveError(f"a plane-shear segment did not reach its end: {bad[0].reason}", reason="guess_failed")
-    n = X.size
-    F = np.empty(n)
-    J = np.zeros((n, n)) if jacobian else None
-    for k, r in enumerate(out):
-        rows = slice(4 * k, 4 * k + 4) if k < case.m - 1 else slice(n - 3, n)
-        E = r.end
-        if k < case.m - 1:
-            F[rows] = E[list(JOIN)] - X[3 + 4 * k : 7 + 4 * k]
-        else:
-            Fw, Jw = wall_conditions(case.wall, E, case.params)
-            F[rows] = [*Fw, E[State.I] / case.half_gap - case.nu_mean]
-        if not jacobian:
-            continue
-        S = r.sens  # d E / d(x, s, u, z, I at the start, ln P): the differential components, then the pressure
-        dE = np.vstack([S[list(JOIN)]]) if k < case.m - 1 else np.vstack([Jw @ S, S[State.I] / case.half_gap])
-        J[rows, 1] += dE[:, 1]  # s0
-        J[rows, 2] += dE[:, 5]  # ln P
-        if k == 0:
-            J[rows, 0] += dE[:, 0]  # x0
-        else:
-            cols = [3 + 4 * (k - 1) + j for j in range(4)]  # (x, u, z, I) of the join at the segment's start
-            J[rows, cols] += dE[:, [0, 2, 3, 4]]
-        if k < case.m - 1:
-            J[rows, 3 + 4 * k : 7 + 4 * k] -= np.eye(4)
-    return F, J
+    def __init__(self, case: Case):
+        super().__init__(case.params, case.tol)
+        self.case = case
+
+    def evaluate(self, X: np.ndarray, jacobian: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+        """F(X) and, with jacobian, dF/dX. SolveError(guess_failed) if a segment stops before its end."""
+        case = self.case
+        segs = segments(case, X)
+        tasks = segment_tasks(case, X)
+        out = integrate_segments(
+            tasks, case.params, sensitivities=jacobian, tol=case.tol, sens_max_steps=self._sens_budget()
+        )
+        self.n_integrations += len(out)
+        self.nfev += sum(r.nfev for r in out)
+        if not jacobian and all(r.success for r in out):
+            self.plain_calls = max(r.nfev for r in out)
+        sens = []
+        for k, r in enumerate(out):
+            S = r.sens
+            if jacobian and not r.success:
+                r, S = self.stalled_sensitivities(segs[k], r)
+                out[k] = r
+                if S is None and r.success and not r.stopped_by_event:
+                    raise SolveError("the plane-shear sensitivities failed where the state integrates",
+                                     reason="guess_failed")  # fmt: skip
+            if not r.success or r.stopped_by_event:
+                raise SolveError(f"a plane-shear segment did not reach its end: {r.reason}", reason="guess_failed")
+            sens.append(S)
+        return self._residuals(X, [r.end for r in out], sens if jacobian else None)
+
+    def _residuals(self, X: np.ndarray, ends: list[np.ndarray], sens: list[np.ndarray] | None):
+        """F from the segments' end states, and J from their sensitivities d end / d(x, s, u, z, I, ln P)."""
+        case = self.case
+        n = X.size
+        F = np.empty(n)
+        J = np.zeros((n, n)) if sens is not None else None
+        for k, E in enumerate(ends):
+            rows = slice(4 * k, 4 * k + 4) if k < case.m - 1 else slice(n - 3, n)
+            if k < case.m - 1:
+                F[rows] = E[list(JOIN)] - X[3 + 4 * k : 7 + 4 * k]
+            else:
+                Fw, Jw = wall_conditions(case.wall, E, case.params)
+                F[rows] = [*Fw, E[State.I] / case.half_gap - case.nu_mean]
+            if J is None:
+                continue
+            S = sens[k]  # d E / d(x, s, u, z, I at the start, ln P): the differential components, then the pressure
+            dE = np.vstack([S[list(JOIN)]]) if k < case.m - 1 else np.vstack([Jw @ S, S[State.I] / case.half_gap])
+            J[rows, 1] += dE[:, 1]  # s0
+            J[rows, 2] += dE[:, 5]  # ln P
+            if k == 0:
+                J[rows, 0] += dE[:, 0]  # x0
+            else:
+                cols = [3 + 4 * (k - 1) + j for j in range(4)]  # (x, u, z, I) of the join at the segment's start
+                J[rows, cols] += dE[:, [0, 2, 3, 4]]
+            if k < case.m - 1:
+                J[rows, 3 + 4 * k : 7 + 4 * k] -= np.eye(4)
+        return F, J
 
 
 def _newton(case: Case, X: np.ndarray) -> tuple[np.ndarray, float, int]:
-    """Newton's method with the exact Jacobian and a backtracking line search on max |F|.
+    """Newton's method with the exact Jacobian and a backtracking line search on max |F| (its trials without
+    the Jacobian, which is evaluated at the step taken).
 
     Returns (X, max |F|, iterations); SolveError(no_convergence) when it does not get below root_tol.
     """
-    F, J = _evaluate(case, X)
+    system = Shooting(case)
+    F, J = system.evaluate(X)
     norm = float(np.max(np.abs(F)))
     for it in range(MAX_ITER):
         if norm < case.tol.root_tol:
@@ -212,12 +241,14 @@ def _newton(case: Case, X: np.ndarray) -> tuple[np.ndarray, float, int]:
         while True:
             trial = X + lam * step
             try:
-                Ft, Jt = _evaluate(case, trial)
+                Ft, _ = system.evaluate(trial, jacobian=False)
                 nt = float(np.max(np.abs(Ft)))
             except (SolveError, ArithmeticError, ValueError):  # a trial step out of the physical states
                 nt = math.inf
             if nt < (1.0 - 1e-4 * lam) * norm or (lam < 1.0 and nt < norm):
-                X, F, J, norm = trial, Ft, Jt, nt
+                X, F, norm = trial, Ft, nt
+                if norm >= case.tol.root_tol:
+                    _, J = system.evaluate(X)
                 break
             lam /= 2.0
             if lam < MIN_STEP:

@@ -15,7 +15,7 @@ from ektdae import Params, SolveError
 from ektdae import _generated as generated
 from ektdae.model.params import kernels_of
 from ektdae.plane_shear import ImposedWall, check_plane_shear, full_gap, identity_errors, solve_plane_shear
-from ektdae.plane_shear.check import IDENTITY_TOL
+from ektdae.plane_shear.check import tolerances
 from ektdae.plane_shear.problem import N_OUT, plane_shear_kernels
 from ektdae.results.dataset import write_netcdf
 
@@ -56,10 +56,12 @@ def test_plane_shear_kernels_are_the_chute_s_without_gravity(model):
 
 @pytest.mark.parametrize("e_n, wall", [(0.8, IMPOSED), (0.8, "bumpy"), (0.7, "bumpy")])
 def test_solution_satisfies_its_identities(e_n, wall):
-    """Uniform p (2.3 at every point) and s, the mean volume fraction, the wall conditions, to 1e-8."""
+    """Uniform p (2.3 at every point) and s, the mean volume fraction, the wall conditions, to 1e-8; the
+    balances integrated from the profiles to their quadrature tolerance (tests/plane_shear/test_check.py)."""
     ds = solved(e_n, wall)
     errors = identity_errors(ds)
-    assert all(v <= IDENTITY_TOL for v in errors.values()), errors
+    limits = tolerances(errors)
+    assert all(errors[k] <= limits[k] for k in errors), errors
     # the mean volume fraction also by quadrature of the nu profile, independent of the integrated I
     n = N_OUT - 1  # points per segment, the joins once
     assert ds.sizes["y"] == ds.attrs["segments"] * n + 1
@@ -121,7 +123,7 @@ def test_the_check_fires_on_a_broken_result():
     ds = solved(0.8, IMPOSED).copy(deep=True)
     check_plane_shear(ds)
     ds["nu_mean_solution"] = ds.nu_mean_solution + 1e-6
-    with pytest.raises(SolveError, match="mean_volume_fraction") as err:
+    with pytest.raises(SolveError, match="nu_mean_solution") as err:
         check_plane_shear(ds)
     assert err.value.reason == "check_failed"
     ds = solved(0.8, "bumpy").copy(deep=True)

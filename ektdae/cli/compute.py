@@ -19,12 +19,23 @@ from .common import (
     writable,
     write,
 )
-from .summaries import solve_summary, trace_summary
+from .summaries import plane_shear_summary, solve_summary, trace_summary
+
+#: the options of each geometry of `ektdae solve` (an option of the other one is refused, naming it)
+GEOMETRY_OPTIONS = {"chute": ("R", "Q", "p", "branch"), "plane-shear": ("H", "nu_mean", "wall")}
 
 
 def _cmd_solve(a) -> int:
+    wrong = [f"--{k.replace('_', '-')}" for g, ks in GEOMETRY_OPTIONS.items() if g != a.geometry for k in ks
+             if getattr(a, k) is not None]  # fmt: skip
+    if wrong:
+        raise ValueError(f"{', '.join(wrong)}: not options of --geometry {a.geometry}")
+    if a.geometry == "plane-shear":
+        return _solve_plane_shear(a)
     from ..chute.solve import solve_chute  # the verified Record: xarray is imported only to write a file
 
+    if a.R is None:
+        raise ValueError("--R is required (the half width of the chute; --geometry plane-shear takes --H)")
     if (a.Q is None) == (a.p is None):
         raise ValueError("give exactly one of --Q or --p")
     params = params_of_args(a)
@@ -36,12 +47,52 @@ def _cmd_solve(a) -> int:
     return 0
 
 
+def wall_of(text: str | None):
+    """--wall: 'bumpy' (default) or 'imposed:U,T', the imposed wall velocity (in U) and temperature (in U^2)."""
+    from ..plane_shear import BUMPY, ImposedWall
+
+    if text is None or text.strip() == BUMPY:
+        return BUMPY
+    kind, _, values = text.partition(":")
+    if kind.strip() == "imposed":
+        try:
+            u, T = (float(v) for v in values.split(","))
+        except ValueError:
+            raise ValueError(f"--wall {text!r}: imposed takes two numbers, e.g. imposed:0.33,0.004") from None
+        return ImposedWall(u, T)  # ValueError naming wall.u or wall.T
+    raise ValueError(f"--wall {text!r} must be 'bumpy' or 'imposed:U,T'")
+
+
+def _solve_plane_shear(a) -> int:
+    from ..plane_shear import solve_plane_shear
+
+    if a.H is None or a.nu_mean is None:
+        raise ValueError("--geometry plane-shear needs --H (the gap, in particle diameters) and --nu-mean")
+    params = params_of_args(a)
+    wall = wall_of(a.wall)
+    writable(a.output)
+    ds = solve_plane_shear(a.H, a.nu_mean, params, wall)
+    report(plane_shear_summary(ds))
+    write(ds, a.output)
+    return 0
+
+
 def add_solve(sub) -> None:
-    s = sub.add_parser("solve", help="one steady solution for a flow rate Q or wall pressure p")
-    s.add_argument("--R", type=float, required=True, help="half width of the chute, in particle diameters")
-    s.add_argument("--Q", type=float, help="total volume flow rate over the half width")
-    s.add_argument("--p", type=float, help="wall pressure (instead of --Q)")
-    s.add_argument("--branch", choices=("high", "low"), help="solution branch for given Q (default high)")
+    s = sub.add_parser(
+        "solve",
+        help="one steady solution: a chute for a flow rate Q or wall pressure p, or plane shear",
+        description="--geometry chute (default): --R and one of --Q, --p. --geometry plane-shear: walls a gap "
+        "--H apart moving at -U/2 and +U/2 without gravity, mean volume fraction --nu-mean, Richman's bumpy wall "
+        "or --wall imposed:U,T (docs/validation.md; units d, rho_s, U).",
+    )
+    s.add_argument("--geometry", choices=tuple(GEOMETRY_OPTIONS), default="chute", help="default chute")
+    s.add_argument("--R", type=float, help="chute: half width of the chute, in particle diameters")
+    s.add_argument("--Q", type=float, help="chute: total volume flow rate over the half width")
+    s.add_argument("--p", type=float, help="chute: wall pressure (instead of --Q)")
+    s.add_argument("--branch", choices=("high", "low"), help="chute: solution branch for given Q (default high)")
+    s.add_argument("--H", type=float, help="plane shear: the gap between the walls, in particle diameters")
+    s.add_argument("--nu-mean", type=float, help="plane shear: the mean volume fraction over the gap")
+    s.add_argument("--wall", help="plane shear: bumpy (default) or imposed:U,T (wall velocity in U, T in U^2)")
     s.add_argument("-o", "--output", help="write the Dataset to this netCDF file")
     params_args(s)
     s.set_defaults(func=_cmd_solve)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from .common import report, use_agg, writable
-from .summaries import solve_summary, trace_summary
+from .summaries import plane_shear_summary, solve_summary, trace_summary
 
 
 def _cmd_info(a) -> int:
@@ -15,6 +15,8 @@ def _cmd_info(a) -> int:
     kind = ds.attrs["ektdae_kind"]
     if kind == "solve":
         print(solve_summary(ds))
+    elif kind == "plane-shear":
+        print(plane_shear_summary(ds))
     elif kind == "trace":
         print(trace_summary(ds))
     elif kind == "stability":
@@ -86,16 +88,38 @@ def add_plot(sub) -> None:
 
 def _cmd_compare(a) -> int:
     from ..views.compare import format_comparison, plot_overlay
-    from ..views.members import load_cases, parse_selection
+    from ..views.members import kind_of, load_cases, parse_selection
 
     select = parse_selection(a.select or [])
     writable(a.output)
+    kinds = {spec: kind_of(spec) for spec in a.files}
+    if "stability" in kinds.values():
+        return _compare_spectra(a, kinds, select)
     cases = [case for spec in a.files for case in load_cases(spec, select)]
     if len(cases) < 2:
         raise ValueError(f"nothing to compare: {' '.join(a.files)} gives one case; give two or more")
+    geometries = {c.coordinate for c in cases}
+    if len(geometries) > 1:
+        raise ValueError("chute and plane-shear results do not compare: other geometries, units and scalars")
     print(format_comparison(cases))
     if a.output:
         report(f"wrote {plot_overlay(cases, a.output)}")
+    return 0
+
+
+def _compare_spectra(a, kinds: dict[str, str], select: dict[str, str]) -> int:
+    """compare of stability files: the leading modes per k side by side, the spectra overlaid (-o)."""
+    from ..views.spectra import format_spectra, load_spectra, plot_spectra
+
+    other = sorted({k for k in kinds.values() if k != "stability"})
+    if other:
+        raise ValueError(f"stability files compare with stability files, not with {', '.join(other)} results")
+    spectra = [sp for spec in a.files for sp in load_spectra(spec, select)]
+    if len(spectra) < 2:
+        raise ValueError(f"nothing to compare: {' '.join(a.files)} gives one spectrum; give two or more")
+    print(format_spectra(spectra))
+    if a.output:
+        report(f"wrote {plot_spectra(spectra, a.output)}")
     return 0
 
 
@@ -107,7 +131,9 @@ def add_compare(sub) -> None:
         "trace.nc:point=3 (index along the trace), trace.nc:point=fold or point=onset, sweep.nc:R=12 "
         "(by value of a swept parameter), sweep.nc:R=12,point=3. A file left unselected gives all its "
         "members (at most 12). Differences are from the first case (A); profiles are compared on a common "
-        "grid of y/R.",
+        "grid of y/R (2y/H for plane-shear files). Stability files compare with stability files: the leading "
+        "modes per k side by side (stab.nc:point=3 selects a family's point, k=0.01 one wavenumber) and with -o "
+        "their spectra overlaid.",
     )
     c.add_argument("files", nargs="+", metavar="FILE[:SEL]", help="result files, each optionally with a selection")
     c.add_argument("--select", action="append", metavar="NAME=VALUE", help="select in every file that has NAME")
@@ -116,12 +142,11 @@ def add_compare(sub) -> None:
 
 
 def _cmd_export(a) -> int:
-    from ..views.export import export_csv
+    from ..views.export import export
 
     if a.output and a.output != "-":
         writable(a.output)
-    path = export_csv(a.file, a.output, scalars_only=a.scalars)
-    if path is not None:  # "-": the CSV went to standard output, alone
+    for path in export(a.file, a.output, scalars_only=a.scalars, table=a.table):  # none for "-": standard output
         report(f"wrote {path}")
     return 0
 
@@ -133,11 +158,15 @@ def add_export(sub) -> None:
         description="One row per grid point of each member: the member's coordinates (R, point, ...), y, r = y/R, "
         "the parameters, the profiles (nu, s, u, q, w, I, ...), then the member's scalars (p, Q, h1, h2, "
         "nu_bar, ...) repeated on each of its rows. --scalars: one row per member, no profiles. FILE:name=value "
-        "selects members as in 'ektdae compare'.",
+        "selects members as in 'ektdae compare'. A plane-shear file: its profiles on y and its scalars. A "
+        "stability file is one table per set of dimensions, each to its own file (FILE.modes.csv: k, mode; "
+        "FILE.eigenfunctions.csv: k, lead, y; FILE.surface.csv; FILE.check.csv: the convergence check per k; "
+        "FILE.convergence.csv; a family's per point too), or the one --table names.",
     )
     e.add_argument("file", metavar="FILE[:SEL]")
     e.add_argument("--csv", action="store_true", required=True, help="write CSV (the one format for now)")
     e.add_argument("--scalars", action="store_true", help="one row per member: parameters and scalars only")
+    e.add_argument("--table", help="of a stability file, only this table (modes, eigenfunctions, check, ...)")
     e.add_argument(
         "-o", "--output", help="CSV to write, - for standard output (default: FILE.csv or FILE.scalars.csv, by FILE)"
     )

@@ -65,3 +65,21 @@ def trace_summary(ds) -> str:
         lines.append("  bed onset: not reached")
     lines.append(f"  stopped: {a.get('stop_reason', '?')}; wall time {float(a.get('wall_time_s', math.nan)):.1f} s")
     return "\n".join(lines)
+
+
+def plane_shear_summary(ds) -> str:
+    """A one-screen summary of a plane-shear Dataset (printed by `solve --geometry plane-shear` and `info`)."""
+    a = ds.attrs
+    imposed = a["wall"] != "bumpy"
+    wall = f"imposed wall u = {a['wall_u']:g} U, T = {a['wall_T']:g} U^2" if imposed else "Richman's bumpy wall"
+    return "\n".join([
+        f"ektdae {a.get('ektdae_version', '?')} plane shear: H = {a['H']:g} d, nu_mean = {a['nu_mean']:g}, {wall}",
+        params_line(ds).replace(f", eps_i = {float(a.get('param_eps_i', math.nan)):g}", ""),
+        "  units: lengths d, densities rho_s, velocities U (the walls move at -U/2 and +U/2)",
+        f"  pressure p          = {float(ds['p']):.6g}",
+        f"  shear stress s      = {float(ds['s_wall']):.6g} (s/p = {float(ds['stress_ratio']):.6g})",
+        f"  nu centre / mean    = {float(ds['nu_centre']):.6g} / {float(ds['nu_mean_solution']):.6g}",
+        f"  u / T at the wall   = {float(ds['u_wall']):.6g} / {float(ds['T_wall']):.6g} (slip {float(ds['slip']):.6g})",
+        f"  max residual {float(a.get('residual_max', math.nan)):.2e}, {a.get('segments', '?')} segments, "
+        f"wall time {float(a.get('wall_time_s', math.nan)):.1f} s",
+    ])  # fmt: skip

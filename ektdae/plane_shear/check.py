@@ -193,10 +193,14 @@ def identity_errors(ds: xr.Dataset) -> dict[str, float]:
     return {**bulk_errors(ds, params), **wall_errors(ds, params), **stored_errors(ds, params)}
 
 
-def tolerances(errors: dict[str, float], tol: float = IDENTITY_TOL) -> dict[str, float]:
-    """The tolerance of each identity: tol for those that hold to rounding, the looser ones of a derivative
-    or a quadrature of the profiles."""
-    return {k: _LOOSE.get(k, tol) for k in errors}
+#: the identities that are equations of the shooting, solved to root_tol: checked at twice it (at least tol)
+SHOOTING = ("wall_condition_1", "wall_condition_2", "nu_mean", "unknowns", "join_continuity")
+
+
+def tolerances(errors: dict[str, float], tol: float = IDENTITY_TOL, root_tol: float = 0.0) -> dict[str, float]:
+    """The tolerance of each identity: tol for those that hold to rounding, max(tol, 2 root_tol) for the
+    shooting's equations, the looser ones of the quadratures of the profiles."""
+    return {k: _LOOSE.get(k, max(tol, 2.0 * root_tol) if k in SHOOTING else tol) for k in errors}
 
 
 def reintegration_errors(ds: xr.Dataset, params: Params) -> dict[str, float]:
@@ -266,7 +270,7 @@ def check_plane_shear(ds: xr.Dataset, tol: float = IDENTITY_TOL, *, reintegrate:
             errors = identity_errors(ds)
             if reintegrate:
                 errors.update(reintegration_errors(ds, params))
-            limits = {**tolerances(errors, tol), "reintegration": REINTEGRATION_TOL, "join_continuity": tol}
+            limits = {**tolerances(errors, tol, float(ds.attrs["root_tol"])), "reintegration": REINTEGRATION_TOL}
             failed = [f"{k} = {v:.3g}" for k, v in errors.items() if not v <= limits[k]]
     except KeyError as exc:
         failed = [f"malformed result: {exc.args[0]} is missing"]

@@ -24,8 +24,16 @@ GEOMETRY = "plane-shear"
 BUMPY = "bumpy"
 
 
-#: Shooting segments across the half gap (centre plane to wall).
-DEFAULT_SEGMENTS = 3
+#: Shooting segments across the half gap (centre plane to wall): at least three, one per SEGMENT_LENGTH (in d).
+#: Longer segments make the shooting ill-conditioned on wide gaps (measured at H = 100: 6 segments, 29 Newton
+#: iterations in 49 s; 12, 20 in 7 s; 17, 36 in 15 s).
+MIN_SEGMENTS = 3
+SEGMENT_LENGTH = 4.5
+
+
+def default_segments(H: float) -> int:
+    """The shooting segments of a gap H: one per SEGMENT_LENGTH of the half gap, at least MIN_SEGMENTS."""
+    return max(MIN_SEGMENTS, math.ceil(0.5 * H / SEGMENT_LENGTH - 1e-9))
 
 
 #: Output points per segment of the returned profiles.
@@ -163,3 +171,26 @@ def wall_conditions(case_wall, Y: np.ndarray, params: Params) -> tuple[np.ndarra
         return F, J
     W, sign = seen_from_wall(Y)
     return np.array(wall_residuals(W, params)), wall_jacobian(W, params) * sign
+
+
+#: A stall within this factor of root_tol is the integrations' noise, not a wrong direction.
+NOISE_FACTOR = 100.0
+#: ... and a flow within this of nu_c (where g0 diverges) is where that noise grows.
+NEARLY_JAMMED = 1e-3
+
+
+def stall_hint(case: Case, residual: float, closest: float) -> str:
+    """What to change where Newton stalls at the noise of its integrations because the flow is nearly jammed
+    (nu within NEARLY_JAMMED of nu_c): '' otherwise."""
+    if not (residual < NOISE_FACTOR * case.tol.root_tol and closest < NEARLY_JAMMED):
+        return ""
+    cause = (
+        f"the imposed wall temperature T = {case.wall.T:g} U^2 jams the layer at the wall; a larger T"
+        if isinstance(case.wall, ImposedWall)
+        else f"a smaller nu_mean than {case.nu_mean:g}"
+    )
+    return (
+        f": the flow comes within {closest:.2g} of nu_c = {case.params.nu_c:g}, where g0 diverges and the "
+        f"integrations' noise reaches root_tol = {case.tol.root_tol:g}; {cause}, or "
+        "tol=ektdae.Tolerances(root_tol=...) a few times larger, converges"
+    )

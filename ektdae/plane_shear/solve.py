@@ -17,6 +17,9 @@ plane (u = 0, q = 0; nu, s and p unknown) to the wall y = H/2 with the generated
   which moves at U/2: the slip U/2 - u(H/2) and the stress the wall exerts; or
 * ``wall=ImposedWall(u, T)``: given wall values of the mean velocity (relative to the centre plane) and
   of the granular temperature, as SedFoam imposes the DEM's; the bulk closures are then judged alone.
+
+Wide gaps take one segment per SEGMENT_LENGTH of the half gap and are reached by continuation in the gap
+(WIDE_GAP); everything a solve tries shares one budget of IDA calls (`newton.Work`).
 """
 
 from __future__ import annotations
@@ -27,30 +30,28 @@ import time
 import numpy as np
 import xarray as xr
 
-from ..engine.integrate import integrate_segments
 from ..engine.tolerances import Tolerances
-from ..engine.variational import SegmentRuns
 from ..errors import SolveError
 from ..model.inputs import positive, real
 from ..model.params import Params
-from ..model.state import State
 from .check import check_plane_shear
+from .newton import BudgetExhausted, Work, newton
 from .problem import (
     BUMPY,
-    DEFAULT_SEGMENTS,
     GUESS_WALL_VELOCITY,
-    JOIN,
-    MAX_ITER,
-    MIN_STEP,
     WALL_SPEED,
     Case,
     ImposedWall,
     as_plane_shear,
-    segment_tasks,
-    segments,
-    wall_conditions,
+    default_segments,
 )
 from .result import dataset_of
+
+#: Gaps wider than this are reached by continuation in the gap: a solve at half the gap (in turn, down to at most
+#: this), whose profiles at the same y/H start Newton on the wider gap. Cold starts from homogeneous shear
+#: converge less often as the gap widens (measured: H = 200 converged from the fourth, after ~100 s; by
+#: continuation from H = 100, in 13 iterations).
+WIDE_GAP = 40.0
 
 
 def _check_inputs(H, nu_mean, params, wall, segments, tol) -> tuple[float, float, int]:
@@ -64,12 +65,12 @@ def _check_inputs(H, nu_mean, params, wall, segments, tol) -> tuple[float, float
         raise ValueError(f"nu_mean = {nu_mean!r} must be in (0, nu_c = {params.nu_c:g})")
     if not (wall == BUMPY or isinstance(wall, ImposedWall)):
         raise ValueError(f"wall = {wall!r} must be 'bumpy' or an ektdae.plane_shear.ImposedWall(u=..., T=...)")
-    ok = isinstance(segments, int) and not isinstance(segments, bool) and 1 <= segments <= 50
+    ok = segments is None or isinstance(segments, int) and not isinstance(segments, bool) and 1 <= segments <= 100
     if not ok:
-        raise ValueError(f"segments = {segments!r} must be an integer from 1 to 50")
+        raise ValueError(f"segments = {segments!r} must be an integer from 1 to 100 (or None: by the gap)")
     if not isinstance(tol, Tolerances):
         raise ValueError(f"tol must be an ektdae.Tolerances, got {type(tol).__name__}")
-    return H, nu_mean, segments
+    return H, nu_mean, default_segments(H) if segments is None else segments
 
 
 def solve_plane_shear(
@@ -78,14 +79,16 @@ def solve_plane_shear(
     params: Params | None = None,
     wall: ImposedWall | str = BUMPY,
     *,
-    segments: int = DEFAULT_SEGMENTS,
+    segments: int | None = None,
     tol: Tolerances | None = None,
 ) -> xr.Dataset:
     """Steady plane shear of gap H (in d) with mean volume fraction nu_mean between walls at -U/2 and +U/2.
 
     Also ``ektdae.solve(geometry="plane-shear", H=..., nu_mean=..., params=..., wall=...)``. The result is
     on the half gap y in [0, H/2] from the centre plane (`full_gap` mirrors it); it has passed
-    `check_plane_shear`. Raises SolveError with a reason of ektdae.errors.REASONS, ValueError for bad input.
+    `check_plane_shear`. segments: shooting segments over the half gap (default: one per SEGMENT_LENGTH, at
+    least three). Raises SolveError with a reason of ektdae.errors.REASONS (within a bounded amount of work,
+    `newton.MAX_RESIDUAL_CALLS`), ValueError for bad input.
 
     >>> import ektdae
     >>> p = ektdae.Params(mu=0.0, nu_c=0.636, e_n=0.8, k_n=1e6, theta=0.5236)
@@ -99,16 +102,49 @@ def solve_plane_shear(
     sp = as_plane_shear(params)
     case = Case(H / 2.0, nu_mean, wall, sp, np.linspace(0.0, H / 2.0, m + 1), tol)
     t0 = time.perf_counter()
+    work = Work()
     try:
-        X, residual, iterations, start = _solve_shooting(case)
+        X, residual, iterations, start = _solve_gap(case, work)
     except (ArithmeticError, ValueError) as exc:
         raise SolveError(
             f"numeric failure in plane shear: {type(exc).__name__}: {exc}", reason="numeric_failure"
         ) from exc
     ds = dataset_of(case, X, residual, iterations, time.perf_counter() - t0)
-    ds.attrs["start"] = start
+    ds.attrs.update(start=start, ida_residual_calls=work.calls)
     check_plane_shear(ds, reintegrate=False)  # its profiles are the integration from X
     return ds
+
+
+def _solve_gap(case: Case, work: Work) -> tuple[np.ndarray, float, int, str]:
+    """(X, max |F|, Newton iterations, where it started) of a case: from homogeneous shear, or for a gap wider
+    than WIDE_GAP from the solution at half the gap (and from homogeneous shear if that fails)."""
+    H = 2.0 * case.half_gap
+    if H <= WIDE_GAP:
+        return _solve_shooting(case, work)
+    half = 0.5 * H
+    narrow = Case(0.5 * half, case.nu_mean, case.wall, case.params,
+                  np.linspace(0.0, 0.5 * half, default_segments(half) + 1), case.tol)  # fmt: skip
+    try:
+        Xn, _, _, _ = _solve_gap(narrow, work)
+        X, norm, its = newton(case, _widened(narrow, Xn, case), work)
+        return X, norm, its, f"the solution at H = {half:g} (continuation in the gap, the profiles at the same y/H)"
+    except BudgetExhausted:
+        raise
+    except SolveError:
+        return _solve_shooting(case, work)
+
+
+def _widened(narrow: Case, X: np.ndarray, wide: Case) -> np.ndarray:
+    """Unknowns on the wide gap from the narrow gap's solution X: its profiles at the same y/H (the solid
+    content scaled with the gap), its centre state, shear stress and pressure."""
+    ds = dataset_of(narrow, X, 0.0, 0, 0.0)
+    ratio = wide.half_gap / narrow.half_gap
+    y = ds["y"].values * ratio
+    out = [*X[:3]]
+    for yb in wide.bounds[1:-1]:
+        nu, u, T, q, I_ = (float(np.interp(yb, y, ds[k].values)) for k in ("nu", "u", "T", "q", "I"))
+        out += [math.log(wide.params.nu_c - nu), u, q / T, I_ * ratio]
+    return np.array(out)
 
 
 def _uniform_shear(nu: float, rate: float, params: Params) -> tuple[float, float, float]:
@@ -142,14 +178,16 @@ def _guess(case: Case, fraction: float) -> np.ndarray:
     return np.array(X)
 
 
-def _solve_shooting(case: Case) -> tuple[np.ndarray, float, int, str]:
+def _solve_shooting(case: Case, work: Work) -> tuple[np.ndarray, float, int, str]:
     """(X, max |F|, Newton iterations, where it started): Newton from the homogeneous shears of
     GUESS_WALL_VELOCITY in turn (for an imposed wall velocity, the first is that of the wall)."""
     failures = []
     fractions = GUESS_WALL_VELOCITY[:1] if isinstance(case.wall, ImposedWall) else GUESS_WALL_VELOCITY
     for fraction in fractions:
         try:
-            X, norm, its = _newton(case, _guess(case, fraction))
+            X, norm, its = newton(case, _guess(case, fraction), work)
+        except BudgetExhausted:
+            raise
         except SolveError as exc:
             failures.append(exc)
             continue
@@ -160,103 +198,3 @@ def _solve_shooting(case: Case) -> tuple[np.ndarray, float, int, str]:
                      residual=worst.residual)  # fmt: skip
 
 
-class Shooting(SegmentRuns):
-    """The plane-shear shooting equations of one case: F(X) (continuity at the joins, the wall conditions, the
-    mean volume fraction) and its exact Jacobian, with the chute's treatment of a stalled variational
-    integration (`engine.variational`: Torquato's g0 at nu = 0.49)."""
-
-    def __init__(self, case: Case):
-        super().__init__(case.params, case.tol)
-        self.case = case
-
-    def evaluate(self, X: np.ndarray, jacobian: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
-        """F(X) and, with jacobian, dF/dX. SolveError(guess_failed) if a segment stops before its end."""
-        case = self.case
-        segs = segments(case, X)
-        tasks = segment_tasks(case, X)
-        out = integrate_segments(
-            tasks, case.params, sensitivities=jacobian, tol=case.tol, sens_max_steps=self._sens_budget()
-        )
-        self.n_integrations += len(out)
-        self.nfev += sum(r.nfev for r in out)
-        if not jacobian and all(r.success for r in out):
-            self.plain_calls = max(r.nfev for r in out)
-        sens = []
-        for k, r in enumerate(out):
-            S = r.sens
-            if jacobian and not r.success:
-                r, S = self.stalled_sensitivities(segs[k], r)
-                out[k] = r
-                if S is None and r.success and not r.stopped_by_event:
-                    raise SolveError("the plane-shear sensitivities failed where the state integrates",
-                                     reason="guess_failed")  # fmt: skip
-            if not r.success or r.stopped_by_event:
-                raise SolveError(f"a plane-shear segment did not reach its end: {r.reason}", reason="guess_failed")
-            sens.append(S)
-        return self._residuals(X, [r.end for r in out], sens if jacobian else None)
-
-    def _residuals(self, X: np.ndarray, ends: list[np.ndarray], sens: list[np.ndarray] | None):
-        """F from the segments' end states, and J from their sensitivities d end / d(x, s, u, z, I, ln P)."""
-        case = self.case
-        n = X.size
-        F = np.empty(n)
-        J = np.zeros((n, n)) if sens is not None else None
-        for k, E in enumerate(ends):
-            rows = slice(4 * k, 4 * k + 4) if k < case.m - 1 else slice(n - 3, n)
-            if k < case.m - 1:
-                F[rows] = E[list(JOIN)] - X[3 + 4 * k : 7 + 4 * k]
-            else:
-                Fw, Jw = wall_conditions(case.wall, E, case.params)
-                F[rows] = [*Fw, E[State.I] / case.half_gap - case.nu_mean]
-            if J is None:
-                continue
-            S = sens[k]  # d E / d(x, s, u, z, I at the start, ln P): the differential components, then the pressure
-            dE = np.vstack([S[list(JOIN)]]) if k < case.m - 1 else np.vstack([Jw @ S, S[State.I] / case.half_gap])
-            J[rows, 1] += dE[:, 1]  # s0
-            J[rows, 2] += dE[:, 5]  # ln P
-            if k == 0:
-                J[rows, 0] += dE[:, 0]  # x0
-            else:
-                cols = [3 + 4 * (k - 1) + j for j in range(4)]  # (x, u, z, I) of the join at the segment's start
-                J[rows, cols] += dE[:, [0, 2, 3, 4]]
-            if k < case.m - 1:
-                J[rows, 3 + 4 * k : 7 + 4 * k] -= np.eye(4)
-        return F, J
-
-
-def _newton(case: Case, X: np.ndarray) -> tuple[np.ndarray, float, int]:
-    """Newton's method with the exact Jacobian and a backtracking line search on max |F| (its trials without
-    the Jacobian, which is evaluated at the step taken).
-
-    Returns (X, max |F|, iterations); SolveError(no_convergence) when it does not get below root_tol.
-    """
-    system = Shooting(case)
-    F, J = system.evaluate(X)
-    norm = float(np.max(np.abs(F)))
-    for it in range(MAX_ITER):
-        if norm < case.tol.root_tol:
-            return X, norm, it
-        step = np.linalg.solve(J, -F)
-        lam = 1.0
-        while True:
-            trial = X + lam * step
-            try:
-                Ft, _ = system.evaluate(trial, jacobian=False)
-                nt = float(np.max(np.abs(Ft)))
-            except (SolveError, ArithmeticError, ValueError):  # a trial step out of the physical states
-                nt = math.inf
-            if nt < (1.0 - 1e-4 * lam) * norm or (lam < 1.0 and nt < norm):
-                X, F, norm = trial, Ft, nt
-                if norm >= case.tol.root_tol:
-                    _, J = system.evaluate(X)
-                break
-            lam /= 2.0
-            if lam < MIN_STEP:
-                raise SolveError(
-                    f"plane-shear Newton stalled at max |F| = {norm:.3g} after {it} iterations",
-                    reason="no_convergence",
-                    residual=norm,
-                )
-    raise SolveError(
-        f"plane-shear Newton did not converge: max |F| = {norm:.3g}", reason="no_convergence", residual=norm
-    )

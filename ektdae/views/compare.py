@@ -98,7 +98,7 @@ def profile_differences(cases: Sequence[Case], n: int = N_R) -> pd.DataFrame:
             at.append(float(grid[i]))
             rel.append(100.0 * float(diff[i]) / scale if scale > 0 else math.nan)
         out[f"max|{letter}-A|"] = big
-        out[f"{letter}-A at y/R"] = at
+        out[f"{letter}-A at {ref.coordinate}"] = at
         out[f"max|{letter}-A| %"] = rel
     return out
 
@@ -140,7 +140,7 @@ def format_comparison(cases: Sequence[Case]) -> str:
     lines += ["", "scalars (differences from A):", scalar_table(cases).to_string(**fmt)]
     prof = profile_differences(cases)
     if len(prof.index):
-        lines += ["", f"largest profile differences from A on a common grid of {N_R} points of y/R:"]
+        lines += ["", f"largest profile differences from A on a common grid of {N_R} points of {cases[0].coordinate}:"]
         lines.append(prof.to_string(**fmt))
     return "\n".join(lines)
 
@@ -168,7 +168,7 @@ def plot_overlay(cases: Sequence[Case], path: str | Path) -> Path:
     for ax, name in zip(axes.flat, names, strict=False):  # six panels, up to six profiles
         for letter, c in zip(letters, cases, strict=True):
             ax.plot(c.r, c.profiles[name], lw=1.3, label=f"{letter}: {c.label}")
-        ax.set_xlabel("y/R")
+        ax.set_xlabel(cases[0].coordinate)
         ax.set_ylabel(name)
         ax.grid(alpha=0.3)
     for ax in list(axes.flat)[len(names) :]:

@@ -26,7 +26,7 @@ import numpy as np
 import xarray as xr
 
 from ..model.params import Params, canonical_model
-from ..results.dataset import PROFILES, SCALARS, SOLVER_STATE_DIMS, open_dataset, value_text
+from ..results.dataset import KIND_PLANE_SHEAR, PROFILES, SCALARS, SOLVER_STATE_DIMS, open_dataset, value_text
 
 #: parameters shown beside the scalars: R and the numeric Params fields (the model, a name, is in the
 #: legend; a variant's own parameters only where a result records them)
@@ -68,6 +68,8 @@ class Case:
         The `dataset.PROFILES` (nu, s, u, w, q, I) on `r`.
     model : str
         The closure variant (``"ekt"``: the paper's).
+    coordinate : str
+        What `r` is: ``"y/R"`` for the chute, ``"2y/H"`` (centre plane to wall) for plane shear.
     """
 
     label: str
@@ -77,6 +79,7 @@ class Case:
     r: np.ndarray
     profiles: dict[str, np.ndarray] = field(default_factory=dict)
     model: str = "ekt"
+    coordinate: str = "y/R"
 
     def profile_on(self, r: np.ndarray, name: str) -> np.ndarray:
         """The profile `name` interpolated linearly onto the grid `r` of y/R."""
@@ -155,6 +158,12 @@ def read_result(path: str | Path) -> xr.Dataset:
     return open_dataset(path)
 
 
+def kind_of(spec: str) -> str:
+    """The kind of the result file a spec names (its ektdae_kind)."""
+    path, _ = parse_spec(spec)
+    return str(read_result(path).attrs["ektdae_kind"])
+
+
 def select_members(ds: xr.Dataset, selection: Mapping[str, str], path: Path) -> xr.Dataset:
     """Apply a selection by coordinate value (point=fold/onset by name); raises ValueError."""
     named = {k: v for k, v in selection.items() if k == "point" and v in NAMED_POINTS}
@@ -204,6 +213,11 @@ def _value(ds: xr.Dataset, name: str) -> float:
 
 
 def member_params(ds: xr.Dataset) -> dict[str, float]:
+    """The parameters of a member: R (H, nu_mean for plane shear) and the material's."""
+    if ds.attrs.get("ektdae_kind") == KIND_PLANE_SHEAR:  # no chute, no bed surface: H, nu_mean, no R, no eps_i
+        names = [n for n in PARAMETERS if n not in ("R", "eps_i")]
+        head = {"H": float(ds.attrs["H"]), "nu_mean": float(ds.attrs["nu_mean"])}
+        return {**head, **{n: float(ds.attrs[f"param_{n}"]) for n in names if f"param_{n}" in ds.attrs}}
     out = {}
     for name in PARAMETERS:
         if name in _VARIANT_ONLY and name not in ds.coords and f"param_{name}" not in ds.attrs:
@@ -219,6 +233,8 @@ def member_params(ds: xr.Dataset) -> dict[str, float]:
 
 def _case(member: xr.Dataset, label: str) -> Case:
     kind = str(member.attrs["ektdae_kind"])
+    if kind == KIND_PLANE_SHEAR:
+        return _plane_shear_case(member, label)
     scalars = {name: _value(member, name) for name in (*SCALARS, "has_bed")}
     if "y" in member.dims:
         r = member["r"].values.astype(float)
@@ -233,7 +249,18 @@ def _case(member: xr.Dataset, label: str) -> Case:
     return Case(label=label, kind=kind, params=params, scalars=scalars, r=r, profiles=profiles, model=model)
 
 
-def _label(path: Path, at: Mapping[str, Any]) -> str:
+def _plane_shear_case(ds: xr.Dataset, label: str) -> Case:
+    """A plane-shear solve as a case: its profiles on 2y/H (centre plane to wall), its scalars."""
+    from ..plane_shear.result import SCALARS as PLANE_SHEAR_SCALARS
+
+    r = ds["y"].values.astype(float) / (0.5 * float(ds.attrs["H"]))
+    profiles = {k: ds[k].values.astype(float) for k in PROFILES if k in ds}
+    scalars = {k: float(ds[k]) for k in PLANE_SHEAR_SCALARS if k in ds}
+    model = str(ds.attrs.get("param_model", "ekt"))
+    return Case(label, KIND_PLANE_SHEAR, member_params(ds), scalars, r, profiles, model, coordinate="2y/H")
+
+
+def case_label(path: Path, at: Mapping[str, Any]) -> str:
     if not at:
         return path.name
     return path.name + ":" + ",".join(f"{k}={v:g}" if isinstance(v, float) else f"{k}={v}" for k, v in at.items())
@@ -306,4 +333,4 @@ def load_cases(spec: str, select: Mapping[str, str] | None = None, max_cases: in
         raise ValueError(
             f"{path} holds {n} cases along {dims}: choose some, e.g. {path}:{first}={ds[first].values.flat[0]}"
         )
-    return [_case(member, _label(path, {**selection, **at})) for at, member in members(ds)]
+    return [_case(member, case_label(path, {**selection, **at})) for at, member in members(ds)]

@@ -61,7 +61,7 @@ def plot(ds: xr.Dataset):
     Parameters
     ----------
     ds : xarray.Dataset
-        A solve, trace or sweep result.
+        A solve (either geometry), trace, sweep or stability result.
 
     Returns
     -------
@@ -80,6 +80,8 @@ def plot(ds: xr.Dataset):
     if kind == "solve":
         label = f"R = {ds.attrs['R']:g}, Q = {float(ds.Q):.4g}, p = {float(ds.p):.4g}"
         return plot_profiles([ds], [label])
+    if kind == "plane-shear":
+        return plot_plane_shear(ds)
     if kind == "trace":
         return plot_trace(ds)
     if kind == "stability":
@@ -89,6 +91,29 @@ def plot(ds: xr.Dataset):
     if kind == "sweep":
         return plot_sweep(ds)
     raise ValueError(f"cannot plot an ektdae result of kind {kind!r}")
+
+
+PLANE_SHEAR_PANELS = (("nu", r"$\nu$"), ("u_over_U", r"$u/U$ (lower wall at rest)"), ("T", r"$T/U^2$"))
+
+
+def plot_plane_shear(ds: xr.Dataset):
+    """A plane-shear result across the whole gap: nu, u/U and T/U^2 against y/H (T on a log scale)."""
+    from ..plane_shear import full_gap  # here: plotting a chute imports no plane shear
+
+    plt = pyplot()
+    sol = full_gap(ds)
+    fig, axes = plt.subplots(1, 3, figsize=(12, 4), constrained_layout=True)
+    for ax, (name, label), letter in zip(axes, PLANE_SHEAR_PANELS, "abc", strict=True):
+        ax.plot(sol["y_over_H"], sol[name], lw=1.3)
+        ax.set_xlabel(r"$y/H$")
+        ax.set_ylabel(label)
+        ax.set_title(f"({letter})", loc="left")
+        ax.grid(alpha=0.3)
+    axes[2].set_yscale("log")
+    a = ds.attrs
+    fig.suptitle(f"plane shear, H = {a['H']:g} d, mean volume fraction {a['nu_mean']:g}, {a['wall']} wall "
+                 f"(model {a.get('param_model', 'ekt')}, e_n = {a['param_e_n']:g})")  # fmt: skip
+    return fig
 
 
 FAMILY_PANELS = (

@@ -51,10 +51,10 @@ INSIDE: dict[str, list[tuple[str, ...]]] = {
         ("continuation",),
         ("families",),
     ],
-    "plane_shear": [("problem",), ("result",), ("check",), ("solve",)],
+    "plane_shear": [("problem",), ("result", "newton"), ("check",), ("solve",)],
     "stability": [("spectral", "plot"), ("base",), ("operator",), ("polynomial",), ("spectrum",), ("api",)],
     "runs": [("store",), ("runner",), ("sweep_dataset",), ("sweep",)],
-    "views": [("plotting", "members"), ("compare", "export")],
+    "views": [("plotting", "members"), ("spectra",), ("compare", "export")],
     "paper": [("runs",), ("figures",), ("stability_figures", "validation"), ("report",)],
     "cli": [("common",), ("summaries",), ("stability",), ("compute", "files"), ("app",)],
 }

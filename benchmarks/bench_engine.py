@@ -1,12 +1,13 @@
 """Cost of the IDA integrations behind one shooting evaluation, against the callback floor (not a test).
 
-    PYTHONPATH=. .venv/bin/python benchmarks/bench_engine.py [--quick]
+    PYTHONPATH=. .venv/bin/python benchmarks/bench_engine.py [--quick | --smoke]
 
 Writes benchmarks/results_engine.json (merged into results.json and RESULTS.md by report.py). Times are
 process times (the development machine is shared, wall time is noisy), the best of a few repeats.
 Callback counts come from the integrations themselves (SegmentResult.nfev/njev/nevents, counted by
 common.Counter). The floor is the process time per residual call of a trivial six-state residual through
-scikit-sundae, measured in the same run: a Python callback cannot go below it.
+scikit-sundae, measured in the same run: a Python callback cannot go below it. --smoke: every path once on a
+small chute (R = 5), the cold start with the kernel cache as it is only (that they run, for the suite).
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ import tempfile
 import time
 
 import numpy as np
-from common import ROOT, Counter, floor_per_call, machine, write_section
+from common import ROOT, SMOKE, Counter, floor_per_call, machine, write_section
 
 import ektdae
 from ektdae.engine import integrate as ig
@@ -34,6 +35,8 @@ CASES = {  # solve arguments of the converged solutions whose shooting unknowns 
     "R=14 p=20 (bed)": dict(R=14.0, p=20.0),
     "R=14 Q=150 high (bed)": dict(R=14.0, Q=150.0),
 }
+#: --smoke: one small case without a bed, one with (R = 5)
+SMOKE_CASES = {"R=5 p=2 (no bed)": dict(R=5.0, p=2.0), "R=5 p=10 (bed)": dict(R=5.0, p=10.0)}
 
 
 def measure(fn, repeats: int) -> tuple[float, Counter]:
@@ -69,7 +72,7 @@ def system_for(ds, case: dict) -> tuple[ShootingSystem, np.ndarray]:
     return ShootingSystem(prob, Params(), Tolerances(), scales), np.asarray(a["shooting_unknowns"], dtype=float)
 
 
-def cold_start_seconds() -> dict:
+def cold_start_seconds(labels: tuple[str, ...] = ("cached", "empty_cache")) -> dict:
     """Fresh processes: import, then the first integration, with the kernel cache as it is and with it empty (the
     callbacks then built ahead of time, `ektdae.engine.aot`, or with numba's cache where EKTDAE_AOT=0)."""
     code = (
@@ -87,6 +90,8 @@ def cold_start_seconds() -> dict:
         cached = {**os.environ, "PYTHONPATH": str(ROOT)}
         fresh = {**clean, "PYTHONPATH": str(ROOT), "EKTDAE_CACHE_DIR": empty}
         for label, env in (("cached", cached), ("empty_cache", fresh)):
+            if label not in labels:
+                continue
             run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=ROOT, env=env)
             run.check_returncode()
             imp, first = (float(v) for v in run.stdout.split())
@@ -95,15 +100,15 @@ def cold_start_seconds() -> dict:
     return out
 
 
-def main(quick: bool = False) -> None:
-    repeats = 2 if quick else 4
+def main(quick: bool = False, smoke: bool = False) -> None:
+    repeats = 1 if smoke else 2 if quick else 4
     floor = floor_per_call()
     fu = floor["per_call_us"]
     rows: list[dict] = []
     for region in ig.REGIONS:  # load the compiled callbacks first: the cold start is measured apart
         ig.compile_region(ig.region_kernels(region, Params()), region)
     tol = Tolerances()
-    cases = dict(list(CASES.items())[:1]) if quick else CASES
+    cases = SMOKE_CASES if smoke else dict(list(CASES.items())[:1]) if quick else CASES
     for label, case in cases.items():
         t0 = time.process_time()
         with Counter() as c:
@@ -127,29 +132,33 @@ def main(quick: bool = False) -> None:
                 what = f"{'stacked' if stacked else 'one by one'}{', sensitivities' if sens else ''}"
                 rows.append(row(f"integrate_segments {label}, {what}", sec, c, fu))
     # one integration of the whole collisional width from the converged centreline state
-    ds = ektdae.solve(**CASES["R=20 p=10 (no bed)"])
+    whole_case = next(iter(cases.values())) if smoke else CASES["R=20 p=10 (no bed)"]
+    ds = ektdae.solve(**whole_case)
     X = np.asarray(ds.attrs["shooting_unknowns"], dtype=float)
     P = Params()
     lnP = float(X[2])
     Y0 = ig.consistent_start(ig.COLLISIONAL, np.array([X[0], 0.0, X[1], 0.0, 0.0]), lnP, P)
+    R_whole = float(whole_case["R"])
     for sens in (False, True):
 
         def whole(sens=sens):
             return ig.integrate_segment(
-                ig.COLLISIONAL, Y0, 0.0, 20.0, lnP, P, sensitivities=sens, rtol=tol.rtol, atol=tol.atol
+                ig.COLLISIONAL, Y0, 0.0, R_whole, lnP, P, sensitivities=sens, rtol=tol.rtol, atol=tol.atol
             )
 
         sec, c = measure(whole, repeats)
         what = ", 6 sensitivity columns" if sens else ""
-        rows.append(row(f"one integration R=20 p=10 [0, R] at rtol {tol.rtol:g}{what}", sec, c, fu))
+        rows.append(row(f"one integration R={R_whole:g} p={whole_case['p']:g} [0, R] at rtol {tol.rtol:g}{what}",
+                        sec, c, fu))  # fmt: skip
     result = {
         "script": "benchmarks/bench_engine.py",
         "quick": quick,
+        "smoke": smoke,
         "repeats": repeats,
         "machine": machine(),
         "ektdae": ig.__file__,
         "floor": floor,
-        "cold_start": cold_start_seconds(),
+        "cold_start": cold_start_seconds(("cached",) if smoke else ("cached", "empty_cache")),
         "rows": rows,
     }
     path = write_section("engine", result)
@@ -162,4 +171,4 @@ def main(quick: bool = False) -> None:
 
 
 if __name__ == "__main__":
-    main(quick="--quick" in sys.argv)
+    main(quick="--quick" in sys.argv, smoke=SMOKE)

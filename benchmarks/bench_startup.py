@@ -1,6 +1,6 @@
 """Start-up: what a command-line user waits for, in fresh processes, against issue 18's targets (not a test).
 
-    PYTHONPATH=. .venv/bin/python benchmarks/bench_startup.py [--quick]
+    PYTHONPATH=. .venv/bin/python benchmarks/bench_startup.py [--quick | --smoke]
 
 Targets (issue 18): `ektdae solve --R 14 --Q 150` in a fresh process under 1.5 s wall, and the first solve in
 a process within 1.5 times a later one. Every command runs in a fresh process, `repeats` times, and the best
@@ -20,7 +20,8 @@ ektdae.chute (the solve path), the solve, its summary.
 The command is timed once more on numba's just-in-time path (``EKTDAE_AOT=0``: numba's start and its cache),
 the way it ran before.
 
-Writes benchmarks/results_startup.json (merged into results.json and RESULTS.md by report.py).
+Writes benchmarks/results_startup.json (merged into results.json and RESULTS.md by report.py). --smoke: each
+kind of measurement once, of a small solve (R = 5, p = 2), the numba and bytecode variants left out (that they run).
 """
 
 from __future__ import annotations
@@ -32,13 +33,15 @@ import sys
 import tempfile
 import time
 
-from common import ROOT, machine, write_section
+from common import ROOT, SMOKE, machine, write_section
 
 #: issue 18's targets
 TARGET_WALL_S = 1.5
 TARGET_RATIO = 1.5
-#: the command of the target, as a user types it
-SOLVE_ARGS = ["solve", "--R", "14", "--Q", "150"]
+#: the command of the target, as a user types it (--smoke: a small solve), and the same solve in a process
+SOLVE_ARGS = ["solve", "--R", "5", "--p", "2"] if SMOKE else ["solve", "--R", "14", "--Q", "150"]
+SOLVE_CALL = "solve(5, p=2)" if SMOKE else "solve(14, Q=150)"
+COMMAND = "ektdae " + " ".join(SOLVE_ARGS)
 #: the figures before issue 18's start-up work (main at 6bb3a16, docs/performance.md "Start-up"), quoted
 TODAY = {
     "ektdae solve --R 14 --Q 150": "2.3-2.7 s wall on a quiet machine (main 6bb3a16); 3.8 s when issue 18 was filed",
@@ -52,12 +55,12 @@ import time
 w0, p0 = time.perf_counter(), time.process_time()
 from ektdae import solve
 w1, p1 = time.perf_counter(), time.process_time()
-solve(14, Q=150)
+SOLVE_CALL
 w2, p2 = time.perf_counter(), time.process_time()
-solve(14, Q=150)
+SOLVE_CALL
 w3, p3 = time.perf_counter(), time.process_time()
 print(w1 - w0, p1 - p0, w2 - w1, p2 - p1, w3 - w2, p3 - p2)
-"""
+""".replace("SOLVE_CALL", SOLVE_CALL)
 
 #: the parts of `ektdae solve --R 14 --Q 150` in the order the command meets them (process time per part); the
 #: command imports no xarray (ektdae.chute builds a Record, docs/architecture.md), which the last line checks
@@ -65,8 +68,10 @@ PARTS = """
 import sys, time
 t = [time.process_time()]
 import ektdae.cli.app as cli
+from ektdae.cli.common import params_of_args
+from ektdae.cli.summaries import solve_summary
 a = cli.build_parser().parse_args(SOLVE_ARGS)
-params = cli._params(a)
+params = params_of_args(a)
 t.append(time.process_time())
 cli._hide_dask()  # as the command does (ektdae.cli.app.run)
 import numpy
@@ -93,7 +98,7 @@ numba = "numba" in sys.modules
 t.append(time.process_time())
 rec = solve_chute(a.R, a.Q, a.p, params, "high")
 t.append(time.process_time())
-cli.solve_summary(rec)
+solve_summary(rec)
 t.append(time.process_time())
 xarray = "xarray" in sys.modules or "pandas" in sys.modules
 print(int(aot), int(numba), int(xarray), t[0], *(b - a for a, b in zip(t, t[1:])))
@@ -110,7 +115,7 @@ PART_NAMES = (
     "the 8 compiled callbacks of the default model (collisional, bed)",
     "the rest of ektdae.chute (its modules)",
     "(which callbacks: a look-up)",
-    "the solve (chute.solve_chute(14, Q=150): shooting, Record, check)",
+    f"the solve (chute.solve_chute, {COMMAND}: shooting, Record, check)",
     "the summary",
 )
 
@@ -177,7 +182,7 @@ def first_solve(repeats: int, env: dict[str, str]) -> dict:
         runs.append([float(v) for v in out.stdout.split()[-6:]])
     best = min(runs, key=lambda r: r[3])
     row = {
-        "case": "first vs second solve(R=14, Q=150), fresh process",
+        "case": f"first vs second {SOLVE_CALL}, fresh process",
         "import_wall_s": best[0],
         "import_process_s": best[1],
         "first_wall_s": best[2],
@@ -189,7 +194,7 @@ def first_solve(repeats: int, env: dict[str, str]) -> dict:
         "ratios_wall": [r[2] / r[4] for r in runs],
     }
     print(
-        f"{'from ektdae import solve; solve(14, Q=150) twice':62s} import {best[0]:.2f} s ({best[1]:.2f}); first "
+        f"{'from ektdae import solve; ' + SOLVE_CALL + ' twice':62s} import {best[0]:.2f} s ({best[1]:.2f}); first "
         f"{best[2]:.2f} s ({best[3]:.2f}), second {best[4]:.2f} s ({best[5]:.2f}) wall (process)",
         flush=True,
     )
@@ -225,8 +230,20 @@ def verdict(what: str, value: float, unit: str, target: float, strict: bool) -> 
     return f"{what} {value:.2f}{unit} (target {sign} {target:g}{unit}): {'met' if met else 'NOT met'}"
 
 
-def main(quick: bool = False) -> None:
-    repeats = 1 if quick else 3
+def variants(command: list[str], repeats: int, here: dict[str, str]) -> list[dict]:
+    """The command on numba's just-in-time path, and the libraries it needs imported alone (and with xarray)."""
+    jit = {**here, "EKTDAE_AOT": "0"}
+    subprocess.run([*command, *SOLVE_ARGS], capture_output=True, cwd=ROOT, env=jit)  # numba's cache filled
+    rows = [fresh(f"{COMMAND}, numba's JIT callbacks (EKTDAE_AOT=0)", [*command, *SOLVE_ARGS], repeats, jit)]
+    libs = "import numpy, scipy.optimize, scipy.integrate, sksundae.ida"
+    rows.append(fresh("the libraries the command needs, imported alone", [sys.executable, "-c", libs], repeats, here))
+    rows.append(fresh("the same and xarray (what `ektdae.solve` needs)", [sys.executable, "-c", libs + ", xarray"],
+                      repeats, here))  # fmt: skip
+    return rows
+
+
+def main(quick: bool = False, smoke: bool = False) -> None:
+    repeats = 1 if quick or smoke else 3
     load_before = machine()["load_average_1_5_15"]
     print(f"start-up (fresh processes), {os.cpu_count()} cores, load average {load_before} before", flush=True)
     beside = os.path.join(os.path.dirname(sys.executable), "ektdae")  # the console script of this venv
@@ -237,45 +254,41 @@ def main(quick: bool = False) -> None:
     with tempfile.TemporaryDirectory(prefix="ektdae-pycache-") as pycache, tempfile.TemporaryDirectory() as tmp:
         here = _env(None, pycache)
         cached = _env(True, pycache)
-        subprocess.run([*command, *SOLVE_ARGS], capture_output=True, cwd=ROOT, env=cached)  # fills the cache
+        if not smoke:
+            subprocess.run([*command, *SOLVE_ARGS], capture_output=True, cwd=ROOT, env=cached)  # fills the cache
         rows.append(fresh("python -c pass (the interpreter)", [sys.executable, "-c", "pass"], repeats, here))
         rows.append(import_ektdae(repeats, here))
         rows.append(fresh("ektdae --help", [*command, "--help"], repeats, here))
-        head = fresh("ektdae solve --R 14 --Q 150", [*command, *SOLVE_ARGS], repeats, here)
+        head = fresh(COMMAND, [*command, *SOLVE_ARGS], repeats, here)
         head["bytecode_cache"] = not no_bytecode_here
         rows.append(head)
-        if no_bytecode_here:
-            with_cache = fresh("ektdae solve --R 14 --Q 150, with a bytecode cache", [*command, *SOLVE_ARGS],
+        if smoke:  # the variants below time the same command in other environments
+            no_bytecode_here = False
+        elif no_bytecode_here:
+            with_cache = fresh(f"{COMMAND}, with a bytecode cache", [*command, *SOLVE_ARGS],
                                repeats, cached)  # fmt: skip
             with_cache["bytecode_cache"] = True
             rows.append(with_cache)
         out = os.path.join(tmp, "solve.nc")
-        rows.append(fresh("ektdae solve --R 14 --Q 150 -o FILE (netCDF written)", [*command, *SOLVE_ARGS, "-o", out],
-                          repeats, here))  # fmt: skip
-        jit = {**here, "EKTDAE_AOT": "0"}
-        subprocess.run([*command, *SOLVE_ARGS], capture_output=True, cwd=ROOT, env=jit)  # numba's cache filled
-        rows.append(fresh("ektdae solve --R 14 --Q 150, numba's JIT callbacks (EKTDAE_AOT=0)", [*command, *SOLVE_ARGS],
-                          repeats, jit))  # fmt: skip
-        libs = "import numpy, scipy.optimize, scipy.integrate, sksundae.ida"
-        rows.append(fresh("the libraries the command needs, imported alone", [sys.executable, "-c", libs], repeats,
-                          here))  # fmt: skip
-        rows.append(fresh("the same and xarray (what `ektdae.solve` needs)", [sys.executable, "-c", libs + ", xarray"],
-                          repeats, here))  # fmt: skip
+        rows.append(fresh(f"{COMMAND} -o FILE (netCDF written)", [*command, *SOLVE_ARGS, "-o", out], repeats, here))
+        if not smoke:
+            rows += variants(command, repeats, here)
         rows.append(parts(repeats, here))
         ratio = first_solve(repeats, here)
         rows.append(ratio)
     load_after = machine()["load_average_1_5_15"]
     print(f"issue 18's targets (load average {load_before} before, {load_after} after; command: {' '.join(command)}):")
     for r in rows:
-        if r["case"].startswith("ektdae solve --R 14 --Q 150") and "-o" not in r["case"] and "AOT" not in r["case"]:
+        if r["case"].startswith(COMMAND) and "-o" not in r["case"] and "AOT" not in r["case"]:
             cache = "with a bytecode cache" if r["bytecode_cache"] else "no bytecode cache (PYTHONDONTWRITEBYTECODE)"
             met = verdict("wall", r["wall_s"], " s", TARGET_WALL_S, strict=True)
-            print(f"  ektdae solve --R 14 --Q 150, fresh process, {cache}: {met} (process {r['process_s']:.2f} s)")
+            print(f"  {COMMAND}, fresh process, {cache}: {met} (process {r['process_s']:.2f} s)")
     met = verdict("wall ratio", ratio["ratio_wall"], "", TARGET_RATIO, strict=False)
-    print(f"  first / later solve(14, Q=150) in one process: {met} (process {ratio['ratio_process']:.2f})")
+    print(f"  first / later {SOLVE_CALL} in one process: {met} (process {ratio['ratio_process']:.2f})")
     result = {
         "script": "benchmarks/bench_startup.py",
         "quick": quick,
+        "smoke": smoke,
         "repeats": repeats,
         "machine": {**machine(), "load_average_before": load_before},
         "command": command,
@@ -288,4 +301,4 @@ def main(quick: bool = False) -> None:
 
 
 if __name__ == "__main__":
-    main(quick="--quick" in sys.argv)
+    main(quick="--quick" in sys.argv, smoke=SMOKE)

@@ -21,13 +21,18 @@ def fmt(v: object, spec: str = ".2f") -> str:
     return format(v, spec) if isinstance(v, int | float) else str(v)
 
 
+def _mode(sec: dict) -> str:
+    """How a section was run: in full, --quick, or --smoke (the suite's test that it runs; not a measurement)."""
+    return " (--smoke: not a measurement)" if sec.get("smoke") else " (--quick)" if sec.get("quick") else ""
+
+
 def solve_tables(sec: dict) -> list[str]:
     rows = sec["rows"]
     m = sec["machine"]
     lines = [
         "## Solves, warm starts, traces (`benchmarks/bench_solve.py`)",
         "",
-        f"Run {m['date']}{' (--quick)' if sec.get('quick') else ''}: {m['nproc']} cores ({m['cpu']}), load average "
+        f"Run {m['date']}{_mode(sec)}: {m['nproc']} cores ({m['cpu']}), load average "
         f"{m['load_average_1_5_15']} at the end of the run (the machine is shared: compare process times), Python "
         f"{m['python']}. Callback floor (trivial six-state residual through scikit-sundae, same run): "
         f"{sec['floor']['per_call_us']:.2f} us per call. Floor ratio = process time / (IDA callbacks x floor). "
@@ -112,7 +117,7 @@ def startup_table(sec: dict) -> list[str]:
     lines = [
         "## Start-up (`benchmarks/bench_startup.py`, fresh processes)",
         "",
-        f"Run {m['date']}{' (--quick)' if sec.get('quick') else ''}: {m['nproc']} cores ({m['cpu']}), load average "
+        f"Run {m['date']}{_mode(sec)}: {m['nproc']} cores ({m['cpu']}), load average "
         f"{m['load_average_before']} before and {m['load_average_1_5_15']} after (wall time counts the other "
         f"processes of a shared machine), Python {m['python']}, best of {sec['repeats']}; the command is "
         f"`{' '.join(sec['command'])}`. Targets (issue 18): `ektdae solve --R 14 --Q 150` under {t['wall_s']:g} s "
@@ -154,7 +159,7 @@ def engine_table(sec: dict) -> list[str]:
     lines = [
         "## Engine: one shooting evaluation (`benchmarks/bench_engine.py`)",
         "",
-        f"Run {m['date']}{' (--quick)' if sec.get('quick') else ''}: {m['nproc']} cores ({m['cpu']}), load "
+        f"Run {m['date']}{_mode(sec)}: {m['nproc']} cores ({m['cpu']}), load "
         f"{m['load_average_1_5_15']}; process times, best of {sec['repeats']}. Callback floor "
         f"{sec['floor']['per_call_us']:.2f} us per call (same run).",
         "",
@@ -172,8 +177,12 @@ def engine_table(sec: dict) -> list[str]:
         "",
         f"Fresh process: `import ektdae.engine.integrate` {cs['import_integrate_s_cached']:.2f} s; "
         f"the first two integrations (collisional, bed) {cs['first_integrations_s_cached']:.2f} s "
-        "with numba's cache in place, "
-        f"{cs['first_integrations_s_empty_cache']:.2f} s with an empty cache (compilation).",
+        "with numba's cache in place"
+        + (
+            f", {cs['first_integrations_s_empty_cache']:.2f} s with an empty cache (compilation)."
+            if "first_integrations_s_empty_cache" in cs
+            else " (--smoke: not measured with an empty cache)."
+        ),
     ]
     return lines
 

@@ -29,7 +29,11 @@ class Work:
     """The IDA residual calls a solve has spent, against its budget."""
 
     calls: int = 0
-    limit: int = MAX_RESIDUAL_CALLS
+    limit: int | None = None  # MAX_RESIDUAL_CALLS, read when the solve starts
+
+    def __post_init__(self) -> None:
+        if self.limit is None:
+            self.limit = MAX_RESIDUAL_CALLS
 
     def spend(self, calls: int) -> None:
         self.calls += calls

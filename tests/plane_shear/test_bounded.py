@@ -1,0 +1,63 @@
+"""Every plane-shear solve ends in bounded time with a result or a SolveError: Torquato's g0, whose kink at
+nu = 0.49 stalled the variational integrations (400 s inside IDA before), wide gaps (H = 100 ran 250 s and H = 200
+failed after 468 s), a budget of IDA calls for everything a solve tries, and a stall near nu_c that says what
+to change (ImposedWall(u=0.33, T=1e-8) failed with "wall_condition_2 = 3.49e-08" and nothing to act on)."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+import ektdae
+from ektdae import Params, SolveError
+from ektdae.plane_shear import ImposedWall, check_plane_shear, solve_plane_shear
+from ektdae.plane_shear import newton as ps_newton
+from ektdae.plane_shear.problem import default_segments
+
+FRICTIONLESS = dict(mu=0.0, nu_c=0.636, e_n=0.8, k_n=1e6, theta=math.pi / 6)
+#: IDA residual calls these cases take (measured: 4.6e4 for Torquato at H = 18, 1.1e5 for H = 200); before, one
+#: Torquato Jacobian alone spent the step budget of 40 000 steps per segment, again at every trial step
+CALLS = 2e5
+
+
+@pytest.mark.parametrize("wall", ["bumpy", ImposedWall(0.33, 0.00435)], ids=["bumpy", "imposed"])
+def test_torquato_plane_shear_solves_within_its_budget(wall):
+    ds = solve_plane_shear(18.0, 0.447, Params(**FRICTIONLESS, model="torquato"), wall)
+    assert ds.attrs["ida_residual_calls"] < CALLS
+    assert float(ds["nu_centre"]) > 0.49  # the kink lies inside the gap: the integrations cross it
+    check_plane_shear(ds)
+
+
+@pytest.mark.parametrize("H", [100.0, 200.0])
+def test_wide_gaps_solve_by_continuation_in_the_gap(H):
+    """The gaps DEM comparisons use: one shooting segment per 4.5 d, reached from H / 2 (in turn from H = 25)."""
+    ds = solve_plane_shear(H, 0.447, Params(**FRICTIONLESS))
+    assert ds.attrs["segments"] == default_segments(H) >= H / 9
+    assert "continuation" in ds.attrs["start"] and ds.attrs["ida_residual_calls"] < CALLS
+    assert float(ds["nu_centre"]) > 0.447 > float(ds["nu"].values[-1])  # a dense core, dilute walls
+    check_plane_shear(ds)
+
+
+def test_a_spent_budget_is_a_solve_error(monkeypatch):
+    monkeypatch.setattr(ps_newton, "MAX_RESIDUAL_CALLS", 2000)
+    with pytest.raises(SolveError, match="budget of 2000 IDA residual calls") as err:
+        solve_plane_shear(18.0, 0.447, Params(**FRICTIONLESS, model="torquato"))
+    assert err.value.reason == "no_convergence"
+
+
+def test_a_nearly_jammed_wall_says_what_to_change_and_the_advice_works():
+    """T = 1e-8 at the wall puts the flow there within 2e-5 of nu_c (e_n = 0.7): Newton stalls at its noise,
+    just above root_tol. The message names the cause and two remedies; a larger T converges (so does
+    Tolerances(root_tol=2e-8), in 49 iterations and 11 s: measured, not repeated here)."""
+    params = Params(**{**FRICTIONLESS, "e_n": 0.7})
+    with pytest.raises(SolveError) as err:
+        solve_plane_shear(18.0, 0.447, params, ImposedWall(u=0.33, T=1e-8))
+    said = str(err.value)
+    assert "of nu_c = 0.636" in said and "a larger T" in said and "root_tol" in said
+    ektdae.check(solve_plane_shear(18.0, 0.447, params, ImposedWall(u=0.33, T=1e-6)))
+
+
+def test_the_case_of_the_issue_now_solves():
+    ds = solve_plane_shear(18.0, 0.447, Params(**FRICTIONLESS), ImposedWall(u=0.33, T=1e-8))
+    assert float(ds["T_wall"]) == pytest.approx(1e-8, rel=1e-8)

@@ -124,34 +124,53 @@ def _simpson(y, f):
     return total
 
 
-@pytest.mark.parametrize("case", ["high_14_150", "bed_14_p20"])
+@pytest.mark.parametrize("case", ["low_14_150", "high_14_150", "bed_14_p20"])
 def test_derived_scalars_from_the_stored_profiles(case, request):
     """Written from the definitions in dataset.VARIABLES, not from solution.py: e.g. u_bar_coll is the mean
-    velocity of the collisional flow, the integral of u over (h2, R) divided by h1 = R - h2."""
+    velocity of the collisional flow, the integral of u over (h2, R) divided by h1 = R - h2.
+
+    Both cases here had a bed (Q = 150 on the high branch has one), so the fully collisional branch of each
+    assertion never ran, and the bed's dissipation_bulk and nu_bar_coll were not recomputed at all: the low
+    branch of Q = 150 is fully collisional, and with a bed the collisional flow starts at the bed surface with
+    nu = nu_c - eps_i on its collisional side (ERRATA 5), the rest of its state continuous."""
     ds = request.getfixturevalue(case)
+    prm = ektdae.params_of(ds)
     R = float(ds.attrs["R"])
-    y, u, nu, w = (ds[k].values for k in ("y", "u", "nu", "w"))
+    y, u, nu, w, s = (ds[k].values for k in ("y", "u", "nu", "w", "s"))
     bed = ds["region"].values.astype(str) == "bed"
+    assert bed.any() == (case != "low_14_150")
     h2 = float(y[bed][-1]) if bed.any() else 0.0
-    coll = y >= h2
+    coll = y >= h2  # from the bed surface (its point is the bed's last and the collisional flow's first)
     h1 = R - h2
     assert float(ds.h1) == pytest.approx(h1, rel=1e-12)
     assert float(ds.h2) == pytest.approx(h2, abs=1e-12)
     assert float(ds.u_bar_coll) == pytest.approx(_simpson(y[coll], u[coll]) / h1, rel=1e-6)
     assert float(ds.w_bar_coll) == pytest.approx(_simpson(y[coll], w[coll]) / h1, rel=1e-6)
-    assert float(ds.u_bar) == pytest.approx(_simpson(y, u) / R, rel=1e-6) if not bed.any() else True
+    gamma = ds["gamma"].values.copy()
+    nu_coll = nu.copy()
     if bed.any():
         assert float(ds.u_bar) == pytest.approx((_simpson(y[bed], u[bed]) + _simpson(y[coll], u[coll])) / R, rel=1e-6)
         assert float(ds.u_bar_bed) == pytest.approx(_simpson(y[bed], u[bed]) / h2, rel=1e-6)
+        # the collisional side of the bed surface: nu = nu_c - eps_i, its shear rate (3.14) and dissipation (2.7)
+        i = int(np.flatnonzero(bed)[-1])
+        cl, (e_n, eps, k_n, nu_c) = prm.kernels.closures, prm.kernel_args
+        nu_i = nu_c - prm.eps_i
+        du_i = float(s[i] * cl.contact_factor(nu_i, w[i], nu_c, k_n) / (w[i] * cl.f2(nu_i, e_n, nu_c)))
+        gamma_coll = gamma.copy()
+        gamma_coll[i] = float(cl.dissipation_collisional(nu_i, w[i], du_i, e_n, eps, nu_c, k_n))
+        nu_coll[i] = nu_i
+        bulk = _simpson(y[bed], gamma[bed]) + _simpson(y[coll], gamma_coll[coll])
     else:
+        assert float(ds.u_bar) == pytest.approx(_simpson(y, u) / R, rel=1e-6)
         assert math.isnan(float(ds.u_bar_bed))
+        bulk = _simpson(y, gamma)
+    # Simpson's rule on the same points as the package's: equal to rounding. (Forgetting the collisional side
+    # of the bed surface is off by 8e-6 in dissipation_bulk and 7e-9 in nu_bar_coll, eps_i = 1e-6.)
+    assert float(ds.dissipation_bulk) == pytest.approx(bulk, rel=1e-12)
+    assert float(ds.nu_bar_coll) == pytest.approx(_simpson(y[coll], nu_coll[coll]) / h1, rel=1e-12)
     assert float(ds.nu_bar) == pytest.approx(-float(ds.s.values[-1]) / R, rel=1e-6)  # (3.9) integrated
     assert float(ds.u_slip) == u[-1] and float(ds.u_centre) == u[0] and float(ds.nu_centre) == nu[0]
     assert float(ds.w_wall) == w[-1]
-    gamma = ds["gamma"].values
-    if not bed.any():
-        assert float(ds.dissipation_bulk) == pytest.approx(_simpson(y, gamma), rel=1e-6)
-        assert float(ds.nu_bar_coll) == pytest.approx(_simpson(y, nu) / R, rel=1e-6)
     sr = ds["singular_ratio"].values
     assert float(ds.singular_min) <= np.nanmin(sr[~bed]) + 1e-15
     np.testing.assert_allclose(ds["T"].values, w**2, rtol=1e-15)

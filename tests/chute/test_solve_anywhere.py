@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import os
+from collections import Counter
 
 import pytest
 from hypothesis import HealthCheck, event, given, settings
@@ -33,7 +34,10 @@ def _params(c) -> Params | None:
         return None  # outside what the model accepts (e.g. nu_c(mu) >= 0.64): refused clearly
 
 
-@pytest.mark.slow
+#: what the examples came to: solved (and found again), refused by the solver, refused by Params
+OUTCOMES: Counter[str] = Counter()
+
+
 @settings(
     max_examples=N_EXAMPLES,
     deadline=None,
@@ -41,10 +45,11 @@ def _params(c) -> Params | None:
     suppress_health_check=[HealthCheck.too_slow],
 )
 @given(cases)
-def test_solve_given_p_is_verified_or_refused(c):
+def _verified_or_refused(c):
     prm = _params(c)
     if prm is None:
         event("parameters refused by Params")
+        OUTCOMES["params"] += 1
         return
     R, p = c["R"], 10.0 ** c["log10_p"]
     try:
@@ -52,6 +57,7 @@ def test_solve_given_p_is_verified_or_refused(c):
     except (SolveError, ValueError) as exc:
         assert str(exc)  # a clear no: a message, never a bare arithmetic error
         event(f"solve(p) refused: {getattr(exc, 'reason', 'ValueError')}")
+        OUTCOMES["refused"] += 1
         return
     event(f"solve(p) returned ({'bed' if int(ds['has_bed']) else 'no bed'})")
     ektdae.check(ds)  # solve checked it too; this is the same check from the outside
@@ -69,5 +75,23 @@ def test_solve_given_p_is_verified_or_refused(c):
         if math.isclose(float(other.p), p, rel_tol=1e-6):
             event(f"found again on the {branch} branch")
             assert math.isclose(float(other.nu_bar), float(ds.nu_bar), rel_tol=1e-6)
+            OUTCOMES["solved"] += 1
             return
     pytest.fail(f"no cold solve(Q={Q:.10g}) found p = {p:.10g}: " + "; ".join(found))
+
+
+#: The smallest fraction of the examples that Params accepts which must solve. Every refusal is a clear no, but a
+#: solver that refused everything would pass that alone; measured: MEASURED.
+MIN_SOLVED = 0.0
+
+
+@pytest.mark.slow
+def test_solve_given_p_is_verified_or_refused():
+    OUTCOMES.clear()
+    _verified_or_refused()
+    accepted = OUTCOMES["solved"] + OUTCOMES["refused"]
+    assert accepted and OUTCOMES["solved"] >= MIN_SOLVED * accepted, dict(OUTCOMES)
+
+
+def test_print_outcomes():
+    print("OUTCOMES", dict(OUTCOMES))

@@ -20,7 +20,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from ektdae._generated import bed as bed_kernels
 from ektdae._generated import closures as k
+from ektdae.model.state import State
 
 RTOL = 1e-12
 SQPI = math.sqrt(math.pi)
@@ -386,11 +388,21 @@ def test_closure_matches_paper(name, P):
     close(generated(P), reference(P), atol=atol)
 
 
-def test_bed_shear_stress_inverts_to_3_20():
-    """(2.13) is not a generated closure; (3.20) inverts it: u' from s and p must give back s."""
-    e_n, w, s, p = 0.85, 0.02, -3.0, 4000.0
-    du = 5.0 * SQPI * (1.0 + e_n) * s * w / (4.0 * paper_J_inf(e_n) * p)
-    close(paper_s_bed(p, w, du, e_n), s)
+BED_STATES = [(0.85, 0.6, 0.02, -3.0), (0.7, 0.5929, 1e-4, -40.0), (0.95, 0.63, 0.3, -0.5)]  # (e_n, nu, w, s)
+
+
+@pytest.mark.parametrize("e_n, nu, w, s", BED_STATES)
+def test_bed_shear_rate_is_3_20_and_gives_back_2_13(e_n, nu, w, s):
+    """The bed's shear rate as the package integrates it (the generated bed kernel's u') is (3.20), transcribed
+    here from the paper, and the stress (2.13) at that rate and the bed pressure (2.12) is the s it started
+    from. Before, the test inverted its own transcription of (3.20) and never called the package."""
+    k_n, nu_c = 3e6, 0.59
+    P_bed = paper_p_bed(nu, w, e_n, nu_c, k_n)
+    state = (nu, s, 0.0, 0.0, math.log(w), 0.0)
+    du = bed_kernels.rhs(*state, P_bed, e_n, paper_eps(e_n, 0.15), k_n, nu_c)[State.U]
+    bracket = 5.0 / 6.0 * (1.0 + e_n) * nu * math.sqrt(k_n) * w + 0.0006 * (nu - nu_c) * k_n
+    close(du, 5.0 * SQPI * (1.0 + e_n) / (4.0 * paper_J_inf(e_n)) * s * w / bracket)  # (3.20)
+    close(paper_s_bed(P_bed, w, du, e_n), s)  # (2.13) at p = p_bed (2.12)
 
 
 @pytest.mark.parametrize("nu", [0.39, 0.4, 0.41, 0.45, 0.55])

@@ -1,9 +1,10 @@
-"""Limits and published values of the closures (ERRATA 2, 3, 5; Garzo & Dufty 1999 coefficients)."""
+"""Limits of the closures and values derived independently (ERRATA 2, 3, 5; Garzo & Dufty 1999 coefficients)."""
 
 from __future__ import annotations
 
 import math
 
+import mpmath
 import numpy as np
 import pytest
 
@@ -100,13 +101,31 @@ def test_J_and_M_tend_to_their_infinite_G_limits():
         assert vals[-1][1] == pytest.approx(float(k.M_inf(e_n)), rel=1e-7)
 
 
-# --- published values ----------------------------------------------------------------------------------------
+# --- values derived here -------------------------------------------------------------------------------------
+
+
+def _table_1_f2_f4(nu: float, e_n: float) -> tuple[float, float]:
+    """f2 and f4 of the paper's table 1 at 30 digits (mpmath), with g0 (2.5) below nu = 0.4: G = nu g0,
+    J and M as printed there (Garzo & Dufty's coefficients with the paper's extension)."""
+    mpmath.mp.dps = 30
+    nu, e = mpmath.mpf(nu), mpmath.mpf(e_n)
+    G = nu * (2 - nu) / (2 * (1 - nu) ** 3)
+    J = (1 + e) / 2 + mpmath.pi / 32 * (5 + 2 * (1 + e) * (3 * e - 1) * G) * (5 + 4 * (1 + e) * G) / (
+        (24 - 6 * (1 - e) ** 2 - 5 * (1 - e**2)) * G**2
+    )
+    M = (1 + e) / 2 + 9 * mpmath.pi / (144 * (1 + e) * G**2) * (5 + 3 * G * (2 * e - 1) * (1 + e) ** 2) * (
+        5 + 6 * G * (1 + e)
+    ) / (16 - 7 * (1 - e))
+    return float(8 * J / (5 * mpmath.sqrt(mpmath.pi)) * nu * G), float(4 * M * nu * G / mpmath.sqrt(mpmath.pi))
 
 
 def test_garzo_dufty_values_at_nu_0_3():
-    """f2 = 8 J nu G / (5 sqrt(pi)) and f4 = 4 M nu G / sqrt(pi) at nu = 0.3, e_n = 0.7."""
-    assert float(k.f2(0.3, 0.7, 0.6)) == pytest.approx(0.304937, abs=1e-6)
-    assert float(k.f4(0.3, 0.7, 0.6)) == pytest.approx(1.149407, abs=1e-6)
+    """f2 = 8 J nu G / (5 sqrt(pi)) and f4 = 4 M nu G / sqrt(pi) at nu = 0.3, e_n = 0.7: 0.304937 and 1.149407
+    (the figures this test pinned as "published" without a source), derived here at 30 digits from table 1."""
+    f2, f4 = _table_1_f2_f4(0.3, 0.7)
+    assert (round(f2, 6), round(f4, 6)) == (0.304937, 1.149407)
+    assert float(k.f2(0.3, 0.7, 0.6)) == pytest.approx(f2, rel=1e-13)
+    assert float(k.f4(0.3, 0.7, 0.6)) == pytest.approx(f4, rel=1e-13)
     # below nu = 0.4, g0 is Carnahan-Starling and does not depend on nu_c
     assert float(k.f2(0.3, 0.7, 0.55)) == float(k.f2(0.3, 0.7, 0.63))
 

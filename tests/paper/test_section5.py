@@ -1,9 +1,11 @@
 """Section 5 of the paper: critical volume fractions and the comparison with DEM (section 5.1, figure 10).
 
 Section 5.1 uses mu = 0.5, e_n = 0.7, k_n = 1.2e6 at R = 20 and quotes nu_bar_total = 0.608, 0.612, 0.616
-for Q = 147, 105, 65. The paper does not state its interface offset; these runs use the package default
-eps_i = 1e-5 (not tuned to the paper). NUMERICS.md: at eps_i = 1e-5 the independent solution lies
-0.003-0.008 below the quoted values, so the check is 0.01. Run with -s to see the values.
+for Q = 147, 105, 65. The paper does not state its interface offset; these runs use eps_i = 1e-5 (not tuned
+to the paper). The solutions are pinned to docs/model.md's table at its printed precision (nu_bar to 4
+decimals, h2 to 2, the jump to 0.1 %; written by docs/tools/section51_eps_table.py), and their distance
+below the paper to the range that table shows. A check at abs = 0.01 of the paper's values, wider than their
+spread (0.008), would pass one value for all three flows. Run with -s to see the values.
 """
 
 from __future__ import annotations
@@ -13,10 +15,12 @@ import pytest
 import ektdae
 from ektdae import Params
 
-SECTION_51 = Params(mu=0.5, e_n=0.7, k_n=1.2e6)
+SECTION_51 = Params(mu=0.5, e_n=0.7, k_n=1.2e6, eps_i=1e-5)
 R_51 = 20.0
 #: (Q, nu_bar_total quoted in the caption of figure 10)
 CASES_51 = [(147.0, 0.608), (105.0, 0.612), (65.0, 0.616)]
+#: Q -> (nu_bar, h2, pressure jump in %) at eps_i = 1e-5: docs/model.md, "Results against the paper (section 5.1)"
+DOCS_TABLE = {147.0: (0.5998, 10.48, 10.7), 105.0: (0.6051, 11.14, 10.3), 65.0: (0.6135, 12.55, 9.4)}
 
 
 @pytest.mark.parametrize(("mu", "nu_c"), [(0.5, 0.5929), (0.32, 0.6003), (0.1105, 0.6211)])
@@ -47,8 +51,11 @@ def test_section_51_dem_comparison(section_51, Q, nu_paper):
     assert ds.attrs["residual_max"] < 1e-8
     assert float(ds["Q"]) == pytest.approx(Q, rel=1e-8)
     assert int(ds["has_bed"]) == 1
-    assert float(ds["h2"]) > 0.0
-    assert float(ds["nu_bar"]) == pytest.approx(nu_paper, abs=0.01)
+    nu_bar, h2, jump = DOCS_TABLE[Q]
+    assert float(ds["nu_bar"]) == pytest.approx(nu_bar, abs=5e-5)
+    assert float(ds["h2"]) == pytest.approx(h2, abs=5e-3)
+    assert 100 * float(ds["pressure_jump"]) == pytest.approx(jump, abs=0.05)
+    assert 0.002 < nu_paper - float(ds["nu_bar"]) < 0.009  # below the paper, as the table shows (0.0025-0.0082)
 
 
 @pytest.mark.slow

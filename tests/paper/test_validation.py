@@ -4,6 +4,7 @@ comparison on the imposed-value case (the bulk closures judged apart from the wa
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -49,13 +50,39 @@ def test_rms_is_sedfoams_measure(imposed_08, data):
     assert got["T"] == pytest.approx(0.01 / np.mean(sol["T"] + 0.01))
 
 
-def test_imposed_wall_case_meets_sedfoams_thresholds(imposed_08, data):
-    """With the DEM's wall values imposed (as in SedFoam's test), EKT at e_n = 0.8 is within SedFoam's
-    acceptance thresholds for all three profiles (docs/validation.md gives the numbers of every case)."""
-    row = v.compare(imposed_08, data)
-    assert row.wall == "imposed" and row.e_n == 0.8
-    assert all(row.within(k) for k in ("nu", "u", "T")), row.rms
-    assert row.u_wall == pytest.approx(0.83, abs=1e-8)
+def _docs_rows() -> list[list[str]]:
+    """The cells of the results table of docs/validation.md ("What the comparison shows"), one list per row."""
+    text = (Path(__file__).resolve().parents[2] / "docs" / "validation.md").read_text()
+    section = text.split("## What the comparison shows", 1)[1].split("\n## ", 1)[0]
+    lines = [line for line in section.splitlines() if line.startswith("| 0.")]
+    return [[c.strip() for c in line.strip("|").split("|")] for line in lines]
+
+
+def _printed(cell: str) -> tuple[float, float] | None:
+    """A printed number and half a unit of its last digit; None for an imposed input."""
+    if "imposed" in cell:
+        return None
+    number = cell.split()[0]
+    decimals = len(number.split(".")[1]) if "." in number else 0
+    return float(number), 0.5 * 10.0**-decimals
+
+
+def test_every_row_of_the_docs_table_is_what_the_solutions_give(data):
+    """docs/validation.md's table, pinned at its printed precision: each of the four cases (e_n 0.7 and 0.8, the
+    DEM's wall values imposed and Richman's bumpy wall) solved again, its RMS differences from the DEM profiles,
+    its centre volume fraction, and its wall velocity and temperature where they are not the imposed inputs.
+    Before, one row was tested, and through an input (u/U at the wall of the imposed case, 0.83)."""
+    rows = _docs_rows()
+    assert [(r[0], r[1]) for r in rows] == [("0.7", "imposed"), ("0.7", "bumpy"), ("0.8", "imposed"), ("0.8", "bumpy")]
+    for cells in rows:
+        row = v.compare(v.solve_case(float(cells[0]), cells[1]), data)
+        got = [row.rms["nu"], row.rms["u"], row.rms["T"], row.nu_centre, row.u_wall, row.T_wall]
+        for cell, value in zip(cells[2:], got, strict=True):
+            printed = _printed(cell)
+            if printed is not None:
+                assert value == pytest.approx(printed[0], abs=printed[1] * (1 + 1e-9)), (cells[:2], cell, value)
+        if cells[1] == "imposed":
+            assert all(row.within(k) for k in ("nu", "u", "T")), row.rms  # SedFoam's thresholds, as the docs say
 
 
 def test_report_section_reads_the_computed_table(tmp_path, imposed_08, data):

@@ -1,5 +1,6 @@
-"""Over the physical ranges, every solve(p=...) is a verified answer or a clear no (issue 12), and a cold
-solve for the flow rate it found finds the same solution on one of its two branches."""
+"""Over the physical ranges, every solve(p=...) is a verified answer or a clear no (issue 12), a cold solve for
+the flow rate it found finds the same solution on one of its two branches, and most of them are answers
+(MIN_SOLVED): before, a solver that refused every case passed."""
 
 from __future__ import annotations
 
@@ -81,8 +82,9 @@ def _verified_or_refused(c):
 
 
 #: The smallest fraction of the examples that Params accepts which must solve. Every refusal is a clear no, but a
-#: solver that refused everything would pass that alone; measured: MEASURED.
-MIN_SOLVED = 0.0
+#: solver that refused everything passed that alone. Measured on the 50 derandomised examples: 10 refused by
+#: Params, 38 of the other 40 solved and found again (0.95), 2 refused by the solver.
+MIN_SOLVED = 0.9
 
 
 @pytest.mark.slow
@@ -92,6 +94,3 @@ def test_solve_given_p_is_verified_or_refused():
     accepted = OUTCOMES["solved"] + OUTCOMES["refused"]
     assert accepted and OUTCOMES["solved"] >= MIN_SOLVED * accepted, dict(OUTCOMES)
 
-
-def test_print_outcomes():
-    print("OUTCOMES", dict(OUTCOMES))

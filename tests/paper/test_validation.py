@@ -111,3 +111,20 @@ def test_the_example_of_docs_validation_runs_as_written(capsys):
         exec(compile(block, "docs/validation.md", "exec"), {})
     nu_centre, slip, ratio = map(float, capsys.readouterr().out.split())
     assert 0.5 < nu_centre < 0.636 and 0 < slip < 0.5 and 0 < ratio < 1
+
+
+def test_the_command_lines_of_docs_validation_run_as_written(tmp_path, monkeypatch, capsys):
+    """The shell block of docs/validation.md: the plane-shear solves, their check and their comparison."""
+    import shlex
+
+    from ektdae.cli.app import main
+
+    text = (Path(__file__).resolve().parents[2] / "docs" / "validation.md").read_text()
+    block = text.split("One case on the command line", 1)[1].split("```\n", 2)[1]
+    lines = [line.split("#", 1)[0].strip() for line in block.splitlines() if line.startswith("ektdae ")]
+    assert len(lines) == 4
+    monkeypatch.chdir(tmp_path)
+    for line in lines:
+        assert main(shlex.split(line)[1:]) == 0, line
+    out = capsys.readouterr().out
+    assert "verified" in out and "slip" in out

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from .common import report, use_agg, writable
-from .summaries import plane_shear_summary, solve_summary, trace_summary
+from .summaries import plane_shear_summary, result_summary, solve_summary, trace_summary
 
 
 def _cmd_info(a) -> int:
@@ -23,10 +23,12 @@ def _cmd_info(a) -> int:
         from .stability import summary
 
         print(summary(ds))
-    else:
+    elif kind == "sweep":
         from ..runs.sweep import sweep_summary
 
         print(sweep_summary(ds))
+    else:
+        print(result_summary(ds))
     return 0
 
 
@@ -51,7 +53,7 @@ def _cmd_check(a) -> int:
     ds = open_dataset(a.file)
     kind = ds.attrs["ektdae_kind"]
     if kind not in VERIFIED:
-        raise ValueError(f"{a.file} is a {kind} result: ektdae check verifies solve and plane-shear results")
+        raise ValueError(f"{a.file} is a result of kind {kind!r}: ektdae check verifies solve and plane-shear results")
     check(ds, reintegrate=not a.no_integrate)  # SolveError (exit 3) naming what failed
     what = "re-integrated shooting residuals, " if not a.no_integrate else ""
     print(f"{a.file}: verified ({what}{VERIFIED[kind]})")
@@ -93,6 +95,9 @@ def _cmd_compare(a) -> int:
     select = parse_selection(a.select or [])
     writable(a.output)
     kinds = {spec: kind_of(spec) for spec in a.files}
+    other = sorted(set(kinds.values()) - set(COMPARED))
+    if other:
+        raise ValueError(f"compare takes {', '.join(COMPARED)} results, not {', '.join(other)} (export writes them)")
     if "stability" in kinds.values():
         return _compare_spectra(a, kinds, select)
     cases = [case for spec in a.files for case in load_cases(spec, select)]
@@ -105,6 +110,10 @@ def _cmd_compare(a) -> int:
     if a.output:
         report(f"wrote {plot_overlay(cases, a.output)}")
     return 0
+
+
+#: the kinds `compare` takes (stability files with stability files only)
+COMPARED = ("solve", "trace", "sweep", "plane-shear", "stability")
 
 
 def _compare_spectra(a, kinds: dict[str, str], select: dict[str, str]) -> int:

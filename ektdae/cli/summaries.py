@@ -83,3 +83,22 @@ def plane_shear_summary(ds) -> str:
         f"  max residual {float(a.get('residual_max', math.nan)):.2e}, {a.get('segments', '?')} segments, "
         f"wall time {float(a.get('wall_time_s', math.nan)):.1f} s",
     ])  # fmt: skip
+
+
+def result_summary(ds) -> str:
+    """A summary of a result of any other kind (absolute-instability, spatial-growth, ...): its kind and base,
+    its parameters, its dimensions and its 0-d values."""
+    a = ds.attrs
+    base = f" of a {a['base_kind']}" if "base_kind" in a else ""
+    R = f", R = {float(a['R']):g}" if "R" in a else ""
+    lines = [f"ektdae {a.get('ektdae_version', '?')} {a['ektdae_kind']}{base}{R}"]
+    if any(k.startswith("param_") for k in a):
+        lines.append(params_line(ds))
+    if ds.sizes:
+        lines.append("  dimensions: " + ", ".join(f"{d} ({n})" for d, n in ds.sizes.items()))
+    for name, var in ds.data_vars.items():
+        if var.ndim == 0:
+            value = var.values.item()
+            shown = value if isinstance(value, str) else f"{value:.6g}"
+            lines.append(f"  {name:24s}= {shown}")
+    return "\n".join(lines)

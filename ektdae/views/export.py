@@ -9,10 +9,10 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from ..results.dataset import KIND_STABILITY, SOLVER_STATE_DIMS
+from ..results.dataset import SOLVER_STATE_DIMS
 from ..results.files import write_text
 from .members import PROFILE_DIMS, member_dims, member_params, members, parse_spec, read_result, select_members
-from .spectra import table_paths, tables
+from .spectra import TABLE_KINDS, table_paths, tables
 
 
 def to_table(ds: xr.Dataset, scalars_only: bool = False) -> pd.DataFrame:
@@ -110,10 +110,11 @@ def export(
     ds = select_members(read_result(path), own, path)
     if out is None:
         out = path.with_suffix(".scalars.csv" if scalars_only else ".csv")
-    if ds.attrs["ektdae_kind"] == KIND_STABILITY:
+    if ds.attrs["ektdae_kind"] in TABLE_KINDS:
         return _export_tables(ds, path, out, scalars_only, table)
     if table is not None:
-        raise ValueError(f"table = {table!r}: {path} is one table (tables are those of stability results)")
+        kinds = ", ".join(TABLE_KINDS)
+        raise ValueError(f"table = {table!r}: {path} is one table (tables are those of {kinds} results)")
     return _write(to_table(ds, scalars_only=scalars_only).to_csv(index=False), out)
 
 
@@ -126,7 +127,8 @@ def _write(text: str, out: str | Path) -> list[Path]:
 
 
 def _export_tables(st: xr.Dataset, path: Path, out: str | Path, scalars_only: bool, table: str | None) -> list[Path]:
-    """The tables of a stability result, each to its own file beside out (or the one named, to out)."""
+    """The tables of a stability (or absolute-instability, spatial-growth) result, each to its own file beside out
+    (or the one named, to out)."""
     found = tables(st)
     if scalars_only:
         found = {k: v for k, v in found.items() if "y" not in v.columns}

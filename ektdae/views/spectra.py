@@ -1,5 +1,5 @@
 """A stability result (`ektdae.stability`) as tables and side by side: what `ektdae export` and `ektdae compare`
-do with stability files.
+do with stability files (`export` also with the other results of several sets of dimensions, `TABLE_KINDS`).
 
 A stability Dataset holds variables on different sets of dimensions: the modes per wavenumber (k, mode), the
 eigenfunctions of the leading modes per k, lead and y, their surface displacement per k and lead, the
@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from ..results.dataset import KIND_STABILITY
+from ..results.dataset import KIND_ABSOLUTE, KIND_SPATIAL, KIND_STABILITY
 from .members import MAX_CASES, case_label, parse_spec, read_result, select_members
 
 #: the table of each set of dimensions (a family's tables have "point" first)
@@ -31,6 +31,8 @@ TABLE_NAMES = {
     ("k",): "convergence",
     (): "points",
 }
+#: the kinds of result exported as one table per set of dimensions
+TABLE_KINDS = (KIND_STABILITY, KIND_ABSOLUTE, KIND_SPATIAL)
 #: the leading modes (by rank of the growth rate) a comparison shows per k
 COMPARED_MODES = 3
 
@@ -64,8 +66,16 @@ def tables(st: xr.Dataset) -> dict[str, pd.DataFrame]:
             frame = frame[[*dims, *names]]  # not the coordinates of other dimensions
         else:
             frame = pd.DataFrame([{n: st[n].values.item() for n in names}])
-        out[_name(dims)] = frame
+        out[_name(dims)] = _real_columns(frame)
     return out
+
+
+def _real_columns(frame: pd.DataFrame) -> pd.DataFrame:
+    """A complex column (a complex k or sigma) as two real ones, NAME_re and NAME_im."""
+    for name in [c for c in frame.columns if np.iscomplexobj(frame[c].to_numpy())]:
+        values = frame.pop(name).to_numpy()
+        frame[f"{name}_re"], frame[f"{name}_im"] = values.real, values.imag
+    return frame
 
 
 def table_paths(out: Path, names: Sequence[str]) -> dict[str, Path]:

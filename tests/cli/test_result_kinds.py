@@ -142,3 +142,41 @@ def test_compare_of_stability_files(files, cli, tmp_path):
     assert mixed.returncode == 2 and "stability files compare with stability files" in mixed.stderr
     family = cli("compare", str(files["family"]))
     assert family.returncode == 0 and "point=2" in family.stdout  # a small family: every point, as for traces
+
+
+@pytest.fixture(scope="module")
+def absolute(tmp_path_factory):
+    """A file of the kind ektdae.absolute_instability writes (its required variables, a complex k0 and sigma0,
+    the saddles on their own dimension), made here: the file commands only read it."""
+    from ektdae.results.dataset import KIND_ABSOLUTE, base_attrs, param_attrs
+    from ektdae.results.files import write_netcdf
+
+    ds = xr.Dataset(
+        {
+            "k0": ((), 0.01 - 0.5j),
+            "sigma0": ((), -2.3 + 0.1j),
+            "absolute_growth_rate": ((), -2.3),
+            "regime": ((), "convective"),
+            "saddle_k0": (("saddle",), np.array([0.01 - 0.5j, 1.1 - 0.4j])),
+            "saddle_pinches": (("saddle",), np.array([1, -1], dtype=np.int8)),
+        },
+        coords={"saddle": [0, 1]},
+    )
+    ds.attrs.update(base_attrs(KIND_ABSOLUTE), R=5.0, base_kind="solve", **param_attrs(ektdae.Params()))
+    return write_netcdf(ds, tmp_path_factory.mktemp("absolute") / "abs.nc")
+
+
+def test_the_other_kinds_are_summarised_exported_and_refused_in_one_line(absolute, cli, tmp_path):
+    """A kind the file commands have no view of (absolute-instability, spatial-growth): info summarises it,
+    export writes its tables (complex values as _re and _im columns), compare, check and plot refuse it in one
+    line. Before, info stopped with KeyError 'failed' and export wrote the cross product of its dimensions."""
+    info = cli("info", str(absolute))
+    assert info.returncode == 0 and "absolute-instability of a solve, R = 5" in info.stdout and "regime" in info.stdout
+    assert cli("export", str(absolute), "--csv", "-o", str(tmp_path / "abs.csv")).returncode == 0
+    saddles = pd.read_csv(tmp_path / "abs.saddle.csv")
+    assert len(saddles) == 2 and list(saddles["saddle_k0_im"]) == [-0.5, -0.4]
+    scalars = pd.read_csv(tmp_path / "abs.scalars.csv")
+    assert len(scalars) == 1 and float(scalars["k0_re"][0]) == 0.01 and scalars["regime"][0] == "convective"
+    for args in (("compare", str(absolute), str(absolute)), ("check", str(absolute)), ("plot", str(absolute))):
+        run = cli(*args, "-o", str(tmp_path / "x.png")) if args[0] == "plot" else cli(*args)
+        assert run.returncode == 2 and len(run.stderr.strip().splitlines()) == 1, (args, run.stderr)

@@ -155,6 +155,5 @@ def newton(case: Case, X: np.ndarray, work: Work) -> tuple[np.ndarray, float, in
             if lam < MIN_STEP:
                 said = f"plane-shear Newton stalled at max |F| = {norm:.3g} after {it} iterations"
                 raise SolveError(said + stall_hint(case, norm, system.closest), reason="no_convergence", residual=norm)
-    raise SolveError(
-        f"plane-shear Newton did not converge: max |F| = {norm:.3g}", reason="no_convergence", residual=norm
-    )
+    said = f"plane-shear Newton did not converge in {MAX_ITER} iterations: max |F| = {norm:.3g}"
+    raise SolveError(said + stall_hint(case, norm, system.closest), reason="no_convergence", residual=norm)

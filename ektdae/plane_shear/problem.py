@@ -180,17 +180,19 @@ NEARLY_JAMMED = 1e-3
 
 
 def stall_hint(case: Case, residual: float, closest: float) -> str:
-    """What to change where Newton stalls at the noise of its integrations because the flow is nearly jammed
-    (nu within NEARLY_JAMMED of nu_c): '' otherwise."""
-    if not (residual < NOISE_FACTOR * case.tol.root_tol and closest < NEARLY_JAMMED):
+    """What to change where Newton fails on a flow that is nearly jammed (nu within NEARLY_JAMMED of nu_c, where
+    g0 diverges); where it stalls at the noise of its integrations (within NOISE_FACTOR of root_tol), that
+    too. '' for a flow that is not nearly jammed."""
+    if not closest < NEARLY_JAMMED:
         return ""
+    noise = residual < NOISE_FACTOR * case.tol.root_tol
     cause = (
         f"the imposed wall temperature T = {case.wall.T:g} U^2 jams the layer at the wall; a larger T"
         if isinstance(case.wall, ImposedWall)
         else f"a smaller nu_mean than {case.nu_mean:g}"
     )
-    return (
-        f": the flow comes within {closest:.2g} of nu_c = {case.params.nu_c:g}, where g0 diverges and the "
-        f"integrations' noise reaches root_tol = {case.tol.root_tol:g}; {cause}, or "
-        "tol=ektdae.Tolerances(root_tol=...) a few times larger, converges"
-    )
+    said = f": the flow comes within {closest:.2g} of nu_c = {case.params.nu_c:g}, where g0 diverges"
+    if noise:
+        said += f" and the integrations' noise reaches root_tol = {case.tol.root_tol:g}"
+        cause += ", or tol=ektdae.Tolerances(root_tol=...) a few times larger,"
+    return f"{said}; {cause} converges"

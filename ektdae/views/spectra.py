@@ -51,10 +51,10 @@ def tables(st: xr.Dataset) -> dict[str, pd.DataFrame]:
     Examples
     --------
     >>> import ektdae
-    >>> st = ektdae.stability(ektdae.solve(5.0, p=2.0), k=[0.01, 0.1], check=False, functions=0)
+    >>> st = ektdae.stability(ektdae.solve(5.0, p=2.0), k=[0.01, 0.1])
     >>> t = tables(st)
     >>> sorted(t), len(t["modes"]) == st.sizes["k"] * st.sizes["mode"]
-    (['convergence', 'modes'], True)
+    (['check', 'convergence', 'eigenfunctions', 'modes', 'surface'], True)
     """
     groups: dict[tuple[str, ...], list[str]] = {}
     for name, var in st.data_vars.items():

@@ -1,11 +1,12 @@
 """Benchmark and record of ektdae.absolute_instability and ektdae.spatial_growth (issue 27).
 
-    python benchmarks/bench_absolute.py
+    python benchmarks/bench_absolute.py [--smoke]
 
 For both steady solutions at R = 14, Q = 150 (the paper's defaults): one absolute_instability call (the whole
 search: temporal scan, saddles, pinching, contour check, edges), its wall and process (CPU) times per step and
 what it found (regime, k0, sigma0, the edge speeds, the mode branch); one spatial_growth call. The load before
-and after. Writes benchmarks/results_absolute.json; prints what it measured.
+and after. Writes benchmarks/results_absolute.json; prints what it measured. --smoke: the same calls on a small
+chute (R = 5, p = 2, n = 16, three wavenumbers, two frequencies), once (that they run, for the suite).
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from __future__ import annotations
 import json
 import time
 
-from common import HERE, machine
+from common import SMOKE, machine, out_dir
 
 import ektdae
 
@@ -23,13 +24,19 @@ def _c(z) -> list[float]:
     return [z.real, z.imag]
 
 
-def one(branch: str) -> dict:
-    ds = ektdae.solve(14.0, Q=150.0, branch=branch)
+#: --smoke: the small case and the calls' reduced arguments
+SMOKE_SOLVE = dict(R=5.0, p=2.0)
+SMOKE_ARGS = dict(n=16, k=[0.0, 0.05, 0.3])
+
+
+def one(branch: str, smoke: bool = False) -> dict:
+    ds = ektdae.solve(**SMOKE_SOLVE) if smoke else ektdae.solve(14.0, Q=150.0, branch=branch)
+    more = SMOKE_ARGS if smoke else {}
     t0, c0 = time.perf_counter(), time.process_time()
-    a = ektdae.absolute_instability(ds)
+    a = ektdae.absolute_instability(ds, **more)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     t0 = time.perf_counter()
-    sp = ektdae.spatial_growth(ds)
+    sp = ektdae.spatial_growth(ds, **more, **({"omega": [0.1, 0.2]} if smoke else {}))
     spatial_s = time.perf_counter() - t0
     return {
         "p": float(ds["p"]), "h2": float(ds["h2"]),
@@ -55,14 +62,14 @@ def one(branch: str) -> dict:
     }  # fmt: skip
 
 
-def main() -> None:
-    out = {"machine_before": machine()}
-    for branch in ("low", "high"):
-        out[branch] = one(branch)
+def main(smoke: bool = False) -> None:
+    out = {"machine_before": machine(), "smoke": smoke}
+    for branch in ("p given",) if smoke else ("low", "high"):
+        out[branch] = one(branch, smoke)
         print(branch, json.dumps(out[branch], indent=1))
     out["machine_after"] = machine()
-    (HERE / "results_absolute.json").write_text(json.dumps(out, indent=1) + "\n")
+    (out_dir() / "results_absolute.json").write_text(json.dumps(out, indent=1) + "\n")
 
 
 if __name__ == "__main__":
-    main()
+    main(smoke=SMOKE)

@@ -33,7 +33,8 @@ def _run(script: Path, out: Path, *args: str) -> subprocess.CompletedProcess:
 
 def test_every_benchmark_is_here():
     names = {p.stem for p in SCRIPTS}
-    assert {"bench_solve", "bench_engine", "bench_startup", "bench_stability", "bench_stability_family"} <= names
+    wanted = ("solve", "engine", "startup", "stability", "stability_family", "absolute")
+    assert {f"bench_{name}" for name in wanted} <= names
 
 
 @pytest.mark.parametrize("script", SCRIPTS, ids=[p.stem for p in SCRIPTS])

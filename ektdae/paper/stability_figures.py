@@ -19,7 +19,8 @@ import hashlib
 import numpy as np
 import xarray as xr
 
-from ..stability.plot import draw_eigenfunction, draw_growth, draw_map, draw_phase_speed, verdict
+from ..stability.plot import GROWTH_LABEL, draw_eigenfunction, draw_growth, draw_map, draw_phase_speed, legend
+from ..stability.verdict import verdict
 from .figures import Figure, Results, RunFailed
 from .runs import solve_run, trace_run
 
@@ -145,12 +146,12 @@ def _growth_figure(results: Results):
         name = f"{label} ({bed}, p = {float(st.attrs['p']):.3g})"
         draw_growth(a1, st, name, color)
         draw_phase_speed(a2, st, name, color)
-    a1.legend(fontsize=7)
-    a1.set_yscale("symlog", linthresh=1e-4)
-    a2.legend(fontsize=7)
+    legend(a1, fontsize=7)
+    legend(a2, fontsize=7)
     a1.grid(alpha=0.3)
     a2.grid(alpha=0.3)
-    fig.suptitle("Linear stability of the two flows at R = 14, Q = 150 (solid: symmetric, dashed: antisymmetric)")
+    fig.suptitle(r"Linear stability of the two flows at R = 14 d, Q = 150 $(g d)^{1/2} d$ (solid: symmetric, "
+                 "dashed: antisymmetric)")  # fmt: skip
     return fig
 
 
@@ -161,10 +162,10 @@ def _map_figure(results: Results):
     if tr is not None:
         marks = {"fold": float(tr["p_fold"]), "bed onset": float(tr["p_onset"])}
         marks = {k: v for k, v in marks.items() if np.isfinite(v)}
-    fig, ax = _pyplot().subplots(figsize=(7, 5), layout="constrained")
+    fig, ax = _pyplot().subplots(figsize=(7, 5.6), layout="constrained")
     mesh = draw_map(ax, st, "p", marks or None)
-    fig.colorbar(mesh, ax=ax, label=r"leading growth rate Re $\sigma$ (both parities)")
-    ax.set_title("R = 12 family: leading growth rate; black: neutral curve Re sigma = 0", fontsize=10)
+    fig.colorbar(mesh, ax=ax, label=GROWTH_LABEL + ", both parities")
+    ax.set_title("The R = 12 d family: leading growth rate over the wall pressure and the wavenumber", fontsize=10)
     return fig
 
 
@@ -182,7 +183,8 @@ def _modes_figure(results: Results):
         row[0].legend(fontsize=7)
         for ax in row:
             ax.grid(alpha=0.3)
-    fig.suptitle("Leading eigenfunctions at R = 14, Q = 150 (moduli, each scaled by its maximum)")
+    fig.suptitle(r"Leading eigenfunctions at R = 14 d, Q = 150 $(g d)^{1/2} d$ (moduli, each scaled by its maximum; "
+                 r"$\sigma$ in $(g/d)^{1/2}$)")  # fmt: skip
     return fig
 
 
@@ -218,11 +220,12 @@ def stability_section(results: Results) -> list[str]:
             diff = float(st["resolution_difference"].values[ik, 0]) if "resolution_difference" in st else 0.0
             conv = "yes" if "converged" not in st or int(st["converged"].values[ik]) else f"no ({diff:.1g})"
             speed = "-" if not np.isfinite(c) else f"{c:.5g}"
+            said = str(st["verdict"].values[ik]) if "verdict" in st else verdict(g, diff)  # (older files: from g)
             L.append(f"| {head} | {k:g} | {g:.6g} | {speed} | {st.parity.values[ik, 0]} | "
-                     f"{stable_word(g, diff)} | {conv} |")  # fmt: skip
+                     f"{stable_word(said)} | {conv} |")  # fmt: skip
     return L
 
 
-def stable_word(g: float, uncertainty: float = 0.0) -> str:
-    """The REPORT's 'stable' column: yes, no (grows), neutral (within the convergence estimate)."""
-    return {"unstable": "no (grows)", "stable": "yes"}.get(verdict(g, uncertainty), verdict(g, uncertainty))
+def stable_word(said: str) -> str:
+    """The REPORT's 'stable' column from a verdict (`stability.verdict`): yes, no (grows), neutral, unresolved."""
+    return {"unstable": "no (grows)", "stable": "yes"}.get(said, said)

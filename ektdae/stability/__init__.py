@@ -9,8 +9,9 @@ from __future__ import annotations
 
 from .absolute import absolute_instability, spatial_growth
 from .api import stability
-from .base import BaseState, Steady, base_state, steady_of, steady_points
+from .base import BaseState, base_state
 from .operator import Discretisation, discretise, reduce
+from .steady import Steady, steady_of, steady_points
 
 __all__ = [
     "BaseState",

@@ -69,7 +69,7 @@ def main() -> None:
     ks = args.wavenumbers or (2 if args.smoke else 6 if args.quick else 30)
     jobs = args.jobs or (1 if args.smoke else 2)
     key = "family_R5_smoke" if args.smoke else "family_R12"
-    out = {"machine": machine(), key: measure(points, ks, jobs, chunk=MAP_CHUNK, smoke=args.smoke)}
+    out = {"machine": machine(), "smoke": args.smoke, key: measure(points, ks, jobs, chunk=MAP_CHUNK, smoke=args.smoke)}
     out["machine_after"] = machine()
     print(json.dumps(out, indent=2))
     (out_dir() / "results_stability_family.json").write_text(json.dumps(out, indent=2) + "\n")

@@ -165,7 +165,8 @@ def summary(merged: dict) -> list[str]:
         "|---|---|---|---|---|",
     ]
     for name, sec in merged.items():
-        lines += SUMMARIES[name](sec)
+        if not sec.get("smoke"):  # a smoke run's cases are not those the rows name, and measure nothing
+            lines += SUMMARIES[name](sec)
     lines += [
         "",
         "Each row's run is one results file, written by one script on one machine; rows of different runs (another "

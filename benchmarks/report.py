@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import json
 import math
-from pathlib import Path
 
-HERE = Path(__file__).resolve().parent
+from common import out_dir
+
 #: the results files report.py reads, in the order of RESULTS.md (their bench_*.py script writes each)
 SECTIONS = ("startup", "solve", "engine", "stability", "stability_family", "absolute", "limit")
 
@@ -165,7 +165,8 @@ def summary(merged: dict) -> list[str]:
         "|---|---|---|---|---|",
     ]
     for name, sec in merged.items():
-        lines += SUMMARIES[name](sec)
+        if not sec.get("smoke"):  # a smoke run's cases are not those the rows name, and measure nothing
+            lines += SUMMARIES[name](sec)
     lines += [
         "",
         "Each row's run is one results file, written by one script on one machine; rows of different runs (another "
@@ -313,12 +314,13 @@ DETAILS = {"startup": startup_table, "solve": solve_tables, "engine": engine_tab
 
 
 def main() -> None:
+    here = out_dir()  # benchmarks/, or EKTDAE_BENCH_OUT (a smoke run's folder)
     merged: dict = {}
     for name in SECTIONS:
-        path = HERE / f"results_{name}.json"
+        path = here / f"results_{name}.json"
         if path.exists():
             merged[name] = json.loads(path.read_text())
-    (HERE / "results.json").write_text(json.dumps(merged, indent=1))
+    (here / "results.json").write_text(json.dumps(merged, indent=1))
     lines = [
         "# Benchmarks (`make bench`)",
         "",
@@ -331,7 +333,7 @@ def main() -> None:
     for name, sec in merged.items():
         if name in DETAILS:
             lines += DETAILS[name](sec) + [""]
-    (HERE / "RESULTS.md").write_text("\n".join(lines))
+    (here / "RESULTS.md").write_text("\n".join(lines))
     print("\n".join(lines))
 
 

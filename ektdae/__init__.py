@@ -14,14 +14,13 @@ from typing import TYPE_CHECKING
 from ._version import __version__
 
 if TYPE_CHECKING:  # for type checkers and readers: what each public name is
-    from .chute.check import check
     from .chute.families import trace
     from .engine.tolerances import Tolerances
     from .errors import SolveError
     from .model.params import Params
     from .results.dataset import open_dataset, params_of
     from .runs.sweep import sweep
-    from .solver import solve
+    from .solver import check, solve
     from .stability import absolute_instability, spatial_growth, stability
     from .views.plotting import plot
 
@@ -31,7 +30,7 @@ _PUBLIC = {
     "SolveError": "errors",
     "Tolerances": "engine.tolerances",
     "absolute_instability": "stability",
-    "check": "chute.check",
+    "check": "solver",
     "open_dataset": "results.dataset",
     "params_of": "results.dataset",
     "plot": "views.plotting",

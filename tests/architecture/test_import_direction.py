@@ -35,7 +35,7 @@ INSIDE: dict[str, list[tuple[str, ...]]] = {
         ("aot",),
         ("compiled",),
         ("integrate",),
-        ("layout",),
+        ("layout", "variational"),
         ("shooting",),
         ("newton",),
     ],
@@ -51,7 +51,7 @@ INSIDE: dict[str, list[tuple[str, ...]]] = {
         ("continuation",),
         ("families",),
     ],
-    "plane_shear": [("problem",), ("result", "check"), ("solve",)],
+    "plane_shear": [("problem",), ("result", "newton"), ("check",), ("solve",)],
     "stability": [
         ("spectral", "verdict"),
         ("plot", "steady"),
@@ -65,7 +65,7 @@ INSIDE: dict[str, list[tuple[str, ...]]] = {
         ("absolute",),
     ],
     "runs": [("store",), ("runner",), ("sweep_dataset",), ("sweep",)],
-    "views": [("plotting", "members"), ("compare", "export")],
+    "views": [("plotting", "members"), ("spectra",), ("compare", "export")],
     "paper": [("runs",), ("figures",), ("stability_figures", "validation"), ("report",)],
     "cli": [("common",), ("summaries",), ("stability",), ("compute", "files"), ("app",)],
 }

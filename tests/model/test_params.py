@@ -101,12 +101,16 @@ def test_edges_that_are_allowed(e_n):
     Params(e_n=e_n)
 
 
+def test_the_limit_of_the_offset_is_allowed():
+    """eps_i = 0: the limit of the offset family (docs/model.md), besides the interval of fixed offsets."""
+    assert Params(eps_i=0).eps_i == 0.0
+
+
 EDGES = [
     {"k_n": 1e2},
     {"k_n": 1e16},
     {"eps_i": 1e-10},
     {"eps_i": 0.0099},
-    {"eps_i": 0.0},  # the limit of the offset family (docs/model.md)
     {"theta": 0.01},
     {"theta": math.pi / 2 - 1e-9},
     {"mu": 10.0, "nu_c": 0.6},

@@ -9,7 +9,7 @@ import os
 from collections import Counter
 
 import pytest
-from hypothesis import HealthCheck, event, given, settings
+from hypothesis import HealthCheck, Phase, event, given, settings
 from hypothesis import strategies as st
 
 import ektdae
@@ -43,6 +43,7 @@ OUTCOMES: Counter[str] = Counter()
     max_examples=N_EXAMPLES,
     deadline=None,
     derandomize=True,  # the same examples on every run: CI is reproducible
+    phases=(Phase.explicit, Phase.generate),  # no shrinking: each example costs seconds (a shrink took 5 min)
     suppress_health_check=[HealthCheck.too_slow],
 )
 @given(cases)
@@ -78,6 +79,15 @@ def _verified_or_refused(c):
             assert math.isclose(float(other.nu_bar), float(ds.nu_bar), rel_tol=1e-6)
             OUTCOMES["solved"] += 1
             return
+        if int(other["has_bed"]) != int(ds["has_bed"]) and math.isclose(float(other.Q), Q, rel_tol=1e-6):
+            # A second steady state at the same Q and on the same side of the fold: one with a bed, one without
+            # (the bed and no-bed families overlap near the onset where the offset's pressure jump is large, e.g.
+            # e_n = 0.60, k_n = 1e12, R = 22.4, Q = 185.2: no bed at p = 3.995, a bed at p = 3.976). Both are
+            # verified; the cold solve's answer is the other one, so the flow rate does not name one state here.
+            ektdae.check(other)
+            event("two steady states at this Q on one branch: with and without a bed")
+            OUTCOMES["two states"] += 1
+            return
     pytest.fail(f"no cold solve(Q={Q:.10g}) found p = {p:.10g}: " + "; ".join(found))
 
 
@@ -91,6 +101,7 @@ MIN_SOLVED = 0.9
 def test_solve_given_p_is_verified_or_refused():
     OUTCOMES.clear()
     _verified_or_refused()
-    accepted = OUTCOMES["solved"] + OUTCOMES["refused"]
-    assert accepted and OUTCOMES["solved"] >= MIN_SOLVED * accepted, dict(OUTCOMES)
+    accepted = OUTCOMES["solved"] + OUTCOMES["two states"] + OUTCOMES["refused"]
+    assert accepted and OUTCOMES["solved"] + OUTCOMES["two states"] >= MIN_SOLVED * accepted, dict(OUTCOMES)
+    assert OUTCOMES["two states"] <= 0.1 * accepted, dict(OUTCOMES)  # the exception, not the rule
 

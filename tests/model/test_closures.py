@@ -330,7 +330,8 @@ CASES = {
     "dense_flux_coefficient": (
         lambda P: k.dense_flux_coefficient(P.e_n),
         lambda P: paper_dense_flux_coefficient(P.e_n),
-        None,
+        # b_inf has a root at e_n ~ 0.6297 (where the limit's floor ends): rounding of the sum of its terms
+        lambda P: 3.0 * (33.0 * P.e_n**3 + 44.0 * P.e_n**2 + 9.0 * P.e_n + 20.0) / (27.0 + 21.0 * P.e_n),
     ),
     # 1/A: A has poles at e_n = 1 and at the root of b_inf, where two forms of it round differently; 1/A is smooth
     "singular_line_slope": (

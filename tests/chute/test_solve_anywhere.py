@@ -92,8 +92,9 @@ def _verified_or_refused(c):
 
 
 #: The smallest fraction of the examples that Params accepts which must solve. Every refusal is a clear no, but a
-#: solver that refused everything passed that alone. Measured on the 50 derandomised examples: 10 refused by
-#: Params, 38 of the other 40 solved and found again (0.95), 2 refused by the solver.
+#: solver that refused everything passed that alone. Measured on the 50 derandomised examples: 24 refused by
+#: Params; of the other 26, 24 solved and found again, 1 a second steady state at its Q (bed vs no bed), 1
+#: refused by the solver (0.96 verified).
 MIN_SOLVED = 0.9
 
 

@@ -20,9 +20,10 @@ if TYPE_CHECKING:  # for type checkers and readers: what each public name is
     from .errors import SolveError
     from .model.params import Params
     from .results.dataset import open_dataset, params_of
+    from .runs.stability_runs import absolute_instability, stability
     from .runs.sweep import sweep
     from .solver import solve
-    from .stability import absolute_instability, spatial_growth, stability
+    from .stability import spatial_growth
     from .views.plotting import plot
 
 #: public name -> the module that defines it
@@ -30,14 +31,14 @@ _PUBLIC = {
     "Params": "model.params",
     "SolveError": "errors",
     "Tolerances": "engine.tolerances",
-    "absolute_instability": "stability",
+    "absolute_instability": "runs.stability_runs",
     "check": "chute.check",
     "open_dataset": "results.dataset",
     "params_of": "results.dataset",
     "plot": "views.plotting",
     "solve": "solver",
     "spatial_growth": "stability",
-    "stability": "stability",
+    "stability": "runs.stability_runs",
     "sweep": "runs.sweep",
     "trace": "chute.families",
 }
@@ -75,12 +76,12 @@ def __dir__() -> list[str]:
 
 class _Package(types.ModuleType):
     """`ektdae.stability` is a function named like its subpackage: importing the subpackage sets the package
-    attribute to the module, so the function is put back on access."""
+    attribute to the module, so the function (from the module _PUBLIC names) is put back on access."""
 
     def __getattribute__(self, name: str):
         value = super().__getattribute__(name)
         if name in _PUBLIC and isinstance(value, types.ModuleType) and value.__name__ == f"{__name__}.{name}":
-            value = getattr(value, name)
+            value = getattr(importlib.import_module(f".{_PUBLIC[name]}", __name__), name)
             super().__setattr__(name, value)
         return value
 

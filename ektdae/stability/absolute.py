@@ -106,12 +106,17 @@ def _analysed(steady: Steady, n: int, parities, ks: np.ndarray, check: bool, log
         of = analyse(pencils, ks, SCALE, count=START_MODES, max_step=MAX_STEP, log=log)
         extra = {"degrees": "/".join(str(rb.grid.n) for rb in base.regions), "pieces": len(base.regions)}
         if check and of.relevant is not None:
-            fine = base_state(steady, int(math.ceil(1.5 * n)), like=base)
-            p = Pencil.of_chute(fine, of.relevant.start.label)
-            sig = p.eigenvalues(of.relevant.saddle.k)
-            extra["sigma0_fine"] = complex(sig[np.argmin(np.abs(sig - of.relevant.saddle.sigma))])
+            extra["sigma0_fine"] = _fine_check(steady, n, base, of)
         extra["seconds"] = time.perf_counter() - t0
     return of, extra
+
+
+def _fine_check(steady: Steady, n: int, base: BaseState, of: OpenFlow) -> complex:
+    """The eigenvalue at k0 nearest sigma0 at 1.5 n (every piece's degree scaled by 1.5)."""
+    fine = base_state(steady, int(math.ceil(1.5 * n)), like=base)
+    p = Pencil.of_chute(fine, of.relevant.start.label)
+    sig = p.eigenvalues(of.relevant.saddle.k)
+    return complex(sig[np.argmin(np.abs(sig - of.relevant.saddle.sigma))])
 
 
 def _variables(of: OpenFlow, extra: dict) -> dict:

@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 import xarray as xr
@@ -232,7 +231,6 @@ def stability(
     functions: int = 3,
     check: bool = True,
     method: str | None = None,
-    jobs: int = 1,
 ) -> xr.Dataset:
     """The linear stability of a steady solution to normal modes exp(i k x + sigma t) (docs/stability.md).
 
@@ -258,8 +256,6 @@ def stability(
     method : {"dense"}, optional
         The eigenvalue solver: the full spectrum of the reduced matrix (LAPACK), the one method (a solver that
         can miss the least stable mode has no place behind modes ordered least stable first).
-    jobs : int
-        Worker processes over the points of a trace.
 
     Returns
     -------
@@ -277,7 +273,7 @@ def stability(
     ks = _wavenumbers(k)
     n = _resolution(n)
     parities = _parities(parity)
-    for name, v, lo in (("modes", modes, 1), ("functions", functions, 0), ("jobs", jobs, 1)):
+    for name, v, lo in (("modes", modes, 1), ("functions", functions, 0)):
         if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < lo:
             raise ValueError(f"{name} = {v!r} must be an integer >= {lo}")
     functions = min(functions, modes)
@@ -292,11 +288,7 @@ def stability(
     t0 = time.perf_counter()
     steadies = [steady_of(ds)] if kind == KIND_SOLVE else steady_points(ds)
     args = (ks, n, parities, modes, functions, check)
-    if jobs > 1 and len(steadies) > 1:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
-            results = list(pool.map(_analyse, steadies, *[[a] * len(steadies) for a in args]))
-    else:
-        results = [_analyse(s_, *args) for s_ in steadies]
+    results = [_analyse(s_, *args) for s_ in steadies]  # a family on the runner: ektdae.runs.stability_runs
     per_point = [xr.Dataset(_variables(r, ks, modes, functions, check)) for r in results]
     out = per_point[0] if kind == KIND_SOLVE else xr.concat(per_point, dim="point")
     out = out.assign_coords(k=ks, mode=np.arange(modes), lead=np.arange(functions), y=results[0]["y"])

@@ -85,6 +85,10 @@ class Edges:
     rays: list[tuple[float, complex, float]] = field(default_factory=list)  # (v, k*, growth rate) visited
     failure: str = ""
     complete: bool = True  # (a union: every branch's edges found)
+    # the ray saddle at each edge, with its pencil's label and whether lambda touched zero there without changing
+    # sign (the neutral mass mode at k = 0): what `along` continues to the next point of a family
+    trailing_ray: tuple[str, Saddle, bool] | None = None
+    leading_ray: tuple[str, Saddle, bool] | None = None
 
 
 @dataclass
@@ -291,10 +295,11 @@ def analyse(
     max_step: float = math.inf,
     line: np.ndarray | None = None,
     log=None,
+    scan: Scan | None = None,
 ) -> OpenFlow:
     """The open-flow analysis of one flow (module doc): k_real the real wavenumbers of the temporal scan (the
     first one 0 for the chute), scale the wavenumber scale, `line` the k_r of the contour check (default k_real);
-    log: a callable given a line of progress, or None."""
+    log: a callable given a line of progress, or None; scan: the temporal scan on k_real if already done."""
     import time
 
     t0 = time.perf_counter()
@@ -305,24 +310,12 @@ def analyse(
         clock.append(time.perf_counter())
         out.phases[name] = clock[-1] - clock[-2]
 
-    scan = temporal_scan(pencils, k_real, count, scale)
+    if scan is None:
+        scan = temporal_scan(pencils, k_real, count, scale)
     t_scan = time.perf_counter() - t0
     say(f"temporal scan: largest growth rate {scan.growth_max:.6g} at k = {scan.k_max:.6g} ({scan.label_max})")
     found = search(pencils, starts(scan, count, grid), scale, max_step, say)
-    re_end = max(scan.growth_max, *(c.saddle.sigma.real for c in found if c.saddle is not None), 0.0)
-    re_end += PINCH_MARGIN * max(1.0, abs(re_end))
-    relevant = None
-    for cand in sorted((c for c in found if c.saddle is not None), key=lambda c: -c.saddle.sigma.real):
-        if relevant is not None:  # below a pinching saddle: not the relevant one, whether it pinches or not
-            cand.failure = "pinching not tested: below the relevant saddle"
-            continue
-        try:
-            cand.pinch = pinch_test(pencils[cand.start.label], cand.saddle, re_end, scale)
-        except (BranchLost, RuntimeError, np.linalg.LinAlgError) as exc:
-            cand.failure = f"pinching test: {exc}"
-        say(f"pinching test of k0 = {cand.saddle.k:.6g}: {cand.pinch and cand.pinch.pinches} {cand.failure}")
-        if cand.pinch is not None and cand.pinch.pinches:
-            relevant = cand
+    relevant = pinch_point(pencils, scan, found, scale, say)
     a = relevant.saddle.sigma.real if relevant is not None else math.nan
     out = OpenFlow(scan, found, relevant, regime(scan.growth_max, a) if relevant is not None else "", Edges())
     out.phases["temporal scan"] = t_scan
@@ -341,11 +334,34 @@ def analyse(
     return out
 
 
+def pinch_point(pencils: dict[str, Pencil], scan: Scan, found: list[Candidate], scale: float, say) -> Candidate | None:
+    """Step 3: the pinching test of the saddles found, from the highest Re sigma0 down, to Re sigma above the
+    largest temporal growth and every saddle; the first that pinches is the relevant one (None if none does)."""
+    re_end = max(scan.growth_max, *(c.saddle.sigma.real for c in found if c.saddle is not None), 0.0)
+    re_end += PINCH_MARGIN * max(1.0, abs(re_end))
+    relevant = None
+    for cand in sorted((c for c in found if c.saddle is not None), key=lambda c: -c.saddle.sigma.real):
+        if relevant is not None:  # below a pinching saddle: not the relevant one, whether it pinches or not
+            cand.failure = "pinching not tested: below the relevant saddle"
+            continue
+        try:
+            cand.pinch = pinch_test(pencils[cand.start.label], cand.saddle, re_end, scale)
+        except (BranchLost, RuntimeError, np.linalg.LinAlgError) as exc:
+            cand.failure = f"pinching test: {exc}"
+        say(f"pinching test of k0 = {cand.saddle.k:.6g}: {cand.pinch and cand.pinch.pinches} {cand.failure}")
+        if cand.pinch is not None and cand.pinch.pinches:
+            relevant = cand
+    return relevant
+
+
 def union(parts: list[Edges]) -> Edges:
     """The edges of a packet made of several branches' packets: the outermost of those found (a branch whose
     edges were not found is named in `failure`; `complete` says whether every branch's were)."""
     ok = [e for e in parts if not (math.isnan(e.trailing) or math.isnan(e.leading))]
     out = Edges(min((e.trailing for e in ok), default=math.nan), max((e.leading for e in ok), default=math.nan))
+    if ok:
+        out.trailing_ray = min(ok, key=lambda e: e.trailing).trailing_ray
+        out.leading_ray = max(ok, key=lambda e: e.leading).leading_ray
     out.failure = "; ".join(e.failure for e in parts if e.failure) or ("" if parts else "no temporal maximum")
     out.complete = bool(parts) and len(ok) == len(parts)
     return out
@@ -364,18 +380,21 @@ def edges(pencil: Pencil, peak: Eigenpair, scale: float, max_rays: int = 80, dir
     start = Saddle(peak, c, 0)
     for direction in directions:  # -1: the trailing edge, +1 the leading
         try:
-            v = _edge(pencil, start, out.group_velocity, direction, scale, max_rays, out.rays)
+            v, ray, touch = _edge(pencil, start, out.group_velocity, direction, scale, max_rays, out.rays)
         except (BranchLost, RuntimeError, np.linalg.LinAlgError) as exc:
             out.failure += f"{'trailing' if direction < 0 else 'leading'}: {exc}; "
             continue
         if direction < 0:
-            out.trailing = v
+            out.trailing, out.trailing_ray = v, (pencil.label, ray, touch)
         else:
-            out.leading = v
+            out.leading, out.leading_ray = v, (pencil.label, ray, touch)
     return out
 
 
-def _edge(pencil: Pencil, start: Saddle, v0: float, direction: float, scale: float, max_rays: int, rays) -> float:
+def _edge(
+    pencil: Pencil, start: Saddle, v0: float, direction: float, scale: float, max_rays: int, rays
+) -> tuple[float, Saddle, bool]:
+    """One edge: its speed, the ray saddle there, and whether lambda touched zero without changing sign."""
     cur, v = start, v0
     lam = ray_growth(cur, v)
     for _ in range(max_rays):
@@ -392,9 +411,9 @@ def _edge(pencil: Pencil, start: Saddle, v0: float, direction: float, scale: flo
         v_new, lam_new = v + dv, ray_growth(nxt, v + dv)
         rays.append((v_new, nxt.k, lam_new))
         if lam_new <= 0 < lam or (lam_new < 0 and abs(lam_new) < 1e-10 * max(1.0, abs(v_new))):
-            return _edge_root(pencil, cur, v, nxt, v_new, scale)
+            return (*_edge_root(pencil, cur, v, nxt, v_new, scale), False)
         if 0 <= lam_new <= TOUCH * max(1.0, abs(nxt.sigma)):  # the growth rate reaches zero without changing sign:
-            return v_new  # (a neutral mode at k = 0, the mass mode: lambda(dQ/dM) = sigma(0) = 0)
+            return v_new, nxt, True  # (a neutral mode at k = 0, the mass mode: lambda(dQ/dM) = sigma(0) = 0)
         cur, v, lam = nxt, v_new, lam_new
     raise RuntimeError(f"the growth rate along the rays did not vanish within {max_rays} rays (last v = {v:.6g})")
 
@@ -437,7 +456,7 @@ def _ray_saddle(pencil: Pencil, pair: Eigenpair, scale: float, v: float, landing
     return best
 
 
-def _edge_root(pencil: Pencil, a: Saddle, va: float, b: Saddle, vb: float, scale: float) -> float:
+def _edge_root(pencil: Pencil, a: Saddle, va: float, b: Saddle, vb: float, scale: float) -> tuple[float, Saddle]:
     """The zero of lambda(v) between va (lambda > 0) and vb (lambda <= 0): Newton (d lambda/dv = -Im k*),
     bisection where a Newton step leaves the bracket; each ray's saddle continued from the nearer end."""
     pos, neg = (a, va), (b, vb)
@@ -461,5 +480,5 @@ def _edge_root(pencil: Pencil, a: Saddle, va: float, b: Saddle, vb: float, scale
         else:
             neg = cur
         if abs(lam_new) <= 1e-12 * max(1.0, abs(nxt.sigma)) or abs(pos[1] - neg[1]) <= 1e-12 * max(1.0, abs(v_new)):
-            return v_new
-    return cur[1]
+            return v_new, nxt
+    return cur[1], cur[0]

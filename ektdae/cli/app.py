@@ -1,10 +1,10 @@
-"""`ektdae solve|info|check|plot|figures|trace|sweep|compare|export|validate|stability`: the command line.
+"""`ektdae solve|info|check|plot|figures|trace|sweep|compare|export|validate|stability|absolute`: the command line.
 
 Every error is one line on stderr with exit code 2 (bad input, unreadable or unwritable files, a busy
 store) or 3 (no solution); outputs are checked to be writable before any work and written atomically.
 Long work shows a progress bar when stderr is a terminal (not with --quiet); -v shows diagnostics.
 The subcommands are grouped by what they do: `compute` (solve, trace, sweep, figures, validate), `files`
-(info, check, plot, compare, export) and `stability`; `common` holds what they share.
+(info, check, plot, compare, export), `stability` and `absolute`; `common` holds what they share.
 """
 
 from __future__ import annotations
@@ -26,6 +26,12 @@ def _add_stability(sub) -> None:
     add_parser(sub)
 
 
+def _add_absolute(sub) -> None:
+    from .absolute import add_parser  # `ektdae absolute` (its own module)
+
+    add_parser(sub)
+
+
 #: The subcommands in the order of `ektdae --help`: each function adds its parser (with `set_defaults(func=
 #: _cmd_...)`). A new subcommand is one such function appended here.
 COMMANDS = [
@@ -40,6 +46,7 @@ COMMANDS = [
     add_export,
     add_validate,
     _add_stability,
+    _add_absolute,
 ]
 
 
@@ -70,9 +77,9 @@ def _subparser(common: argparse.ArgumentParser) -> type[argparse.ArgumentParser]
 
 
 def uses_dask(a: argparse.Namespace) -> bool:
-    """Whether a parsed command may use dask: a sweep on a dask.distributed scheduler (ektdae/runner.py). The
-    others run in a process of their own as if dask were not installed (see `run`)."""
-    return a.command == "sweep" and a.scheduler is not None
+    """Whether a parsed command may use dask: a sweep, stability or absolute on a dask.distributed scheduler
+    (ektdae/runs/runner.py). The others run in a process of their own as if dask were not installed (see `run`)."""
+    return getattr(a, "scheduler", None) is not None
 
 
 #: The packages `run` hides from a command that does not use dask: xarray would import them on its own.

@@ -21,6 +21,10 @@ def _cmd_info(a) -> int:
         from .stability import summary
 
         print(summary(ds))
+    elif kind == "absolute-instability":
+        from .absolute import summary as absolute_summary
+
+        print(absolute_summary(ds))
     else:
         from ..runs.sweep import sweep_summary
 

@@ -46,6 +46,9 @@ def add_parser(sub) -> None:
     s.add_argument("--n", type=int, help="Chebyshev degree per piece (default: the library's, 24)")
     s.add_argument("--parity", choices=("both", "symmetric", "antisymmetric"), default="both")
     s.add_argument("--jobs", type=int, default=1, help="worker processes over the points of a family (default 1)")
+    s.add_argument("--scheduler", help="a family: address of a dask.distributed scheduler instead of local processes")
+    s.add_argument("--store", help="a family: folder of the finished jobs (default OUTPUT.parts with -o)")
+    s.add_argument("--resume", action="store_true", help="a family: reuse the finished jobs in the store")
     s.add_argument("--no-check", action="store_true", help="skip the second resolution (no convergence estimate)")
     s.add_argument("-o", "--output", help="write the stability Dataset to this netCDF file")
     s.set_defaults(func=run)
@@ -116,7 +119,7 @@ def summary(st: xr.Dataset) -> str:
 
 def run(a: argparse.Namespace) -> int:
     from ..results.dataset import KIND_SOLVE, KIND_TRACE, check_writable, open_dataset, write_netcdf
-    from ..stability import stability
+    from ..runs.stability_runs import stability
 
     ks = wavenumbers(a.k)
     if a.jobs is not None and a.jobs < 1:
@@ -127,7 +130,11 @@ def run(a: argparse.Namespace) -> int:
     kind = ds.attrs["ektdae_kind"]
     if kind not in (KIND_SOLVE, KIND_TRACE):
         raise ValueError(f"{a.file} is a {kind} result: ektdae stability takes a solve or trace result")
-    st = stability(ds, k=ks, n=a.n, parity=a.parity, jobs=a.jobs, check=not a.no_check)
+    store = a.store or (f"{a.output}.parts" if a.output and kind == KIND_TRACE else None)
+    if a.resume and store is None:
+        raise ValueError("--resume reuses a store: give -o (the store is OUTPUT.parts) or --store")
+    st = stability(ds, k=ks, n=a.n, parity=a.parity, jobs=a.jobs, check=not a.no_check, scheduler=a.scheduler,
+                   store=store, resume=a.resume, progress=not a.quiet)  # fmt: skip
     print(summary(st))
     if a.output:
         write_netcdf(st, a.output)

@@ -125,6 +125,8 @@ def continued_edges(pencils: dict[str, Pencil], scan: Scan, previous: OpenFlow, 
     out = Edges(complete=prev.complete, failure=prev.failure)
     for name, (label, ray, touch), v in (("trailing", prev.trailing_ray, prev.trailing),
                                          ("leading", prev.leading_ray, prev.leading)):  # fmt: skip
+        if label not in pencils:
+            return Edges(), f"no pencil labelled {label!r} (the {name} edge's)"
         try:
             v_new, s, t = continue_edge(pencils[label], ray, v, touch, scale)
         except _FAILURES as exc:

@@ -85,8 +85,8 @@ class Edges:
     rays: list[tuple[float, complex, float]] = field(default_factory=list)  # (v, k*, growth rate) visited
     failure: str = ""
     complete: bool = True  # (a union: every branch's edges found)
-    # the ray saddle at each edge, with its pencil's label and whether lambda touched zero there without changing
-    # sign (the neutral mass mode at k = 0): what `along` continues to the next point of a family
+    # the ray saddle at each edge, with its pencil's label (Pencil.label) and whether lambda touched zero there
+    # without changing sign (the neutral mass mode at k = 0): what `along` continues to the next point of a family
     trailing_ray: tuple[str, Saddle, bool] | None = None
     leading_ray: tuple[str, Saddle, bool] | None = None
 

@@ -57,7 +57,7 @@ INSIDE: dict[str, list[tuple[str, ...]]] = {
     "runs": [("store",), ("runner",), ("sweep_dataset", "stability_runs"), ("sweep",)],
     "views": [("plotting", "members"), ("compare", "export")],
     "paper": [("runs",), ("figures",), ("stability_figures", "validation"), ("report",)],
-    "cli": [("common",), ("summaries",), ("stability",), ("compute", "files"), ("app",)],
+    "cli": [("common",), ("summaries",), ("stability", "absolute"), ("compute", "files"), ("app",)],
 }
 STAGE = {name: i for i, layer in enumerate(STAGES) for name in layer}
 

@@ -201,6 +201,7 @@ def absolute_instability(
     *,
     k=None,
     check: bool = True,
+    edges: bool = True,
     log=None,
     jobs: int = 1,
     scheduler: Any = None,
@@ -214,8 +215,8 @@ def absolute_instability(
     The arguments up to `log` and the result of a solution are those of
     `ektdae.stability.absolute.absolute_instability`. A family gives its variables on a dimension `point`
     (with p, Q, branch, has_bed per point and how each point was found), computed in runs of points_per_job
-    consecutive points, each a job (the options of `stability`); log (a callable given a line of progress)
-    only where the jobs run in this process (jobs=1, no scheduler).
+    consecutive points, each a job (the options of `stability`); edges=False leaves a family's packet edges out;
+    log (a callable given a line of progress) only where the jobs run in this process (jobs=1, no scheduler).
     """
     from ..stability.absolute import _wavenumbers
     from ..stability.absolute import absolute_instability as one
@@ -227,7 +228,8 @@ def absolute_instability(
     if log is not None and (options["workers"] > 1 or scheduler is not None):
         raise ValueError("log is called in this process: give it with jobs=1 and no scheduler")
     ks = _wavenumbers(k)
-    kw = {"n": _resolution(n), "parity": parity, "k": [float(x) for x in ks], "check": bool(check)}
+    kw = {"n": _resolution(n), "parity": parity, "k": [float(x) for x in ks], "check": bool(check),
+          "edges": bool(edges)}  # fmt: skip
     _parities(parity)
     if log is not None:
         kw["log"] = log

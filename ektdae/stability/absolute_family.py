@@ -33,6 +33,7 @@ FAMILY_UNITS = {
     "edge_failures": ("1", "the edge searches that failed at this point"),
     "n_saddles": ("1", "number of saddles found at this point (the first entries of the saddle dimension)"),
     "wall_time_s": ("s", "wall time of the point's analysis"),
+    "phases_s": ("1", "wall time of each step of the point's analysis (s)"),
     "degrees": ("1", "Chebyshev degree of each piece of the point's base state"),
     "has_bed": ("1", "1 if the point has an erodible bed"),
 }
@@ -50,13 +51,13 @@ def trace_digest(trace: xr.Dataset) -> str:
     return h.hexdigest()[:16]
 
 
-def _point_row(steady, n: int, parities, ks: np.ndarray, check: bool, log, previous):
+def _point_row(steady, n: int, parities, ks: np.ndarray, check: bool, log, previous, with_edges: bool):
     """One point: the analysis continued from `previous` (an OpenFlow, or None), its variables and the flow."""
     with one_blas_thread():
         t0 = time.perf_counter()
         base = base_state(steady, n)
         step = analyse_along(_pencils(base, parities), ks, SCALE, previous, count=START_MODES, max_step=MAX_STEP,
-                             log=log)  # fmt: skip
+                             log=log, with_edges=with_edges)  # fmt: skip
         extra = {"degrees": "/".join(str(rb.grid.n) for rb in base.regions), "pieces": len(base.regions)}
         if check and step.flow.relevant is not None:
             extra["sigma0_fine"] = _fine_check(steady, n, base, step.flow)
@@ -71,6 +72,7 @@ def _point_row(steady, n: int, parities, ks: np.ndarray, check: bool, log, previ
         "edges_continued": ((), np.int8(step.edges_continued)), "edges_note": ((), step.edges_note),
         "edge_failures": ((), of.edges.failure), "n_saddles": ((), np.int32(len(row["saddle_k0"][1]))),
         "wall_time_s": ((), seconds), "degrees": ((), extra["degrees"]),
+        "phases_s": ((), "; ".join(f"{a} {b:.3g}" for a, b in of.phases.items())),
     })  # fmt: skip
     return row, of
 
@@ -105,11 +107,19 @@ def pad_saddles(ds: xr.Dataset, width: int) -> xr.Dataset:
 
 
 def absolute_along(
-    trace: xr.Dataset, n: int | None = None, parity: str = "both", *, k=None, check: bool = True, log=None
+    trace: xr.Dataset,
+    n: int | None = None,
+    parity: str = "both",
+    *,
+    k=None,
+    check: bool = True,
+    edges: bool = True,
+    log=None,
 ) -> xr.Dataset:
     """The open-flow analysis of every point of a trace, continued from point to point (module doc).
 
-    The arguments are those of `ektdae.absolute_instability`. Returns its variables on (point, ...), with the
+    The arguments are those of `ektdae.absolute_instability`; edges=False leaves the packet's edges out (NaN:
+    the class needs the pinch point and the temporal growth only). Returns its variables on (point, ...), with the
     points' p, Q, nu_bar, h2, branch and has_bed, the trace's fold and bed onset, and how each point was found.
     """
     if not isinstance(trace, xr.Dataset) or trace.attrs.get("ektdae_kind") != KIND_TRACE:
@@ -124,7 +134,7 @@ def absolute_along(
     rows, previous = [], None
     for i, steady in enumerate(steadies):
         row, previous = _point_row(steady, n, parities, ks, check, lambda line, i=i: say(f"point {i}: {line}"),
-                                   previous)  # fmt: skip
+                                   previous, edges)  # fmt: skip
         rows.append(row)
     out = xr.Dataset(_padded(rows, "saddle"))
     out = out.assign_coords(point=np.arange(len(steadies)), saddle=np.arange(out.sizes.get("saddle", 0)),
@@ -142,7 +152,7 @@ def absolute_along(
                   "n_fine": int(math.ceil(1.5 * n)) if check else 0, "parities": ",".join(parities),
                   "discretisation": DISCRETISATION, "k_scan": f"{len(ks)} real k from {ks[0]:g} to {ks[-1]:g}",
                   "neutral_growth": NEUTRAL, "pinch_margin": PINCH_MARGIN, "wall_time_s": time.perf_counter() - t0,
-                  "trace_digest": trace_digest(trace)})  # fmt: skip
+                  "trace_digest": trace_digest(trace), "edges": int(edges)})  # fmt: skip
     out.attrs = clean_attrs(attrs)
     for name, (u, ln) in FAMILY_UNITS.items():
         if name in out:

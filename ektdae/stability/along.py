@@ -101,6 +101,8 @@ def continue_edge(pencil: Pencil, ray: Saddle, v: float, touch: bool, scale: flo
             raise RuntimeError(f"d lambda/dv = 0 at v = {v:.6g}")
         step = 0.3 * max(abs(cur.k), scale) * abs(cur.curvature)  # no longer than a step of the walk
         dv = float(np.clip(-lam / slope, -step, step))
+        if abs(dv) <= EDGE_TOL * max(1.0, abs(v)):  # lambda at its rounding: converged (as `_edge_root`)
+            return v, cur, False
         try:
             guess = follow(pencil, cur.pair, cur.k - 1j * dv / cur.curvature)
         except BranchLost:
@@ -142,6 +144,13 @@ def continued_edges(pencils: dict[str, Pencil], scan: Scan, previous: OpenFlow, 
     return out, ""
 
 
+def _timed(of: OpenFlow, t_scan: float) -> OpenFlow:
+    """`analyse` given the scan: its phases with the scan's time, and the total with it."""
+    of.phases["temporal scan"] = t_scan
+    of.seconds = sum(of.phases.values())
+    return of
+
+
 def analyse_along(
     pencils: dict[str, Pencil],
     k_real: np.ndarray,
@@ -151,16 +160,18 @@ def analyse_along(
     count: int = 3,
     max_step: float = math.inf,
     log=None,
+    with_edges: bool = True,
 ) -> Step:
-    """One point of a family (module doc); previous: the last point's analysis (None: the full search)."""
+    """One point of a family (module doc); previous: the last point's analysis (None: the full search);
+    with_edges: False leaves the edges out (as `analyse`)."""
+    full = {"count": count, "max_step": max_step, "log": log, "with_edges": with_edges}
     say = log or (lambda line: None)
     t0 = time.perf_counter()
     scan = temporal_scan(pencils, k_real, count, scale)
     t_scan = time.perf_counter() - t0
     if previous is None or previous.relevant is None:
         why = "the first point" if previous is None else "no pinch point at the previous point"
-        return Step(analyse(pencils, k_real, scale, count=count, max_step=max_step, log=log, scan=scan), False, why,
-                    False, why)  # fmt: skip
+        return Step(_timed(analyse(pencils, k_real, scale, scan=scan, **full), t_scan), False, why, False, why)
     say(f"temporal scan: largest growth rate {scan.growth_max:.6g} at k = {scan.k_max:.6g} ({scan.label_max})")
     found = search(pencils, continued_starts(pencils, previous), scale, max_step, say)
     relevant = pinch_point(pencils, scan, found, scale, say)
@@ -173,13 +184,16 @@ def analyse_along(
         if not out.contour_holds:
             note = (f"the contour check fails on the continued saddles (Re sigma {out.contour[0]:.6g} at "
                     f"k = {out.contour[1]:.6g} above Re sigma0 {a:.6g})")  # fmt: skip
+    t_contour = time.perf_counter()
     if note:
         say(f"full search: {note}")
-        return Step(analyse(pencils, k_real, scale, count=count, max_step=max_step, log=log, scan=scan), False, note,
-                    False, note)  # fmt: skip
-    t_contour = time.perf_counter()
+        of = analyse(pencils, k_real, scale, scan=scan, **full)
+        of.phases["saddles and pinching"] += t_contour - t0 - t_scan  # the continuation tried first
+        return Step(_timed(of, t_scan), False, note, False, note)
     edges_note = ""
-    if scan.growth_max > NEUTRAL:
+    if not with_edges:
+        out.edges, edges_note = Edges(failure="not computed", complete=False), "not computed"
+    elif scan.growth_max > NEUTRAL:
         out.edges, edges_note = continued_edges(pencils, scan, previous, scale)
         if edges_note:
             say(f"edges walked from the maxima: {edges_note}")

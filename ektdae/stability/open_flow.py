@@ -296,10 +296,12 @@ def analyse(
     line: np.ndarray | None = None,
     log=None,
     scan: Scan | None = None,
+    with_edges: bool = True,
 ) -> OpenFlow:
     """The open-flow analysis of one flow (module doc): k_real the real wavenumbers of the temporal scan (the
     first one 0 for the chute), scale the wavenumber scale, `line` the k_r of the contour check (default k_real);
-    log: a callable given a line of progress, or None; scan: the temporal scan on k_real if already done."""
+    log: a callable given a line of progress, or None; scan: the temporal scan on k_real if already done;
+    with_edges: False leaves the edges out (NaN, `Edges.failure` says so)."""
     import time
 
     t0 = time.perf_counter()
@@ -325,10 +327,12 @@ def analyse(
         out.contour = contour_maximum(pencils, found, relevant, k_real if line is None else line)
         say(f"contour check: largest Re sigma {out.contour[0]:.8g} at k = {out.contour[1]:.6g} ({out.contour[2]})")
     lap("contour check")
-    if scan.growth_max > NEUTRAL:
+    if scan.growth_max > NEUTRAL and with_edges:
         out.peak_edges = [edges(pencils[label], pair, scale) for label, pair in scan.peaks]
         out.edges = union(out.peak_edges)
         say(f"edge speeds {out.edges.trailing:.6g}, {out.edges.leading:.6g}")
+    elif not with_edges:
+        out.edges = Edges(failure="not computed", complete=False)
     lap("edges")
     out.seconds = time.perf_counter() - t0
     return out

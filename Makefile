@@ -9,7 +9,7 @@ STAMP := $(VENV)/.installed
 # go out in collection order (tests/conftest.py puts the longest first), not sorted by their number of tests
 PYTEST_ARGS ?= -n auto --dist loadfile --no-loadscope-reorder
 
-.PHONY: run test generate check main lint bench docs clean
+.PHONY: run test generate check main lint bench docs clean regime
 
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -22,6 +22,12 @@ run: $(STAMP)
 
 main: $(STAMP)
 	$(PY) -m ektdae figures --main --out outputs
+
+# make regime [SCHEDULER=tcp://host:8786]: what make run does, and the regime map's missing or stale results
+# computed (outputs/data/regime_*.nc, committed; make run draws the map from them only): ~40 min on 2 cores
+SCHEDULER ?=
+regime: $(STAMP)
+	$(PY) -m ektdae figures --out outputs --regime $(if $(SCHEDULER),--scheduler $(SCHEDULER),)
 
 # generate --check (~30 s of one core) runs beside the suite under a fixed hash seed and records that it
 # passed (hash seed, source hash, digest of what it built): tests/symbolic/test_generate.py, which runs later,

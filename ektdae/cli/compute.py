@@ -198,7 +198,10 @@ def _cmd_figures(a) -> int:
         raise FileNotFoundError(f"cannot write the figures into {out}: no such folder {out.parent}")
     if a.jobs is not None and a.jobs < 1:
         raise ValueError(f"--jobs {a.jobs} must be at least 1")
-    drawn = run_figures(out, only=only, quick=a.quick, jobs=a.jobs, progress=not a.quiet)
+    if a.scheduler is not None and not a.regime:
+        raise ValueError("--scheduler is for --regime (the regime map's jobs)")
+    drawn = run_figures(out, only=only, quick=a.quick, jobs=a.jobs, progress=not a.quiet, regime=a.regime,
+                        scheduler=a.scheduler)  # fmt: skip
     report(f"wrote {len(drawn)} figure(s) and {out / 'REPORT.md'}")
     return 0
 
@@ -210,6 +213,9 @@ def add_figures(sub) -> None:
     f.add_argument("--quick", action="store_true", help="coarser traces (fewer points), for tests and previews")
     f.add_argument("--main", action="store_true", help="the main job: figures 2, 5 and 10 with REPORT.md")
     f.add_argument("--jobs", type=int, default=None, help="parallel processes (default: the core count)")
+    f.add_argument("--regime", action="store_true",
+                   help="also compute the regime map's missing or stale results (long; else drawn from stored ones)")
+    f.add_argument("--scheduler", help="with --regime: address of a dask.distributed scheduler for its jobs")
     f.set_defaults(func=_cmd_figures)
 
 

@@ -16,7 +16,10 @@ from ..results.files import check_writable
 from ..runs.runner import run as run_jobs
 from ..runs.store import Job
 from ..views.plotting import pyplot, save_figure
+from .absolute_figures import ABSOLUTE_FIGURES
+from .absolute_figures import compute_all as compute_absolute
 from .figures import FIGURES, MAIN_JOB, Figure, Results, RunFailed, png_name
+from .regime import REGIME_FIGURES, compute_map, load_into
 from .report import write_report
 from .runs import Run, compute
 from .stability_figures import STABILITY_FIGURES
@@ -24,6 +27,8 @@ from .stability_figures import compute_all as compute_stability
 from .validation import run_validation
 
 FIGURES.update(STABILITY_FIGURES)  # issue 17: linear stability (ektdae/paper/stability_figures.py)
+FIGURES.update(ABSOLUTE_FIGURES)  # issue 27: absolute or convective instability (paper/absolute_figures.py)
+FIGURES.update(REGIME_FIGURES)  # issue 27: the regime map, from stored results (paper/regime.py)
 
 log = logger(__name__)
 
@@ -34,10 +39,14 @@ def run_figures(
     quick: bool = False,
     jobs: int | None = None,
     progress: bool = True,
+    regime: bool = False,
+    scheduler=None,
 ) -> dict[str, object]:
     """Compute and draw the figures (all, or `only`), write their data and REPORT.md into out/.
 
     quick: coarser traces (for tests and previews). jobs: local processes (default: the core count).
+    regime: also compute the regime map's missing or stale results (`make regime`; else it is drawn from the
+    stored ones only), on local processes or the dask.distributed scheduler given.
     Returns the matplotlib Figure of every figure drawn, by number; a figure whose runs failed is not
     drawn (its failures are listed in REPORT.md).
     """
@@ -61,6 +70,11 @@ def run_figures(
     results = Results({r: outcomes[r.name].ds if outcomes[r.name].ok else None for r in runs}, quick)
     failures = {r.name: f"{o.reason}: {o.message}" for r in runs if not (o := outcomes[r.name]).ok}
     failures.update(compute_stability(names, results, out / "data", jobs, progress))  # on results.stability
+    failures.update(compute_absolute(names, results, out / "data", jobs, progress))  # on results.absolute
+    if "regime" in names:
+        if regime:
+            failures.update(compute_map(out, jobs, scheduler, progress))
+        failures.update(load_into(results, out))  # on results.regime: what is stored
     drawn: dict[str, object] = {}
     for n in names:
         t0 = time.perf_counter()

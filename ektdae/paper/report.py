@@ -13,7 +13,9 @@ import xarray as xr
 from ..model.params import Params
 from ..results.dataset import params_of
 from ..results.files import write_text
+from .absolute_figures import absolute_section
 from .figures import FAMILY, FIG02, FIG08, FIG09, FIG10, VARIANT_51, VARIANT_FAMILIES, Results
+from .regime import regime_section
 from .runs import E_N_CASES, MAT_51, MU_CASES, R_FAMILY, SECTION_51, VARIANTS, solve_run
 from .stability_figures import stability_section
 from .validation import report_section as validation_section
@@ -273,6 +275,8 @@ SECTIONS: list[Callable[[Results], Section]] = [
     _figure_9,
     _closure_variants,
     _stability,
+    lambda results: Section(absolute_section(results)),  # issue 27 (ektdae/paper/absolute_figures.py)
+    lambda results: Section(regime_section(results)),  # issue 27 (ektdae/paper/regime.py)
 ]
 
 

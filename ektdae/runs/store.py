@@ -148,6 +148,18 @@ class Store:
         except (json.JSONDecodeError, KeyError, TypeError) as exc:
             raise ValueError(f"{self.failed(key)} is not a readable failure record ({exc})") from exc
 
+    def fresh(self, job: Job) -> tuple[Outcome | None, str]:
+        """The stored result of a job if it is readable and holds the job's fingerprint, else (None, why not).
+        Read only: unlike `verify`, nothing is removed (a figure drawn from stored results only)."""
+        if not self.nc(job.key).exists():
+            return None, "failed" if self.failed(job.key).exists() else "not computed"
+        try:
+            out = self.load(job.key)
+        except (ValueError, OSError) as exc:
+            return None, f"unreadable ({one_line(exc, MESSAGE_CHARS)})"
+        stale = _stale(job, out)
+        return (None, f"computed with {stale}") if stale else (out, "")
+
     def verify(self, jobs: Sequence[Job], retry_failed: bool = False) -> dict[str, Outcome]:
         """Read every stored result of the jobs up front; an unreadable file is removed (with a warning), and
         so is a stale one (its attrs or failure record do not hold the job's fingerprint; logged).

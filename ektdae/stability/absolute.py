@@ -66,6 +66,18 @@ UNITS = {
     "saddle_parity": ("1", "parity of its mode branch"),
     "saddle_origin": ("1", "where its search started"),
     "saddle_pinches": ("1", "1 pinches, 0 does not, -1 not tested (below the pinch point) or the test failed"),
+    "maximum": ("1", "index of a temporal growth maximum (a branch of the wavepacket)"),
+    "maximum_k": ("1/d", "real wavenumber of the temporal growth maximum"),
+    "maximum_sigma": ("(g/d)^(1/2)", "sigma at that maximum"),
+    "maximum_parity": ("1", "parity of its branch"),
+    "maximum_group_velocity": ("(g d)^(1/2)", "group velocity -Im d sigma/dk there: the ray of fastest growth"),
+    "maximum_edge_trailing": ("(g d)^(1/2)", "the upstream edge x/t of that branch's packet"),
+    "maximum_edge_leading": ("(g d)^(1/2)", "the downstream edge x/t of that branch's packet"),
+    "ray": ("1", "index of a ray x/t visited by the edge search"),
+    "ray_speed": ("(g d)^(1/2)", "speed x/t of the ray"),
+    "ray_growth_rate": ("(g/d)^(1/2)", "growth rate of the wavepacket along the ray: Re[sigma(k*) + i k* x/t]"),
+    "ray_k": ("1/d", "the ray's saddle k* (d sigma/dk = -i x/t)"),
+    "ray_maximum": ("1", "the temporal maximum whose branch the ray belongs to"),
     "omega": ("(g/d)^(1/2)", "real frequency of the forcing, sigma = -i omega"),
     "branch_index": ("1", "index of a spatial branch (one per temporal growth maximum)"),
     "k_spatial": ("1/d", "the spatial branch k(omega): the response grows like exp(-Im k x)"),
@@ -159,7 +171,29 @@ def _variables(of: OpenFlow, extra: dict) -> dict:
     data["saddle_origin"] = (("saddle",), np.array([c.start.origin for c in found], dtype=str))
     data["saddle_pinches"] = (("saddle",), np.array([-1 if c.pinch is None else int(c.pinch.pinches) for c in found],
                                                       dtype=np.int8))  # fmt: skip
+    data.update(_packet(of))
     return data
+
+
+def _packet(of: OpenFlow) -> dict:
+    """The wavepacket per temporal maximum (on `maximum`) and the rays its edge search visited (on `ray`): the
+    growth rate along x/t from the maximum's group velocity (its growth rate there) out to its edges."""
+    peaks = [(lb, pk, e) for (lb, pk), e in zip(of.scan.peaks, of.peak_edges, strict=False)]
+    rays = [(i, pk.sigma.real, e.group_velocity, pk.k) for i, (_, pk, e) in enumerate(peaks)]  # the walks' start
+    rays += [(i, lam, v, k) for i, (_, _, e) in enumerate(peaks) for v, k, lam in e.rays]
+    rays.sort(key=lambda r: (r[0], r[2]))
+    return {
+        "maximum_k": (("maximum",), np.array([pk.k.real for _, pk, _ in peaks], dtype=float)),
+        "maximum_sigma": (("maximum",), np.array([pk.sigma for _, pk, _ in peaks], dtype=complex)),
+        "maximum_parity": (("maximum",), np.array([lb for lb, _, _ in peaks], dtype=str)),
+        "maximum_group_velocity": (("maximum",), np.array([e.group_velocity for *_, e in peaks], dtype=float)),
+        "maximum_edge_trailing": (("maximum",), np.array([e.trailing for *_, e in peaks], dtype=float)),
+        "maximum_edge_leading": (("maximum",), np.array([e.leading for *_, e in peaks], dtype=float)),
+        "ray_speed": (("ray",), np.array([r[2] for r in rays], dtype=float)),
+        "ray_growth_rate": (("ray",), np.array([r[1] for r in rays], dtype=float)),
+        "ray_k": (("ray",), np.array([r[3] for r in rays], dtype=complex)),
+        "ray_maximum": (("ray",), np.array([r[0] for r in rays], dtype=np.int32)),
+    }
 
 
 def _attrs(kind: str, steady: Steady, n: int, parities, check: bool) -> dict:
@@ -217,7 +251,8 @@ def absolute_instability(
     ks = _wavenumbers(k)
     of, extra = _analysed(steady, n, parities, ks, check, log)
     out = xr.Dataset(_variables(of, extra))
-    out = out.assign_coords(saddle=np.arange(out.sizes.get("saddle", 0)), side=np.arange(2))
+    out = out.assign_coords(saddle=np.arange(out.sizes.get("saddle", 0)), side=np.arange(2),
+                            maximum=np.arange(out.sizes.get("maximum", 0)), ray=np.arange(out.sizes.get("ray", 0)))
     attrs = _attrs(KIND_ABSOLUTE, steady, n, parities, check)
     attrs.update({"degrees": extra["degrees"], "pieces": extra["pieces"], "wall_time_s": extra["seconds"],
                   "k_scan": f"{len(ks)} real k from {ks[0]:g} to {ks[-1]:g}", "neutral_growth": NEUTRAL,

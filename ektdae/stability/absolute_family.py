@@ -63,7 +63,7 @@ def _point_row(steady, n: int, parities, ks: np.ndarray, check: bool, log, previ
             extra["sigma0_fine"] = _fine_check(steady, n, base, step.flow)
         seconds = time.perf_counter() - t0
     of = step.flow
-    row = _variables(of, extra)
+    row = {name: v for name, v in _variables(of, extra).items() if not set(v[0]) & {"maximum", "ray"}}
     if "sigma0_fine" not in row and check:
         row.update({"sigma0_fine": ((), _FILL["c"]), "resolution_difference": ((), math.nan),
                     "converged": ((), np.int8(-1))})  # fmt: skip

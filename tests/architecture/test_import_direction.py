@@ -56,7 +56,8 @@ INSIDE: dict[str, list[tuple[str, ...]]] = {
                   ("saddle",), ("open_flow", "spatial"), ("along",), ("absolute",), ("absolute_family",)],
     "runs": [("store",), ("runner",), ("sweep_dataset", "stability_runs"), ("sweep",)],
     "views": [("plotting", "members"), ("compare", "export")],
-    "paper": [("runs",), ("figures",), ("stability_figures", "validation"), ("report",)],
+    "paper": [("runs",), ("figures",), ("stability_figures", "validation"), ("absolute_figures", "regime"),
+              ("report",)],
     "cli": [("common",), ("summaries",), ("stability", "absolute"), ("compute", "files"), ("app",)],
 }
 STAGE = {name: i for i, layer in enumerate(STAGES) for name in layer}

@@ -26,9 +26,11 @@ from .stability_figures import _discretisation, _pyplot, _settings_tag
 
 #: The half widths (per particle diameter), the materials, and the trace of each family: a coarse step from
 #: the dilute end to Q_end_fraction of Q_max on the dense branch (ektdae.trace's defaults otherwise).
-R_REGIME = (6.0, 8.0, 10.0, 12.0, 14.0, 17.0, 20.0, 25.0, 30.0, 40.0)
+R_REGIME = (6.0, 8.0, 10.0, 12.0, 15.0, 20.0, 30.0, 40.0)
 MATERIALS = (("defaults", ()), ("section 5.1", tuple(sorted(MAT_51.items()))))
 TRACE_KW = {"step": 0.3, "Q_end_fraction": 0.1, "max_points": 40}
+#: Every how many points of the trace are analysed (the fold and the last point always): ~10 per family.
+POINT_STRIDE = 2
 #: The temporal scan (and contour check) of each point: 0 and 18 real k from 1e-4 to 3, half of
 #: `ektdae.absolute_instability`'s default (docs/stability.md: the classes it gives on the R = 12 family).
 K_REGIME = (0.0, *np.logspace(-4.0, math.log10(3.0), 18).tolist())
@@ -37,14 +39,24 @@ STYLE = {"stable": ("tab:green", "o"), "convective": ("tab:blue", "s"), "absolut
          "": ("0.5", "x")}  # fmt: skip
 
 
-def compute_regime(R: float, params: tuple, trace_kw: dict, k: tuple[float, ...]) -> xr.Dataset:
-    """One job: the family at R (ektdae.trace with trace_kw) and the open-flow analysis of its points."""
+def every_other(tr: xr.Dataset, stride: int) -> xr.Dataset:
+    """Every `stride`-th point of a trace, with its fold point and its last point."""
+    n = tr.sizes["point"]
+    keep = set(range(0, n, stride)) | {n - 1} | set(np.flatnonzero(tr["is_fold"].values == 1).tolist())
+    return tr.isel(point=sorted(keep))
+
+
+def compute_regime(R: float, params: tuple, trace_kw: dict, k: tuple[float, ...], stride: int) -> xr.Dataset:
+    """One job: the family at R (ektdae.trace with trace_kw), every `stride`-th point of it (`every_other`) and
+    the open-flow analysis of those points, continued along them."""
     import ektdae
 
     from ..stability.absolute_family import absolute_along
 
     tr = ektdae.trace(R, ektdae.Params(**dict(params)), **trace_kw)
-    return absolute_along(tr, k=list(k), edges=False)
+    out = absolute_along(every_other(tr, stride), k=list(k), edges=False)
+    out.attrs.update({"trace_points": tr.sizes["point"], "point_stride": stride})
+    return out
 
 
 def _material_tag(params: tuple) -> str:
@@ -57,13 +69,14 @@ def regime_jobs(R_values=R_REGIME, materials=MATERIALS) -> list:
 
     from ..runs.store import Job
 
-    tag = _settings_tag(TRACE_KW, K_REGIME, _discretisation())
+    tag = _settings_tag(TRACE_KW, K_REGIME, POINT_STRIDE, _discretisation())
     out = []
     for name, params in materials:
         model = {"model_hash": ektdae.Params(**dict(params)).kernels.model_hash}
         for R in R_values:
             key = f"regime_R{R:g}_{_material_tag(params)}_{tag}"
-            out.append(Job(key, compute_regime, {"R": R, "params": params, "trace_kw": TRACE_KW, "k": K_REGIME},
+            kw = {"R": R, "params": params, "trace_kw": TRACE_KW, "k": K_REGIME, "stride": POINT_STRIDE}
+            out.append(Job(key, compute_regime, kw,
                            label=f"regime {name} R = {R:g}", record={"material": name, "R": R},
                            fingerprint=model))  # fmt: skip
     return out

@@ -137,8 +137,9 @@ def _run_family(
         width = max(p.sizes["saddle"] for p in parts)
         parts = [pad_saddles(p, width) for p in parts]
     out = xr.concat(parts, dim="point", data_vars="minimal", coords="minimal", compat="equals", join="exact",
-                    combine_attrs="drop") if len(parts) > 1 else parts[0].copy()  # fmt: skip
+                    combine_attrs="override") if len(parts) > 1 else parts[0].copy()  # fmt: skip
     out = out.assign_coords(point=np.arange(n_points))
+    out["point"].attrs = dict(parts[0]["point"].attrs)
     attrs = _joined_attrs(parts, time.perf_counter() - t0)
     attrs.update({"trace_digest": trace_digest(trace), "points_per_job": per_job, "jobs": len(jobs),
                   "scheduler": "local processes" if run["scheduler"] is None else scheduler_name(run["scheduler"])})

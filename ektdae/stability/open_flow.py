@@ -417,7 +417,7 @@ def _edge(
         if lam_new <= 0 < lam or (lam_new < 0 and abs(lam_new) < 1e-10 * max(1.0, abs(v_new))):
             return (*_edge_root(pencil, cur, v, nxt, v_new, scale), False)
         if 0 <= lam_new <= TOUCH * max(1.0, abs(nxt.sigma)):  # the growth rate reaches zero without changing sign:
-            return v_new, nxt, True  # (a neutral mode at k = 0, the mass mode: lambda(dQ/dM) = sigma(0) = 0)
+            return (*_touch(pencil, nxt, v_new, scale), True)  # a neutral mode at k = 0 (the mass mode)
         cur, v, lam = nxt, v_new, lam_new
     raise RuntimeError(f"the growth rate along the rays did not vanish within {max_rays} rays (last v = {v:.6g})")
 
@@ -427,6 +427,19 @@ TOUCH = 1e-8
 #: A ray saddle within this of max(|k|, scale) of the imaginary axis is on it.
 ON_AXIS = 1e-9
 AXIS_SAMPLES = 16
+
+
+def _touch(pencil: Pencil, s: Saddle, v: float, scale: float) -> tuple[float, Saddle]:
+    """An edge where lambda reaches zero without changing sign, at the ray saddle s near k = 0: where the branch
+    is neutral at k = 0 (the mass mode, sigma(0) = 0), its ray saddle is k* = 0 at v = i sigma'(0) (d sigma/dk =
+    -i v), lambda(v) = 0 there: that v (dQ/dM) exactly; else (v, s) as found."""
+    try:
+        pair = follow(pencil, s.pair, 0.0)
+    except BranchLost:
+        return v, s
+    if abs(pair.sigma) > NEUTRAL:
+        return v, s
+    return float((1j * pair.slope).real), Saddle(pair, curvature(pencil, pair, scale), 0)
 
 
 def _on_axis(pencil: Pencil, s: Saddle, scale: float) -> bool:

@@ -26,7 +26,8 @@ def solved(tmp_path_factory, cli):
     return out, proc
 
 
-COMMANDS = ("solve", "info", "check", "plot", "figures", "trace", "sweep", "compare", "export", "validate", "stability")
+COMMANDS = ("solve", "info", "check", "plot", "figures", "trace", "sweep", "compare", "export", "validate", "stability",
+            "absolute")
 
 
 def test_help_lists_the_commands(cli):

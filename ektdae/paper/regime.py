@@ -122,10 +122,12 @@ def draw_branch(ax, families: dict[float, xr.Dataset], branch: str) -> None:
         for cls, (color, marker) in STYLE.items():
             for certified in (1, 0):
                 sel = on & (a["regime"].values.astype(str) == cls) & (a["contour_holds"].values == certified)
-                if sel.any():
+                if sel.any() and marker == "x":  # (an unfilled marker: no pinch point found)
+                    ax.scatter(np.full(int(sel.sum()), R), a["Q"].values[sel], s=22, marker=marker, c=color,
+                               linewidths=0.9)  # fmt: skip
+                elif sel.any():
                     ax.scatter(np.full(int(sel.sum()), R), a["Q"].values[sel], s=22, marker=marker,
-                               facecolors=color if certified and marker != "x" else "none",
-                               edgecolors=color, linewidths=0.9)  # fmt: skip
+                               facecolors=color if certified else "none", edgecolors=color, linewidths=0.9)
     Rs = sorted(families)
     ax.plot(Rs, [float(families[R]["Q_max"]) for R in Rs], "k-", lw=1, label="fold Q_max(R)")
     ax.plot(Rs, [float(families[R]["Q_onset"]) for R in Rs], "k--", lw=1, label="bed onset Q_onset(R)")

@@ -178,12 +178,43 @@ def stability(
     progress: bool = False,
     points_per_job: int = STABILITY_POINTS_PER_JOB,
 ) -> xr.Dataset:
-    """The linear stability of a steady solution or of every point of a family (docs/stability.md).
+    """The linear stability of a steady solution, or of every point of a family, to normal modes
+    exp(i k x + sigma t) (docs/stability.md).
 
-    The arguments up to `method` and the result are those of `ektdae.stability.api.stability`. For a family:
-    jobs local worker processes (1: in this process), or scheduler a dask.distributed Client or address; store
-    a folder for the finished jobs (default a temporary one), which resume=True reuses; progress a bar on a
-    terminal; points_per_job the points of one job.
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A result of `ektdae.solve`, or of `ektdae.trace` (every point of the family, on a dimension `point`).
+    k, n, parity, modes, functions, check, method
+        As for `ektdae.stability.api.stability`: the wavenumbers (Re k >= 0; complex k continues the spectrum
+        in k), the Chebyshev degree per piece, the parities, the modes kept per k, how many with their
+        eigenfunctions, the convergence estimate at 1.5 n, the solver ("dense", the one method).
+    jobs : int
+        A family: local worker processes for its jobs (1: in this process).
+    scheduler : dask.distributed.Client or str, optional
+        A family: its jobs on this Dask scheduler instead of local processes.
+    store : path, optional
+        A family: the folder where each finished job is written at once (default a temporary one).
+    resume : bool
+        A family: reuse the finished jobs in `store` (an interrupted run continues).
+    progress : bool
+        A family: a progress bar on a terminal.
+    points_per_job : int
+        A family: consecutive points per job (the result does not depend on it nor on `jobs`).
+
+    Returns
+    -------
+    xarray.Dataset
+        growth_rate, frequency, phase_speed, parity, mass_content on (k, mode), least stable first, the leading
+        eigenfunctions, the convergence estimate and the base state's parameters in attrs; for a family every
+        variable on (point, ...) with p, Q, nu_bar, h2 and branch per point.
+
+    Examples
+    --------
+    >>> import ektdae
+    >>> st = ektdae.stability(ektdae.solve(5.0, p=2.0), k=[0.0, 0.01])
+    >>> bool(abs(st.growth_rate.sel(k=0.0).max()) < 1e-8)  # the mass mode: neutral at k = 0
+    True
     """
     from ..stability.api import stability as one
 
@@ -211,13 +242,49 @@ def absolute_instability(
     progress: bool = False,
     points_per_job: int = ABSOLUTE_POINTS_PER_JOB,
 ) -> xr.Dataset:
-    """Absolute or convective instability of a steady solution, or of every point of a family (docs/stability.md).
+    """Absolute or convective instability of a steady solution, or of every point of a family (docs/stability.md,
+    "Open flows").
 
-    The arguments up to `log` and the result of a solution are those of
-    `ektdae.stability.absolute.absolute_instability`. A family gives its variables on a dimension `point`
-    (with p, Q, branch, has_bed per point and how each point was found), computed in runs of points_per_job
-    consecutive points, each a job (the options of `stability`); edges=False leaves a family's packet edges out;
-    log (a callable given a line of progress) only where the jobs run in this process (jobs=1, no scheduler).
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A result of `ektdae.solve`, or of `ektdae.trace`: then every point, each continued from the one before
+        (its saddles, pinching test and contour check; the full search where they fail).
+    n : int, optional
+        Chebyshev degree per piece (default that of `ektdae.stability`).
+    parity : {"both", "symmetric", "antisymmetric"}
+        The modes searched.
+    k : sequence of float, optional
+        The real wavenumbers of the temporal scan and the contour check (default: 0 and 36 from 1e-4 to 3).
+    check : bool
+        Also the eigenvalue at k0 at 1.5 n (sigma0_fine, converged).
+    edges : bool
+        A family: also the packet's edges (False leaves them out: NaN).
+    log : callable, optional
+        Given a line of progress at each step (a family: only with jobs=1 and no scheduler).
+    jobs, scheduler, store, resume, progress
+        A family: as for `ektdae.stability` (its jobs on local processes or a Dask scheduler, the store that
+        resume reuses, a progress bar).
+    points_per_job : int
+        A family: consecutive points per job, the first of each searched in full (the result depends on it,
+        not on `jobs`).
+
+    Returns
+    -------
+    xarray.Dataset
+        k0, sigma0, absolute_growth_rate, regime (stable, convective, absolute), the edge speeds, the mode branch
+        of k0, the pinching evidence, the contour check (contour_holds: Re sigma0 certified) and every saddle
+        found (on `saddle`); one solution: the packet per temporal maximum (on `maximum`) and the rays visited
+        (on `ray`); a family: all on (point, ...) with p, Q, nu_bar, h2, branch and has_bed per point, the
+        trace's Q_max, p_fold, p_onset, Q_onset, and how each point was found (continued, search_note,
+        edges_continued, edges_note).
+
+    Examples
+    --------
+    >>> import ektdae
+    >>> a = ektdae.absolute_instability(ektdae.solve(5.0, p=0.5), parity="symmetric", k=[0.0, 0.1, 0.3])
+    >>> str(a.attrs["ektdae_kind"])
+    'absolute-instability'
     """
     from ..stability.absolute import _wavenumbers
     from ..stability.absolute import absolute_instability as one

@@ -1,8 +1,10 @@
 """Linear stability of the steady chute flows (docs/stability.md).
 
-`stability` is the public entry (``ektdae.stability``), `absolute_instability` and `spatial_growth` those of the
-open-flow analysis (docs/absolute.md); `base_state` and `discretise` give the base state on the
-collocation nodes and the discretised operator (A, B, nodes, layout) for other uses (a time integration).
+`stability` is the entry for one steady solution or a family in one process (``ektdae.stability`` runs a
+family as jobs of the runner), `absolute_instability` and `spatial_growth` those of the open-flow analysis of
+one solution (docs/stability.md, "Open flows"; a family: ``ektdae.absolute_instability``); `base_state` and
+`discretise` give the base state on the collocation nodes and the discretised operator (A, B, nodes, layout) for
+other uses (a time integration).
 """
 
 from __future__ import annotations

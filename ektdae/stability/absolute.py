@@ -1,5 +1,5 @@
 """`ektdae.absolute_instability` and `ektdae.spatial_growth`: absolute or convective instability of a steady
-solution, and the spatial growth of a convectively unstable one (docs/absolute.md).
+solution, and the spatial growth of a convectively unstable one (docs/stability.md, "Open flows").
 
 The analysis is `open_flow.analyse` on the chute's operator of each parity (`Pencil.of_chute`); this module
 turns a solve Dataset into its base state and the result into a labelled Dataset. One steady solution per call
@@ -222,7 +222,8 @@ def absolute_instability(
     check: bool = True,
     log=None,
 ) -> xr.Dataset:
-    """Absolute or convective instability of a steady solution (docs/absolute.md).
+    """Absolute or convective instability of a steady solution (docs/stability.md, "Open flows"; a family:
+    `ektdae.absolute_instability`).
 
     Parameters
     ----------
@@ -281,10 +282,11 @@ def spatial_growth(
     *,
     k=None,
 ) -> xr.Dataset:
-    """The spatial branches k(omega) at real frequencies of a steady solution (docs/absolute.md): per temporal
-    growth maximum, whether its spatial branch is a downstream one (k+), and along real omega its k and spatial
-    growth rate -Im k, with the most amplified frequency. Meaningful for a convectively unstable flow (the
-    response to a forcing at one station); attrs["regime"] is not computed here (`absolute_instability`).
+    """The spatial branches k(omega) at real frequencies of a steady solution (docs/stability.md, "Open
+    flows"): per temporal growth maximum, whether its spatial branch is a downstream one (k+), and along real
+    omega its k and spatial growth rate -Im k, with the most amplified frequency. Meaningful for a convectively
+    unstable flow (the response to a forcing at one station); attrs["regime"] is not computed here
+    (`absolute_instability`).
 
     omega: the real frequencies (increasing), the same for every branch; default per branch about its band.
     """

@@ -1,4 +1,5 @@
-"""Absolute or convective instability of one flow, on any set of `Pencil`s (docs/absolute.md).
+"""Absolute or convective instability of one flow, on any set of `Pencil`s (docs/stability.md, "Open
+flows").
 
 `analyse` works on labelled pencils (the chute: one per parity; a model dispersion relation: one), so that the
 closed-form model problems of the tests go through the same code as the chute:

@@ -1,4 +1,4 @@
-"""Saddle points of sigma(k) and the pinching test, on any `Pencil` (docs/absolute.md).
+"""Saddle points of sigma(k) and the pinching test, on any `Pencil` (docs/stability.md, "Open flows").
 
 A branch sigma(k) is followed by continuity: from one local solve to the next along a segment in the complex k
 plane, a step is kept where the new eigenvector overlaps the previous one (`OVERLAP_MIN`) and the two values and

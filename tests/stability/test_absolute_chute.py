@@ -143,7 +143,7 @@ LINE = {"low": ((50.0, 100.0), 0.15, 2e-3), "high": ((100.0, 200.0), 0.03, 1e-3)
 def test_the_response_at_a_fixed_station_grows_at_re_sigma0(branch):
     """On the real axis this quadrature cancels to exp(-(max_k Re sigma - Re sigma0) t) of its integrand (e^-390
     on the low branch at t = 100, e^-2650 on the high one), far below double precision; along the line through
-    k0 it does not (docs/absolute.md)."""
+    k0 it does not (docs/stability.md, "Open flows")."""
     c = case(branch)
     t, half, step = LINE[branch]
     assert abs(_line_growth(c, c["saddle"], t, half, step) - c["saddle"].sigma.real) < 1e-2

@@ -14,7 +14,6 @@ from typing import TYPE_CHECKING
 from ._version import __version__
 
 if TYPE_CHECKING:  # for type checkers and readers: what each public name is
-    from .chute.check import check
     from .chute.families import trace
     from .engine.tolerances import Tolerances
     from .errors import SolveError
@@ -22,7 +21,7 @@ if TYPE_CHECKING:  # for type checkers and readers: what each public name is
     from .results.dataset import open_dataset, params_of
     from .runs.stability_runs import absolute_instability, stability
     from .runs.sweep import sweep
-    from .solver import solve
+    from .solver import check, solve
     from .stability import spatial_growth
     from .views.plotting import plot
 
@@ -32,7 +31,7 @@ _PUBLIC = {
     "SolveError": "errors",
     "Tolerances": "engine.tolerances",
     "absolute_instability": "runs.stability_runs",
-    "check": "chute.check",
+    "check": "solver",
     "open_dataset": "results.dataset",
     "params_of": "results.dataset",
     "plot": "views.plotting",

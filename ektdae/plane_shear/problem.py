@@ -24,8 +24,16 @@ GEOMETRY = "plane-shear"
 BUMPY = "bumpy"
 
 
-#: Shooting segments across the half gap (centre plane to wall).
-DEFAULT_SEGMENTS = 3
+#: Shooting segments across the half gap (centre plane to wall): at least three, one per SEGMENT_LENGTH (in d).
+#: Longer segments make the shooting ill-conditioned on wide gaps (measured at H = 100: 6 segments, 29 Newton
+#: iterations in 49 s; 12, 20 in 7 s; 17, 36 in 15 s).
+MIN_SEGMENTS = 3
+SEGMENT_LENGTH = 4.5
+
+
+def default_segments(H: float) -> int:
+    """The shooting segments of a gap H: one per SEGMENT_LENGTH of the half gap, at least MIN_SEGMENTS."""
+    return max(MIN_SEGMENTS, math.ceil(0.5 * H / SEGMENT_LENGTH - 1e-9))
 
 
 #: Output points per segment of the returned profiles.
@@ -109,15 +117,33 @@ class Case:
         return len(self.bounds) - 1
 
 
-def segment_tasks(case: Case, X: np.ndarray) -> list[SegmentTask]:
+@dataclass(frozen=True)
+class Segment:
+    """One shooting segment of an iterate: its differential start components (x, s, u, z, I), ln p, ends."""
+
+    start: np.ndarray
+    pressure: float
+    y_a: float
+    y_b: float
+    region: str = COLLISIONAL
+
+
+def segments(case: Case, X: np.ndarray) -> list[Segment]:
+    """The segments the unknowns X define, from the centre plane to the wall."""
     x0, s0, lnP = X[:3]
     starts = [np.array([x0, s0, 0.0, 0.0, 0.0])]  # the centre plane: u = 0 (odd), q = 0 (T even), I = 0
     for k in range(case.m - 1):
         x, u, z, I_ = X[3 + 4 * k : 7 + 4 * k]
         starts.append(np.array([x, s0, u, z, I_]))
+    ends = zip(case.bounds[:-1], case.bounds[1:], strict=True)
+    return [Segment(d, float(lnP), float(a), float(b)) for d, (a, b) in zip(starts, ends, strict=True)]
+
+
+def segment_tasks(case: Case, X: np.ndarray) -> list[SegmentTask]:
     return [
-        SegmentTask(COLLISIONAL, consistent_start(COLLISIONAL, d, lnP, case.params), a, b, lnP)
-        for d, a, b in zip(starts, case.bounds[:-1], case.bounds[1:], strict=True)
+        SegmentTask(COLLISIONAL, consistent_start(COLLISIONAL, sg.start, sg.pressure, case.params), sg.y_a, sg.y_b,
+                    sg.pressure)  # fmt: skip
+        for sg in segments(case, X)
     ]
 
 
@@ -145,3 +171,28 @@ def wall_conditions(case_wall, Y: np.ndarray, params: Params) -> tuple[np.ndarra
         return F, J
     W, sign = seen_from_wall(Y)
     return np.array(wall_residuals(W, params)), wall_jacobian(W, params) * sign
+
+
+#: A stall within this factor of root_tol is the integrations' noise, not a wrong direction.
+NOISE_FACTOR = 100.0
+#: ... and a flow within this of nu_c (where g0 diverges) is where that noise grows.
+NEARLY_JAMMED = 1e-3
+
+
+def stall_hint(case: Case, residual: float, closest: float) -> str:
+    """What to change where Newton fails on a flow that is nearly jammed (nu within NEARLY_JAMMED of nu_c, where
+    g0 diverges); where it stalls at the noise of its integrations (within NOISE_FACTOR of root_tol), that
+    too. '' for a flow that is not nearly jammed."""
+    if not closest < NEARLY_JAMMED:
+        return ""
+    noise = residual < NOISE_FACTOR * case.tol.root_tol
+    cause = (
+        f"the imposed wall temperature T = {case.wall.T:g} U^2 jams the layer at the wall; a larger T"
+        if isinstance(case.wall, ImposedWall)
+        else f"a smaller nu_mean than {case.nu_mean:g}"
+    )
+    said = f": the flow comes within {closest:.2g} of nu_c = {case.params.nu_c:g}, where g0 diverges"
+    if noise:
+        said += f" and the integrations' noise reaches root_tol = {case.tol.root_tol:g}"
+        cause += ", or tol=ektdae.Tolerances(root_tol=...) a few times larger,"
+    return f"{said}; {cause} converges"

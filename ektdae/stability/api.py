@@ -9,31 +9,29 @@ from collections.abc import Sequence
 import numpy as np
 import xarray as xr
 
+from ..progress import bar
 from ..results.dataset import KIND_SOLVE, KIND_TRACE, annotate, base_attrs, clean_attrs, param_attrs
-from .base import (
-    DEGREE_LADDER,
-    MIN_DEGREE,
-    SMOOTH_TOL,
-    BaseState,
-    Steady,
-    base_state,
-    steady_of,
-    steady_points,
-)
+from .base import DEGREE_LADDER, MIN_DEGREE, SMOOTH_TOL, BaseState, base_state
 from .operator import FIELDS, PARITIES
 from .polynomial import OperatorPolynomial
-from .spectrum import dense_modes, eigenfunctions, mass_content, one_blas_thread, with_vectors
+from .spectrum import INVERSE_ITERATIONS, dense_modes, eigenfunctions, mass_content, one_blas_thread, with_vectors
+from .steady import Steady, steady_of, steady_points
+from .verdict import resolved, verdict_at_k
 
 KIND_STABILITY = "stability"
 #: Chebyshev degree per piece by default: the 5 least stable eigenvalues at it and at 1.5 times it agree to
 #: ~1e-8 on the paper's defaults (docs/stability.md).
 DEFAULT_N = 32
+#: The degrees allowed (docs/stability.md, "Resolution"): up to N_MAX (and its check at 1.5 N_MAX) a finer n was
+#: measured never less accurate.
+N_MIN, N_MAX = 8, 96
 #: The discretisation's settings that the results depend on besides the call's arguments (the default degree
 #: and the rule that lowers it per piece, `base.piece_degree`): in the attrs, and part of the keys of stored
 #: results (`ektdae.paper.stability_figures`), so that a change of them is never mistaken for the old results.
 DISCRETISATION = (
     f"chebyshev n={DEFAULT_N}; collisional pieces q n for (q, limit) in {DEGREE_LADDER} where the base state's "
-    f"degree above {SMOOTH_TOL:g} is <= limit n, at least {MIN_DEGREE}; the bed n"
+    f"degree above {SMOOTH_TOL:g} is <= limit n, at least {MIN_DEGREE}; the bed n; the kept eigenvalues refined "
+    f"by {INVERSE_ITERATIONS} two-sided inverse iterations (spectrum.refined)"
 )
 #: The least stable eigenvalues compared between n and 1.5 n (the convergence estimate).
 CHECKED_MODES = 5
@@ -56,7 +54,9 @@ UNITS = {
     "growth_rate_fine": ("(g/d)^(1/2)", "growth rate of the least stable modes at the finer resolution"),
     "frequency_fine": ("(g/d)^(1/2)", "frequency of the least stable modes at the finer resolution"),
     "resolution_difference": ("(g/d)^(1/2)", "|sigma(n) - sigma(1.5 n)| of the least stable modes"),
+    "resolved": ("1", "1 where that least stable mode agrees between n and 1.5 n (1e-6 relative or 1e-8 absolute)"),
     "converged": ("1", "1 if the least stable modes agree between n and 1.5 n (1e-6 relative or 1e-8 absolute)"),
+    "verdict": ("1", "unstable, neutral, stable, or unresolved where n and 1.5 n disagree (stability/verdict.py)"),
     "nu_mode_re": ("1", "eigenfunction of the volume fraction, real part (normalised, docs/stability.md)"),
     "nu_mode_im": ("1", "eigenfunction of the volume fraction, imaginary part"),
     "u_mode_re": ("(g d)^(1/2)", "eigenfunction of the velocity along the chute, real part"),
@@ -73,7 +73,10 @@ UNITS = {
 
 
 def _wavenumbers(k) -> np.ndarray:
-    """The wavenumbers as a float array, or complex where one has an imaginary part (the spectrum continued in k)."""
+    """The wavenumbers as a float array sorted by value, or complex (in the order given) where one has an
+    imaginary part (the spectrum continued in k); a repeated wavenumber is refused."""
+    if k is None:
+        raise ValueError("k = None: k must be a wavenumber >= 0 per particle diameter, or a sequence of them")
     try:
         ks = np.atleast_1d(np.asarray(k, dtype=complex))
     except (TypeError, ValueError) as exc:
@@ -82,10 +85,14 @@ def _wavenumbers(k) -> np.ndarray:
         raise ValueError(f"k = {k!r} must be a number or a non-empty sequence of numbers")
     if not np.all(np.isfinite(ks)):
         raise ValueError(f"k = {k!r} must be finite (no NaN or inf)")
+    values, counts = np.unique(ks, return_counts=True)
+    if np.any(counts > 1):
+        twice = ", ".join(f"{v.real:g}" if v.imag == 0 else f"{v:g}" for v in values[counts > 1])
+        raise ValueError(f"k = {k!r} repeats {twice}: give each wavenumber once")
     if not np.any(ks.imag):
         if np.any(ks.real < 0):
             raise ValueError(f"k = {k!r} must be >= 0 (the modes exp(i k x) and exp(-i k x) are complex conjugates)")
-        return ks.real.copy()
+        return np.sort(ks.real)
     if np.any(ks.real < 0):
         raise ValueError(
             f"k = {k!r} must have Re k >= 0 (the operator is real: sigma(-conj k) = conj sigma(k), so the modes at "
@@ -97,8 +104,11 @@ def _wavenumbers(k) -> np.ndarray:
 def _resolution(n) -> int:
     if n is None:
         return DEFAULT_N
-    if isinstance(n, bool) or not isinstance(n, int | np.integer) or not 8 <= int(n) <= 200:
-        raise ValueError(f"n = {n!r} must be an integer in [8, 200] (Chebyshev degree per piece) or None")
+    if isinstance(n, bool) or not isinstance(n, int | np.integer) or not N_MIN <= int(n) <= N_MAX:
+        raise ValueError(
+            f"n = {n!r} must be an integer in [{N_MIN}, {N_MAX}] (Chebyshev degree per piece; docs/stability.md, "
+            "'Resolution', says why no finer) or None"
+        )
     return int(n)
 
 
@@ -120,45 +130,59 @@ def _spectra(base: BaseState, k: complex, parities, vectors: int = 0, polys=None
     return out
 
 
-def _one_k(base: BaseState, fine: BaseState | None, k: complex, parities, modes: int, lead: int, y, polys):
-    # the eigenvalues first; eigenvectors only of the kept modes that need one (mass content: symmetric;
-    # eigenfunctions: the first `lead`), by inverse iteration (`with_vectors`)
-    spectra = _spectra(base, k, parities, vectors=0, polys=polys)
+def _kept(spectra, modes: int) -> list[tuple[int, int]]:
+    """(parity index, index in its spectrum) of the `modes` least stable eigenvalues of both parities merged."""
     sig = np.concatenate([m.sigma for _, m in spectra])
-    par = np.concatenate([[p] * len(m.sigma) for p, m in spectra])
-    order = np.lexsort((sig.imag, -sig.real))[:modes]
     offsets = np.cumsum([0] + [len(m.sigma) for _, m in spectra])
-    where = [(int(np.searchsorted(offsets, idx, side="right") - 1), idx) for idx in order]
-    chosen = {}  # (parity index, mode index) -> (Modes of the needed ones with vectors, column)
-    for s in range(len(spectra)):
-        need = [idx - offsets[s] for j, (s_, idx) in enumerate(where)
-                if s_ == s and (j < lead or par[idx] == "symmetric")]  # fmt: skip
-        sub = with_vectors(spectra[s][1], np.array(need, dtype=int))
-        chosen.update({(s, i): (sub, c) for c, i in enumerate(need)})
-    mass = np.zeros(len(order))  # antisymmetric modes move no mass (odd nu)
-    for j, (s, idx) in enumerate(where):
-        if par[idx] == "symmetric":
-            sub, c = chosen[s, idx - offsets[s]]
-            mass[j] = mass_content(base, sub)[c]
+    order = np.lexsort((sig.imag, -sig.real))[:modes]
+    return [(int(s), int(i - offsets[s])) for i in order for s in [np.searchsorted(offsets, i, side="right") - 1]]
+
+
+def _refined_kept(spectra, modes: int) -> list[tuple[complex, str, object, int]]:
+    """The kept modes, each refined with its eigenvector (`spectrum.with_vectors`), least stable first by the
+    refined eigenvalues: (sigma, parity, the Modes holding its vector, its column there)."""
+    kept = _kept(spectra, modes)
+    out = []
+    for s, (par, m) in enumerate(spectra):
+        sub = with_vectors(m, np.array([i for s_, i in kept if s_ == s], dtype=int))
+        out += [(complex(sub.sigma[c]), par, sub, c) for c in range(len(sub.sigma))]
+    return sorted(out, key=lambda e: (-e[0].real, e[0].imag))
+
+
+def _fine_match(fine: BaseState, k: complex, parities, polys, checked) -> np.ndarray:
+    """Per checked mode (sigma, parity, ...) the nearest eigenvalue of the same parity at the finer resolution,
+    refined as the coarse one was."""
+    fs = dict(_spectra(fine, k, parities, vectors=0, polys=polys))
+    out = np.full(len(checked), np.nan + 0j)
+    for par, m in fs.items():
+        mine = [j for j, e in enumerate(checked) if e[1] == par]
+        nearest = [int(np.argmin(np.abs(m.sigma - checked[j][0]))) for j in mine]
+        if mine:
+            out[mine] = with_vectors(m, np.array(nearest, dtype=int)).sigma
+    return out
+
+
+def _one_k(base: BaseState, fine: BaseState | None, k: complex, parities, modes: int, lead: int, y, polys):
+    # the eigenvalues first; then the kept modes refined, with their eigenvectors (mass content, eigenfunctions)
+    kept = _refined_kept(_spectra(base, k, parities, vectors=0, polys=polys), modes)
     row = {"sigma": np.full(modes, np.nan + 0j), "parity": np.full(modes, "", dtype=object),
            "mass": np.full(modes, np.nan)}  # fmt: skip
-    row["sigma"][: len(order)] = sig[order]
-    row["parity"][: len(order)] = par[order]
-    row["mass"][: len(order)] = mass
+    masses = {}  # id of a Modes -> the mass content of its columns
+    for j, (sig, par, sub, c) in enumerate(kept):
+        row["sigma"][j], row["parity"][j] = sig, par
+        if par == "symmetric":  # antisymmetric modes move no mass (odd nu)
+            row["mass"][j] = masses.setdefault(id(sub), mass_content(base, sub))[c]
+        else:
+            row["mass"][j] = 0.0
     funcs = {f: np.full((lead, len(y)), np.nan + 0j) for f in FIELDS}
     funcs["eta"] = np.full(lead, np.nan + 0j)
-    for j, (s, idx) in enumerate(where[:lead]):
-        sub, c = chosen[s, idx - offsets[s]]
+    for j, (_, _, sub, c) in enumerate(kept[:lead]):
         ef = eigenfunctions(base, sub, np.array([c]), y)
         for f in (*FIELDS, "eta"):
             funcs[f][j] = ef[f][0]
     row["functions"] = funcs
     if fine is not None:
-        fs = _spectra(fine, k, parities, vectors=0, polys=polys and polys.get("fine"))
-        sig_f = np.concatenate([m.sigma for _, m in fs])
-        checked = row["sigma"][:CHECKED_MODES]
-        nearest = np.array([sig_f[np.argmin(np.abs(sig_f - s_))] for s_ in checked])
-        row["fine"] = nearest
+        row["fine"] = _fine_match(fine, k, parities, polys and polys.get("fine"), kept[:CHECKED_MODES])
     return row
 
 
@@ -205,11 +229,14 @@ def _variables(result: dict, ks: np.ndarray, modes: int, lead: int, check: bool)
     if check:
         fine = np.array([r["fine"] for r in rows])
         diff = np.abs(fine - sig[:, :CHECKED_MODES])
-        ok = (diff <= 1e-6 * np.abs(sig[:, :CHECKED_MODES])) | (diff <= 1e-8)
+        ok = resolved(diff, sig[:, :CHECKED_MODES])
         data["growth_rate_fine"] = (("k", "check"), fine.real)
         data["frequency_fine"] = (("k", "check"), fine.imag)
         data["resolution_difference"] = (("k", "check"), diff)
+        data["resolved"] = (("k", "check"), ok.astype(np.int8))
         data["converged"] = ("k", np.all(ok, axis=1).astype(np.int8))
+    words = [verdict_at_k(sig[i].real, diff[i] if check else None, sig[i, :CHECKED_MODES]) for i in range(len(rows))]
+    data["verdict"] = ("k", np.array(words))
     return data
 
 
@@ -219,6 +246,63 @@ def _annotate(ds: xr.Dataset) -> xr.Dataset:
             u, ln = UNITS[name]
             ds[name].attrs.update(units=u, long_name=ln)
     return annotate(ds)
+
+
+def _kind(ds) -> str:
+    if not isinstance(ds, xr.Dataset):
+        raise ValueError(f"ds must be an xarray.Dataset from ektdae.solve or ektdae.trace, not {type(ds).__name__}")
+    kind = ds.attrs.get("ektdae_kind")
+    if kind not in (KIND_SOLVE, KIND_TRACE):
+        raise ValueError(f"ds is not a steady solution or a family (ektdae_kind = {kind!r})")
+    return kind
+
+
+def _counts_and_switches(**given) -> None:
+    """modes >= 1, functions >= 0, jobs >= 1 integers; check and progress True or False (ValueError naming it)."""
+    for name, lo in (("modes", 1), ("functions", 0), ("jobs", 1)):
+        v = given[name]
+        if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < lo:
+            raise ValueError(f"{name} = {v!r} must be an integer >= {lo}")
+    for name in ("check", "progress"):
+        if not isinstance(given[name], bool | np.bool_):
+            raise ValueError(f"{name} = {given[name]!r} must be True or False")
+
+
+def _run(steadies: list[Steady], args: tuple, jobs: int, shown: bool) -> list[dict]:
+    """`_analyse` of every steady solution (over `jobs` processes), with a bar per point where shown."""
+    results = []
+    with bar(len(steadies), desc=f"stability R={steadies[0].R:g}", unit="point", enabled=shown) as pb:
+        if jobs > 1 and len(steadies) > 1:
+            with ProcessPoolExecutor(max_workers=jobs) as pool:
+                for r in pool.map(_analyse, steadies, *[[a] * len(steadies) for a in args]):
+                    results.append(r)
+                    pb.update(1)
+        else:
+            for s_ in steadies:
+                results.append(_analyse(s_, *args))
+                pb.update(1)
+    return results
+
+
+def _attrs(kind: str, s0: Steady, n: int, check: bool, method: str, parities, results, seconds: float) -> dict:
+    attrs = base_attrs(KIND_STABILITY)
+    attrs.update(param_attrs(s0.params))
+    attrs.update(
+        {
+            "base_kind": kind,
+            "R": s0.R,
+            "n": n,
+            "n_fine": int(math.ceil(1.5 * n)) if check else 0,
+            "method": method,
+            "modes_found": MODES_FOUND[method],
+            "parities": ",".join(parities),
+            "pieces": ",".join(str(r["pieces"]) for r in results),
+            "degrees": ",".join(r["degrees"] for r in results),
+            "discretisation": DISCRETISATION,
+            "wall_time_s": seconds,
+        }
+    )
+    return attrs
 
 
 def stability(
@@ -231,6 +315,8 @@ def stability(
     functions: int = 3,
     check: bool = True,
     method: str | None = None,
+    jobs: int = 1,
+    progress: bool = False,
 ) -> xr.Dataset:
     """The linear stability of a steady solution to normal modes exp(i k x + sigma t) (docs/stability.md).
 
@@ -256,6 +342,10 @@ def stability(
     method : {"dense"}, optional
         The eigenvalue solver: the full spectrum of the reduced matrix (LAPACK), the one method (a solver that
         can miss the least stable mode has no place behind modes ordered least stable first).
+    jobs : int
+        Worker processes over the points of a trace.
+    progress : bool
+        Progress bars on stderr when it is a terminal (a trace: its points verified, then their spectra).
 
     Returns
     -------
@@ -270,48 +360,22 @@ def stability(
     >>> bool(abs(st.growth_rate.sel(k=0.0).max()) < 1e-8)  # the mass mode: neutral at k = 0
     True
     """
-    ks = _wavenumbers(k)
-    n = _resolution(n)
-    parities = _parities(parity)
-    for name, v, lo in (("modes", modes, 1), ("functions", functions, 0)):
-        if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < lo:
-            raise ValueError(f"{name} = {v!r} must be an integer >= {lo}")
-    functions = min(functions, modes)
-    if not isinstance(ds, xr.Dataset):
-        raise ValueError(f"ds must be an xarray.Dataset from ektdae.solve or ektdae.trace, not {type(ds).__name__}")
-    kind = ds.attrs.get("ektdae_kind")
-    if kind not in (KIND_SOLVE, KIND_TRACE):
-        raise ValueError(f"ds is not a steady solution or a family (ektdae_kind = {kind!r})")
+    ks, n, parities, kind = _wavenumbers(k), _resolution(n), _parities(parity), _kind(ds)
+    _counts_and_switches(modes=modes, functions=functions, jobs=jobs, check=check, progress=progress)
+    check, functions = bool(check), min(functions, modes)
     method = method or "dense"
     if method != "dense":
         raise ValueError(f"method = {method!r} must be 'dense' (or None)")
     t0 = time.perf_counter()
-    steadies = [steady_of(ds)] if kind == KIND_SOLVE else steady_points(ds)
-    args = (ks, n, parities, modes, functions, check)
-    results = [_analyse(s_, *args) for s_ in steadies]  # a family on the runner: ektdae.runs.stability_runs
+    steadies = [steady_of(ds)] if kind == KIND_SOLVE else steady_points(ds, progress=progress)
+    results = _run(steadies, (ks, n, parities, modes, functions, check), jobs, progress and kind == KIND_TRACE)
     per_point = [xr.Dataset(_variables(r, ks, modes, functions, check)) for r in results]
     out = per_point[0] if kind == KIND_SOLVE else xr.concat(per_point, dim="point")
     out = out.assign_coords(k=ks, mode=np.arange(modes), lead=np.arange(functions), y=results[0]["y"])
     if check:
         out = out.assign_coords(check=np.arange(min(CHECKED_MODES, modes)))  # modes < 5: the modes there are
-    attrs = base_attrs(KIND_STABILITY)
+    attrs = _attrs(kind, steadies[0], n, check, method, parities, results, time.perf_counter() - t0)
     s0 = steadies[0]
-    attrs.update(param_attrs(s0.params))
-    attrs.update(
-        {
-            "base_kind": kind,
-            "R": s0.R,
-            "n": n,
-            "n_fine": int(math.ceil(1.5 * n)) if check else 0,
-            "method": method,
-            "modes_found": MODES_FOUND[method],
-            "parities": ",".join(parities),
-            "pieces": ",".join(str(r["pieces"]) for r in results),
-            "degrees": ",".join(r["degrees"] for r in results),
-            "discretisation": DISCRETISATION,
-            "wall_time_s": time.perf_counter() - t0,
-        }
-    )
     if kind == KIND_SOLVE:
         attrs.update({"p": s0.p, "Q": s0.Q, "nu_bar": s0.nu_bar, "h2": s0.h2, "branch": s0.branch})
     else:

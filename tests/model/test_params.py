@@ -81,7 +81,6 @@ def test_values_are_stored_as_floats():
         ("nu_c", 0.64, "(0.49, 0.64)"),
         ("nu_c", 0.3, "(0.49, 0.64)"),
         ("nu_c", 0.7, "(0.49, 0.64)"),
-        ("eps_i", 0.0, "[1e-10, 0.01)"),
         ("eps_i", 1e-300, "[1e-10, 0.01)"),  # divided by zero at the interface (issue 12)
         ("eps_i", 9e-11, "[1e-10, 0.01)"),
         ("eps_i", -1e-6, "[1e-10, 0.01)"),
@@ -100,6 +99,11 @@ def test_out_of_range_names_parameter_value_and_range(name, value, allowed):
 @pytest.mark.parametrize("e_n", [1.0, 0.5, 1e-3 + MIN_EFFECTIVE_RESTITUTION + 1.5 * 0.15 * math.exp(-0.45)])
 def test_edges_that_are_allowed(e_n):
     Params(e_n=e_n)
+
+
+def test_the_limit_of_the_offset_is_allowed():
+    """eps_i = 0: the limit of the offset family (docs/model.md), besides the interval of fixed offsets."""
+    assert Params(eps_i=0).eps_i == 0.0
 
 
 EDGES = [

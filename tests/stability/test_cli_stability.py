@@ -48,7 +48,7 @@ def test_the_table_is_the_least_stable_mode_of_the_file(stab_file, capsys):
         assert float(row[0]) == pytest.approx(float(st["k"].values[ik]))
         assert float(row[1]) == pytest.approx(g, rel=1e-5, abs=1e-12)
         assert row[3] == str(st["parity"].values[ik, 0])
-        assert row[4] == verdict(g)
+        assert row[4] == "-" and row[5] == verdict(g) == str(st["verdict"].values[ik])  # (--no-check: no estimate)
     assert rows[0][2] == "-"  # no phase speed at k = 0
 
 
@@ -120,3 +120,76 @@ def test_family_table_and_map():
     assert family_marks(st) == {"fold": 2.0, "bed onset": 4.0}
     fig = plot_stability(st)
     assert "wall pressure" in fig.axes[0].get_ylabel()
+
+
+def test_the_table_says_which_k_is_unresolved(short_waves):
+    """`ektdae stability`'s table: per k the leading mode's difference between n and 1.5 n and its verdict; the
+    header names the unresolved k (k = 1e3 on the low branch read "neutral", k = 1 "stable")."""
+    from ektdae.cli.stability import summary
+
+    text = summary(short_waves)
+    assert "converged: NO at k = 1, 1000 (max |sigma(n) - sigma(1.5 n)| " in text.splitlines()[0]
+    rows = _rows(text)
+    assert [r[-1] for r in rows] == ["unstable", "unresolved", "unresolved"]
+    assert float(rows[1][4]) == pytest.approx(float(short_waves["resolution_difference"].sel(k=1.0)[0]), rel=0.05)
+
+
+def test_the_help_says_the_librarys_default_degree_and_range(capsys):
+    from ektdae.cli import stability as cli_stability
+    from ektdae.stability import api
+
+    assert (cli_stability.DEFAULT_N, cli_stability.N_RANGE) == (api.DEFAULT_N, f"{api.N_MIN} to {api.N_MAX}")
+    with pytest.raises(SystemExit):
+        main(["stability", "--help"])
+    assert f"(default {api.DEFAULT_N})" in " ".join(capsys.readouterr().out.split())
+
+
+def _one_solution(k: np.ndarray, resolved: np.ndarray | None = None) -> xr.Dataset:
+    """A synthetic stability file of one solution: two modes per k, the first symmetric."""
+    g = np.stack([0.1 - k, -1.0 - k], axis=-1)
+    f = np.stack([-50.0 * k, 1.66 + 0 * k], axis=-1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        c = np.where(k[:, None] > 0, -f / np.where(k[:, None] > 0, k[:, None], 1.0), np.nan)
+    par = np.broadcast_to(np.array(["symmetric", "antisymmetric"]), g.shape)
+    data = {"growth_rate": (("k", "mode"), g), "frequency": (("k", "mode"), f), "phase_speed": (("k", "mode"), c),
+            "parity": (("k", "mode"), par)}  # fmt: skip
+    if resolved is not None:
+        data["resolved"] = (("k", "check"), resolved)
+        data["resolution_difference"] = (("k", "check"), np.where(resolved == 1, 1e-12, 0.3))
+    attrs = {"ektdae_kind": "stability", "R": 14.0, "p": 19.7, "Q": 150.0, "h2": 1.81, "branch": "high", "n": 32}
+    return xr.Dataset(data, coords={"k": k}, attrs=attrs)
+
+
+def test_a_plot_says_the_branch_and_units_and_marks_what_is_unresolved():
+    from ektdae.stability.plot import UNRESOLVED_LABEL
+
+    k = np.array([0.0, 1e-3, 0.01, 1.0])
+    resolved = np.ones((4, 2), dtype=np.int8)
+    resolved[3, 0] = 0  # the leading (symmetric) mode at k = 1
+    fig = plot_stability(_one_solution(k, resolved))
+    title = fig._suptitle.get_text()
+    assert "high branch" in title and "h2 = 1.81 d" in title and "R = 14 d" in title
+    growth, speed = fig.axes
+    assert "(g/d)^{1/2}" in growth.get_ylabel() and "(g d)^{1/2}" in speed.get_ylabel()
+    marks = [ln for ln in growth.get_lines() if ln.get_label() == UNRESOLVED_LABEL]
+    assert len(marks) == 1 and list(marks[0].get_xdata()) == [1.0]
+    # the antisymmetric oscillation's -Im sigma / k ~ 1/k: a symlog scale keeps the travelling modes readable
+    assert speed.get_yscale() == "symlog"
+
+
+def test_a_plot_of_k_0_alone_is_the_spectrum():
+    fig = plot_stability(_one_solution(np.array([0.0])))
+    assert len(fig.axes) == 1  # no phase-speed panel: there is none at k = 0
+    ax = fig.axes[0]
+    assert "frequency" in ax.get_xlabel() and "k = 0" in ax.get_title()
+    assert [len(ln.get_xdata()) for ln in ax.get_lines() if ln.get_label() in ("symmetric", "antisymmetric")] == [1, 1]
+
+
+def test_the_map_has_a_legend_and_one_size_of_p_labels():
+    fig = plot_stability(_family())
+    ax = fig.axes[0]
+    assert any("neutral curve" in t.get_text() for t in ax.get_legend().get_texts())
+    assert {"fold (p = 2)", "bed onset (p = 4)"} <= {t.get_text() for t in ax.get_legend().get_texts()}
+    sizes = {t.get_fontsize() for t in ax.get_yticklabels(which="both") if t.get_text()}
+    assert len(sizes) == 1
+

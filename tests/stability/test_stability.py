@@ -139,6 +139,10 @@ def test_dataset_layout_units_and_attrs(low_no_bed):
         ({"n": 3}, "n = "),
         ({"modes": 0}, "modes"),
         ({"method": "qr"}, "method"),
+        ({"k": None}, "k = None: k must be a wavenumber >= 0 per particle diameter, or a sequence of them"),
+        ({"k": [0.01, 0.1, 0.01]}, "repeats 0.01: give each wavenumber once"),
+        ({"check": "no"}, "check = 'no' must be True or False"),
+        ({"check": 1}, "check = 1 must be True or False"),
         ({"method": "shift-invert"}, "method"),  # the dense solve is the one method
     ],
 )
@@ -169,7 +173,7 @@ def test_unknowns_that_do_not_solve_todays_model_are_refused(low_no_bed):
     X = np.array(low_no_bed.attrs["shooting_unknowns"], dtype=float)
     X[0] *= 1.01
     moved.attrs = dict(low_no_bed.attrs, shooting_unknowns=X)
-    with pytest.raises(ValueError, match="ds is not a steady solution of its model: shooting residual"):
+    with pytest.raises(ValueError, match="ds is not a steady solution as stored: shooting residual"):
         ektdae.stability(moved, k=0.1)
     other = low_no_bed.copy()
     other.attrs = dict(low_no_bed.attrs, model_hash="0000000000000000")
@@ -177,7 +181,7 @@ def test_unknowns_that_do_not_solve_todays_model_are_refused(low_no_bed):
         ektdae.stability(other, k=0.1)
     wrong_q = low_no_bed.copy()
     wrong_q["Q"] = low_no_bed["Q"] * (1 + 1e-6)
-    with pytest.raises(ValueError, match=r"not a steady solution of its model: re-integrated I\(R\) = "):
+    with pytest.raises(ValueError, match=r"as stored: re-integrated I\(R\) = "):
         ektdae.stability(wrong_q, k=0.1)
 
 
@@ -197,3 +201,50 @@ def test_a_family_gains_the_point_dimension():
     assert st.attrs["method"] == "dense" and np.allclose(st["p"], tr["p"])
     assert "every eigenvalue" in st.attrs["modes_found"]
     assert np.all(np.abs(st.growth_rate.sel(k=0.0).max("mode")) < 1e-8)  # every point's mass mode
+
+
+def test_wavenumbers_are_sorted_and_few_modes_keep_their_check(solve_at):
+    """k in any order gives the spectrum on k sorted (st.sel(k=...) is that k's row); modes below the 5 checked
+    modes check those there are (it was xarray's "conflicting sizes for dimension 'check'")."""
+    ds = solve_at(5.0, 2.0)
+    st = ektdae.stability(ds, k=[0.1, 0.0], n=16, modes=4, functions=1)  # (two k: the same assembly as one)
+    assert list(st["k"].values) == [0.0, 0.1] and st.sizes["check"] == 4
+    alone = ektdae.stability(ds, k=[0.1], n=16, modes=4, functions=1)
+    assert np.array_equal(st.growth_rate.sel(k=0.1).values, alone.growth_rate.sel(k=0.1).values)
+    assert np.array_equal(st.resolved.sel(k=0.1).values, alone.resolved.sel(k=0.1).values)
+
+
+def test_unresolved_values_are_labelled_unresolved(short_waves):
+    st = short_waves
+    assert list(st["verdict"].values) == ["unstable", "unresolved", "unresolved"]
+    assert list(st["converged"].values) == [1, 0, 0] and st["resolved"].dims == ("k", "check")
+    assert np.all(st["resolved"].sel(k=0.01) == 1) and st["resolved"].sel(k=1.0)[0] == 0  # the leading mode's
+    assert float(st["resolution_difference"].sel(k=1.0)[0]) > 1e-2  # 0.14: not a verdict's worth
+    assert np.all(st["growth_rate"].sel(k=[1.0, 1e3])[:, 0] < -1.0)  # which alone would read "stable"
+
+
+def test_the_verdict_rests_on_resolved_modes():
+    from ektdae.stability.verdict import verdict_at_k
+
+    g, sig = np.array([0.5, -1.0]), np.array([0.5 + 1j, -1.0])
+    assert verdict_at_k(g, np.array([1e-12, 1e-12]), sig) == "unstable"
+    assert verdict_at_k(g, np.array([1e-12, 0.3]), sig) == "unstable"  # a resolved mode grows
+    assert verdict_at_k(-g, np.array([1e-12, 0.3]), -sig) == "unresolved"  # the second mode may be the first
+    assert verdict_at_k(np.array([-4.0]), np.array([36.0]), np.array([-4.0])) == "unresolved"  # not "neutral"
+    assert verdict_at_k(np.array([-4.0]), None) == "stable"  # no estimate asked for: the least stable mode alone
+    assert verdict_at_k(np.array([1e-10]), np.array([1e-10]), np.array([1e-10])) == "neutral"
+
+
+def test_a_finer_resolution_is_never_less_accurate(high_bed):
+    """|sigma(n) - sigma(1.5 n)| at k = 0.01 on the high branch, antisymmetric (the modes where LAPACK's QR error,
+    ~ eps |M| with |M| ~ n^4, made the difference grow with n: 2.6e-8 at n = 32, 5.8e-8 at 48 unrefined) does not
+    grow with n beyond the estimate's absolute tolerance (docs/stability.md, "Resolution": measured to n = 200)."""
+    from ektdae.stability.verdict import RESOLVED_ATOL
+
+    diffs = []
+    for n in (24, 32, 48):
+        st = ektdae.stability(high_bed, k=[0.01], n=n, parity="antisymmetric", modes=3, functions=0)
+        diffs.append(float(st["resolution_difference"].max()))
+    for i in range(1, len(diffs)):
+        assert diffs[i] <= max(min(diffs[:i]), RESOLVED_ATOL), diffs
+

@@ -1,12 +1,13 @@
 """Benchmark of the absolute instability of a family on the runner: 1 against 2 workers (issue 27).
 
-    python benchmarks/bench_absolute_family.py [--stride 6] [--points-per-job 5]
+    python benchmarks/bench_absolute_family.py [--stride 6] [--points-per-job 5] [--smoke]
 
 Every `stride`-th point of the R = 12 family (the paper's defaults; its last point too), the default scan, edges
 and the 1.5 n check: `ektdae.absolute_instability(trace, jobs=w, points_per_job=m)` with w = 1, then 2 local
 workers, the same jobs (the cut into runs of m points does not depend on w). Wall and process time (this
 process and its reaped workers), the load before and after, the speed-up, whether both runs gave the same
 results, and per point what was found. Writes benchmarks/results_absolute_family.json; prints what it measured.
+--smoke: the first 2 points of a 3-point family of R = 5, one job per point (that it runs; not a measurement).
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import os
 import time
 
 import numpy as np
-from common import HERE, machine
+from common import machine, out_dir
 
 import ektdae
 
@@ -54,15 +55,18 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--stride", type=int, default=6)
     ap.add_argument("--points-per-job", type=int, default=5)
+    ap.add_argument("--smoke", action="store_true", help="a tiny family (the suite's smoke test)")
     args = ap.parse_args()
-    full = ektdae.trace(12.0)
-    keep = sorted(set(range(0, full.sizes["point"], args.stride)) | {full.sizes["point"] - 1})
+    R, per_job = (5.0, 1) if args.smoke else (12.0, args.points_per_job)
+    full = ektdae.trace(R, max_points=3) if args.smoke else ektdae.trace(R)
+    keep = [0, 1] if args.smoke else sorted(set(range(0, full.sizes["point"], args.stride)) | {full.sizes["point"] - 1})
     tr = full.isel(point=keep)
-    out = {"machine_before": machine(), "family": f"R = 12, defaults: {len(keep)} of {full.sizes['point']} points",
-           "points_of_the_trace": keep, "points_per_job": args.points_per_job}  # fmt: skip
+    out = {"machine_before": machine(), "smoke": args.smoke,
+           "family": f"R = {R:g}, defaults: {len(keep)} of {full.sizes['point']} points",
+           "points_of_the_trace": keep, "points_per_job": per_job}  # fmt: skip
     runs = {}
     for workers in (1, 2):
-        runs[workers], out[f"workers_{workers}"] = timed(tr, workers, args.points_per_job)
+        runs[workers], out[f"workers_{workers}"] = timed(tr, workers, per_job)
         print(workers, out[f"workers_{workers}"], flush=True)
     compared = ("k0", "sigma0", "regime", "edge_speed_trailing", "edge_speed_leading", "contour_holds")
     same = all(np.array_equal(runs[1][v].values, runs[2][v].values, equal_nan=v != "regime") for v in compared)
@@ -71,7 +75,7 @@ def main() -> None:
     out["machine_after"] = machine()
     out["points"] = points(runs[2])
     print(json.dumps(out, indent=1))
-    (HERE / "results_absolute_family.json").write_text(json.dumps(out, indent=1) + "\n")
+    (out_dir() / "results_absolute_family.json").write_text(json.dumps(out, indent=1) + "\n")
 
 
 if __name__ == "__main__":

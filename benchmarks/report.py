@@ -15,7 +15,7 @@ import math
 from common import out_dir
 
 #: the results files report.py reads, in the order of RESULTS.md (their bench_*.py script writes each)
-SECTIONS = ("startup", "solve", "engine", "stability", "stability_family", "absolute", "limit")
+SECTIONS = ("startup", "solve", "engine", "stability", "stability_family", "absolute", "absolute_family", "limit")
 
 
 def fmt(v: object, spec: str = ".2f") -> str:
@@ -133,6 +133,16 @@ def _absolute_summary(sec: dict) -> list[str]:
     ]
 
 
+def _absolute_family_summary(sec: dict) -> list[str]:
+    return [
+        _row(f"`absolute_instability` of {sec['family']}, {w} worker{'s' if w > 1 else ''}", sec[f"workers_{w}"]["wall_s"],
+             sec[f"workers_{w}"]["process_s"], f"{sec['points_per_job']} points per job, same results: "
+             f"{sec['same_results']}", "absolute_family")  # fmt: skip
+        for w in (1, 2)
+        if f"workers_{w}" in sec
+    ]
+
+
 def _limit_summary(sec: dict) -> list[str]:
     out = []
     for label, row in sec.get("solves", {}).items():
@@ -149,6 +159,7 @@ SUMMARIES = {
     "stability": _stability_summary,
     "stability_family": _stability_family_summary,
     "absolute": _absolute_summary,
+    "absolute_family": _absolute_family_summary,
     "limit": _limit_summary,
 }
 

@@ -21,7 +21,8 @@ from ..results.dataset import KIND_ABSOLUTE, KIND_TRACE, base_attrs, clean_attrs
 from .absolute import MAX_STEP, SCALE, START_MODES, UNITS, _annotate, _fine_check, _pencils, _variables, _wavenumbers
 from .along import analyse_along
 from .api import DISCRETISATION, _parities, _resolution
-from .base import base_state, steady_points
+from .base import base_state
+from .steady import steady_points
 from .open_flow import NEUTRAL, PINCH_MARGIN
 from .spectrum import one_blas_thread
 

@@ -159,6 +159,15 @@ def absolute(tmp_path_factory):
             "regime": ((), "convective"),
             "saddle_k0": (("saddle",), np.array([0.01 - 0.5j, 1.1 - 0.4j])),
             "saddle_pinches": (("saddle",), np.array([1, -1], dtype=np.int8)),
+            "max_growth_rate": ((), -1.2),
+            "k_max_growth": ((), 0.3),
+            "mode_parity": ((), "symmetric"),
+            "mode_origin": ((), "scan"),
+            "contour_holds": ((), np.int8(1)),
+            "contour_growth_rate": ((), -2.3),
+            "edge_speed_trailing": ((), 1.5),
+            "edge_speed_leading": ((), 7.5),
+            "edges_complete": ((), np.int8(1)),
         },
         coords={"saddle": [0, 1]},
     )
@@ -167,11 +176,13 @@ def absolute(tmp_path_factory):
 
 
 def test_the_other_kinds_are_summarised_exported_and_refused_in_one_line(absolute, cli, tmp_path):
-    """A kind the file commands have no view of (absolute-instability, spatial-growth): info summarises it,
-    export writes its tables (complex values as _re and _im columns), compare, check and plot refuse it in one
-    line. Before, info stopped with KeyError 'failed' and export wrote the cross product of its dimensions."""
+    """A kind that compare, check and plot have no view of (absolute-instability, spatial-growth): info summarises
+    it (`ektdae absolute`'s summary), export writes its tables (complex values as _re and _im columns), compare,
+    check and plot refuse it in one line. Before, info stopped with KeyError 'failed' and export wrote the cross
+    product of its dimensions."""
     info = cli("info", str(absolute))
-    assert info.returncode == 0 and "absolute-instability of a solve, R = 5" in info.stdout and "regime" in info.stdout
+    assert info.returncode == 0 and "absolute instability at R = 5" in info.stdout, info.stdout + info.stderr
+    assert "regime: convective" in info.stdout and "k0 = 0.01-0.5i" in info.stdout
     assert cli("export", str(absolute), "--csv", "-o", str(tmp_path / "abs.csv")).returncode == 0
     saddles = pd.read_csv(tmp_path / "abs.saddle.csv")
     assert len(saddles) == 2 and list(saddles["saddle_k0_im"]) == [-0.5, -0.4]

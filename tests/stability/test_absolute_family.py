@@ -12,7 +12,7 @@ from ektdae.paper.regime import K_REGIME
 from ektdae.runs import stability_runs
 from ektdae.stability import absolute
 from ektdae.stability.absolute_family import absolute_along, pad_saddles
-from ektdae.stability.base import steady_points
+from ektdae.stability.steady import steady_points
 
 #: Two points of the dense branch of R = 6 (no bed), both absolutely unstable and certified: the second continued
 #: from the first (its pinch point and both packet edges), at the regime map's scan.

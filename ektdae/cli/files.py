@@ -23,6 +23,10 @@ def _cmd_info(a) -> int:
         from .stability import summary
 
         print(summary(ds))
+    elif kind == "absolute-instability":
+        from .absolute import summary as absolute_summary
+
+        print(absolute_summary(ds))
     elif kind == "sweep":
         from ..runs.sweep import sweep_summary
 

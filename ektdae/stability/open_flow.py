@@ -1,4 +1,5 @@
-"""Absolute or convective instability of one flow, on any set of `Pencil`s (docs/absolute.md).
+"""Absolute or convective instability of one flow, on any set of `Pencil`s (docs/stability.md, "Open
+flows").
 
 `analyse` works on labelled pencils (the chute: one per parity; a model dispersion relation: one), so that the
 closed-form model problems of the tests go through the same code as the chute:
@@ -85,6 +86,10 @@ class Edges:
     rays: list[tuple[float, complex, float]] = field(default_factory=list)  # (v, k*, growth rate) visited
     failure: str = ""
     complete: bool = True  # (a union: every branch's edges found)
+    # the ray saddle at each edge, with its pencil's label (Pencil.label) and whether lambda touched zero there
+    # without changing sign (the neutral mass mode at k = 0): what `along` continues to the next point of a family
+    trailing_ray: tuple[str, Saddle, bool] | None = None
+    leading_ray: tuple[str, Saddle, bool] | None = None
 
 
 @dataclass
@@ -291,10 +296,13 @@ def analyse(
     max_step: float = math.inf,
     line: np.ndarray | None = None,
     log=None,
+    scan: Scan | None = None,
+    with_edges: bool = True,
 ) -> OpenFlow:
     """The open-flow analysis of one flow (module doc): k_real the real wavenumbers of the temporal scan (the
     first one 0 for the chute), scale the wavenumber scale, `line` the k_r of the contour check (default k_real);
-    log: a callable given a line of progress, or None."""
+    log: a callable given a line of progress, or None; scan: the temporal scan on k_real if already done;
+    with_edges: False leaves the edges out (NaN, `Edges.failure` says so)."""
     import time
 
     t0 = time.perf_counter()
@@ -305,10 +313,35 @@ def analyse(
         clock.append(time.perf_counter())
         out.phases[name] = clock[-1] - clock[-2]
 
-    scan = temporal_scan(pencils, k_real, count, scale)
+    if scan is None:
+        scan = temporal_scan(pencils, k_real, count, scale)
     t_scan = time.perf_counter() - t0
     say(f"temporal scan: largest growth rate {scan.growth_max:.6g} at k = {scan.k_max:.6g} ({scan.label_max})")
     found = search(pencils, starts(scan, count, grid), scale, max_step, say)
+    relevant = pinch_point(pencils, scan, found, scale, say)
+    a = relevant.saddle.sigma.real if relevant is not None else math.nan
+    out = OpenFlow(scan, found, relevant, regime(scan.growth_max, a) if relevant is not None else "", Edges())
+    out.phases["temporal scan"] = t_scan
+    clock[0] = t0 + t_scan
+    lap("saddles and pinching")
+    if relevant is not None:
+        out.contour = contour_maximum(pencils, found, relevant, k_real if line is None else line)
+        say(f"contour check: largest Re sigma {out.contour[0]:.8g} at k = {out.contour[1]:.6g} ({out.contour[2]})")
+    lap("contour check")
+    if scan.growth_max > NEUTRAL and with_edges:
+        out.peak_edges = [edges(pencils[label], pair, scale) for label, pair in scan.peaks]
+        out.edges = union(out.peak_edges)
+        say(f"edge speeds {out.edges.trailing:.6g}, {out.edges.leading:.6g}")
+    elif not with_edges:
+        out.edges = Edges(failure="not computed", complete=False)
+    lap("edges")
+    out.seconds = time.perf_counter() - t0
+    return out
+
+
+def pinch_point(pencils: dict[str, Pencil], scan: Scan, found: list[Candidate], scale: float, say) -> Candidate | None:
+    """Step 3: the pinching test of the saddles found, from the highest Re sigma0 down, to Re sigma above the
+    largest temporal growth and every saddle; the first that pinches is the relevant one (None if none does)."""
     re_end = max(scan.growth_max, *(c.saddle.sigma.real for c in found if c.saddle is not None), 0.0)
     re_end += PINCH_MARGIN * max(1.0, abs(re_end))
     relevant = None
@@ -323,22 +356,7 @@ def analyse(
         say(f"pinching test of k0 = {cand.saddle.k:.6g}: {cand.pinch and cand.pinch.pinches} {cand.failure}")
         if cand.pinch is not None and cand.pinch.pinches:
             relevant = cand
-    a = relevant.saddle.sigma.real if relevant is not None else math.nan
-    out = OpenFlow(scan, found, relevant, regime(scan.growth_max, a) if relevant is not None else "", Edges())
-    out.phases["temporal scan"] = t_scan
-    clock[0] = t0 + t_scan
-    lap("saddles and pinching")
-    if relevant is not None:
-        out.contour = contour_maximum(pencils, found, relevant, k_real if line is None else line)
-        say(f"contour check: largest Re sigma {out.contour[0]:.8g} at k = {out.contour[1]:.6g} ({out.contour[2]})")
-    lap("contour check")
-    if scan.growth_max > NEUTRAL:
-        out.peak_edges = [edges(pencils[label], pair, scale) for label, pair in scan.peaks]
-        out.edges = union(out.peak_edges)
-        say(f"edge speeds {out.edges.trailing:.6g}, {out.edges.leading:.6g}")
-    lap("edges")
-    out.seconds = time.perf_counter() - t0
-    return out
+    return relevant
 
 
 def union(parts: list[Edges]) -> Edges:
@@ -346,6 +364,9 @@ def union(parts: list[Edges]) -> Edges:
     edges were not found is named in `failure`; `complete` says whether every branch's were)."""
     ok = [e for e in parts if not (math.isnan(e.trailing) or math.isnan(e.leading))]
     out = Edges(min((e.trailing for e in ok), default=math.nan), max((e.leading for e in ok), default=math.nan))
+    if ok:
+        out.trailing_ray = min(ok, key=lambda e: e.trailing).trailing_ray
+        out.leading_ray = max(ok, key=lambda e: e.leading).leading_ray
     out.failure = "; ".join(e.failure for e in parts if e.failure) or ("" if parts else "no temporal maximum")
     out.complete = bool(parts) and len(ok) == len(parts)
     return out
@@ -364,18 +385,21 @@ def edges(pencil: Pencil, peak: Eigenpair, scale: float, max_rays: int = 80, dir
     start = Saddle(peak, c, 0)
     for direction in directions:  # -1: the trailing edge, +1 the leading
         try:
-            v = _edge(pencil, start, out.group_velocity, direction, scale, max_rays, out.rays)
+            v, ray, touch = _edge(pencil, start, out.group_velocity, direction, scale, max_rays, out.rays)
         except (BranchLost, RuntimeError, np.linalg.LinAlgError) as exc:
             out.failure += f"{'trailing' if direction < 0 else 'leading'}: {exc}; "
             continue
         if direction < 0:
-            out.trailing = v
+            out.trailing, out.trailing_ray = v, (pencil.label, ray, touch)
         else:
-            out.leading = v
+            out.leading, out.leading_ray = v, (pencil.label, ray, touch)
     return out
 
 
-def _edge(pencil: Pencil, start: Saddle, v0: float, direction: float, scale: float, max_rays: int, rays) -> float:
+def _edge(
+    pencil: Pencil, start: Saddle, v0: float, direction: float, scale: float, max_rays: int, rays
+) -> tuple[float, Saddle, bool]:
+    """One edge: its speed, the ray saddle there, and whether lambda touched zero without changing sign."""
     cur, v = start, v0
     lam = ray_growth(cur, v)
     for _ in range(max_rays):
@@ -392,9 +416,9 @@ def _edge(pencil: Pencil, start: Saddle, v0: float, direction: float, scale: flo
         v_new, lam_new = v + dv, ray_growth(nxt, v + dv)
         rays.append((v_new, nxt.k, lam_new))
         if lam_new <= 0 < lam or (lam_new < 0 and abs(lam_new) < 1e-10 * max(1.0, abs(v_new))):
-            return _edge_root(pencil, cur, v, nxt, v_new, scale)
+            return (*_edge_root(pencil, cur, v, nxt, v_new, scale), False)
         if 0 <= lam_new <= TOUCH * max(1.0, abs(nxt.sigma)):  # the growth rate reaches zero without changing sign:
-            return v_new  # (a neutral mode at k = 0, the mass mode: lambda(dQ/dM) = sigma(0) = 0)
+            return (*_touch(pencil, nxt, v_new, scale), True)  # a neutral mode at k = 0 (the mass mode)
         cur, v, lam = nxt, v_new, lam_new
     raise RuntimeError(f"the growth rate along the rays did not vanish within {max_rays} rays (last v = {v:.6g})")
 
@@ -404,6 +428,19 @@ TOUCH = 1e-8
 #: A ray saddle within this of max(|k|, scale) of the imaginary axis is on it.
 ON_AXIS = 1e-9
 AXIS_SAMPLES = 16
+
+
+def _touch(pencil: Pencil, s: Saddle, v: float, scale: float) -> tuple[float, Saddle]:
+    """An edge where lambda reaches zero without changing sign, at the ray saddle s near k = 0: where the branch
+    is neutral at k = 0 (the mass mode, sigma(0) = 0), its ray saddle is k* = 0 at v = i sigma'(0) (d sigma/dk =
+    -i v), lambda(v) = 0 there: that v (dQ/dM) exactly; else (v, s) as found."""
+    try:
+        pair = follow(pencil, s.pair, 0.0)
+    except BranchLost:
+        return v, s
+    if abs(pair.sigma) > NEUTRAL:
+        return v, s
+    return float((1j * pair.slope).real), Saddle(pair, curvature(pencil, pair, scale), 0)
 
 
 def _on_axis(pencil: Pencil, s: Saddle, scale: float) -> bool:
@@ -437,7 +474,7 @@ def _ray_saddle(pencil: Pencil, pair: Eigenpair, scale: float, v: float, landing
     return best
 
 
-def _edge_root(pencil: Pencil, a: Saddle, va: float, b: Saddle, vb: float, scale: float) -> float:
+def _edge_root(pencil: Pencil, a: Saddle, va: float, b: Saddle, vb: float, scale: float) -> tuple[float, Saddle]:
     """The zero of lambda(v) between va (lambda > 0) and vb (lambda <= 0): Newton (d lambda/dv = -Im k*),
     bisection where a Newton step leaves the bracket; each ray's saddle continued from the nearer end."""
     pos, neg = (a, va), (b, vb)
@@ -461,5 +498,5 @@ def _edge_root(pencil: Pencil, a: Saddle, va: float, b: Saddle, vb: float, scale
         else:
             neg = cur
         if abs(lam_new) <= 1e-12 * max(1.0, abs(nxt.sigma)) or abs(pos[1] - neg[1]) <= 1e-12 * max(1.0, abs(v_new)):
-            return v_new
-    return cur[1]
+            return v_new, nxt
+    return cur[1], cur[0]

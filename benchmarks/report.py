@@ -135,9 +135,10 @@ def _absolute_summary(sec: dict) -> list[str]:
 
 def _absolute_family_summary(sec: dict) -> list[str]:
     return [
-        _row(f"`absolute_instability` of {sec['family']}, {w} worker{'s' if w > 1 else ''}", sec[f"workers_{w}"]["wall_s"],
-             sec[f"workers_{w}"]["process_s"], f"{sec['points_per_job']} points per job, same results: "
-             f"{sec['same_results']}", "absolute_family")  # fmt: skip
+        _row(f"`absolute_instability` of {sec['family']}, {w} worker{'s' if w > 1 else ''}",
+             sec[f"workers_{w}"]["wall_s"], sec[f"workers_{w}"]["process_s"],
+             f"{sec['points_per_job']} points per job, same results: {sec['same_results']}",
+             "absolute_family")  # fmt: skip
         for w in (1, 2)
         if f"workers_{w}" in sec
     ]

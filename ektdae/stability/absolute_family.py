@@ -22,9 +22,9 @@ from .absolute import MAX_STEP, SCALE, START_MODES, UNITS, _annotate, _fine_chec
 from .along import analyse_along
 from .api import DISCRETISATION, _parities, _resolution
 from .base import base_state
-from .steady import steady_points
 from .open_flow import NEUTRAL, PINCH_MARGIN
 from .spectrum import one_blas_thread
+from .steady import steady_points
 
 FAMILY_UNITS = {
     "continued": ("1", "1 if the pinch point was continued from the previous point (and certified), 0 searched"),

@@ -100,13 +100,19 @@ def _joined_attrs(parts: list[xr.Dataset], seconds: float) -> dict[str, Any]:
 def _run_family(
     trace: xr.Dataset, func, kwargs: dict[str, Any], what: str, per_job: int, run: dict[str, Any]
 ) -> xr.Dataset:
-    """The jobs of a family (`per_job` points each) on the runner; their results joined along `point`."""
+    """The jobs of a family (`per_job` points each) on the runner; their results joined along `point`.
+
+    The whole trace is verified here first (`steady_points`): a job sees a part of the family, which names its
+    points from 0 and cannot tell a branch without the fold, so the refusal of an edited file and the branch
+    labels are the whole family's, as for one process."""
     from ..stability.absolute_family import trace_digest
+    from ..stability.steady import steady_points
 
     _count("points_per_job", per_job)
     n_points = trace.sizes.get("point", 0)
     if n_points == 0:
         raise ValueError("the trace holds no points")
+    branches = np.array([s.branch for s in steady_points(trace, progress=run["progress"])])
     store, temp = run.pop("store"), False
     if store is None:
         if run["resume"]:
@@ -139,6 +145,7 @@ def _run_family(
     out = xr.concat(parts, dim="point", data_vars="minimal", coords="minimal", compat="equals", join="exact",
                     combine_attrs="override") if len(parts) > 1 else parts[0].copy()  # fmt: skip
     out = out.assign_coords(point=np.arange(n_points))
+    out["branch"] = ("point", branches, dict(out["branch"].attrs))  # verified on the whole family (above)
     out["point"].attrs = dict(parts[0]["point"].attrs)
     attrs = _joined_attrs(parts, time.perf_counter() - t0)
     attrs.update({"trace_digest": trace_digest(trace), "points_per_job": per_job, "jobs": len(jobs),

@@ -130,5 +130,6 @@ def test_a_trace_and_a_familys_stability_draw_their_bars_on_a_terminal_of_no_siz
     shown = _on_unsized_terminal(["trace", "--R", "5", "--max-points", "3", "-o", str(family)])
     assert "trace R=5" in shown and "3/3" in shown
     shown = _on_unsized_terminal(["stability", str(family), "--k", "0", "--n", "8", "--no-check"])
-    assert "stability of a family" in shown and "1/1" in shown  # its jobs on the runner (4 points per job)
+    assert "stability: verifying the points" in shown and "3/3" in shown  # the whole family, first
+    assert "stability of a family" in shown and "1/1" in shown  # then its jobs on the runner (4 points per job)
 

@@ -120,7 +120,7 @@ def test_the_files_are_there():
 
 #: Files whose rewrite is under way elsewhere, with what is left: they fail this test until it lands (strict: an
 #: entry whose file is clean fails, so that it goes).
-PENDING = {"docs/stability.md": "its sections on speed and on what was tried are measurements with their dates"}
+PENDING: dict[str, str] = {}
 
 
 @pytest.mark.parametrize("path", FILES, ids=[p.relative_to(ROOT).as_posix() for p in FILES])

@@ -5,7 +5,9 @@ README's Python blocks run in order as one reader's session: one script, in a su
 blocks, in order (later lines read earlier outputs), in another empty folder. The Python blocks of
 docs/adding-a-closure.md run in the namespace of `symbolic.variants`; its two shell commands are those of
 `make generate` and of the `generate --check` step of `make test`, which runs the --check one every time
-(run here, the other would rewrite the package under the other tests). This is the slowest test of the suite
+(run here, the other would rewrite the package under the other tests). The other notes with examples
+(docs/stability.md, docs/validation.md) run as README does: their Python blocks as one script, their
+`ektdae ...` lines in order, each in an empty folder. This is the slowest test of the suite
 (about 3 minutes on 2 cores).
 """
 
@@ -72,6 +74,37 @@ def test_the_readme_command_lines_run_in_order(tmp_path):
     for name in ("out.nc", "out.png", "curve.nc", "sweep.nc", "variants.nc", "cmp.png", "curve.csv"):
         assert (tmp_path / name).stat().st_size > 0, name
     assert (tmp_path / "outputs" / "REPORT.md").stat().st_size > 0
+
+
+#: The notes whose examples run as a reader's: Python blocks as one script, then the `ektdae` lines in order.
+NOTES = ("docs/stability.md", "docs/validation.md")
+
+
+def _run(argv: list[str], cwd: Path) -> subprocess.CompletedProcess:
+    return subprocess.run(argv, capture_output=True, text=True, cwd=cwd, env=ENV, timeout=900)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("note", NOTES)
+def test_a_notes_examples_run_as_written(note, tmp_path):
+    doc = ROOT / note
+    code, lines = blocks(doc, "python"), cli_lines(doc)
+    assert code or lines, f"{note} has no examples"
+    if code:
+        (tmp_path / "session.py").write_text("\n\n".join(code))
+        proc = _run([sys.executable, "session.py"], tmp_path)
+        assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-4000:]
+    for argv in lines:
+        proc = _run([sys.executable, "-m", "ektdae", *argv[1:]], tmp_path)
+        assert proc.returncode == 0, (argv, proc.stdout[-2000:], proc.stderr[-2000:])
+
+
+def test_the_stability_note_has_its_examples():
+    """The page's examples: the library calls and the command lines of its section on them."""
+    doc = ROOT / "docs" / "stability.md"
+    code = "\n".join(blocks(doc, "python"))
+    assert "ektdae.stability(" in code and "ektdae.absolute_instability(" in code
+    assert [c[1] for c in cli_lines(doc)] == ["solve", "stability", "plot", "info", "absolute"]
 
 
 def test_the_docs_python_blocks_run():

@@ -59,12 +59,19 @@ def dropped_advection():
     return scaled(("collisional_A", "bed_A"), a_index("x_momentum", "u", 0, 1), 0.0)
 
 
-def surface_traction_sign(base, disc):
-    """A copy of disc whose bed-surface condition has the tangential traction's i k eta (p_bed - p_coll) with the
-    wrong sign (docs/stability.md: s + i k eta p continuous at the displaced surface)."""
+def surface_pressure_term(base, disc, factor: float):
+    """A copy of disc whose bed-surface traction condition has its term i k eta (p_bed - p_coll) times factor:
+    1 is the operator's x-component of the traction, s + i k eta p (docs/stability.md, "The bed surface"), 0 the
+    tangential component, -1 the term with the wrong sign."""
     i = next(j for j in range(len(base.regions) - 1) if base.regions[j].region != base.regions[j + 1].region)
     lo, hi = base.regions[i], base.regions[i + 1]
     row = disc.layouts[i].row("y_momentum", lo.grid.n)
     A = disc.A.copy()
-    A[row] -= 2j * disc.k * (lo.args["p"][-1] - hi.args["p"][0]) * disc.surface
+    A[row] += (factor - 1.0) * 1j * disc.k * (lo.args["p"][-1] - hi.args["p"][0]) * disc.surface
     return replace(disc, A=A)
+
+
+def surface_traction_sign(base, disc):
+    """A copy of disc whose bed-surface condition has the traction's i k eta (p_bed - p_coll) with the wrong sign
+    (docs/stability.md: s + i k eta p continuous at the displaced surface)."""
+    return surface_pressure_term(base, disc, -1.0)

@@ -5,7 +5,7 @@ kinks, bed surface) equal the first-order part of a nonlinear residual typed fro
 (nonlinear_residual.py, nonlinear_conditions.py, paper_closures.py: no symbolic/, no generated stab_*
 kernel), row by row on the same perturbations, to 1e-6 of each part of the row (operator_check.py). What is
 shared: the steady state at the nodes, the pieces and which branch of a switching closure each takes.
-docs/stability-checks.md lists what each check shares and the mutant it is shown to fail on.
+docs/stability.md ("The checks") lists what each check shares and the mutant it is shown to fail on.
 """
 
 from __future__ import annotations

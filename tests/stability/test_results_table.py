@@ -1,9 +1,11 @@
 """docs/stability.md's results at R = 14, Q = 150, read from the page and checked at their printed precision.
 
 The table "Results at R = 14, Q = 150" (the least stable mode of both parities per k: growth rate, phase speed,
-parity, verdict) and the long-wave claims below it: both branches grow at small k, the mass mode's growth
-rate is D k^2 with D = 5.7e3 (low) and 3.6e5 (high) at k = 1e-5, its phase speed +72.7 and -176.7 at k = 1e-6.
-A number printed with m digits after the point is checked to half a unit of its last digit.
+parity, and the Dataset's verdict) and the long-wave claims below it: both branches grow at small k, the mass
+mode's growth rate is D k^2 with D = 5.7e3 (low) and 3.6e5 (high) at k = 1e-5, its phase speed +72.7 and -176.7
+at k = 1e-6; and "The bed surface": the steady pressure jump there and the high branch's growth rate at k = 0.1
+with the x-component and with the tangential component of the traction continuous. A number printed with m
+digits after the point is checked to half a unit of its last digit.
 """
 
 from __future__ import annotations
@@ -11,10 +13,14 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+import mutants
 import numpy as np
 import pytest
+import scipy.linalg as sla
 
 import ektdae
+from ektdae.stability import base_state, discretise, reduce
+from ektdae.stability.spectrum import one_blas_thread
 
 DOC = Path(__file__).resolve().parents[2] / "docs" / "stability.md"
 NUMBER = r"[+-]?\d+(?:\.\d+)?(?:e[+-]?\d+)?"
@@ -48,7 +54,7 @@ K = sorted({row["k"] for row in ROWS} | {1e-6, 1e-5})
 
 @pytest.fixture(scope="module")
 def spectra(paper_flows):
-    return {b: ektdae.stability(ds, k=K, modes=6, functions=0, check=False) for b, ds in paper_flows.items()}
+    return {b: ektdae.stability(ds, k=K, modes=6, functions=0, check=True) for b, ds in paper_flows.items()}
 
 
 def test_the_table_is_read():
@@ -74,8 +80,7 @@ def test_a_row_of_the_results_table(spectra, row):
         assert abs(float(other.growth_rate[0]) - g) < 1e-6 * abs(g)
     else:
         assert parity == row["parity"]
-    verdict = "neutral" if abs(g) < 1e-8 else ("unstable" if g > 0 else "stable")
-    assert verdict == row["verdict"]
+    assert str(st.verdict.values) == row["verdict"]  # the Dataset's: unresolved where n and 1.5 n disagree
 
 
 def _mass_mode(st, k: float) -> tuple[float, float]:
@@ -104,3 +109,26 @@ def test_printed_precision_is_half_a_unit_of_the_last_digit():
     """The comparison can fail: a value a unit of the last digit away from the printed one does."""
     assert printed(3.314e-3, "+3.31e-3") and printed(3.306e-3, "3.31e-3") and not printed(3.316e-3, "3.31e-3")
     assert printed(-85.654, "-85.65") and not printed(-85.656, "-85.65") and not printed(0.19185, "+0.1917")
+
+
+#: "The bed surface": the pressure jump and the two growth rates, as the page prints them (spaces joined).
+TRACTION = re.compile(rf"jump is large, ({NUMBER}) % of p_bed on the high branch at R = 14, Q = 150 .*?"
+                      rf"depends on the choice: ({NUMBER}) with the x-component, ({NUMBER}) with the tangential one")
+
+
+def test_the_traction_at_the_bed_surface_is_a_choice_that_moves_the_high_branch(paper_flows):
+    """The steady pressure jump (p_bed - p_coll) / p_bed at the bed surface, and the least stable growth rate
+    (both parities) at k = 0.1 with the operator's x-component of the traction continuous and with the tangential
+    component (its term i k eta (p_bed - p_coll) dropped: `mutants.surface_pressure_term`)."""
+    jump, x_component, tangential = TRACTION.search(" ".join(DOC.read_text().split())).groups()
+    base = base_state(paper_flows["high"], 32)
+    surface = next(j for j in range(len(base.regions) - 1) if base.regions[j].region != base.regions[j + 1].region)
+    p_bed, p_coll = base.regions[surface].args["p"][-1], base.regions[surface + 1].args["p"][0]
+    assert printed(100 * (p_bed - p_coll) / p_bed, jump)
+    for factor, text in ((1.0, x_component), (0.0, tangential)):
+        growth = []
+        for parity in ("symmetric", "antisymmetric"):
+            disc = mutants.surface_pressure_term(base, discretise(base, 0.1, parity), factor)
+            with one_blas_thread():  # (a small dense solve: threads only contend)
+                growth.append(float(np.max(sla.eigvals(reduce(disc).M).real)))
+        assert printed(max(growth), text), (factor, growth, text)

@@ -73,7 +73,7 @@ def test_time_integration_follows_the_leading_eigenvalue(integrated, name):
 
 @pytest.mark.parametrize("name", list(CASES))
 def test_the_integration_reproduces_its_grids_eigenvalue(integrated, name):
-    """The rate is the finite-difference grid's own eigenvalue to 1e-6 (docs/stability-checks.md); the rest
+    """The rate is the finite-difference grid's own eigenvalue to 1e-6 (docs/stability.md, check 4); the rest
     of the difference from the Chebyshev one is the grid's (check 7)."""
     measured, _, asm = integrated[name]
     own = fd_time.nearest(asm, measured)
@@ -110,7 +110,7 @@ NEUTRAL = 1e-6
 @pytest.mark.parametrize("parity", ["symmetric", "antisymmetric"])
 def test_both_discretisations_have_the_same_neutral_modes_with_a_bed(paper_flows, parity):
     """At k = 0 a neutral mode is a neighbouring steady solution: the mass mode (symmetric) and nothing else
-    (the family has one parameter; docs/stability.md, check 4). The finite-difference grid had one more per
+    (the family has one parameter; docs/stability.md, check 7). The finite-difference grid had one more per
     parity (a spurious pressure mode above the bed surface) when nu at the surface did not replace the first
     cell centre there; this holds the two discretisations to the same count, on a coarse grid."""
     ds = paper_flows["high"]

@@ -29,7 +29,7 @@ K_LINE = (0.0, 1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0)
 K_TABLE = (0.0, 1e-3, 1e-2, 0.1, 1.0)
 #: Wavenumbers of the map over the family, and every how many points of the family it takes: the map's
 #: cost is points x k, a point with a bed or 4-5 pieces 0.06-0.35 s of CPU per wavenumber (both parities,
-#: dense; the most with 5 pieces), one with one piece ~0.02 s (docs/stability.md, "Speed"): every point at
+#: dense; the most with 5 pieces), one with one piece ~0.02 s (measured on the R = 12 family): every point at
 #: 10 k is ~2 CPU min.
 K_MAP = (0.0, 1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3, 1.0)
 MAP_STRIDE = 1

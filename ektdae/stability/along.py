@@ -11,7 +11,7 @@ is the highest point of a contour from the real axis's ends is the absolute grow
 
 The edges: each of the packet's two edge rays continued from the previous point's (`continue_edge`: Newton in
 v on lambda(v) = 0 along its ray saddle; where lambda touched zero at the neutral mass mode, v = i sigma'(0) =
-dQ/dM of the mode at k = 0). The full walk from the temporal maxima (`open_flow.edges`) where the maxima changed
+dQ/dM of the mode at k = 0). The full walk from the temporal maxima (`edges.edges`) where the maxima changed
 (their number per parity), a continued edge failed, or a maximum's group velocity lies outside the continued
 edges (a packet grows along its group velocity, so that ray lies inside it).
 """
@@ -25,23 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .open_flow import (
-    NEUTRAL,
-    Edges,
-    OpenFlow,
-    Scan,
-    Start,
-    _on_axis,
-    _ray_saddle,
-    analyse,
-    contour_maximum,
-    edges,
-    pinch_point,
-    regime,
-    search,
-    temporal_scan,
-    union,
-)
+from .edges import NEUTRAL, Edges, _on_axis, _ray_saddle, edges, union
+from .open_flow import OpenFlow, Scan, Start, analyse, contour_maximum, pinch_point, regime, search, temporal_scan
 from .pencil import Pencil
 from .saddle import BranchLost, Saddle, curvature, follow, ray_growth
 

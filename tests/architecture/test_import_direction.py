@@ -61,6 +61,7 @@ INSIDE: dict[str, list[tuple[str, ...]]] = {
         ("spectrum",),
         ("api", "pencil"),
         ("saddle",),
+        ("edges",),
         ("open_flow", "spatial"),
         ("along",),
         ("absolute",),

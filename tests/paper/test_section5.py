@@ -3,7 +3,7 @@
 Section 5.1 uses mu = 0.5, e_n = 0.7, k_n = 1.2e6 at R = 20 and quotes nu_bar_total = 0.608, 0.612, 0.616
 for Q = 147, 105, 65. The paper does not state its interface offset; these runs use eps_i = 1e-5 (not tuned
 to the paper). The solutions are pinned to docs/model.md's table at its printed precision (nu_bar to 4
-decimals, h2 to 2, the jump to 0.1 %; written by docs/tools/section51_eps_table.py), and their distance
+decimals, h2 to 2, the jump to 0.1 %; printed by docs/tools/offset_table.py), and their distance
 below the paper to the range that table shows. A check at abs = 0.01 of the paper's values, wider than their
 spread (0.008), would pass one value for all three flows. Run with -s to see the values.
 """

@@ -59,8 +59,11 @@ def edges(pencil: Pencil, peak: Eigenpair, scale: float, max_rays: int = 80, dir
     changes sign; Newton in v then gives the edge. trailing < leading (x along the flow).
     """
     out = Edges(group_velocity=-peak.slope.imag)
-    c = curvature(pencil, peak, scale)
-    start = Saddle(peak, c, 0)
+    try:
+        start = Saddle(peak, curvature(pencil, peak, scale), 0)
+    except (BranchLost, RuntimeError, np.linalg.LinAlgError) as exc:  # no sigma'' at the maximum: no rays
+        out.failure = f"the curvature at the maximum k = {peak.k:.6g}: {exc}; "
+        return out
     for direction in directions:  # -1: the trailing edge, +1 the leading
         try:
             v, ray, touch = _edge(pencil, start, out.group_velocity, direction, scale, max_rays, out.rays)

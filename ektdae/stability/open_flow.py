@@ -132,7 +132,10 @@ def refine_maximum(pencil: Pencil, pair: Eigenpair, scale: float, bracket: tuple
     the grid point itself where Newton leaves the bracket or fails."""
     cur = pair
     for _ in range(30):
-        c = curvature(pencil, cur, scale).real
+        try:
+            c = curvature(pencil, cur, scale).real  # (it follows the branch a step to each side)
+        except BranchLost:
+            return pair
         if not c < 0:
             return pair
         dk = -cur.slope.real / c

@@ -147,3 +147,20 @@ def test_spatial_roots_of_the_linearisation_are_the_polynomial_roots():
 def test_regimes_are_classified_at_the_thresholds():
     assert open_flow.regime(0.0, -1.0) == "stable" and open_flow.regime(1e-9, 1.0) == "stable"
     assert open_flow.regime(0.1, -1e-12) == "convective" and open_flow.regime(0.1, 1e-12) == "absolute"
+
+
+def test_a_branch_lost_at_a_temporal_maximum_is_a_named_failure_not_a_crash(monkeypatch):
+    """sigma'' at a temporal maximum comes from following the branch a step to each side; where that loses the
+    branch (the section 5.1 flow at R = 40, k = 1e-4: BranchLost escaped and the regime map's job of the whole
+    family failed), the maximum keeps its grid point and the packet's edges name the failure."""
+    from ektdae.stability import edges as edges_module
+
+    def lost(pencil_, pair, scale):
+        raise saddle.BranchLost(f"the branch of sigma = {pair.sigma:.6g} lost")
+
+    monkeypatch.setattr(open_flow, "curvature", lost)
+    monkeypatch.setattr(edges_module, "curvature", lost)
+    of = analyse({"gl": ginzburg_landau(0.3, 1.0, 0.5)}, K_MODEL, SCALE, count=1)
+    assert of.regime == "absolute"  # the saddle search does not need the maximum's curvature
+    assert of.scan.peaks and all(pair.k.real in K_MODEL for _, pair in of.scan.peaks)
+    assert "curvature at the maximum" in of.edges.failure and math.isnan(of.edges.leading)

@@ -8,6 +8,9 @@ STAMP := $(VENV)/.installed
 # the suite on every core (pytest-xdist): a file stays on one worker with its module fixtures, and the files
 # go out in collection order (tests/conftest.py puts the longest first), not sorted by their number of tests
 PYTEST_ARGS ?= -n auto --dist loadfile --no-loadscope-reorder
+# one BLAS thread per test process: the workers already fill every core, and OpenBLAS's own threads on top of
+# them spun for a quarter of the stability tests' CPU (docs/performance.md, "The test suite")
+TEST_THREADS := OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
 
 .PHONY: run test generate check main lint bench docs clean regime
 
@@ -39,7 +42,7 @@ test: $(STAMP)
 	$(PY) -m ruff check .
 	rm -f $(GENERATE_RECORD)
 	PYTHONHASHSEED=0 $(PY) -m symbolic.generate --check --record $(GENERATE_RECORD) & check=$$!; \
-	EKTDAE_GENERATE_RECORD=$(GENERATE_RECORD) $(PY) -m pytest -q $(PYTEST_ARGS); suite=$$?; \
+	$(TEST_THREADS) EKTDAE_GENERATE_RECORD=$(GENERATE_RECORD) $(PY) -m pytest -q $(PYTEST_ARGS); suite=$$?; \
 	wait $$check; checked=$$?; test $$checked -eq 0 && test $$suite -eq 0
 
 generate: $(STAMP)

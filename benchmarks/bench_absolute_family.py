@@ -7,7 +7,8 @@ and the 1.5 n check: `ektdae.absolute_instability(trace, jobs=w, points_per_job=
 workers, the same jobs (the cut into runs of m points does not depend on w). Wall and process time (this
 process and its reaped workers), the load before and after, the speed-up, whether both runs gave the same
 results, and per point what was found. Writes benchmarks/results_absolute_family.json; prints what it measured.
---smoke: the first 2 points of a 3-point family of R = 5, one job per point (that it runs; not a measurement).
+--smoke: the first 2 points of a 3-point family of R = 5, one job per point, a short symmetric scan (that it
+runs; not a measurement).
 """
 
 from __future__ import annotations
@@ -28,9 +29,13 @@ def _c(z) -> list[float]:
     return [z.real, z.imag]
 
 
-def timed(tr, workers: int, per_job: int):
+#: --smoke: a short symmetric scan without the 1.5 n check (that the paths run; not a measurement)
+SMOKE_KW = {"parity": "symmetric", "k": [0.0, 1e-3, 0.01, 0.1, 0.3], "check": False}
+
+
+def timed(tr, workers: int, per_job: int, **kw):
     before, t0 = os.times(), time.perf_counter()
-    a = ektdae.absolute_instability(tr, jobs=workers, points_per_job=per_job)
+    a = ektdae.absolute_instability(tr, jobs=workers, points_per_job=per_job, **kw)
     wall, after = time.perf_counter() - t0, os.times()
     cpu = sum(getattr(after, f) - getattr(before, f) for f in ("user", "system", "children_user", "children_system"))
     return a, {"workers": workers, "wall_s": round(wall, 1), "process_s": round(cpu, 1)}
@@ -66,7 +71,7 @@ def main() -> None:
            "points_of_the_trace": keep, "points_per_job": per_job}  # fmt: skip
     runs = {}
     for workers in (1, 2):
-        runs[workers], out[f"workers_{workers}"] = timed(tr, workers, per_job)
+        runs[workers], out[f"workers_{workers}"] = timed(tr, workers, per_job, **(SMOKE_KW if args.smoke else {}))
         print(workers, out[f"workers_{workers}"], flush=True)
     compared = ("k0", "sigma0", "regime", "edge_speed_trailing", "edge_speed_leading", "contour_holds")
     same = all(np.array_equal(runs[1][v].values, runs[2][v].values, equal_nan=v != "regime") for v in compared)

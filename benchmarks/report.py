@@ -118,10 +118,10 @@ def _stability_summary(sec: dict) -> list[str]:
 
 
 def _stability_family_summary(sec: dict) -> list[str]:
-    f = sec["family_R12"]
+    runs = [sec[key] for key in ("family_R12_one_job", "family_R12") if key in sec]  # (one job: where measured)
     return [_row(f"the stability map: {f['points']} points of `trace(R=12)` at {f['wavenumbers']} k, {f['jobs']} "
-                 "jobs", f["wall_s"], f["process_s_with_workers"], f"{f['jobs_ok']} of {f['jobs_total']} chunks",
-                 "stability_family")]  # fmt: skip
+                 f"job{'s' if f['jobs'] > 1 else ''}", f["wall_s"], f["process_s_with_workers"],
+                 f"{f['jobs_ok']} of {f['jobs_total']} chunks", "stability_family") for f in runs]  # fmt: skip
 
 
 def _absolute_summary(sec: dict) -> list[str]:

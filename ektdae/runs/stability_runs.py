@@ -24,7 +24,7 @@ import numpy as np
 import xarray as xr
 
 from ..errors import one_line
-from ..results.dataset import KIND_SOLVE, KIND_TRACE
+from ..results.dataset import KIND_SOLVE
 from .runner import run as run_jobs
 from .runner import scheduler_name
 from .store import Job
@@ -33,15 +33,6 @@ from .store import Job
 #: points continued one from the next, the first searched in full: ~4-10 times a continued point).
 STABILITY_POINTS_PER_JOB = 4
 ABSOLUTE_POINTS_PER_JOB = 12
-
-
-def _kind(ds: Any) -> str:
-    if not isinstance(ds, xr.Dataset):
-        raise ValueError(f"ds must be an xarray.Dataset from ektdae.solve or ektdae.trace, not {type(ds).__name__}")
-    kind = ds.attrs.get("ektdae_kind")
-    if kind not in (KIND_SOLVE, KIND_TRACE):
-        raise ValueError(f"ds is not a steady solution or a family (ektdae_kind = {kind!r})")
-    return kind
 
 
 def _count(name: str, v: Any, lo: int = 1) -> int:
@@ -154,13 +145,13 @@ def _run_family(
     return out
 
 
-def _checked_spectra(kw: dict[str, Any]) -> None:
-    """The spectra's arguments checked before any job starts (the jobs check them again)."""
-    from ..stability.api import _parities, _resolution, _wavenumbers
+def _checked_spectra(kw: dict[str, Any], progress: Any) -> None:
+    """The spectra's arguments checked before any job starts, as `ektdae.stability.api.stability` checks them
+    (the jobs check them again)."""
+    from ..stability.api import _counts_and_switches, _parities, _resolution, _wavenumbers
 
     _wavenumbers(kw["k"]), _resolution(kw["n"]), _parities(kw["parity"])
-    _count("modes", kw["modes"])
-    _count("functions", kw["functions"], 0)
+    _counts_and_switches(modes=kw["modes"], functions=kw["functions"], check=kw["check"], progress=progress)
 
 
 def _runner_options(jobs, scheduler, store, resume, progress) -> dict[str, Any]:
@@ -223,13 +214,14 @@ def stability(
     >>> bool(abs(st.growth_rate.sel(k=0.0).max()) < 1e-8)  # the mass mode: neutral at k = 0
     True
     """
+    from ..stability.api import _kind
     from ..stability.api import stability as one
 
     options = _runner_options(jobs, scheduler, store, resume, progress)
     kw = {"k": k, "n": n, "parity": parity, "modes": modes, "functions": functions, "check": check, "method": method}
     if _kind(ds) == KIND_SOLVE:
         return one(ds, **kw)
-    _checked_spectra(kw)
+    _checked_spectra(kw, progress)
     return _run_family(ds, stability_job, kw, "stability", points_per_job, options)
 
 
@@ -295,7 +287,7 @@ def absolute_instability(
     """
     from ..stability.absolute import _wavenumbers
     from ..stability.absolute import absolute_instability as one
-    from ..stability.api import _parities, _resolution
+    from ..stability.api import _kind, _parities, _resolution
 
     options = _runner_options(jobs, scheduler, store, resume, progress)
     if _kind(ds) == KIND_SOLVE:

@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 import xarray as xr
@@ -259,8 +258,11 @@ def _kind(ds) -> str:
 
 
 def _counts_and_switches(**given) -> None:
-    """modes >= 1, functions >= 0, jobs >= 1 integers; check and progress True or False (ValueError naming it)."""
+    """modes >= 1, functions >= 0 (and jobs >= 1 where given) integers; check and progress True or False
+    (ValueError naming it)."""
     for name, lo in (("modes", 1), ("functions", 0), ("jobs", 1)):
+        if name not in given:
+            continue
         v = given[name]
         if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < lo:
             raise ValueError(f"{name} = {v!r} must be an integer >= {lo}")
@@ -269,19 +271,14 @@ def _counts_and_switches(**given) -> None:
             raise ValueError(f"{name} = {given[name]!r} must be True or False")
 
 
-def _run(steadies: list[Steady], args: tuple, jobs: int, shown: bool) -> list[dict]:
-    """`_analyse` of every steady solution (over `jobs` processes), with a bar per point where shown."""
+def _run(steadies: list[Steady], args: tuple, shown: bool) -> list[dict]:
+    """`_analyse` of every steady solution in this process (a family over processes or a scheduler:
+    `ektdae.runs.stability_runs`), with a bar per point where shown."""
     results = []
     with bar(len(steadies), desc=f"stability R={steadies[0].R:g}", unit="point", enabled=shown) as pb:
-        if jobs > 1 and len(steadies) > 1:
-            with ProcessPoolExecutor(max_workers=jobs) as pool:
-                for r in pool.map(_analyse, steadies, *[[a] * len(steadies) for a in args]):
-                    results.append(r)
-                    pb.update(1)
-        else:
-            for s_ in steadies:
-                results.append(_analyse(s_, *args))
-                pb.update(1)
+        for s_ in steadies:
+            results.append(_analyse(s_, *args))
+            pb.update(1)
     return results
 
 
@@ -316,7 +313,6 @@ def stability(
     functions: int = 3,
     check: bool = True,
     method: str | None = None,
-    jobs: int = 1,
     progress: bool = False,
 ) -> xr.Dataset:
     """The linear stability of a steady solution to normal modes exp(i k x + sigma t) (docs/stability.md).
@@ -343,10 +339,9 @@ def stability(
     method : {"dense"}, optional
         The eigenvalue solver: the full spectrum of the reduced matrix (LAPACK), the one method (a solver that
         can miss the least stable mode has no place behind modes ordered least stable first).
-    jobs : int
-        Worker processes over the points of a trace.
     progress : bool
-        Progress bars on stderr when it is a terminal (a trace: its points verified, then their spectra).
+        Progress bars on stderr when it is a terminal (a trace: its points verified, then their spectra). A
+        family on worker processes or a scheduler: `ektdae.stability` (`ektdae.runs.stability_runs`).
 
     Returns
     -------
@@ -362,14 +357,14 @@ def stability(
     True
     """
     ks, n, parities, kind = _wavenumbers(k), _resolution(n), _parities(parity), _kind(ds)
-    _counts_and_switches(modes=modes, functions=functions, jobs=jobs, check=check, progress=progress)
+    _counts_and_switches(modes=modes, functions=functions, check=check, progress=progress)
     check, functions = bool(check), min(functions, modes)
     method = method or "dense"
     if method != "dense":
         raise ValueError(f"method = {method!r} must be 'dense' (or None)")
     t0 = time.perf_counter()
     steadies = [steady_of(ds)] if kind == KIND_SOLVE else steady_points(ds, progress=progress)
-    results = _run(steadies, (ks, n, parities, modes, functions, check), jobs, progress and kind == KIND_TRACE)
+    results = _run(steadies, (ks, n, parities, modes, functions, check), progress and kind == KIND_TRACE)
     per_point = [xr.Dataset(_variables(r, ks, modes, functions, check)) for r in results]
     out = per_point[0] if kind == KIND_SOLVE else xr.concat(per_point, dim="point")
     out = out.assign_coords(k=ks, mode=np.arange(modes), lead=np.arange(functions), y=results[0]["y"])

@@ -78,8 +78,14 @@ def _sweep_cli(tmp_path: Path, *extra: str, tty: bool = False) -> str:
         proc = subprocess.run(args, capture_output=True, text=True, env=ENV, timeout=300)
         assert proc.returncode == 0, proc.stderr
         return proc.stderr
+    return _stderr_on_pty(args, columns=100)
+
+
+def _stderr_on_pty(args: list[str], columns: int | None = None) -> str:
+    """What a command writes to stderr on a pseudo-terminal: `columns` wide, or opened without a size (0 x 0)."""
     master, slave = pty.openpty()
-    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))  # a terminal 100 columns wide
+    if columns is not None:
+        fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, columns, 0, 0))
     proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=slave, env=ENV)
     os.close(slave)
     chunks = []
@@ -108,21 +114,7 @@ def test_cli_progress_on_a_terminal_logs_with_v_and_nothing_otherwise(tmp_path):
 def _on_unsized_terminal(args: list[str]) -> str:
     """What a command writes to stderr on a pseudo-terminal opened without a size (0 x 0, as many tools open
     them): tqdm, left to read the size, drew nothing there."""
-    master, slave = pty.openpty()
-    proc = subprocess.Popen([sys.executable, "-m", "ektdae", *args], stdout=subprocess.DEVNULL, stderr=slave, env=ENV)
-    os.close(slave)
-    chunks = []
-    while True:
-        try:
-            data = os.read(master, 4096)
-        except OSError:
-            break
-        if not data:
-            break
-        chunks.append(data)
-    os.close(master)
-    assert proc.wait(timeout=300) == 0
-    return b"".join(chunks).decode(errors="replace")
+    return _stderr_on_pty([sys.executable, "-m", "ektdae", *args])
 
 
 def test_a_trace_and_a_familys_stability_draw_their_bars_on_a_terminal_of_no_size(tmp_path):

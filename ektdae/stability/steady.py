@@ -162,9 +162,9 @@ def _refuse(where: str, failures: list[str]) -> None:
 def refuse_the_limit(steady: Steady, where: str) -> None:
     """A bed at the limit of the interface offset (eps_i = 0) has no spectrum here (ValueError, docs/stability.md)."""
     if steady.has_bed and steady.params.eps_i == 0:
-        # the limit surface sits next to the singular line of (3.11): the layer next to it, in which nu' grows like
-        # 1/(singular ratio), is not resolved by the collocation (at R = 14, Q = 150: two spurious eigenvalues
-        # ~1e12 and the kinematic wave 0.4 % off dQ/dM; graded pieces in the layer made it worse)
+        # the limit surface sits next to the singular line of (3.11): the layer where the state leaves it (sr^2 ~
+        # y - y0, h2 - y0 ~ 6e-8 at R = 14, Q = 150) is not resolved by the collocation (a spurious real eigenvalue
+        # ~ +1.5e4 and the kinematic wave 0.4 % off dQ/dM at every n tried; docs/stability.md)
         raise ValueError(
             f"{where} has a bed at the limit of the interface offset (eps_i = 0): its linear stability is not "
             "available (docs/stability.md); a fully collisional flow's is, and a bed's at eps_i > 0"

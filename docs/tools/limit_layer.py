@@ -1,6 +1,6 @@
 """Print the measurements of docs/stability.md, "The offset's limit is refused": the layer next to the limit
 surface at R = 14, Q = 150 (high branch) and what the operator makes of it at fixed offsets approaching the
-limit's and at the limit itself (not a test; bypasses the refusal; about five minutes).
+limit's and at the limit itself (not a test; bypasses the refusal; about a minute).
 
     .venv/bin/python docs/tools/limit_layer.py
 """
@@ -10,6 +10,7 @@ from __future__ import annotations
 import importlib
 
 import numpy as np
+import scipy.linalg
 
 import ektdae
 from ektdae.engine.compiled import compile_region
@@ -29,6 +30,24 @@ def singular_ratio_from_surface(steady, distances: np.ndarray) -> np.ndarray:
     args = np.array([0.0, *steady.params.kernel_args])
     rows = compile_region(k, COLLISIONAL).extras_rows(np.ascontiguousarray(Y), args)
     return rows[:, k.EXTRAS.index("singular_ratio")]
+
+
+def frozen_growth_rate(rb, node: int, m: float = 1e5) -> float:
+    """The volume-fraction mode of the operator frozen at one node (d/dy -> i m, m large): the root of the
+    symbol that stays bounded as m grows. nu has no diffusion of its own, so these form a continuum over y."""
+    name = "collisional" if rb.region == COLLISIONAL else "bed"
+    ops = base_mod.OPERATOR
+    coef_A = [base_mod.nodal(c, rb.grid.n + 1)[node] for c in getattr(ops, f"{name}_A")(*rb.arg_list())]
+    coef_B = [base_mod.nodal(c, rb.grid.n + 1)[node] for c in getattr(ops, f"{name}_B")(*rb.arg_list())]
+    powers = len(ops.K_POWERS)
+    A, B = np.zeros((4, 4), complex), np.zeros((4, 4), complex)
+    for e in range(4):
+        for f in range(4):
+            A[e, f] = sum(coef_A[(e * 4 + f) * 3 * powers + order * powers] * (1j * m) ** order for order in range(3))
+            B[e, f] = coef_B[e * 4 + f]
+    roots = scipy.linalg.eigvals(A, B)
+    roots = roots[np.isfinite(roots)]
+    return float(roots[np.argmin(np.abs(roots))].real)
 
 
 def leading_eigenvalue(steady, n: int) -> float:
@@ -57,6 +76,14 @@ def main() -> None:
     distances = np.array([1e-12, 1e-6, 1e-4, 1e-2])
     for dist, sr in zip(distances, singular_ratio_from_surface(steady, distances), strict=True):
         print(f"singular ratio {sr:.4f} at {dist:g} above the surface")
+    default = steady_mod.steady_of(ektdae.solve(R, Q=Q, branch="high"))
+    for label, state in (("eps_i = 1e-5", default), ("limit", steady)):
+        piece = base_mod.base_state(state, 96, adapt=False).regions[1]  # the collisional piece at the surface
+        nodes = [1, 2, 4, 8, 16]
+        sr = singular_ratio_from_surface(state, piece.grid.y[nodes] - state.h2)
+        print(f"{label}: frozen volume-fraction mode, growth rate / singular ratio at",
+              ", ".join(f"{piece.grid.y[j] - state.h2:.2g}: {frozen_growth_rate(piece, j):.4g} / {r:.3g}"
+                        for j, r in zip(nodes, sr, strict=True)))
     for eps_i, degrees in ((5e-7, (32, 48)), (4.1e-7, (64, 96, 128, 160))):
         fixed = steady_mod.steady_of(ektdae.solve(R, Q=Q, params=ektdae.Params(eps_i=eps_i), branch="high"))
         print(f"eps_i = {eps_i:g}: largest growth rate at k = 0",

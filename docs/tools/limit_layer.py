@@ -1,6 +1,6 @@
 """Print the measurements of docs/stability.md, "The offset's limit is refused": the layer next to the limit
 surface at R = 14, Q = 150 (high branch) and what the operator makes of it at fixed offsets approaching the
-limit's and at the limit itself (not a test; bypasses the refusal; about a minute).
+limit's and at the limit itself (not a test; bypasses the refusal; about three minutes).
 
     .venv/bin/python docs/tools/limit_layer.py
 """
@@ -50,6 +50,12 @@ def frozen_growth_rate(rb, node: int, m: float = 1e5) -> float:
     return float(roots[np.argmin(np.abs(roots))].real)
 
 
+def leading_growth(ds, n: int) -> float:
+    """The largest growth rate at k = 0.1 (symmetric) of a solve Dataset at degree n."""
+    st = ektdae.stability(ds, k=[0.1], n=n, parity="symmetric", modes=2, functions=0, check=False)
+    return float(st.growth_rate.values[0, 0])
+
+
 def leading_eigenvalue(steady, n: int) -> float:
     """The largest growth rate at k = 0 (symmetric), every piece at degree n."""
     d = operator.discretise(base_mod.base_state(steady, n, adapt=False), 0.0, "symmetric")
@@ -90,6 +96,16 @@ def main() -> None:
               ", ".join(f"{leading_eigenvalue(fixed, n):.4g} (n = {n})" for n in degrees))
     print("limit: largest growth rate at k = 0", ", ".join(f"{leading_eigenvalue(steady, n):.4g} (n = {n})"
                                                           for n in (16, 32, 64)))
+    growth = {}
+    for factor, degrees in ((3.0, (32,)), (2.0, (32, 64)), (1.6, (48, 96)), (1.4, (64, 96)), (1.2, (64, 96))):
+        fixed = ektdae.solve(R, p=float(limit.p), params=ektdae.Params(eps_i=factor * float(limit.interface_offset)))
+        rates = [leading_growth(fixed, n) for n in degrees]
+        growth[factor] = rates[-1]
+        print(f"offset {factor:g} x the limit's, same p: largest growth rate at k = 0.1",
+              ", ".join(f"{rate:.4f} (n = {n})" for rate, n in zip(rates, degrees, strict=True)))
+    delta = np.array([f - 1.0 for f in (1.2, 1.4, 1.6)])
+    fit = np.linalg.solve(np.stack([np.ones(3), np.sqrt(delta), delta], axis=1), [growth[f] for f in (1.2, 1.4, 1.6)])
+    print(f"sigma0 + a delta^(1/2) + b delta through the last three: sigma0 = {fit[0]:.3f}, a = {fit[1]:.3f}")
     print("limit: kinematic wave against dQ/dM", ", ".join(f"{kinematic_error(limit, n):+.2%} (n = {n})"
                                                           for n in (24, 32, 64)))
 

@@ -1,12 +1,13 @@
-"""Print the measurements of docs/stability.md, "The offset's limit is refused": the layer next to the limit
-surface at R = 14, Q = 150 (high branch) and what the operator makes of it at fixed offsets approaching the
-limit's and at the limit itself (not a test; bypasses the refusal; about three minutes).
+"""Print the measurements of docs/stability.md, "Next to the singular line": the layer next to a bed surface close
+to the singular line of (3.11), what the plain pieces and the layer's pieces make of it at fixed offsets, and the
+limit itself (R = 14, Q = 150, high branch; not a test; bypasses the refusal of the limit; about a minute and a half).
 
     .venv/bin/python docs/tools/limit_layer.py
 """
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 
 import numpy as np
@@ -16,11 +17,21 @@ import ektdae
 from ektdae.engine.compiled import compile_region
 from ektdae.engine.integrate import COLLISIONAL
 from ektdae.model.regions import region_kernels
+from ektdae.results.dataset import params_of
 
 steady_mod = importlib.import_module("ektdae.stability.steady")
 base_mod = importlib.import_module("ektdae.stability.base")
-operator = importlib.import_module("ektdae.stability.operator")
 R, Q, K = 14.0, 150.0, 1e-6
+
+
+@contextlib.contextmanager
+def plain_pieces():
+    """The single plain collisional piece at the surface, as before the layer's pieces (NEAR_LINE = 0)."""
+    kept, base_mod.NEAR_LINE = base_mod.NEAR_LINE, 0.0
+    try:
+        yield
+    finally:
+        base_mod.NEAR_LINE = kept
 
 
 def singular_ratio_from_surface(steady, distances: np.ndarray) -> np.ndarray:
@@ -50,64 +61,65 @@ def frozen_growth_rate(rb, node: int, m: float = 1e5) -> float:
     return float(roots[np.argmin(np.abs(roots))].real)
 
 
-def leading_growth(ds, n: int) -> float:
-    """The largest growth rate at k = 0.1 (symmetric) of a solve Dataset at degree n."""
-    st = ektdae.stability(ds, k=[0.1], n=n, parity="symmetric", modes=2, functions=0, check=False)
-    return float(st.growth_rate.values[0, 0])
-
-
-def leading_eigenvalue(steady, n: int) -> float:
-    """The largest growth rate at k = 0 (symmetric), every piece at degree n."""
-    d = operator.discretise(base_mod.base_state(steady, n, adapt=False), 0.0, "symmetric")
-    return float(np.max(np.linalg.eigvals(operator.reduce(d).M).real))
-
-
-def kinematic_error(ds, n: int) -> float:
-    """The mass mode's phase speed at k = 1e-6 against dQ/dM of two solves at p (1 +- 1e-4), relative."""
-    p, prm = float(ds.p), ektdae.Params(eps_i=float(ds.attrs["param_eps_i"]))
+def dq_dm(ds) -> float:
+    """dQ/dM of the family through ds (its own offset) from two solves at p (1 +- 1e-4)."""
+    p, prm = float(ds.p), params_of(ds)
     a, b = (ektdae.solve(R, p=p * (1 + s), params=prm, guess=ds) for s in (1e-4, -1e-4))
-    c = (float(a.Q) - float(b.Q)) / (float(b.s[-1]) - float(a.s[-1]))
-    st = ektdae.stability(ds, k=[K], n=n, parity="symmetric", modes=4, functions=0, check=False)
-    speed = st.phase_speed.sel(k=K).values[int(np.argmin(np.abs(st.frequency.sel(k=K).values + K * c)))]
-    return float(speed / c - 1.0)
+    return (float(a.Q) - float(b.Q)) / (float(b.s[-1]) - float(a.s[-1]))
+
+
+def checks(ds, n: int) -> str:
+    """The largest growth rate at k = 0, the kinematic wave against dQ/dM, and the resolution check at k = 0.1."""
+    c = dq_dm(ds)
+    st = ektdae.stability(ds, k=[0.0, K, 0.1], n=n, parity="symmetric", modes=5, functions=0, check=True)
+    i = int(np.argmin(np.abs(st.frequency.sel(k=K).values + K * c)))
+    speed = float(st.phase_speed.sel(k=K)[i]) / c - 1.0
+    return (f"largest growth rate at k = 0 {float(st.growth_rate.sel(k=0.0).max()):.3g}, kinematic wave "
+            f"{speed:+.1e} off dQ/dM, at k = 0.1 {float(st.growth_rate.sel(k=0.1)[0]):.5f} with n against 1.5 n "
+            f"{float(st.resolution_difference.sel(k=0.1).max()):.1e} ({st.verdict.sel(k=0.1).item()})")  # fmt: skip
 
 
 def main() -> None:
-    steady_mod.refuse_the_limit = lambda *args, **kwargs: None  # the point of this script
+    steady_mod.refuse_the_limit = lambda *args, **kwargs: None  # the limit is analysed here, not by the package
     limit = ektdae.solve(R, Q=Q, params=ektdae.Params(eps_i=0.0), branch="high")
     steady = steady_mod.steady_of(limit)
-    print(f"limit offset {float(limit.interface_offset):.3g}, h2 = {steady.h2:.4f}")
-    sr0, sr1 = singular_ratio_from_surface(steady, np.array([1e-12, 1e-7]))
-    print(f"h2 - y0 = {sr0**2 * 1e-7 / (sr1**2 - sr0**2):.2g} (sr^2 linear in y between the surface and 1e-7 above it)")
-    distances = np.array([1e-12, 1e-6, 1e-4, 1e-2])
-    for dist, sr in zip(distances, singular_ratio_from_surface(steady, distances), strict=True):
-        print(f"singular ratio {sr:.4f} at {dist:g} above the surface")
+    offset = float(limit.interface_offset)
+    print(f"limit offset {offset:.3g}, h2 = {steady.h2:.4f}")
+    sr, depth = base_mod.surface_layer(steady.system(), steady.X, steady.h2)
+    print(f"singular ratio {sr:.4f} at the surface, h2 - y0 = {depth:.2g}")
+    distances = np.array([1e-6, 1e-4, 1e-2])
+    for dist, ratio in zip(distances, singular_ratio_from_surface(steady, distances), strict=True):
+        print(f"singular ratio {ratio:.4f} at {dist:g} above the surface")
     default = steady_mod.steady_of(ektdae.solve(R, Q=Q, branch="high"))
     for label, state in (("eps_i = 1e-5", default), ("limit", steady)):
-        piece = base_mod.base_state(state, 96, adapt=False).regions[1]  # the collisional piece at the surface
+        with plain_pieces():
+            piece = base_mod.base_state(state, 96, adapt=False).regions[1]  # the collisional piece at the surface
         nodes = [1, 2, 4, 8, 16]
-        sr = singular_ratio_from_surface(state, piece.grid.y[nodes] - state.h2)
+        ratios = singular_ratio_from_surface(state, piece.grid.y[nodes] - state.h2)
         print(f"{label}: frozen volume-fraction mode, growth rate / singular ratio at",
               ", ".join(f"{piece.grid.y[j] - state.h2:.2g}: {frozen_growth_rate(piece, j):.4g} / {r:.3g}"
-                        for j, r in zip(nodes, sr, strict=True)))
-    for eps_i, degrees in ((5e-7, (32, 48)), (4.1e-7, (64, 96, 128, 160))):
-        fixed = steady_mod.steady_of(ektdae.solve(R, Q=Q, params=ektdae.Params(eps_i=eps_i), branch="high"))
-        print(f"eps_i = {eps_i:g}: largest growth rate at k = 0",
-              ", ".join(f"{leading_eigenvalue(fixed, n):.4g} (n = {n})" for n in degrees))
-    print("limit: largest growth rate at k = 0", ", ".join(f"{leading_eigenvalue(steady, n):.4g} (n = {n})"
-                                                          for n in (16, 32, 64)))
-    growth = {}
-    for factor, degrees in ((3.0, (32,)), (2.0, (32, 64)), (1.6, (48, 96)), (1.4, (64, 96)), (1.2, (64, 96))):
-        fixed = ektdae.solve(R, p=float(limit.p), params=ektdae.Params(eps_i=factor * float(limit.interface_offset)))
-        rates = [leading_growth(fixed, n) for n in degrees]
-        growth[factor] = rates[-1]
-        print(f"offset {factor:g} x the limit's, same p: largest growth rate at k = 0.1",
-              ", ".join(f"{rate:.4f} (n = {n})" for rate, n in zip(rates, degrees, strict=True)))
-    delta = np.array([f - 1.0 for f in (1.2, 1.4, 1.6)])
-    fit = np.linalg.solve(np.stack([np.ones(3), np.sqrt(delta), delta], axis=1), [growth[f] for f in (1.2, 1.4, 1.6)])
-    print(f"sigma0 + a delta^(1/2) + b delta through the last three: sigma0 = {fit[0]:.3f}, a = {fit[1]:.3f}")
-    print("limit: kinematic wave against dQ/dM", ", ".join(f"{kinematic_error(limit, n):+.2%} (n = {n})"
-                                                          for n in (24, 32, 64)))
+                        for j, r in zip(nodes, ratios, strict=True)))  # fmt: skip
+    for eps_i in (7e-7, 5e-7, 4.1e-7):
+        fixed = ektdae.solve(R, Q=Q, params=ektdae.Params(eps_i=eps_i), branch="high")
+        s_fixed = steady_mod.steady_of(fixed)
+        print(f"eps_i = {eps_i:g} (surface singular ratio "
+              f"{base_mod.surface_layer(s_fixed.system(), s_fixed.X, s_fixed.h2)[0]:.3f}), n = 32:")  # fmt: skip
+        with plain_pieces():
+            print("  plain pieces:", checks(fixed, 32))
+        print("  layer pieces:", checks(fixed, 32))
+    for factor in (3.0, 1.4, 1.2, 1.1, 1.05):
+        fixed = ektdae.solve(R, p=float(limit.p), params=ektdae.Params(eps_i=factor * offset), guess=limit)
+        rates = {n: ektdae.stability(fixed, k=[0.1], n=n, parity="symmetric", modes=2, functions=0, check=False)
+                 for n in (32, 48)}  # fmt: skip
+        print(f"offset {factor:g} x the limit's, the limit's p: largest growth rate at k = 0.1",
+              ", ".join(f"{float(r.growth_rate.values[0, 0]):.4f} (n = {n})" for n, r in rates.items()))
+        if factor == 1.4:
+            with plain_pieces():
+                plain = ektdae.stability(fixed, k=[0.1], n=96, parity="symmetric", modes=2, functions=0, check=False)
+            print(f"  the plain piece at n = 96: {float(plain.growth_rate.values[0, 0]):.4f}")
+    for label in ("layer pieces", "plain pieces"):
+        with plain_pieces() if label == "plain pieces" else contextlib.nullcontext():
+            print(f"limit, {label}, n = 32:", checks(limit, 32))
 
 
 if __name__ == "__main__":

@@ -281,14 +281,63 @@ def base_state(steady: Steady | xr.Dataset, n: int, like: BaseState | None = Non
         else:  # the pieces of `like`
             cuts = [like.regions[len(regions)].grid.a] + [rb.grid.b for rb in like.regions if rb.region == region]
         grids = [Chebyshev(n, lo, hi) for lo, hi in zip(cuts[:-1], cuts[1:], strict=True)]
-        if like is not None:
-            degrees = [math.ceil(rb.grid.n * n / like.n) for rb in like.regions if rb.region == region]
-            grids = [Chebyshev(d, g.a, g.b) for d, g in zip(degrees, grids, strict=True)]
+        if like is None and region == COLLISIONAL and h2 > 0:
+            grids = layer_pieces(grids[0], n, system, X, h2) + grids[1:]
+        if like is not None:  # the pieces of `like` (with their maps), their degrees scaled
+            mine = [rb.grid for rb in like.regions if rb.region == region]
+            grids = [Chebyshev(math.ceil(m.n * n / like.n), g.a, g.b, getattr(m, "origin", None))
+                     for m, g in zip(mine, grids, strict=True)]  # fmt: skip
         if like is None and adapt and region == COLLISIONAL:  # (the bed keeps n: `piece_degree`)
             regions += _adapted_pieces(system, X, region, grids, params, kernels)
         else:
             regions += _pieces(system, X, region, grids, params, kernels)
     return BaseState(params, R, h2, regions, steady.p, steady.Q, steady.nu_bar, steady, n)
+
+
+#: A bed surface whose collisional side has a singular ratio of (3.11) below NEAR_LINE gets the layer's pieces: a
+#: single plain piece there is unresolved at n = 32 from sr = 0.43 and has spurious growing modes at 0.23
+#: (docs/stability.md, "Next to the singular line"); the paper's flows at eps_i = 1e-5 have sr = 0.86-0.92.
+NEAR_LINE = 0.5
+#: Each piece of the layer spans this ratio of distances from its origin y0 (a factor 10 in s).
+LAYER_RATIO = 100.0
+#: The last piece of the layer spans at least this ratio (else it joins the one before).
+LAYER_LAST = 3.0
+
+
+def surface_layer(system: ShootingSystem, X: np.ndarray, h2: float) -> tuple[float, float]:
+    """(sr, h2 - y0) on the collisional side of the bed surface: its singular ratio of (3.11), and the depth below
+    the surface of the point y0 from which the state leaves the singular line like sr^2 = kappa (y - y0), so that
+    h2 - y0 = sr / (2 sr') (sr' from the steady rates at the surface)."""
+    from ..engine.compiled import compile_region
+    from ..model.regions import region_kernels
+
+    params = system.params
+    # (two output points: IDA given two output times returns its own steps, `states_at`)
+    Y = states_at(system, X, COLLISIONAL, np.array([h2, h2 + 1e-3 * (system.problem.R - h2)]))[:1]
+    k = region_kernels(COLLISIONAL, params)
+    row = compile_region(k, COLLISIONAL).extras_rows(np.ascontiguousarray(Y), np.array([0.0, *params.kernel_args]))[0]
+    nu, dnu, dlw = (row[k.EXTRAS.index(name)] for name in ("nu", "dnu", "dlw"))
+    sr, sr_x, sr_lw = k.singular_ratio_of_state(Y[0, State.X], Y[0, State.LW], *params.kernel_args)
+    slope = sr_x * (-dnu / (params.nu_c - nu)) + sr_lw * dlw  # x = ln(nu_c - nu)
+    return float(sr), float(sr / (2.0 * slope)) if slope > 0 else math.inf
+
+
+def layer_pieces(first: Chebyshev, n: int, system: ShootingSystem, X: np.ndarray, h2: float) -> list[Chebyshev]:
+    """The collisional piece at the bed surface, or, where the surface lies close to the singular line of (3.11)
+    (sr < NEAR_LINE), that piece cut at y0 + (h2 - y0) LAYER_RATIO^j, each mapped to s ~ (y - y0)^(1/2), in
+    which the layer's base state is regular; the perturbations there follow the displaced surface
+    (`operator._follow_surface`)."""
+    sr, depth = surface_layer(system, X, h2)
+    if not sr < NEAR_LINE or not math.isfinite(depth):
+        return [first]
+    origin = h2 - depth
+    cuts = [first.a]
+    c = origin + depth * LAYER_RATIO
+    while c < first.b and (first.b - origin) / (c - origin) > LAYER_LAST:
+        cuts.append(c)
+        c = origin + (c - origin) * LAYER_RATIO
+    cuts.append(first.b)
+    return [Chebyshev(n, lo, hi, origin=origin) for lo, hi in zip(cuts[:-1], cuts[1:], strict=True)]
 
 
 def _adapted_pieces(system, X, region: str, grids: list[Chebyshev], params: Params, kernels: dict) -> list[RegionBase]:
@@ -297,13 +346,13 @@ def _adapted_pieces(system, X, region: str, grids: list[Chebyshev], params: Para
     output does not depend on the output points: the states are those of an integration at the chosen nodes)."""
     n = grids[0].n
     options = sorted({n, *(_rung(q, n) for q, _ in DEGREE_LADDER)})
-    flat = [Chebyshev(d, g.a, g.b) for g in grids for d in options]
+    flat = [Chebyshev(d, g.a, g.b, g.origin) for g in grids for d in options]
     at = {(g.a, g.n): Y for g, Y in zip(flat, _states_on(system, X, region, flat), strict=True)}
     out = []
     for g in grids:
         rb = RegionBase(region, g, at[g.a, n])
         _region_args(rb, params, kernels)
-        d = piece_degree(rb, n)
+        d = n if g.origin is not None else piece_degree(rb, n)  # the layer's pieces keep n (as the bed)
         if d != n:
             rb = RegionBase(region, Chebyshev(d, g.a, g.b), at[g.a, d])
             _region_args(rb, params, kernels)

@@ -88,6 +88,16 @@ class Discretisation:
     surface: np.ndarray | None
     k: float
     parity: str
+    #: Where the layer's pieces follow the displaced bed surface (`_follow_surface`): (c, e) with the perturbations
+    #: at the nodes x = x_hat + c (e . x_hat), x_hat the unknowns; None elsewhere.
+    follow: tuple[np.ndarray, np.ndarray] | None = None
+
+    def physical(self, x: np.ndarray) -> np.ndarray:
+        """The perturbations at the nodes from unknowns x (a vector or columns)."""
+        if self.follow is None:
+            return x
+        c, e = self.follow
+        return x + np.multiply.outer(c, e @ x)
 
 
 class _Piece:
@@ -254,14 +264,109 @@ def discretise(base: BaseState, k: float, parity: str) -> Discretisation:
     put(last.lay.row("x_momentum", n), slip, last.lay.index("u", n))
     put(last.lay.row("y_momentum", n), last.value("v", n), last.lay.index("v", n))  # no penetration
     put(last.lay.row("energy", n), energy, last.lay.index("T", n))
-    surface = None
+    surface = surface_rate = None
     for i in range(len(pieces) - 1):
         lo, hi = pieces[i], pieces[i + 1]
         if lo.rb.region == hi.rb.region:
             _smooth_join(lo, hi, put)
         else:
-            surface = _surface_join(lo, hi, mass_rows[id(lo)], mass_rows[id(hi)], k, put)
-    return Discretisation(A, B, layouts, [rb.grid.y for rb in base.regions], algebraic, eliminated, surface, k, parity)
+            surface, surface_rate = _surface_join(lo, hi, mass_rows[id(lo)], mass_rows[id(hi)], k, put)
+    follow = None
+    if surface is not None and any(pc.rb.grid.origin is not None for pc in pieces):
+        follow = _follow_surface(A, B, pieces, surface, surface_rate, algebraic, k)
+    return Discretisation(A, B, layouts, [rb.grid.y for rb in base.regions], algebraic, eliminated, surface, k, parity,
+                          follow)  # fmt: skip
+
+def _follow_surface(A: np.ndarray, B: np.ndarray, pieces: list[_Piece], eta: np.ndarray, eta_rate: np.ndarray,
+                    algebraic: list[int], k: float) -> tuple[np.ndarray, np.ndarray]:
+    """The perturbations in the layer's pieces (`base.layer_pieces`) taken relative to the displaced bed surface.
+
+    There the base state F leaves the singular line of (3.11) (sr^2 ~ y - y0, F' ~ 1/sr), and the Eulerian
+    perturbation of the displaced layer, -eta F', is as steep as F'. The unknowns there are f_hat = f + eta F'
+    instead: f = f_hat + c eta at the nodes, c = -F'. The operator on -eta F' is taken exactly, not by collocation
+    (`_translation_column`). sigma eta in B f = B f_hat + (B c) eta is replaced by its (3.1) row `eta_rate`, so
+    that B keeps its form: A becomes A + g e^T - (B c) eta_rate^T, B stays. Returns (c, e), e the row of eta."""
+    followed = [i for i, pc in enumerate(pieces) if pc.rb.grid.origin is not None]
+    c = np.zeros(A.shape[0])
+    for i in followed:
+        lay, slopes = pieces[i].lay, _base_slopes(pieces[i])[0]
+        for fld in FIELDS:
+            c[lay.field(fld)] = -(slopes[fld][list(lay.nu_nodes)] if fld == "nu" else slopes[fld])
+    e = np.asarray(eta, dtype=complex)
+    if np.any(c[np.nonzero(e)[0]] != 0) or np.any(c[np.nonzero(eta_rate)[0]] != 0):
+        raise RuntimeError("the surface displacement depends on the unknowns that follow it")
+    g = _translation_column(A, pieces, followed, algebraic, k)
+    A += np.multiply.outer(g, e)
+    A -= np.multiply.outer(B @ c, eta_rate)
+    return c, e
+
+
+def _base_slopes(piece: _Piece) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """F' and F'' of the base state (N, U, 0, T0) at a piece's nodes, from the base kernels."""
+    a, m = piece.rb.args, piece.rb.grid.n + 1
+    first = {"nu": a["N_y"], "u": a["U_y"], "v": np.zeros(m), "T": a["T0_y"]}
+    second = {"nu": a["N_yy"], "u": a["U_yy"], "v": np.zeros(m), "T": a["T0_yy"]}
+    return first, second
+
+
+def _translation_column(A: np.ndarray, pieces: list[_Piece], followed: list[int], algebraic: list[int],
+                        k: float) -> np.ndarray:
+    """Every row applied to -F' on the followed pieces, exactly: the steady equations do not depend on y, so the
+    operator at k = 0 annihilates F' and (3.1)-(3.3) at a node give -(A(k) - A(0)) F', which needs F' and F''
+    alone; a join row is applied to F' at the nodes plus, on each of its pieces, the linear function (zero at the
+    join, on which the differentiation matrix is exact) that makes the derivative at the join F''."""
+    size = A.shape[0]
+    g = np.zeros(size, dtype=complex)
+    alg = set(algebraic)
+    K = 1j * k
+    powers = len(OPERATOR.K_POWERS)
+    for i in followed:
+        piece, lay = pieces[i], pieces[i].lay
+        first, second = _base_slopes(piece)
+        for e_i, eq in enumerate(EQUATIONS):
+            for j in list(lay.nu_nodes) if eq == "mass" else range(lay.n + 1):
+                if lay.row(eq, j) in alg:
+                    continue
+                total = 0.0j
+                for f, fld in enumerate(FIELDS):
+                    for order, F in ((0, first[fld]), (1, second[fld])):
+                        at = (e_i * len(FIELDS) + f) * 3 * powers + order * powers
+                        total += sum(piece.Af[at + p][j] * K**p for p in range(1, powers)) * F[j]
+                    at = (e_i * len(FIELDS) + f) * 3 * powers + 2 * powers
+                    if any(piece.Af[at + p][j] != 0 for p in range(1, powers)):
+                        raise RuntimeError("a K term on a second derivative: the operator on F' needs F'''")
+                g[lay.row(eq, j)] = -total
+    for row, ends in _join_ends(pieces, alg).items():
+        ends = [(q, node) for q, node in ends if q in followed]
+        if ends:
+            g[row] = -sum(A[row] @ _slope_at_join(pieces[q], node, size) for q, node in ends)
+    return g
+
+
+def _join_ends(pieces: list[_Piece], alg: set[int]) -> dict[int, list[tuple[int, int]]]:
+    """The (piece, end node) pairs each algebraic row at a piece's end refers to: its own and its neighbour's."""
+    out = {}
+    for q, pc in enumerate(pieces):
+        lay = pc.lay
+        for eq in EQUATIONS:
+            for j in (0, lay.n):
+                if (eq == "mass" and j not in lay.nu_nodes) or lay.row(eq, j) not in alg:
+                    continue
+                other = (q - 1, pieces[q - 1].lay.n) if j == 0 else (q + 1, 0)
+                out[lay.row(eq, j)] = [(q, j)] + ([other] if 0 <= other[0] < len(pieces) else [])
+    return out
+
+
+def _slope_at_join(piece: _Piece, node: int, size: int) -> np.ndarray:
+    """F' of a piece at its nodes, corrected by a linear function so that D gives F'' at the join node."""
+    first, second = _base_slopes(piece)
+    lay, y = piece.lay, piece.rb.grid.y
+    x = np.zeros(size, dtype=complex)
+    for fld in FIELDS:
+        nodes = list(lay.nu_nodes) if fld == "nu" else list(range(lay.n + 1))
+        F = first[fld][nodes]
+        x[lay.field(fld)] = F + (second[fld][node] - piece.ops[fld][1][node] @ F) * (y[nodes] - y[node])
+    return x
 
 
 #: A jump of a base derivative across a join, relative to its size, above which the join is a moving kink.
@@ -289,8 +394,10 @@ def _smooth_join(lo: _Piece, hi: _Piece, put) -> None:
         put(hi.lay.row(eq, 0), t_lo[q] - t_hi[q], hi.lay.index(fld, 0))
 
 
-def _surface_join(lo: _Piece, hi: _Piece, mass_lo: np.ndarray, mass_hi: np.ndarray, k: float, put) -> np.ndarray:
-    """The bed surface, moved by eta = -nu_bed / N'_bed (nu = nu_c at the displaced surface). Returns eta's row.
+def _surface_join(lo: _Piece, hi: _Piece, mass_lo: np.ndarray, mass_hi: np.ndarray, k: float,
+                  put) -> tuple[np.ndarray, np.ndarray]:
+    """The bed surface, moved by eta = -nu_bed / N'_bed (nu = nu_c at the displaced surface). Returns the rows of
+    eta and of sigma eta (through the bed's 3.1) over the unknowns.
 
     At y = h2 + eta, to first order f(h2) + eta F'(h2) on each side: u and T continuous, the tangential
     traction s + i k eta p continuous, the normal energy flux continuous; mass conserved across the moving
@@ -321,7 +428,7 @@ def _surface_join(lo: _Piece, hi: _Piece, mass_lo: np.ndarray, mass_hi: np.ndarr
     # nu_c = N_c + nu_c' + eta N'_c on the collisional side, and its time derivative (sigma nu from 3.1)
     put(hi.lay.row("mass", 0), hi.value("nu", 0) + dN_hi * eta, hi.lay.index("nu", 0))
     put(hi.lay.row("y_momentum", 0), mass_hi[0] + dN_hi * sigma_eta, hi.lay.index("v", 0))
-    return eta
+    return eta, sigma_eta
 
 
 @dataclass
@@ -346,6 +453,7 @@ def reduce(disc: Discretisation) -> Reduced:
     P = np.zeros((size, len(cols)), dtype=complex)
     P[cols, np.arange(len(cols))] = 1.0
     P[fixed] = G
+    P = disc.physical(P)
     # A[rows] @ P without the product with P's identity part: a few columns (the fixed values) times G
     Ar = A[np.ix_(rows, cols)] + A[np.ix_(rows, fixed)] @ G
     Br = B[np.ix_(rows, cols)] + B[np.ix_(rows, fixed)] @ G

@@ -37,4 +37,4 @@ class OperatorPolynomial:
         K = 1j * k
         A = self.A0 + K * self.A1 + (K * K) * self.A2
         t = self.template
-        return Discretisation(A, t.B, t.layouts, t.nodes, t.algebraic, t.eliminated, t.surface, k, t.parity)
+        return Discretisation(A, t.B, t.layouts, t.nodes, t.algebraic, t.eliminated, t.surface, k, t.parity, t.follow)

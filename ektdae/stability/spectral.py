@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -45,20 +46,46 @@ class Chebyshev:
     n: int
     a: float
     b: float
+    #: None: the nodes are linear in y. A point y0 < a: the nodes are linear in s = ((y - y0) / (b - y0))^(1/2),
+    #: for functions analytic in s, i.e. like (y - y0)^(1/2) next to a (the layer next to a bed surface close to
+    #: the singular line of 3.11, `base.layer_pieces`).
+    origin: float | None = None
 
     @cached_property
     def _xi_D(self) -> tuple[np.ndarray, np.ndarray]:
         return _cheb(self.n)
 
     @cached_property
+    def _s(self) -> tuple[float, float]:
+        """The mapped coordinate s at a and at b."""
+        return math.sqrt((self.a - self.origin) / (self.b - self.origin)), 1.0
+
+    def _s_nodes(self) -> np.ndarray:
+        s0, s1 = self._s
+        return s0 + (s1 - s0) * (1.0 - self._xi_D[0]) / 2.0
+
+    @cached_property
+    def _dy_dxi(self) -> np.ndarray:
+        """|dy/dxi| at the nodes of a mapped grid (xi = cos(pi j / n); y increases as xi decreases)."""
+        s0, s1 = self._s
+        return (self.b - self.origin) * self._s_nodes() * (s1 - s0)
+
+    @cached_property
     def y(self) -> np.ndarray:
         xi = self._xi_D[0]
-        return self.a + (self.b - self.a) * (1.0 - xi) / 2.0
+        if self.origin is None:
+            return self.a + (self.b - self.a) * (1.0 - xi) / 2.0
+        s = self._s_nodes()
+        y = self.origin + (self.b - self.origin) * s * s
+        y[0], y[-1] = self.a, self.b
+        return y
 
     @cached_property
     def D(self) -> np.ndarray:
         """d/dy on the nodes."""
-        return -2.0 / (self.b - self.a) * self._xi_D[1]
+        if self.origin is None:
+            return -2.0 / (self.b - self.a) * self._xi_D[1]
+        return -self._xi_D[1] / self._dy_dxi[:, None]
 
     @cached_property
     def D2(self) -> np.ndarray:
@@ -91,9 +118,14 @@ class Chebyshev:
             for k in range(1, (n - 1) // 2 + 1):
                 v -= 2.0 * np.cos(2 * k * theta[1:-1]) / (4 * k * k - 1)
         w[1:-1] = 2.0 * v / n
-        return w * (self.b - self.a) / 2.0
+        return w * (self.b - self.a) / 2.0 if self.origin is None else w * self._dy_dxi
 
     def interpolate(self, values: np.ndarray, points: np.ndarray) -> np.ndarray:
         """The interpolating polynomial of node values (last axis... first axis = nodes) at points in [a, b]."""
-        xi_p = 1.0 - 2.0 * (np.asarray(points, float) - self.a) / (self.b - self.a)
+        if self.origin is not None:
+            s0, s1 = self._s
+            s = np.sqrt((np.asarray(points, float) - self.origin) / (self.b - self.origin))
+            xi_p = 1.0 - 2.0 * (s - s0) / (s1 - s0)
+        else:
+            xi_p = 1.0 - 2.0 * (np.asarray(points, float) - self.a) / (self.b - self.a)
         return barycentric_matrix(self._xi_D[0], xi_p) @ values

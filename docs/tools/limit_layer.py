@@ -1,6 +1,6 @@
 """Print the measurements of docs/stability.md, "Next to the singular line": the layer next to a bed surface close
-to the singular line of (3.11), what the plain pieces and the layer's pieces make of it at fixed offsets, and the
-limit itself (R = 14, Q = 150, high branch; not a test; bypasses the refusal of the limit; about a minute and a half).
+to the singular line of (3.11), what the plain piece and the layer's pieces make of it at fixed offsets, and the
+limit itself (R = 14, Q = 150, high branch; not a test; bypasses the refusal of the limit; a minute and a half).
 
     .venv/bin/python docs/tools/limit_layer.py
 """

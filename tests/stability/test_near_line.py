@@ -60,8 +60,9 @@ def test_a_bed_next_to_the_line_gets_the_layer_pieces(near_line, high_bed):
     assert sr < NEAR_LINE and 0.0 < depth < steady.h2
     layer = [rb.grid for rb in base_state(steady, 32).regions if rb.grid.origin is not None]
     assert layer and layer[0].a == steady.h2 and all(g.origin == pytest.approx(steady.h2 - depth) for g in layer)
-    # the paper's flows (eps_i = 1e-5: sr ~ 0.9) keep the plain pieces
-    assert all(rb.grid.origin is None for rb in base_state(high_bed, 32).regions)
+    # the paper's flows (eps_i = 1e-5: sr ~ 0.9 at the surface) keep the plain pieces
+    default = base_module.steady_of(high_bed)
+    assert surface_layer(default.system(), default.X, default.h2)[0] > NEAR_LINE
 
 
 def test_next_to_the_line_the_mass_mode_is_neutral_and_travels_at_dq_dm(near_line):

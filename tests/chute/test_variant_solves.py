@@ -32,7 +32,10 @@ def solved(model: str, case: str):
 @pytest.mark.parametrize("model", MODELS)
 def test_variant_solves_with_the_solver_identities(model, case):
     ds = solved(model, case)
-    ektdae.check(ds)  # residuals re-integrated, wall conditions, I(R) = Q, s(R) = -R nu_bar, ranges
+    # residuals re-integrated, wall conditions, I(R) = Q, s(R) = -R nu_bar, ranges; not the branch label again,
+    # which the solve verified on the family as it returned (a walk that costs 4-9 s through Torquato's kink;
+    # tests/chute/test_branch_labels.py checks the labels from the outside)
+    ektdae.check(ds, verify_branch=False)
     assert ds.attrs["param_model"] == model
     assert ds.attrs["model_hash"] == Params(model=model).kernels.model_hash
     Q = 105.0 if case == "s51" else 150.0

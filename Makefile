@@ -14,10 +14,14 @@ TEST_THREADS := OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
 
 .PHONY: run test generate check main lint bench docs clean regime
 
+# the installed modules are byte-compiled on every core afterwards, not by pip one at a time (62 -> 52 s of wall
+# on 2 cores; pip's compile is the one that counts where PYTHONDONTWRITEBYTECODE is set); pip also ignores a
+# module that does not compile, so compileall's status is not checked
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e ".[test]"
+	$(PY) -m pip install --quiet --no-compile -e ".[test]"
+	-$(PY) -m compileall -q -j 0 "$$($(PY) -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')" > /dev/null
 	touch $(STAMP)
 
 run: $(STAMP)

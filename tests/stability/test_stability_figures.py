@@ -60,6 +60,7 @@ def test_the_figures_draw_and_name_what_is_missing(results):
     for name in ("stability", "stability-modes"):
         fig = sf.STABILITY_FIGURES[name].draw(results)
         assert fig.axes and fig.axes[0].get_lines()
+        sf._pyplot().close(fig)  # as `make run` closes each figure it saved
     with pytest.raises(RunFailed, match="map"):
         sf.STABILITY_FIGURES["stability-map"].draw(results)
     assert sf.stability_section(Results({})) == []

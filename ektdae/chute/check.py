@@ -27,7 +27,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy import integrate as spi
 
-from ..engine.integrate import BED, COLLISIONAL, bed_pressure_at_surface, compile_region, region_kernels
+from ..engine.compiled import region_extras
+from ..engine.integrate import BED, COLLISIONAL, bed_pressure_at_surface
 from ..engine.layout import Condition, problem
 from ..engine.shooting import Evaluation, ShootingSystem
 from ..engine.tolerances import Tolerances
@@ -365,13 +366,6 @@ def _gap_floor(nu: np.ndarray, prm: Params) -> np.ndarray:
         return np.nan_to_num(4.0 * np.spacing(nu) / np.abs(prm.nu_c - nu), nan=0.0, posinf=0.0)
 
 
-def _extras(Y: np.ndarray, region: str, prm: Params) -> dict[str, np.ndarray]:
-    k = region_kernels(region, prm)
-    pressure = 0.0 if region == COLLISIONAL else 1.0  # enters only the algebraic residual
-    rows = compile_region(k, region).extras_rows(np.ascontiguousarray(Y), np.array([pressure, *prm.kernel_args]))
-    return {name: rows[:, j] for j, name in enumerate(k.EXTRAS)}
-
-
 def _check_recomputed(ds: xr.Dataset, prm: Params, failures: list[str]) -> None:
     """5. What the stored state and the parameters determine: T, gamma, L, the singular ratio, the scalars."""
     y = ds["y"].values
@@ -387,7 +381,7 @@ def _check_recomputed(ds: xr.Dataset, prm: Params, failures: list[str]) -> None:
         idx = np.nonzero(region == reg)[0]
         if not len(idx):
             continue
-        ex = _extras(_region_rows(ds, prm, reg, idx), reg, prm)
+        ex = region_extras(_region_rows(ds, prm, reg, idx), reg, prm)
         du[idx] = ex["du"]
         if reg == COLLISIONAL:
             gamma_expected[idx] = cl.dissipation_collisional(nu[idx], w[idx], ex["du"], e_n, eps, nu_c, k_n)
@@ -450,7 +444,7 @@ def _derived_scalars(ds, prm: Params, y, region, du, singular_ratio, gamma) -> d
     if has_bed:  # the collisional side of the bed surface: nu = nu_c - eps_i, the rest continuous
         row = _region_rows(ds, prm, COLLISIONAL, ic[:1])
         row[:, State.V] = srf.x
-        ex = _extras(row, COLLISIONAL, prm)
+        ex = region_extras(row, COLLISIONAL, prm)
         cl, (e_n, eps, k_n, nu_c) = prm.kernels.closures, prm.kernel_args
         g_coll[0] = float(np.asarray(cl.dissipation_collisional(ex["nu"], ex["w"], ex["du"], e_n, eps, nu_c, k_n))[0])
         out["singular_min"] = min(out["singular_min"], float(ex["singular_ratio"][0]))

@@ -9,7 +9,8 @@ import math
 import numpy as np
 from scipy import integrate as spi
 
-from ..engine.integrate import BED, COLLISIONAL, SegmentResult, compile_region, region_kernels
+from ..engine.compiled import region_extras
+from ..engine.integrate import BED, COLLISIONAL, SegmentResult
 from ..engine.newton import NewtonResult
 from ..engine.shooting import Evaluation
 from ..engine.tolerances import Tolerances
@@ -35,16 +36,12 @@ def _segment_profile(sg: SegmentResult, params: Params) -> dict[str, np.ndarray]
     e_n, eps, k_n, nu_c = params.kernel_args
     kernels = params.kernels
     Y = np.ascontiguousarray(sg.Y, dtype=float)
-    k = region_kernels(sg.region, params)
-    # the pressure argument enters only the algebraic residual, not these physical values
-    pressure = 0.0 if sg.region == COLLISIONAL else 1.0
-    rows = compile_region(k, sg.region).extras_rows(Y, np.array([pressure, *params.kernel_args], dtype=float))
+    ex = region_extras(Y, sg.region, params)
     if sg.region == COLLISIONAL:
-        names = ("nu", "w", "du", "L", "singular_ratio")
-        nu, w, du, Lv, sr = (rows[:, k.EXTRAS.index(n)] for n in names)
+        nu, w, du, Lv, sr = (ex[n] for n in ("nu", "w", "du", "L", "singular_ratio"))
         gamma = np.asarray(kernels.closures.dissipation_collisional(nu, w, du, e_n, eps, nu_c, k_n), dtype=float)
     else:
-        w, du = (rows[:, k.EXTRAS.index(n)] for n in ("w", "du"))
+        w, du = ex["w"], ex["du"]
         nu = Y[:, State.V].copy()
         gamma = np.asarray(kernels.closures.dissipation_bed(nu, w, e_n, eps, nu_c, k_n), dtype=float)
         Lv = np.full(len(nu), float(kernels.closures.chain_length(e_n, eps, nu_c)))

@@ -307,6 +307,16 @@ def compile_region(kernels: ModuleType, region: str, *, ahead_of_time: bool | No
         return got
 
 
+def region_extras(Y: np.ndarray, region: str, params: Params) -> dict[str, np.ndarray]:
+    """The region's `extras` kernel (nu, w, p, the rates, the singular ratio, ...) at the states Y (rows), by
+    name. The pressure argument enters only the algebraic residual, not these physical values."""
+    k = region_kernels(region, params)
+    pressure = 0.0 if region == COLLISIONAL else 1.0
+    rows = compile_region(k, region).extras_rows(np.ascontiguousarray(Y, dtype=float),
+                                                 np.array([pressure, *params.kernel_args], dtype=float))  # fmt: skip
+    return {name: rows[:, j] for j, name in enumerate(k.EXTRAS)}
+
+
 def _numba_release() -> str:
     """numba's version file (its text), found without importing numba: part of every module's name (with
     numpy's version, whose C interface an extension module links), so that another numba never loads code

@@ -17,8 +17,10 @@ import numpy as np
 import xarray as xr
 
 from .. import _generated
+from ..engine.compiled import region_extras
 from ..engine.integrate import BED, COLLISIONAL, consistent_start, integrate_segment
 from ..engine.shooting import ShootingSystem
+from ..model.interface import singular_ratio
 from ..model.params import Params
 from ..model.state import State
 from .spectral import Chebyshev
@@ -308,16 +310,11 @@ def surface_layer(system: ShootingSystem, X: np.ndarray, h2: float) -> tuple[flo
     """(sr, h2 - y0) on the collisional side of the bed surface: its singular ratio of (3.11), and the depth below
     the surface of the point y0 from which the state leaves the singular line like sr^2 = kappa (y - y0), so that
     h2 - y0 = sr / (2 sr') (sr' from the steady rates at the surface)."""
-    from ..engine.compiled import compile_region
-    from ..model.regions import region_kernels
-
     params = system.params
     # (two output points: IDA given two output times returns its own steps, `states_at`)
     Y = states_at(system, X, COLLISIONAL, np.array([h2, h2 + 1e-3 * (system.problem.R - h2)]))[:1]
-    k = region_kernels(COLLISIONAL, params)
-    row = compile_region(k, COLLISIONAL).extras_rows(np.ascontiguousarray(Y), np.array([0.0, *params.kernel_args]))[0]
-    nu, dnu, dlw = (row[k.EXTRAS.index(name)] for name in ("nu", "dnu", "dlw"))
-    sr, sr_x, sr_lw = k.singular_ratio_of_state(Y[0, State.X], Y[0, State.LW], *params.kernel_args)
+    nu, dnu, dlw = (float(region_extras(Y, COLLISIONAL, params)[name][0]) for name in ("nu", "dnu", "dlw"))
+    sr, sr_x, sr_lw = singular_ratio(Y[0, State.X], Y[0, State.LW], params)
     slope = sr_x * (-dnu / (params.nu_c - nu)) + sr_lw * dlw  # x = ln(nu_c - nu)
     return float(sr), float(sr / (2.0 * slope)) if slope > 0 else math.inf
 

@@ -134,17 +134,22 @@ class _Piece:
             self.rb.memo[key] = [float(np.asarray(c).reshape(-1)[0]) for c in kernel(*args)]
         return self.rb.memo[key]
 
+    def coefficient(self, e: int, f: int, order: int, first_power: int = 0) -> np.ndarray:
+        """At every node, the coefficient of the order-th y-derivative of field f in equation e: the generated
+        terms times K^p (K = i k), summed from p = first_power."""
+        powers = len(OPERATOR.K_POWERS)
+        base = (e * len(FIELDS) + f) * 3 * powers + order * powers
+        return sum(self.Af[base + p] * (1j * self.k) ** p for p in range(first_power, powers))
+
     def equation_block(self, e: int) -> tuple[np.ndarray, np.ndarray]:
         """A and B rows of equation e at every node, over the global unknowns."""
         m = self.rb.grid.n + 1
         A = np.zeros((m, self.size), dtype=complex)
         B = np.zeros((m, self.size), dtype=complex)
-        powers = len(OPERATOR.K_POWERS)
         for f, fld in enumerate(FIELDS):
             cols = self.lay.field(fld)
             for order in range(3):
-                base = (e * len(FIELDS) + f) * 3 * powers + order * powers
-                coef = sum(self.Af[base + p] * (1j * self.k) ** p for p in range(powers))
+                coef = self.coefficient(e, f, order)
                 if np.any(coef != 0):
                     A[:, cols] += coef[:, None] * self.ops[fld][order]
             b = self.Bf[e * len(FIELDS) + f]
@@ -273,12 +278,13 @@ def discretise(base: BaseState, k: float, parity: str) -> Discretisation:
             surface, surface_rate = _surface_join(lo, hi, mass_rows[id(lo)], mass_rows[id(hi)], k, put)
     follow = None
     if surface is not None and any(pc.rb.grid.origin is not None for pc in pieces):
-        follow = _follow_surface(A, B, pieces, surface, surface_rate, algebraic, k)
+        follow = _follow_surface(A, B, pieces, surface, surface_rate, algebraic)
     return Discretisation(A, B, layouts, [rb.grid.y for rb in base.regions], algebraic, eliminated, surface, k, parity,
                           follow)  # fmt: skip
 
+
 def _follow_surface(A: np.ndarray, B: np.ndarray, pieces: list[_Piece], eta: np.ndarray, eta_rate: np.ndarray,
-                    algebraic: list[int], k: float) -> tuple[np.ndarray, np.ndarray]:
+                    algebraic: list[int]) -> tuple[np.ndarray, np.ndarray]:
     """The perturbations in the layer's pieces (`base.layer_pieces`) taken relative to the displaced bed surface.
 
     There the base state F leaves the singular line of (3.11) (sr^2 ~ y - y0, F' ~ 1/sr), and the Eulerian
@@ -295,7 +301,7 @@ def _follow_surface(A: np.ndarray, B: np.ndarray, pieces: list[_Piece], eta: np.
     e = np.asarray(eta, dtype=complex)
     if np.any(c[np.nonzero(e)[0]] != 0) or np.any(c[np.nonzero(eta_rate)[0]] != 0):
         raise RuntimeError("the surface displacement depends on the unknowns that follow it")
-    g = _translation_column(A, pieces, followed, algebraic, k)
+    g = _translation_column(A, pieces, followed, algebraic)
     A += np.multiply.outer(g, e)
     A -= np.multiply.outer(B @ c, eta_rate)
     return c, e
@@ -309,8 +315,7 @@ def _base_slopes(piece: _Piece) -> tuple[dict[str, np.ndarray], dict[str, np.nda
     return first, second
 
 
-def _translation_column(A: np.ndarray, pieces: list[_Piece], followed: list[int], algebraic: list[int],
-                        k: float) -> np.ndarray:
+def _translation_column(A: np.ndarray, pieces: list[_Piece], followed: list[int], algebraic: list[int]) -> np.ndarray:
     """Every row applied to -F' on the followed pieces, exactly: the steady equations do not depend on y, so the
     operator at k = 0 annihilates F' and (3.1)-(3.3) at a node give -(A(k) - A(0)) F', which needs F' and F''
     alone; a join row is applied to F' at the nodes plus, on each of its pieces, the linear function (zero at the
@@ -318,24 +323,19 @@ def _translation_column(A: np.ndarray, pieces: list[_Piece], followed: list[int]
     size = A.shape[0]
     g = np.zeros(size, dtype=complex)
     alg = set(algebraic)
-    K = 1j * k
-    powers = len(OPERATOR.K_POWERS)
     for i in followed:
         piece, lay = pieces[i], pieces[i].lay
         first, second = _base_slopes(piece)
         for e_i, eq in enumerate(EQUATIONS):
+            total = np.zeros(lay.n + 1, dtype=complex)  # (A(k) - A(0)) F' at every node
+            for f, fld in enumerate(FIELDS):
+                total += piece.coefficient(e_i, f, 0, 1) * first[fld]
+                total += piece.coefficient(e_i, f, 1, 1) * second[fld]
+                if np.any(piece.coefficient(e_i, f, 2, 1) != 0):
+                    raise RuntimeError("a K term on a second derivative: the operator on F' needs F'''")
             for j in list(lay.nu_nodes) if eq == "mass" else range(lay.n + 1):
-                if lay.row(eq, j) in alg:
-                    continue
-                total = 0.0j
-                for f, fld in enumerate(FIELDS):
-                    for order, F in ((0, first[fld]), (1, second[fld])):
-                        at = (e_i * len(FIELDS) + f) * 3 * powers + order * powers
-                        total += sum(piece.Af[at + p][j] * K**p for p in range(1, powers)) * F[j]
-                    at = (e_i * len(FIELDS) + f) * 3 * powers + 2 * powers
-                    if any(piece.Af[at + p][j] != 0 for p in range(1, powers)):
-                        raise RuntimeError("a K term on a second derivative: the operator on F' needs F'''")
-                g[lay.row(eq, j)] = -total
+                if lay.row(eq, j) not in alg:
+                    g[lay.row(eq, j)] = -total[j]
     for row, ends in _join_ends(pieces, alg).items():
         ends = [(q, node) for q, node in ends if q in followed]
         if ends:

@@ -56,19 +56,17 @@ class Chebyshev:
         return _cheb(self.n)
 
     @cached_property
-    def _s(self) -> tuple[float, float]:
-        """The mapped coordinate s at a and at b."""
-        return math.sqrt((self.a - self.origin) / (self.b - self.origin)), 1.0
+    def _s0(self) -> float:
+        """The mapped coordinate s at a (it is 1 at b)."""
+        return math.sqrt((self.a - self.origin) / (self.b - self.origin))
 
     def _s_nodes(self) -> np.ndarray:
-        s0, s1 = self._s
-        return s0 + (s1 - s0) * (1.0 - self._xi_D[0]) / 2.0
+        return self._s0 + (1.0 - self._s0) * (1.0 - self._xi_D[0]) / 2.0
 
     @cached_property
     def _dy_dxi(self) -> np.ndarray:
         """|dy/dxi| at the nodes of a mapped grid (xi = cos(pi j / n); y increases as xi decreases)."""
-        s0, s1 = self._s
-        return (self.b - self.origin) * self._s_nodes() * (s1 - s0)
+        return (self.b - self.origin) * self._s_nodes() * (1.0 - self._s0)
 
     @cached_property
     def y(self) -> np.ndarray:
@@ -123,9 +121,8 @@ class Chebyshev:
     def interpolate(self, values: np.ndarray, points: np.ndarray) -> np.ndarray:
         """The interpolating polynomial of node values (last axis... first axis = nodes) at points in [a, b]."""
         if self.origin is not None:
-            s0, s1 = self._s
             s = np.sqrt((np.asarray(points, float) - self.origin) / (self.b - self.origin))
-            xi_p = 1.0 - 2.0 * (s - s0) / (s1 - s0)
+            xi_p = 1.0 - 2.0 * (s - self._s0) / (1.0 - self._s0)
         else:
             xi_p = 1.0 - 2.0 * (np.asarray(points, float) - self.a) / (self.b - self.a)
         return barycentric_matrix(self._xi_D[0], xi_p) @ values

@@ -14,9 +14,10 @@ TEST_THREADS := OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
 
 .PHONY: run test generate check main lint bench docs clean regime
 
-# the installed modules are byte-compiled on every core afterwards, not by pip one at a time (62 -> 52 s of wall
-# on 2 cores; pip's compile is the one that counts where PYTHONDONTWRITEBYTECODE is set); pip also ignores a
-# module that does not compile, so compileall's status is not checked
+# the installed modules are byte-compiled on every core afterwards, not by pip one at a time (the venv in 53 s on
+# 2 cores, where pip's install step alone took 63 s with its own compile; the compile is needed where
+# PYTHONDONTWRITEBYTECODE is set); pip also ignores a module that does not compile, so compileall's status is not
+# checked
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip

@@ -14,9 +14,8 @@ import numpy as np
 import scipy.linalg
 
 import ektdae
-from ektdae.engine.compiled import compile_region
+from ektdae.engine.compiled import region_extras
 from ektdae.engine.integrate import COLLISIONAL
-from ektdae.model.regions import region_kernels
 from ektdae.results.dataset import params_of
 
 steady_mod = importlib.import_module("ektdae.stability.steady")
@@ -37,10 +36,7 @@ def plain_pieces():
 def singular_ratio_from_surface(steady, distances: np.ndarray) -> np.ndarray:
     """The singular ratio of (3.11) at the given distances above the bed surface."""
     Y = base_mod.states_at(steady.system(), steady.X, COLLISIONAL, steady.h2 + distances)
-    k = region_kernels(COLLISIONAL, steady.params)
-    args = np.array([0.0, *steady.params.kernel_args])
-    rows = compile_region(k, COLLISIONAL).extras_rows(np.ascontiguousarray(Y), args)
-    return rows[:, k.EXTRAS.index("singular_ratio")]
+    return region_extras(Y, COLLISIONAL, steady.params)["singular_ratio"]
 
 
 def frozen_growth_rate(rb, node: int, m: float = 1e5) -> float:

@@ -1,6 +1,7 @@
 """Print the measurements of docs/stability.md, "Next to the singular line": the layer next to a bed surface close
 to the singular line of (3.11), what the plain piece and the layer's pieces make of it at fixed offsets, and the
-limit itself (R = 14, Q = 150, high branch; not a test; bypasses the refusal of the limit; a minute and a half).
+limit itself (R = 14, Q = 150, high branch; not a test; analyses the limit state itself, which the package
+extrapolates from fixed offsets instead; a minute and a half).
 
     .venv/bin/python docs/tools/limit_layer.py
 """
@@ -20,6 +21,7 @@ from ektdae.results.dataset import params_of
 
 steady_mod = importlib.import_module("ektdae.stability.steady")
 base_mod = importlib.import_module("ektdae.stability.base")
+api_mod = importlib.import_module("ektdae.stability.api")
 R, Q, K = 14.0, 150.0, 1e-6
 
 
@@ -113,6 +115,7 @@ def main() -> None:
             with plain_pieces():
                 plain = ektdae.stability(fixed, k=[0.1], n=96, parity="symmetric", modes=2, functions=0, check=False)
             print(f"  the plain piece at n = 96: {float(plain.growth_rate.values[0, 0]):.4f}")
+    api_mod.at_limit = lambda steady: False  # the limit state itself, not ektdae.stability's extrapolation
     for label in ("layer pieces", "plain pieces"):
         with plain_pieces() if label == "plain pieces" else contextlib.nullcontext():
             print(f"limit, {label}, n = 32:", checks(limit, 32))

@@ -85,7 +85,7 @@ def build_record(
     branch is what the solution was verified to be ("low", "high", or "n/a (p given)"); dlnQ_dlnp
     is d ln Q / d ln p at the solution (NaN where it was not computed).
     """
-    ev = _dense_evaluation(nr)
+    ev = dense_evaluation(nr)
     profs = [_segment_profile(sg, params) for sg in ev.segments]
     regions = [sg.region for sg in ev.segments]
     for pr in profs:
@@ -105,7 +105,7 @@ def build_record(
     return annotate(Record(data, coords={"y": y, "r": ("y", y / R)}, attrs=attrs))
 
 
-def _dense_evaluation(nr: NewtonResult) -> Evaluation:
+def dense_evaluation(nr: NewtonResult) -> Evaluation:
     """The evaluation at the solution with N_OUT points per segment: the one that judged convergence where
     the Newton driver made it with N_OUT points (the same integration), else a re-integration at X."""
     ev: Evaluation | None = nr.evaluation

@@ -103,7 +103,7 @@ def _run_family(
     n_points = trace.sizes.get("point", 0)
     if n_points == 0:
         raise ValueError("the trace holds no points")
-    branches = np.array([s.branch for s in steady_points(trace, progress=run["progress"])])
+    branches = np.array([s.branch for s in steady_points(trace, progress=run["progress"], extrapolates_the_limit=True)])
     store, temp = run.pop("store"), False
     if store is None:
         if run["resume"]:

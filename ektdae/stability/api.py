@@ -12,6 +12,7 @@ import xarray as xr
 from ..progress import bar
 from ..results.dataset import KIND_SOLVE, KIND_TRACE, annotate, base_attrs, clean_attrs, param_attrs
 from .base import DEGREE_LADDER, MIN_DEGREE, SMOOTH_TOL, BaseState, base_state
+from .limit import LIMIT_FACTORS, at_limit, extrapolated, known, near_limit
 from .operator import FIELDS, PARITIES
 from .polynomial import OperatorPolynomial
 from .spectrum import INVERSE_ITERATIONS, dense_modes, eigenfunctions, mass_content, one_blas_thread, with_vectors
@@ -69,6 +70,11 @@ UNITS = {
     "eta_mode_im": ("d", "displacement of the bed surface, imaginary part"),
     "y": ("d", "distance from the centreline"),
     "point": ("1", "index of the point along the family"),
+    "limit_offset": ("1", "offset of a state of the limit's extrapolation, in units of the limit surface's offset"),
+    "growth_rate_offsets": ("(g/d)^(1/2)", "growth rate of the mode at the fixed offsets of the extrapolation"),
+    "frequency_offsets": ("(g/d)^(1/2)", "frequency of the mode at the fixed offsets of the extrapolation"),
+    "limit_error": ("(g/d)^(1/2)", "error estimate of the extrapolated sigma (stability/limit.py)"),
+    "limit_known": ("1", "1 where the error estimate is at most 1e-3 of |sigma| (stability/limit.py)"),
 }
 
 
@@ -162,7 +168,7 @@ def _fine_match(fine: BaseState, k: complex, parities, polys, checked) -> np.nda
     return out
 
 
-def _one_k(base: BaseState, fine: BaseState | None, k: complex, parities, modes: int, lead: int, y, polys):
+def _one_k(base: BaseState, fine: BaseState | None, k: complex, parities, modes: int, lead: int, y, polys, others=()):
     # the eigenvalues first; then the kept modes refined, with their eigenvectors (mass content, eigenfunctions)
     kept = _refined_kept(_spectra(base, k, parities, vectors=0, polys=polys), modes)
     row = {"sigma": np.full(modes, np.nan + 0j), "parity": np.full(modes, "", dtype=object),
@@ -183,6 +189,8 @@ def _one_k(base: BaseState, fine: BaseState | None, k: complex, parities, modes:
     row["functions"] = funcs
     if fine is not None:
         row["fine"] = _fine_match(fine, k, parities, polys and polys.get("fine"), kept[:CHECKED_MODES])
+    if others:  # a bed at the offset's limit: every kept mode at the other offsets (`limit`)
+        row["others"] = [_fine_match(o, k, parities, polys and polys.get(j), kept) for j, o in enumerate(others)]
     return row
 
 
@@ -193,6 +201,11 @@ def _analyse(steady: Steady, ks, n, parities, modes, lead, check) -> dict:
 
 def _analysed(steady: Steady, ks, n, parities, modes, lead, check) -> dict:
     t0 = time.perf_counter()
+    others, offsets = [], None
+    if at_limit(steady):  # a bed at the offset's limit: fixed offsets, extrapolated (stability/limit.py)
+        steady, *others = (near_limit(steady, f) for f in LIMIT_FACTORS)
+        offsets = [s_.params.eps_i for s_ in (steady, *others)]
+        others = [base_state(o, n) for o in others]
     base = base_state(steady, n)
     fine = base_state(steady, int(math.ceil(1.5 * n)), like=base) if check else None
     y = np.linspace(0.0, steady.R, N_Y)
@@ -200,17 +213,32 @@ def _analysed(steady: Steady, ks, n, parities, modes, lead, check) -> dict:
     polys = None
     if len(ks) > 2:
         polys = {par: OperatorPolynomial.of(base, par) for par in parities}
-        if fine is not None:
-            polys["fine"] = {par: OperatorPolynomial.of(fine, par) for par in parities}
+        for name, other in (("fine", fine), *enumerate(others)):
+            if other is not None:
+                polys[name] = {par: OperatorPolynomial.of(other, par) for par in parities}
     kind = complex if np.iscomplexobj(ks) else float  # real k: the real path as before, bit for bit
-    rows = [_one_k(base, fine, kind(k), parities, modes, lead, y, polys) for k in ks]
+    rows = [_one_k(base, fine, kind(k), parities, modes, lead, y, polys, others) for k in ks]
     degrees = "/".join(str(rb.grid.n) for rb in base.regions)
-    return {"rows": rows, "pieces": len(base.regions), "degrees": degrees, "seconds": time.perf_counter() - t0, "y": y}
+    out = {"rows": rows, "pieces": len(base.regions), "degrees": degrees, "seconds": time.perf_counter() - t0, "y": y}
+    if offsets is not None:
+        out["limit_offsets"] = offsets
+    return out
 
 
 def _variables(result: dict, ks: np.ndarray, modes: int, lead: int, check: bool) -> dict:
     rows = result["rows"]
-    sig = np.array([r["sigma"] for r in rows])
+    sig = at_state = np.array([r["sigma"] for r in rows])  # at_state: of the state the rows were computed for
+    limit_ok = None
+    if "others" in rows[0]:  # a bed at the offset's limit: extrapolated from fixed offsets (stability/limit.py)
+        both = np.stack([at_state, *np.array([r["others"] for r in rows]).transpose(1, 0, 2)], axis=-1)
+        sig, error = extrapolated(both)
+        limit_ok = known(error, sig)
+        limit_data = {
+            "growth_rate_offsets": (("k", "mode", "limit_offset"), both.real),
+            "frequency_offsets": (("k", "mode", "limit_offset"), both.imag),
+            "limit_error": (("k", "mode"), error),
+            "limit_known": (("k", "mode"), limit_ok.astype(np.int8)),
+        }
     real = (ks.imag == 0) & (ks.real > 0)  # the phase speed of a real wavenumber only
     with np.errstate(invalid="ignore", divide="ignore"):
         c = np.where(real[:, None], -sig.imag / np.where(real, ks.real, 1.0)[:, None], np.nan)
@@ -228,16 +256,47 @@ def _variables(result: dict, ks: np.ndarray, modes: int, lead: int, check: bool)
         data[f"{f}_mode_im"] = (dims, vals.imag)
     if check:
         fine = np.array([r["fine"] for r in rows])
-        diff = np.abs(fine - sig[:, :CHECKED_MODES])
-        ok = resolved(diff, sig[:, :CHECKED_MODES])
+        diff = np.abs(fine - at_state[:, :CHECKED_MODES])
+        ok = resolved(diff, at_state[:, :CHECKED_MODES])
         data["growth_rate_fine"] = (("k", "check"), fine.real)
         data["frequency_fine"] = (("k", "check"), fine.imag)
         data["resolution_difference"] = (("k", "check"), diff)
         data["resolved"] = (("k", "check"), ok.astype(np.int8))
         data["converged"] = ("k", np.all(ok, axis=1).astype(np.int8))
-    words = [verdict_at_k(sig[i].real, diff[i] if check else None, sig[i, :CHECKED_MODES]) for i in range(len(rows))]
+    if limit_ok is None:
+        words = [verdict_at_k(sig[i].real, diff[i] if check else None, sig[i, :CHECKED_MODES]) for i in range(len(sig))]
+    else:  # a checked mode is settled where it is resolved at the nearest offset and known at the limit
+        data.update(limit_data)
+        m = min(CHECKED_MODES, modes)
+        ok = limit_ok[:, :m] & (resolved(diff, at_state[:, :m]) if check else True)
+        spread = np.fmax(error[:, :m], diff) if check else error[:, :m]
+        words = [verdict_at_k(sig[i].real, spread[i], sig[i, :m], ok=ok[i]) for i in range(len(rows))]
     data["verdict"] = ("k", np.array(words))
     return data
+
+
+#: attrs["limit_spectrum"] of a spectrum with a bed at the offset's limit (eps_i = 0).
+LIMIT_SPECTRUM = (
+    f"extrapolated linearly in the offset to its limit from the states at the limit's p with offsets "
+    f"{LIMIT_FACTORS} times the limit surface's (attrs limit_offsets; stability/limit.py): growth_rate and "
+    "frequency at the limit, limit_error its estimate, limit_known where that is at most 1e-3 relative; "
+    "eigenfunctions, mass content, the convergence estimate and the mode order are those of the nearest state"
+)
+
+
+#: The limit's variables on a point of a family at the limit without a bed, whose spectrum is the limit's own.
+_OWN_LIMIT = {"growth_rate_offsets": np.nan, "frequency_offsets": np.nan, "limit_error": 0.0, "limit_known": 1}
+
+
+def _with_limit_variables(per_point: list[xr.Dataset]) -> list[xr.Dataset]:
+    """The limit's variables on the points of a family that have none (fully collisional points: no offsets, an
+    error of 0), where another point has them (a bed at the limit)."""
+    having = [d for d in per_point if "limit_error" in d]
+    if not having or len(having) == len(per_point):
+        return per_point
+    like = having[0]
+    return [d if "limit_error" in d else d.assign({v: xr.full_like(like[v], x) for v, x in _OWN_LIMIT.items()})
+            for d in per_point]  # fmt: skip
 
 
 def _annotate(ds: xr.Dataset) -> xr.Dataset:
@@ -363,9 +422,12 @@ def stability(
     if method != "dense":
         raise ValueError(f"method = {method!r} must be 'dense' (or None)")
     t0 = time.perf_counter()
-    steadies = [steady_of(ds)] if kind == KIND_SOLVE else steady_points(ds, progress=progress)
+    if kind == KIND_SOLVE:  # (a bed at the offset's limit: its spectrum extrapolated, stability/limit.py)
+        steadies = [steady_of(ds, extrapolates_the_limit=True)]
+    else:
+        steadies = steady_points(ds, progress=progress, extrapolates_the_limit=True)
     results = _run(steadies, (ks, n, parities, modes, functions, check), progress and kind == KIND_TRACE)
-    per_point = [xr.Dataset(_variables(r, ks, modes, functions, check)) for r in results]
+    per_point = _with_limit_variables([xr.Dataset(_variables(r, ks, modes, functions, check)) for r in results])
     out = per_point[0] if kind == KIND_SOLVE else xr.concat(per_point, dim="point")
     out = out.assign_coords(k=ks, mode=np.arange(modes), lead=np.arange(functions), y=results[0]["y"])
     if check:
@@ -379,6 +441,12 @@ def stability(
         for name in ("p", "Q", "nu_bar", "h2"):
             out[name] = ("point", np.array([getattr(s_, name) for s_ in steadies]))
         out["branch"] = ("point", np.array([s_.branch for s_ in steadies]))
+    if "limit_error" in out:
+        out = out.assign_coords(limit_offset=np.array(LIMIT_FACTORS))
+        attrs["limit_spectrum"] = LIMIT_SPECTRUM
+        attrs["limit_offsets"] = ",".join(
+            "/".join(f"{e:.6g}" for e in r["limit_offsets"]) if "limit_offsets" in r else "-" for r in results
+        )
     if check:
         attrs["resolution_difference_max"] = float(np.nanmax(out["resolution_difference"].values))
         attrs["converged"] = int(bool(np.all(out["converged"].values == 1)))

@@ -160,14 +160,13 @@ def _refuse(where: str, failures: list[str]) -> None:
 
 
 def refuse_the_limit(steady: Steady, where: str) -> None:
-    """A bed at the limit of the interface offset (eps_i = 0) has no spectrum here (ValueError, docs/stability.md)."""
+    """A bed at the offset's limit (eps_i = 0): ValueError for an analysis that needs the state itself. Its
+    collocation is not resolved next to the singular line of (3.11) (docs/stability.md); `ektdae.stability`
+    extrapolates the spectrum from fixed offsets instead (stability/limit.py)."""
     if steady.has_bed and steady.params.eps_i == 0:
-        # the limit surface sits next to the singular line of (3.11): the layer where the state leaves it (sr^2 ~
-        # y - y0, h2 - y0 ~ 6e-8 at R = 14, Q = 150) is not resolved by the collocation (a spurious real eigenvalue
-        # ~ +1.5e4 and the kinematic wave 0.4 % off dQ/dM at every n tried; docs/stability.md)
         raise ValueError(
-            f"{where} has a bed at the limit of the interface offset (eps_i = 0): its linear stability is not "
-            "available (docs/stability.md); a fully collisional flow's is, and a bed's at eps_i > 0"
+            f"{where} has a bed at the limit of the interface offset (eps_i = 0): this analysis needs a fixed offset "
+            "(Params(eps_i=...)); ektdae.stability extrapolates a bed's spectrum to the limit (docs/stability.md)"
         )
 
 
@@ -185,9 +184,10 @@ def _segments(a) -> tuple[int, int]:
     return int(segments[0]), int(segments[1])
 
 
-def steady_of(ds: xr.Dataset) -> Steady:
+def steady_of(ds: xr.Dataset, extrapolates_the_limit: bool = False) -> Steady:
     """The steady solution held by a solve Dataset, with the labels its re-integration gives; ValueError if it is
-    not one or if a stored value (p, Q, nu_bar, h2, has_bed, a profile, the branch) differs from them."""
+    not one or if a stored value (p, Q, nu_bar, h2, has_bed, a profile, the branch) differs from them, or if it is
+    a bed at the offset's limit and the caller does not extrapolate the limit (`refuse_the_limit`)."""
     if not isinstance(ds, xr.Dataset):
         raise ValueError(f"ds must be an xarray.Dataset from ektdae.solve or ektdae.trace, not {type(ds).__name__}")
     a = ds.attrs
@@ -219,7 +219,8 @@ def steady_of(ds: xr.Dataset) -> Steady:
         branch, found = _solve_branch(steady, stored.branch)
         failures += found
     _refuse("ds", failures)
-    refuse_the_limit(steady, "ds")
+    if not extrapolates_the_limit:
+        refuse_the_limit(steady, "ds")
     return replace(steady, branch=branch)
 
 
@@ -269,7 +270,7 @@ def _point(pt: xr.Dataset, i: int, prm: Params, R: float, segments, tol: Toleran
 NAMED_POINTS = 6
 
 
-def steady_points(tr: xr.Dataset, progress: bool = False) -> list[Steady]:
+def steady_points(tr: xr.Dataset, progress: bool = False, extrapolates_the_limit: bool = False) -> list[Steady]:
     """The steady solutions of a trace Dataset, point by point (it keeps each point's shooting unknowns), each
     with what its re-integration gives; ValueError naming every point whose stored p, Q, nu_bar, h2, has_bed,
     profiles or branch label differ from it. progress: a bar on stderr when it is a terminal."""
@@ -295,5 +296,6 @@ def steady_points(tr: xr.Dataset, progress: bool = False) -> list[Steady]:
         problems = [*problems[:NAMED_POINTS], f"and {len(problems) - NAMED_POINTS} more"]
     _refuse("the trace", problems)
     for i, steady in enumerate(out):
-        refuse_the_limit(steady, f"the trace's point {i}")
+        if not extrapolates_the_limit:
+            refuse_the_limit(steady, f"the trace's point {i}")
     return out

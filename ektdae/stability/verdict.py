@@ -38,14 +38,20 @@ def verdict(growth_rate: float, uncertainty: float = 0.0) -> str:
     return "neutral" if growth_rate >= -tol else "stable"
 
 
-def verdict_at_k(growth: np.ndarray, difference: np.ndarray | None = None, sigma: np.ndarray | None = None) -> str:
+def verdict_at_k(
+    growth: np.ndarray,
+    difference: np.ndarray | None = None,
+    sigma: np.ndarray | None = None,
+    ok: np.ndarray | None = None,
+) -> str:
     """The verdict at one wavenumber from its modes' growth rates, least stable first (both parities merged), and
-    the convergence estimate of the first len(difference) of them (None: not checked); module docstring."""
+    the convergence estimate of the first len(difference) of them (None: not checked); module docstring.
+    ok: where those modes are settled, if not by `resolved` (a bed at the offset's limit: `limit.known` too)."""
     growth = np.asarray(growth, float)
     if difference is None or not len(difference):
         return verdict(float(growth[0]) if len(growth) else np.nan)
     difference = np.asarray(difference, float)
-    ok = resolved(difference, sigma)
+    ok = resolved(difference, sigma) if ok is None else np.asarray(ok, bool)
     checked = [verdict(float(g), float(d)) for g, d in zip(growth, difference, strict=False)]
     if any(v == "unstable" and good for v, good in zip(checked, ok, strict=False)):
         return "unstable"

@@ -55,7 +55,7 @@ INSIDE: dict[str, list[tuple[str, ...]]] = {
     "stability": [
         ("spectral", "verdict"),
         ("plot", "steady"),
-        ("base",),
+        ("base", "limit"),
         ("operator",),
         ("polynomial",),
         ("spectrum",),

@@ -178,6 +178,14 @@ def test_a_family_at_the_limit_has_its_fold_and_onset():
     assert float(lim.p_onset) > float(std.p_onset)
     bed = lim.has_bed.values.astype(bool)
     assert bed.any() and np.all(np.isfinite(lim.interface_offset.values[bed]))
+    # the family's spectrum at the limit: the last point without a bed as it is, the first with one extrapolated
+    first = int(np.argmax(bed))
+    st = ektdae.stability(lim.isel(point=[first - 1, first]), k=[0.0], parity="symmetric", modes=2, functions=0,
+                          check=False)  # fmt: skip
+    own, extrapolated = st.attrs["limit_offsets"].split(",")
+    assert own == "-" and len(extrapolated.split("/")) == 3
+    assert np.all(np.abs(st.growth_rate.values[:, 0, 0]) < 1e-8)  # the mass mode at both
+    assert st.limit_known.values[:, 0, 0].tolist() == [1, 1]
 
 
 @pytest.mark.parametrize(
@@ -191,12 +199,6 @@ def test_a_family_at_the_limit_has_its_fold_and_onset():
 def test_bad_offsets_are_refused(kwargs, match):
     with pytest.raises(ValueError, match=match):
         Params(**kwargs)
-
-
-def test_stability_of_a_bed_at_the_limit_is_refused_with_its_reason():
-    ds = ektdae.solve(14, Q=150, params=Params(eps_i=0.0))
-    with pytest.raises(ValueError, match="limit of the interface offset"):
-        ektdae.stability(ds, k=[0.0], check=False)
 
 
 def test_an_offset_below_the_floor_is_refused_naming_the_floor():

@@ -1,0 +1,104 @@
+"""The spectrum at the offset's limit, eps_i = 0 (docs/stability.md, "At the offset's limit"; stability/limit.py).
+
+A bed's spectrum at the limit is extrapolated from three fixed offsets at the limit's p; a fully collisional flow
+at the limit is analysed as any other. The checks:
+
+* the mass mode is neutral at k = 0 and the kinematic wave travels at dQ/dM of the limit's family, on both
+  branches. dQ/dM comes from two limit solves at p (1 +- 1e-4): the limit's own interface conditions, not the
+  fixed-offset states the spectrum is extrapolated from, and not the operator;
+* the long waves' eigenvalues follow the offset linearly to leading order (the extrapolation's premise), and the
+  eigenvalue at a fourth, nearer offset (1.02 times the limit's, solved and analysed on its own at n = 48) lies
+  within the estimate;
+* the short-wave mode of the high branch, which moves ever faster towards the limit, is not known there, and the
+  verdict at its k says "unresolved"; the mutant (every extrapolation taken as known) calls it unstable.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import ektdae
+from ektdae import Params
+from ektdae.stability import limit
+
+R, Q = 14.0, 150.0
+KS = [0.0, 1e-6, 1e-3, 1e-2, 0.1]
+
+
+def _dQ_dM(ds) -> float:
+    """dQ/dM (M = -s(R) = R nu_bar, the mass per unit length) from two limit solves at p (1 +- 1e-4)."""
+    p, prm = float(ds.p), Params(eps_i=0.0)
+    a, b = (ektdae.solve(R, p=p * (1 + h), params=prm, guess=ds) for h in (1e-4, -1e-4))
+    return (float(a.Q) - float(b.Q)) / (float(b.s[-1]) - float(a.s[-1]))
+
+
+@pytest.fixture(scope="module")
+def at_limit():
+    out = {}
+    for branch in ("high", "low"):
+        ds = ektdae.solve(R, Q=Q, branch=branch, params=Params(eps_i=0.0))
+        st = ektdae.stability(ds, k=KS, parity="symmetric", modes=5, functions=0, check=True)
+        out[branch] = (ds, st)
+    return out
+
+
+@pytest.mark.parametrize("branch", ["high", "low"])
+def test_the_mass_mode_and_the_kinematic_wave_hold_at_the_limit(at_limit, branch):
+    ds, st = at_limit[branch]
+    assert st.attrs["param_eps_i"] == 0.0
+    assert bool(int(ds.has_bed)) == (branch == "high")
+    assert ("limit_spectrum" in st.attrs) == (branch == "high")  # only a bed is extrapolated
+    at0 = st.sel(k=0.0)
+    assert abs(float(at0.growth_rate[0])) < 1e-8 and abs(float(at0.frequency[0])) < 1e-8
+    assert int(at0.resolved[0]) == 1
+    # (the high branch's verdict at k = 0 is "unresolved" at every offset, the default's too: its bed's cluster
+    # of modes near -1.7 differs between n and 1.5 n by ~1e-6 relative)
+    assert str(at0.verdict.values) == ("neutral" if branch == "low" else "unresolved")
+    k = 1e-6
+    c = st.phase_speed.sel(k=k).values
+    wave = int(np.nanargmin(np.abs(c - _dQ_dM(ds))))
+    assert c[wave] == pytest.approx(_dQ_dM(ds), rel=1e-4)
+    if branch == "high":
+        assert int(st.limit_known.sel(k=k)[wave]) == 1 and int(st.limit_known.sel(k=0.0)[0]) == 1
+        assert math.isclose(float(ds.interface_offset) * limit.LIMIT_FACTORS[0],
+                            float(st.attrs["limit_offsets"].split("/")[0]), rel_tol=1e-5)  # fmt: skip
+
+
+def test_the_long_waves_follow_the_offset_linearly_and_a_nearer_offset_agrees(at_limit):
+    ds, st = at_limit["high"]
+    f = np.array(limit.LIMIT_FACTORS)
+    for k in (1e-3, 1e-2):
+        g = st.growth_rate_offsets.sel(k=k).values[0]  # the least stable mode at the three offsets
+        slope = (g[1] - g[0]) / (f[1] - f[0])
+        correction, off_line = abs((f[0] - 1.0) * slope), abs(g[2] - g[0] - (f[2] - f[0]) * slope)
+        assert off_line < correction, (k, g)  # the linear term dominates (measured: 0.3 and 0.1 of it)
+        assert int(st.limit_known.sel(k=k)[0]) == 1
+    nearer = ektdae.solve(R, p=float(ds.p), params=Params(eps_i=1.02 * float(ds.interface_offset)), guess=ds)
+    own = ektdae.stability(nearer, k=[1e-3, 1e-2], n=48, parity="symmetric", modes=1, functions=0, check=False)
+    for k in (1e-3, 1e-2):
+        g_lim, err = float(st.growth_rate.sel(k=k)[0]), float(st.limit_error.sel(k=k)[0])
+        g_near, g_own = float(st.growth_rate_offsets.sel(k=k)[0, 0]), float(own.growth_rate.sel(k=k)[0])
+        # within the estimate; not always nearer the limit than the nearest state: at k = 1e-3 the growth rate
+        # turns back by 1e-6 between 1.05 and 1.02 times the offset (docs/stability.md)
+        assert abs(g_own - g_lim) <= err, (k, g_own, g_lim, err, g_near)
+
+
+def test_the_offset_dependent_short_wave_is_not_known_at_the_limit(at_limit, monkeypatch):
+    ds, st = at_limit["high"]
+    top = st.sel(k=0.1)
+    g = top.growth_rate_offsets.values[0]
+    assert g[0] < g[1] < g[2] and g[0] > 0  # growing at each offset, less so towards the limit
+    assert int(top.limit_known[0]) == 0 and str(top.verdict.values) == "unresolved"
+    # the mutant: every extrapolated eigenvalue known; the verdict then calls the mode unstable at the limit
+    monkeypatch.setattr(limit, "LIMIT_RTOL", math.inf)
+    mutant = ektdae.stability(ds, k=[0.1], parity="symmetric", modes=5, functions=0, check=False)
+    assert str(mutant.verdict.sel(k=0.1).values) == "unstable"
+
+
+def test_other_analyses_refuse_a_bed_at_the_limit(at_limit):
+    ds, _ = at_limit["high"]
+    with pytest.raises(ValueError, match="limit of the interface offset"):
+        ektdae.absolute_instability(ds, k=[0.0, 0.1])

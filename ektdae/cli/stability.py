@@ -96,13 +96,16 @@ def leading_table(st: xr.Dataset) -> str:
     """The least stable mode per k of a stability Dataset of one steady solution, the difference of its
     eigenvalue between n and 1.5 n, and the verdict (unresolved where n and 1.5 n disagree)."""
     words = verdicts(st)
-    lines = [f"{'k':>9} {'growth rate':>13} {'phase speed':>12} {'parity':>13} {'n vs 1.5 n':>10}  verdict"]
+    limit = "limit_error" in st  # a bed at the offset's limit: the extrapolation's estimate (stability/limit.py)
+    lines = [f"{'k':>9} {'growth rate':>13} {'phase speed':>12} {'parity':>13} {'n vs 1.5 n':>10}"
+             + (f" {'limit est.':>10}" if limit else "") + "  verdict"]  # fmt: skip
     for ik, k in enumerate(st["k"].values):
         g = float(st["growth_rate"].values[ik, 0])
         c = float(st["phase_speed"].values[ik, 0])
         par = str(st["parity"].values[ik, 0])
         speed = "-" if not np.isfinite(c) else f"{c:.6g}"
-        lines.append(f"{k:9.3g} {g:13.6g} {speed:>12} {par:>13} {_difference(st, ik):>10}  {words[ik]}")
+        est = f" {float(st['limit_error'].values[ik, 0]):10.2g}" if limit else ""
+        lines.append(f"{k:9.3g} {g:13.6g} {speed:>12} {par:>13} {_difference(st, ik):>10}{est}  {words[ik]}")
     return "\n".join(lines)
 
 
@@ -143,6 +146,9 @@ def summary(st: xr.Dataset) -> str:
         head += f"{float(a.get('resolution_difference_max', np.nan)):.2g})"
     else:
         head += ", no convergence estimate (--no-check)"
+    if "limit_spectrum" in a:
+        head += (f"\nat the offset's limit: extrapolated from the offsets {a.get('limit_offsets')} (docs/stability.md; "
+                 "a verdict needs its modes' estimate within 1e-3)")  # fmt: skip
     return head + "\n" + leading_table(st)
 
 

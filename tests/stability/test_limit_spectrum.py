@@ -98,6 +98,14 @@ def test_the_offset_dependent_short_wave_is_not_known_at_the_limit(at_limit, mon
     assert str(mutant.verdict.sel(k=0.1).values) == "unstable"
 
 
+def test_the_command_line_says_it_is_the_limit_and_its_estimate(at_limit):
+    from ektdae.cli.stability import summary
+
+    text = summary(at_limit["high"][1])
+    assert "at the offset's limit: extrapolated from the offsets" in text and "limit est." in text
+    assert "limit est." not in summary(at_limit["low"][1])
+
+
 def test_other_analyses_refuse_a_bed_at_the_limit(at_limit):
     ds, _ = at_limit["high"]
     with pytest.raises(ValueError, match="limit of the interface offset"):

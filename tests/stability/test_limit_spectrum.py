@@ -110,3 +110,15 @@ def test_other_analyses_refuse_a_bed_at_the_limit(at_limit):
     ds, _ = at_limit["high"]
     with pytest.raises(ValueError, match="limit of the interface offset"):
         ektdae.absolute_instability(ds, k=[0.0, 0.1])
+
+
+def test_the_estimate_covers_a_sequence_that_curves():
+    """The estimate on made-up sequences: exact on a line (its correction), and at least the true error where the
+    eigenvalue curves (then the third state's distance from the line), where the correction alone is not."""
+    d = np.array(limit.LIMIT_FACTORS) - 1.0
+    value, error = limit.extrapolated(0.2 + 0.01 * d)
+    assert value == pytest.approx(0.2, abs=1e-15) and error == pytest.approx(0.01 * d[0])
+    curved = 0.2 + 0.15 * d - 0.5 * d**2  # flat between the first two states, so the line's correction is ~0
+    value, error = limit.extrapolated(curved)
+    correction = abs(value - curved[0])
+    assert error >= abs(value - 0.2) > correction

@@ -14,15 +14,16 @@ TEST_THREADS := OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
 
 .PHONY: run test generate check main lint bench docs clean regime
 
-# the installed modules are byte-compiled on every core afterwards, not by pip one at a time (the venv in 53 s on
-# 2 cores, where pip's install step alone took 63 s with its own compile; the compile is needed where
-# PYTHONDONTWRITEBYTECODE is set); pip also ignores a module that does not compile, so compileall's status is not
-# checked
+# uv (from PyPI, into the venv) installs the project and its dependencies and byte-compiles them on every core:
+# the venv in 27 s on 2 cores, where pip took 53 s (docs/performance.md); the compile is needed where
+# PYTHONDONTWRITEBYTECODE is set. Where uv cannot be installed, pip does the same.
 $(STAMP): pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet --no-compile -e ".[test]"
-	-$(PY) -m compileall -q -j 0 "$$($(PY) -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')" > /dev/null
+	if $(PY) -m pip install --quiet --disable-pip-version-check uv; then \
+	  $(VENV)/bin/uv pip install --quiet --python $(PY) --compile-bytecode -e ".[test]"; \
+	else \
+	  echo "uv is not available: installing with pip" >&2; $(PY) -m pip install --quiet -e ".[test]"; \
+	fi
 	touch $(STAMP)
 
 run: $(STAMP)

@@ -41,10 +41,16 @@ MAP_MODES = 4
 MAP_CHUNK = 4
 #: Wavenumbers of the eigenfunction figure.
 K_MODES = (1e-3, 0.1)
+#: Wavenumbers of the high branch at the offset's limit in the REPORT table (its spectrum extrapolated from three
+#: fixed offsets: docs/stability.md, "At the offset's limit").
+K_LIMIT = (0.0, 1e-3, 1e-2, 0.1)
 
 LOW, HIGH = solve_run(14, 150, "low"), solve_run(14, 150, "high")
+HIGH_LIMIT = solve_run(14, 150, "high", eps_i=0.0)
 FAMILY = trace_run(12.0)
 BRANCHES = (("low", LOW), ("high", HIGH))
+#: The label of the limit's spectrum on `results.stability` and in the REPORT table.
+AT_LIMIT = "high at eps_i -> 0"
 
 
 def _settings_tag(*settings: object) -> str:
@@ -63,6 +69,13 @@ def _discretisation() -> str:
 
 def _branch_key(run) -> str:
     return f"stability_{run.name}_{_settings_tag(K_LINE, 'dense', True, _discretisation())}"
+
+
+def _limit_key() -> str:
+    from ..stability.limit import LIMIT_FACTORS, LIMIT_RTOL
+
+    tag = _settings_tag(K_LIMIT, "dense", True, _discretisation(), LIMIT_FACTORS, LIMIT_RTOL)
+    return f"stability_{HIGH_LIMIT.name}_{tag}"
 
 
 def compute_stability(
@@ -86,6 +99,11 @@ def _jobs(names: list[str], results: Results):
                 kw = {"base": ds, "k": K_LINE, "method": "dense", "check": True}
                 model = {"model_hash": ds.attrs["model_hash"]}  # the base state's: a spectrum of another is stale
                 jobs.append(Job(_branch_key(run), compute_stability, kw, label=f"stability {label}", fingerprint=model))
+        lim = results.get(HIGH_LIMIT)
+        if lim is not None:
+            kw = {"base": lim, "k": K_LIMIT, "method": "dense", "check": True, "functions": 0}
+            model = {"model_hash": lim.attrs["model_hash"]}
+            jobs.append(Job(_limit_key(), compute_stability, kw, label=f"stability {AT_LIMIT}", fingerprint=model))
     tr = results.get(FAMILY) if "stability-map" in names else None
     if tr is not None:
         keep = np.unique(np.r_[np.arange(0, tr.sizes["point"], MAP_STRIDE), tr.sizes["point"] - 1])
@@ -119,6 +137,9 @@ def compute_all(names: list[str], results: Results, store, jobs: int | None, pro
         o = outcomes.get(_branch_key(run))
         if o is not None and o.ok:
             results.stability[label] = o.ds
+    o = outcomes.get(_limit_key())
+    if o is not None and o.ok:
+        results.stability[AT_LIMIT] = o.ds
     parts = [outcomes[j.key].ds for j in todo if j.key.startswith("stability_trace") and outcomes[j.key].ok]
     if parts and len(parts) == sum(j.key.startswith("stability_trace") for j in todo):
         results.stability["map"] = xr.concat(parts, dim="point", join="exact")  # one k grid: never padded
@@ -189,17 +210,22 @@ def _modes_figure(results: Results):
 
 
 STABILITY_FIGURES = {
-    "stability": Figure("leading growth rate against k, R = 14, Q = 150, both branches", (LOW, HIGH), _growth_figure),
+    "stability": Figure("leading growth rate against k, R = 14, Q = 150, both branches", (LOW, HIGH, HIGH_LIMIT),
+                        _growth_figure),  # (HIGH_LIMIT: for the REPORT table)
     "stability-map": Figure("leading growth rate over the R = 12 family", (FAMILY,), _map_figure),
     "stability-modes": Figure("leading eigenfunctions, R = 14, Q = 150", (LOW, HIGH), _modes_figure),
 }
 
 
 def stability_section(results: Results) -> list[str]:
-    """REPORT.md: the least stable mode at K_TABLE for each of the two solutions, and whether it is stable."""
-    got = [(label, getattr(results, "stability", {}).get(label)) for label, _ in BRANCHES]
-    if all(st is None for _, st in got):
+    """REPORT.md: the least stable mode at K_TABLE for each of the two solutions, and whether it is stable; the
+    high branch at the offset's limit (K_LIMIT), with the extrapolation's estimate, where it was computed."""
+    spectra = getattr(results, "stability", {})
+    got = [(label, spectra.get(label), K_TABLE) for label, _ in BRANCHES]
+    if all(st is None for _, st, _ in got):
         return []
+    if spectra.get(AT_LIMIT) is not None:
+        got.append((AT_LIMIT, spectra[AT_LIMIT], K_LIMIT))
     L = ["", "## Linear stability at R = 14, Q = 150 (issue 17; docs/stability.md)", ""]
     L += [
         "The least stable mode (both parities) of each steady solution, from `ektdae.stability` (dense "
@@ -208,21 +234,29 @@ def stability_section(results: Results) -> list[str]:
         "| branch | k | growth rate | phase speed | parity | stable | converged |",
         "|---|---|---|---|---|---|---|",
     ]
-    for label, st in got:
+    for label, st, ks in got:
         if st is None:
             L.append(f"| {label} | failed | | | | | |")
             continue
         head = f"{label} (p = {float(st.attrs['p']):.4g}, {'bed' if float(st.attrs.get('h2', 0)) > 0 else 'no bed'})"
-        for k in K_TABLE:
+        for k in ks:
             ik = int(np.argmin(np.abs(st["k"].values - k)))
             g = float(st.growth_rate[ik, 0])
             c = float(st.phase_speed[ik, 0])
             diff = float(st["resolution_difference"].values[ik, 0]) if "resolution_difference" in st else 0.0
             conv = "yes" if "converged" not in st or int(st["converged"].values[ik]) else f"no ({diff:.1g})"
+            if "limit_error" in st:  # the extrapolation's estimate of the least stable mode (stability/limit.py)
+                known = "known" if int(st["limit_known"].values[ik, 0]) else "not known"
+                conv += f"; limit est. {float(st['limit_error'].values[ik, 0]):.2g} ({known})"
             speed = "-" if not np.isfinite(c) else f"{c:.5g}"
             said = str(st["verdict"].values[ik]) if "verdict" in st else verdict(g, diff)  # (older files: from g)
             L.append(f"| {head} | {k:g} | {g:.6g} | {speed} | {st.parity.values[ik, 0]} | "
                      f"{stable_word(said)} | {conv} |")  # fmt: skip
+    if len(got) > len(BRANCHES):
+        L += ["", f"'{AT_LIMIT}': the high branch at the limit of the interface offset, its spectrum extrapolated "
+              f"from the offsets {spectra[AT_LIMIT].attrs.get('limit_offsets')} at the limit's p (docs/stability.md, "
+              "\"At the offset's limit\"); 'limit est.' is the extrapolation's error estimate of the least stable "
+              "mode, known where it is within 1e-3 of it, and a verdict needs its modes known."]  # fmt: skip
     return L
 
 

@@ -120,3 +120,23 @@ def test_the_report_says_unresolved_where_the_spectrum_does(results):
     rows = [ln.split("|")[1:-1] for ln in sf.stability_section(results) if ln.startswith("| low")]
     stable = {float(r[1]): r[5].strip() for r in rows}
     assert stable[1.0] == "unresolved" and stable[0.01] == "yes"
+
+
+def test_the_report_shows_the_high_branch_at_the_limit_with_its_estimate(results):
+    """The limit's spectrum (an extrapolation: stability/limit.py) gets its own rows with the estimate of its least
+    stable mode and whether it is known; its job is keyed on the extrapolation's settings too."""
+    assert not any(sf.AT_LIMIT in ln for ln in sf.stability_section(results))
+    st = _spectrum(19.7, 1.30, 0.02)
+    error = np.where(K[:, None] == 0.1, 0.5, 1e-6) * np.ones(st.sizes["mode"])
+    st = st.assign(limit_error=(("k", "mode"), error), limit_known=(("k", "mode"), (error < 1e-3).astype(np.int8)),
+                   verdict=("k", np.where(K == 0.1, "unresolved", "unstable")))  # fmt: skip
+    st.attrs["limit_offsets"] = "4.2e-07/4.6e-07/5.3e-07"
+    results.stability[sf.AT_LIMIT] = st
+    lines = sf.stability_section(results)
+    rows = {float(r[1]): r for r in (ln.split("|")[1:-1] for ln in lines if ln.startswith(f"| {sf.AT_LIMIT}"))}
+    assert sorted(rows) == sorted(sf.K_LIMIT)
+    assert "limit est. 0.5 (not known)" in rows[0.1][6] and rows[0.1][5].strip() == "unresolved"
+    assert "limit est. 1e-06 (known)" in rows[0.01][6]
+    assert any("4.2e-07/4.6e-07/5.3e-07" in ln for ln in lines)
+    lim = Results({sf.HIGH_LIMIT: xr.Dataset(attrs={"model_hash": "0123456789abcdef"})})
+    assert [j.key for j in sf._jobs(["stability"], lim)] == [sf._limit_key()]

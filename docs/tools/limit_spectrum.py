@@ -1,6 +1,7 @@
 """Print the measurements of docs/stability.md, "At the offset's limit": the spectrum that `ektdae.stability`
 extrapolates to eps_i = 0 for the bed of R = 14, Q = 150 (high branch, n = 32), the short-wave mode at offsets
-nearer the limit, and dQ/dM of the limit's family (not a test; about a minute).
+nearer the limit, the open-flow analysis at two fixed offsets and dQ/dM of the limit's family (not a test; about
+four minutes).
 
     .venv/bin/python docs/tools/limit_spectrum.py
 """
@@ -37,6 +38,12 @@ def main() -> None:
                  for k in (1e-3, 1e-2, 0.1)}  # fmt: skip
         print(f"offset {factor:g} x the limit's (n = 48): least stable growth rate",
               ", ".join(f"{float(r.growth_rate.values[0, 0]):.7g} at k = {k:g}" for k, r in rates.items()))
+    for factor in (1.4, 1.1):  # the open-flow analysis near the limit (about 80 s each)
+        fixed = ektdae.solve(R, p=p, params=ektdae.Params(eps_i=factor * offset), guess=limit)
+        a = ektdae.absolute_instability(fixed)
+        print(f"offset {factor:g} x the limit's: absolute_instability regime {str(a.regime.values)!r}, k0 "
+              f"{complex(a.k0.values):.5g}, largest temporal growth {float(a.max_growth_rate):.4g} at k = "
+              f"{complex(a.k_max_growth.values).real:.4g}")  # fmt: skip
     default = ektdae.stability(ektdae.solve(R, Q=Q, branch="high"), k=[0.0], parity="antisymmetric", modes=1,
                                functions=0, check=False)  # fmt: skip
     sigma = complex(default.growth_rate.values[0, 0], default.frequency.values[0, 0])

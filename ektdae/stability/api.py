@@ -11,8 +11,8 @@ import xarray as xr
 
 from ..progress import bar
 from ..results.dataset import KIND_SOLVE, KIND_TRACE, annotate, base_attrs, clean_attrs, param_attrs
+from . import limit
 from .base import DEGREE_LADDER, MIN_DEGREE, SMOOTH_TOL, BaseState, base_state
-from .limit import LIMIT_FACTORS, at_limit, extrapolated, known, near_limit
 from .operator import FIELDS, PARITIES
 from .polynomial import OperatorPolynomial
 from .spectrum import INVERSE_ITERATIONS, dense_modes, eigenfunctions, mass_content, one_blas_thread, with_vectors
@@ -202,8 +202,8 @@ def _analyse(steady: Steady, ks, n, parities, modes, lead, check) -> dict:
 def _analysed(steady: Steady, ks, n, parities, modes, lead, check) -> dict:
     t0 = time.perf_counter()
     others, offsets = [], None
-    if at_limit(steady):  # a bed at the offset's limit: fixed offsets, extrapolated (stability/limit.py)
-        steady, *others = (near_limit(steady, f) for f in LIMIT_FACTORS)
+    if limit.at_limit(steady):  # a bed at the offset's limit: fixed offsets, extrapolated (stability/limit.py)
+        steady, *others = limit.near_states(steady)
         offsets = [s_.params.eps_i for s_ in (steady, *others)]
         others = [base_state(o, n) for o in others]
     base = base_state(steady, n)
@@ -231,8 +231,8 @@ def _variables(result: dict, ks: np.ndarray, modes: int, lead: int, check: bool)
     limit_ok = None
     if "others" in rows[0]:  # a bed at the offset's limit: extrapolated from fixed offsets (stability/limit.py)
         both = np.stack([at_state, *np.array([r["others"] for r in rows]).transpose(1, 0, 2)], axis=-1)
-        sig, error = extrapolated(both)
-        limit_ok = known(error, sig)
+        sig, error = limit.extrapolated(both)
+        limit_ok = limit.known(error, sig)
         limit_data = {
             "growth_rate_offsets": (("k", "mode", "limit_offset"), both.real),
             "frequency_offsets": (("k", "mode", "limit_offset"), both.imag),
@@ -278,7 +278,7 @@ def _variables(result: dict, ks: np.ndarray, modes: int, lead: int, check: bool)
 #: attrs["limit_spectrum"] of a spectrum with a bed at the offset's limit (eps_i = 0).
 LIMIT_SPECTRUM = (
     f"extrapolated linearly in the offset to its limit from the states at the limit's p with offsets "
-    f"{LIMIT_FACTORS} times the limit surface's (attrs limit_offsets; stability/limit.py): growth_rate and "
+    f"{limit.LIMIT_FACTORS} times the limit surface's (attrs limit_offsets; stability/limit.py): growth_rate and "
     "frequency at the limit, limit_error its estimate, limit_known where that is at most 1e-3 relative; "
     "eigenfunctions, mass content, the convergence estimate and the mode order are those of the nearest state"
 )
@@ -442,7 +442,7 @@ def stability(
             out[name] = ("point", np.array([getattr(s_, name) for s_ in steadies]))
         out["branch"] = ("point", np.array([s_.branch for s_ in steadies]))
     if "limit_error" in out:
-        out = out.assign_coords(limit_offset=np.array(LIMIT_FACTORS))
+        out = out.assign_coords(limit_offset=np.array(limit.LIMIT_FACTORS))
         attrs["limit_spectrum"] = LIMIT_SPECTRUM
         attrs["limit_offsets"] = ",".join(
             "/".join(f"{e:.6g}" for e in r["limit_offsets"]) if "limit_offsets" in r else "-" for r in results

@@ -63,6 +63,11 @@ def near_limit(steady: Steady, factor: float) -> Steady:
     return replace(steady, params=params, X=nr.X, Q=float(ev.Q), nu_bar=nu_bar, h2=h2, tangent=None)
 
 
+def near_states(steady: Steady) -> list[Steady]:
+    """The states at the limit's p at the LIMIT_FACTORS offsets, nearest first (`near_limit`)."""
+    return [near_limit(steady, f) for f in LIMIT_FACTORS]
+
+
 def extrapolated(sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(sigma at the limit, its error estimate) from the eigenvalues at the LIMIT_FACTORS offsets (last axis).
 

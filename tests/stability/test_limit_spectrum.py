@@ -122,3 +122,11 @@ def test_the_estimate_covers_a_sequence_that_curves():
     value, error = limit.extrapolated(curved)
     correction = abs(value - curved[0])
     assert error >= abs(value - 0.2) > correction
+
+
+def test_a_state_of_the_extrapolation_that_does_not_solve_is_a_clear_error(at_limit, monkeypatch):
+    """Below the limit's own offset there is no steady state (docs/model.md): the spectrum says which state failed."""
+    ds, _ = at_limit["high"]
+    monkeypatch.setattr(limit, "LIMIT_FACTORS", (0.5, 1.2, 1.4))
+    with pytest.raises(ektdae.SolveError, match="0.5 times the limit's offset"):
+        ektdae.stability(ds, k=[0.0], parity="symmetric", modes=2, functions=0, check=False)

@@ -130,3 +130,26 @@ def test_a_state_of_the_extrapolation_that_does_not_solve_is_a_clear_error(at_li
     monkeypatch.setattr(limit, "LIMIT_FACTORS", (0.5, 1.2, 1.4))
     with pytest.raises(ektdae.SolveError, match="0.5 times the limit's offset"):
         ektdae.stability(ds, k=[0.0], parity="symmetric", modes=2, functions=0, check=False)
+
+
+@pytest.mark.parametrize("model", ["kt"])
+def test_closure_variants_at_the_limit_are_right_or_say_unresolved(model):
+    """Another closure (kt's dissipation length): the mass mode and the kinematic wave at the limit either hold (to
+    1e-8 and to 1e-4 of dQ/dM) or the verdict at their k is "unresolved", never a confident wrong answer. kt's
+    states next to the line are not resolved at n = 32 (its wave is 1e-3 off dQ/dM, and n against 1.5 n differs by
+    4e-2 at k = 0); Torquato's g0 holds both (measured, 30 s: not in the suite)."""
+    prm = Params(eps_i=0.0, model=model)
+    ds = ektdae.solve(R, Q=Q, branch="high", params=prm)
+    assert int(ds.has_bed) == 1
+    st = ektdae.stability(ds, k=[0.0, 1e-6], parity="symmetric", modes=3, functions=0, check=True)
+    assert "limit_spectrum" in st.attrs
+    p = float(ds.p)
+    a, b = (ektdae.solve(R, p=p * (1 + h), params=prm, guess=ds) for h in (1e-4, -1e-4))
+    dq_dm = (float(a.Q) - float(b.Q)) / (float(b.s[-1]) - float(a.s[-1]))
+    c = st.phase_speed.sel(k=1e-6).values
+    wave = int(np.nanargmin(np.abs(c - dq_dm)))
+    holds = {0.0: abs(float(st.growth_rate.sel(k=0.0)[0])) < 1e-8, 1e-6: abs(c[wave] / dq_dm - 1.0) < 1e-4}
+    said = {k: str(st.verdict.sel(k=k).values) for k in holds}
+    assert all(holds[k] or said[k] == "unresolved" for k in holds), (holds, said, c[wave], dq_dm)
+    if model == "torquato":
+        assert all(holds.values())

@@ -28,9 +28,9 @@ R, Q = 14.0, 150.0
 KS = [0.0, 1e-6, 1e-3, 1e-2, 0.1]
 
 
-def _dQ_dM(ds) -> float:
+def _dQ_dM(ds, prm: Params | None = None) -> float:
     """dQ/dM (M = -s(R) = R nu_bar, the mass per unit length) from two limit solves at p (1 +- 1e-4)."""
-    p, prm = float(ds.p), Params(eps_i=0.0)
+    p, prm = float(ds.p), prm or Params(eps_i=0.0)
     a, b = (ektdae.solve(R, p=p * (1 + h), params=prm, guess=ds) for h in (1e-4, -1e-4))
     return (float(a.Q) - float(b.Q)) / (float(b.s[-1]) - float(a.s[-1]))
 
@@ -59,8 +59,9 @@ def test_the_mass_mode_and_the_kinematic_wave_hold_at_the_limit(at_limit, branch
     assert str(at0.verdict.values) == ("neutral" if branch == "low" else "unresolved")
     k = 1e-6
     c = st.phase_speed.sel(k=k).values
-    wave = int(np.nanargmin(np.abs(c - _dQ_dM(ds))))
-    assert c[wave] == pytest.approx(_dQ_dM(ds), rel=1e-4)
+    dq_dm = _dQ_dM(ds)
+    wave = int(np.nanargmin(np.abs(c - dq_dm)))
+    assert c[wave] == pytest.approx(dq_dm, rel=1e-4)
     if branch == "high":
         assert int(st.limit_known.sel(k=k)[wave]) == 1 and int(st.limit_known.sel(k=0.0)[0]) == 1
         assert math.isclose(float(ds.interface_offset) * limit.LIMIT_FACTORS[0],
@@ -143,9 +144,7 @@ def test_closure_variants_at_the_limit_are_right_or_say_unresolved(model):
     assert int(ds.has_bed) == 1
     st = ektdae.stability(ds, k=[0.0, 1e-6], parity="symmetric", modes=3, functions=0, check=True)
     assert "limit_spectrum" in st.attrs
-    p = float(ds.p)
-    a, b = (ektdae.solve(R, p=p * (1 + h), params=prm, guess=ds) for h in (1e-4, -1e-4))
-    dq_dm = (float(a.Q) - float(b.Q)) / (float(b.s[-1]) - float(a.s[-1]))
+    dq_dm = _dQ_dM(ds, prm)
     c = st.phase_speed.sel(k=1e-6).values
     wave = int(np.nanargmin(np.abs(c - dq_dm)))
     holds = {0.0: abs(float(st.growth_rate.sel(k=0.0)[0])) < 1e-8, 1e-6: abs(c[wave] / dq_dm - 1.0) < 1e-4}

@@ -115,7 +115,7 @@ def main() -> None:
             with plain_pieces():
                 plain = ektdae.stability(fixed, k=[0.1], n=96, parity="symmetric", modes=2, functions=0, check=False)
             print(f"  the plain piece at n = 96: {float(plain.growth_rate.values[0, 0]):.4f}")
-    api_mod.at_limit = lambda steady: False  # the limit state itself, not ektdae.stability's extrapolation
+    api_mod.bed_at_limit = lambda steady: False  # the limit state itself, not ektdae.stability's extrapolation
     for label in ("layer pieces", "plain pieces"):
         with plain_pieces() if label == "plain pieces" else contextlib.nullcontext():
             print(f"limit, {label}, n = 32:", checks(limit, 32))

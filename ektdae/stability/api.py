@@ -16,7 +16,7 @@ from .base import DEGREE_LADDER, MIN_DEGREE, SMOOTH_TOL, BaseState, base_state
 from .operator import FIELDS, PARITIES
 from .polynomial import OperatorPolynomial
 from .spectrum import INVERSE_ITERATIONS, dense_modes, eigenfunctions, mass_content, one_blas_thread, with_vectors
-from .steady import Steady, steady_of, steady_points
+from .steady import Steady, bed_at_limit, steady_of, steady_points
 from .verdict import resolved, verdict_at_k
 
 KIND_STABILITY = "stability"
@@ -202,10 +202,10 @@ def _analyse(steady: Steady, ks, n, parities, modes, lead, check) -> dict:
 def _analysed(steady: Steady, ks, n, parities, modes, lead, check) -> dict:
     t0 = time.perf_counter()
     others, offsets = [], None
-    if limit.at_limit(steady):  # a bed at the offset's limit: fixed offsets, extrapolated (stability/limit.py)
-        steady, *others = limit.near_states(steady)
-        offsets = [s_.params.eps_i for s_ in (steady, *others)]
-        others = [base_state(o, n) for o in others]
+    if bed_at_limit(steady):  # a bed at the offset's limit: fixed offsets, extrapolated (stability/limit.py)
+        steady, *farther = limit.near_states(steady)
+        offsets = [s_.params.eps_i for s_ in (steady, *farther)]
+        others = [base_state(o, n) for o in farther]
     base = base_state(steady, n)
     fine = base_state(steady, int(math.ceil(1.5 * n)), like=base) if check else None
     y = np.linspace(0.0, steady.R, N_Y)
@@ -286,6 +286,24 @@ LIMIT_SPECTRUM = (
 
 #: The limit's variables on a point of a family at the limit without a bed, whose spectrum is the limit's own.
 _OWN_LIMIT = {"growth_rate_offsets": np.nan, "frequency_offsets": np.nan, "limit_error": 0.0, "limit_known": 1}
+
+
+def _steadies(ds: xr.Dataset, kind: str, progress: bool) -> list[Steady]:
+    """The verified steady solutions of a solve or a trace (a bed at the offset's limit kept: its spectrum is
+    extrapolated, stability/limit.py)."""
+    if kind == KIND_SOLVE:
+        return [steady_of(ds, extrapolates_the_limit=True)]
+    return steady_points(ds, progress=progress, extrapolates_the_limit=True)
+
+
+def _limit_labels(out: xr.Dataset, attrs: dict, results: list[dict]) -> xr.Dataset:
+    """A spectrum with a bed at the offset's limit: the offsets' coordinate, and in attrs what was done and the
+    offsets of each point ("-" where a point is its own limit)."""
+    attrs["limit_spectrum"] = LIMIT_SPECTRUM
+    attrs["limit_offsets"] = ",".join(
+        "/".join(f"{e:.6g}" for e in r["limit_offsets"]) if "limit_offsets" in r else "-" for r in results
+    )
+    return out.assign_coords(limit_offset=np.array(limit.LIMIT_FACTORS))
 
 
 def _with_limit_variables(per_point: list[xr.Dataset]) -> list[xr.Dataset]:
@@ -422,10 +440,7 @@ def stability(
     if method != "dense":
         raise ValueError(f"method = {method!r} must be 'dense' (or None)")
     t0 = time.perf_counter()
-    if kind == KIND_SOLVE:  # (a bed at the offset's limit: its spectrum extrapolated, stability/limit.py)
-        steadies = [steady_of(ds, extrapolates_the_limit=True)]
-    else:
-        steadies = steady_points(ds, progress=progress, extrapolates_the_limit=True)
+    steadies = _steadies(ds, kind, progress)
     results = _run(steadies, (ks, n, parities, modes, functions, check), progress and kind == KIND_TRACE)
     per_point = _with_limit_variables([xr.Dataset(_variables(r, ks, modes, functions, check)) for r in results])
     out = per_point[0] if kind == KIND_SOLVE else xr.concat(per_point, dim="point")
@@ -442,11 +457,7 @@ def stability(
             out[name] = ("point", np.array([getattr(s_, name) for s_ in steadies]))
         out["branch"] = ("point", np.array([s_.branch for s_ in steadies]))
     if "limit_error" in out:
-        out = out.assign_coords(limit_offset=np.array(limit.LIMIT_FACTORS))
-        attrs["limit_spectrum"] = LIMIT_SPECTRUM
-        attrs["limit_offsets"] = ",".join(
-            "/".join(f"{e:.6g}" for e in r["limit_offsets"]) if "limit_offsets" in r else "-" for r in results
-        )
+        out = _limit_labels(out, attrs, results)
     if check:
         attrs["resolution_difference_max"] = float(np.nanmax(out["resolution_difference"].values))
         attrs["converged"] = int(bool(np.all(out["converged"].values == 1)))

@@ -34,21 +34,16 @@ LIMIT_RTOL = 1e-3
 LIMIT_ATOL = 1e-8
 
 
-def at_limit(steady: Steady) -> bool:
-    """A bed solved at the offset's limit (eps_i = 0): its spectrum is this module's extrapolation."""
-    return bool(steady.has_bed and steady.params.eps_i == 0)
-
-
 def surface_offset(steady: Steady) -> float:
     """nu_c - nu on the collisional side of the bed surface (the limit surface's own offset)."""
     system = steady.system()
     return float(system.surface(steady.X).offset)
 
 
-def near_limit(steady: Steady, factor: float) -> Steady:
-    """The steady state at the limit's p with the fixed offset `factor` times the limit surface's, by Newton from
-    the limit's unknowns; SolveError where it does not converge."""
-    params = replace(steady.params, eps_i=factor * surface_offset(steady))
+def near_limit(steady: Steady, factor: float, offset: float) -> Steady:
+    """The steady state at the limit's p with the fixed offset `factor` times the limit surface's (`offset`), by
+    Newton from the limit's unknowns; SolveError where it does not converge."""
+    params = replace(steady.params, eps_i=factor * offset)
     prob = problem(steady.R, True, Condition("p", steady.p), steady.segments)
     nr = newton_warm(prob, steady.X, params, steady.tol, steady.scales, n_out=N_OUT)
     if not nr.success:
@@ -65,7 +60,8 @@ def near_limit(steady: Steady, factor: float) -> Steady:
 
 def near_states(steady: Steady) -> list[Steady]:
     """The states at the limit's p at the LIMIT_FACTORS offsets, nearest first (`near_limit`)."""
-    return [near_limit(steady, f) for f in LIMIT_FACTORS]
+    offset = surface_offset(steady)
+    return [near_limit(steady, f, offset) for f in LIMIT_FACTORS]
 
 
 def extrapolated(sigma: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

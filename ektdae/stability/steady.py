@@ -159,11 +159,17 @@ def _refuse(where: str, failures: list[str]) -> None:
         raise ValueError(f"{where} is not a steady solution as stored: {'; '.join(failures)}")
 
 
+def bed_at_limit(steady: Steady) -> bool:
+    """A bed solved at the offset's limit (eps_i = 0): `ektdae.stability` extrapolates its spectrum
+    (stability/limit.py); other analyses refuse it (`refuse_the_limit`)."""
+    return bool(steady.has_bed and steady.params.eps_i == 0)
+
+
 def refuse_the_limit(steady: Steady, where: str) -> None:
     """A bed at the offset's limit (eps_i = 0): ValueError for an analysis that needs the state itself. Its
     collocation is not resolved next to the singular line of (3.11) (docs/stability.md); `ektdae.stability`
     extrapolates the spectrum from fixed offsets instead (stability/limit.py)."""
-    if steady.has_bed and steady.params.eps_i == 0:
+    if bed_at_limit(steady):
         raise ValueError(
             f"{where} has a bed at the limit of the interface offset (eps_i = 0): this analysis needs a fixed offset "
             "(Params(eps_i=...)); ektdae.stability extrapolates a bed's spectrum to the limit (docs/stability.md)"

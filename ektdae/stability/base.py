@@ -304,6 +304,14 @@ NEAR_LINE = 0.5
 LAYER_RATIO = 100.0
 #: The last piece of the layer spans at least this ratio (else it joins the one before).
 LAYER_LAST = 3.0
+#: The layer's pieces end LAYER_REACH / sr^2 depths (h2 - y0) from y0, where the square-root law sr^2 ~ y - y0 would
+#: put sr at sqrt(LAYER_REACH): the state has left the line well before (sr saturates below 1). Without that end,
+#: a collisional piece that reaches far (kt's, the section 5.1 flows': no closure switch near the surface) was one
+#: mapped piece over the whole flow (docs/stability.md, "Next to the singular line").
+LAYER_REACH = 10.0
+#: Past the layer's end, plain pieces (each of its own degree) each span this ratio of distances from y0: the
+#: state's branch point at y0 then lies 1/9 of a piece's length before it.
+BEYOND_RATIO = 10.0
 
 
 def surface_layer(system: ShootingSystem, X: np.ndarray, h2: float) -> tuple[float, float]:
@@ -321,20 +329,28 @@ def surface_layer(system: ShootingSystem, X: np.ndarray, h2: float) -> tuple[flo
 
 def layer_pieces(first: Chebyshev, n: int, system: ShootingSystem, X: np.ndarray, h2: float) -> list[Chebyshev]:
     """The collisional piece at the bed surface, or, where the surface lies close to the singular line of (3.11)
-    (sr < NEAR_LINE), that piece cut at y0 + (h2 - y0) LAYER_RATIO^j, each mapped to s ~ (y - y0)^(1/2), in
-    which the layer's base state is regular; the perturbations there follow the displaced surface
-    (`operator._follow_surface`)."""
+    (sr < NEAR_LINE), that piece cut at y0 + (h2 - y0) LAYER_RATIO^j up to the layer's end (LAYER_REACH), each
+    mapped to s ~ (y - y0)^(1/2), in which the layer's base state is regular, and plain pieces beyond; the
+    perturbations in the layer's pieces follow the displaced surface (`operator._follow_surface`)."""
     sr, depth = surface_layer(system, X, h2)
     if not sr < NEAR_LINE or not math.isfinite(depth):
         return [first]
     origin = h2 - depth
+    end = origin + depth * max(LAYER_RATIO, LAYER_REACH / sr**2)
+    if (first.b - origin) / (end - origin) <= LAYER_LAST:
+        end = first.b
     cuts = [first.a]
     c = origin + depth * LAYER_RATIO
-    while c < first.b and (first.b - origin) / (c - origin) > LAYER_LAST:
+    while c < end and (end - origin) / (c - origin) > LAYER_LAST:
         cuts.append(c)
         c = origin + (c - origin) * LAYER_RATIO
-    cuts.append(first.b)
-    return [Chebyshev(n, lo, hi, origin=origin) for lo, hi in zip(cuts[:-1], cuts[1:], strict=True)]
+    cuts.append(end)
+    layer = [Chebyshev(n, lo, hi, origin=origin) for lo, hi in zip(cuts[:-1], cuts[1:], strict=True)]
+    beyond = [end]
+    while (first.b - origin) / (beyond[-1] - origin) > BEYOND_RATIO:
+        beyond.append(origin + (beyond[-1] - origin) * BEYOND_RATIO)
+    beyond.append(first.b)
+    return layer + [Chebyshev(n, lo, hi) for lo, hi in zip(beyond[:-1], beyond[1:], strict=True) if hi > lo]
 
 
 def _adapted_pieces(system, X, region: str, grids: list[Chebyshev], params: Params, kernels: dict) -> list[RegionBase]:

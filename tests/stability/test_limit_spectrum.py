@@ -10,7 +10,9 @@ at the limit is analysed as any other. The checks:
   eigenvalue at a fourth, nearer offset (1.02 times the limit's, solved and analysed on its own at n = 48) lies
   within the estimate;
 * the short-wave mode of the high branch, which moves ever faster towards the limit, is not known there, and the
-  verdict at its k says "unresolved"; the mutant (every extrapolation taken as known) calls it unstable.
+  verdict at its k says "unresolved"; the mutant (every extrapolation taken as known) calls it unstable;
+* closure variants: the mass mode and the kinematic wave hold at the limit, and with kt they fail on the mutant
+  whose layer pieces have no end (base.LAYER_REACH).
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ import pytest
 
 import ektdae
 from ektdae import Params
-from ektdae.stability import limit
+from ektdae.stability import base, limit
 
 R, Q = 14.0, 150.0
 KS = [0.0, 1e-6, 1e-3, 1e-2, 0.1]
@@ -133,12 +135,9 @@ def test_a_state_of_the_extrapolation_that_does_not_solve_is_a_clear_error(at_li
         ektdae.stability(ds, k=[0.0], parity="symmetric", modes=2, functions=0, check=False)
 
 
-@pytest.mark.parametrize("model", ["kt"])
-def test_closure_variants_at_the_limit_are_right_or_say_unresolved(model):
-    """Another closure (kt's dissipation length): the mass mode and the kinematic wave at the limit either hold (to
-    1e-8 and to 1e-4 of dQ/dM) or the verdict at their k is "unresolved", never a confident wrong answer. kt's
-    states next to the line are not resolved at n = 32 (its wave is 1e-3 off dQ/dM, and n against 1.5 n differs by
-    4e-2 at k = 0); Torquato's g0 holds both (measured, 30 s: not in the suite)."""
+def _variant_holds(model: str) -> tuple[dict[float, bool], dict[float, str]]:
+    """Whether the mass mode (to 1e-8) and the kinematic wave (to 1e-4 of dQ/dM) hold at the limit with a closure
+    variant, and the verdicts at their k."""
     prm = Params(eps_i=0.0, model=model)
     ds = ektdae.solve(R, Q=Q, branch="high", params=prm)
     assert int(ds.has_bed) == 1
@@ -148,7 +147,24 @@ def test_closure_variants_at_the_limit_are_right_or_say_unresolved(model):
     c = st.phase_speed.sel(k=1e-6).values
     wave = int(np.nanargmin(np.abs(c - dq_dm)))
     holds = {0.0: abs(float(st.growth_rate.sel(k=0.0)[0])) < 1e-8, 1e-6: abs(c[wave] / dq_dm - 1.0) < 1e-4}
-    said = {k: str(st.verdict.sel(k=k).values) for k in holds}
-    assert all(holds[k] or said[k] == "unresolved" for k in holds), (holds, said, c[wave], dq_dm)
-    if model == "torquato":
-        assert all(holds.values())
+    holds[1e-6] &= int(st.limit_known.sel(k=1e-6)[wave]) == 1 and int(st.resolved.sel(k=1e-6)[wave]) == 1
+    return holds, {k: str(st.verdict.sel(k=k).values) for k in holds}
+
+
+@pytest.mark.parametrize("model", ["kt", "kt+torquato"])
+def test_closure_variants_hold_at_the_limit(model):
+    """Closure variants with a bed at R = 14, Q = 150: the mass mode and the kinematic wave at the limit, known and
+    resolved (the wave 3.5e-5 and 3.6e-5 off dQ/dM). torquato alone holds too (3.2e-6; 40 s, not in the suite:
+    `python docs/tools/limit_variants.py`); johnson-jackson's flow has no bed there."""
+    holds, said = _variant_holds(model)
+    assert all(holds.values()), (holds, said)
+    assert said[1e-6] == "unstable"  # the wave grows like k^2 on the high branch
+
+
+def test_kt_at_the_limit_without_the_layers_end_is_not_resolved(monkeypatch):
+    """The mutant: the layer's pieces to the end of kt's collisional piece at the surface (the whole flow, no closure
+    switch near the surface; base.LAYER_REACH = inf, as before the layer had an end). Then the states next to the
+    line are not resolved (the wave 8e-4 off dQ/dM at 1.1 times the offset), and the check fails."""
+    monkeypatch.setattr(base, "LAYER_REACH", math.inf)
+    holds, said = _variant_holds("kt")
+    assert not all(holds.values()), (holds, said)

@@ -1,0 +1,71 @@
+"""Print the measurements of docs/stability.md on the closure variants at the offset's limit and on the layer's end
+(base.LAYER_REACH): the mass mode and the kinematic wave at the limit for each variant with a bed at R = 14,
+Q = 150 (high branch, n = 32), and, at 1.1 times the limit's offset, kt's and the section 5.1 flow's (R = 20,
+Q = 105, its material) long waves against the state's own dQ/dM without the layer's end and with it (not a test;
+two minutes).
+
+    .venv/bin/python docs/tools/limit_variants.py
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+
+import numpy as np
+
+import ektdae
+from ektdae.paper.runs import MAT_51
+from ektdae.results.dataset import params_of
+
+base_mod = importlib.import_module("ektdae.stability.base")
+R, Q, K = 14.0, 150.0, 1e-6
+VARIANTS = ("kt", "torquato", "kt+torquato", "johnson-jackson")
+
+
+def dq_dm(ds) -> float:
+    """dQ/dM of the family through ds (its own interface condition) from two solves at p (1 +- 1e-4)."""
+    p, prm, r = float(ds.p), params_of(ds), float(ds.y[-1])
+    a, b = (ektdae.solve(r, p=p * (1 + h), params=prm, guess=ds) for h in (1e-4, -1e-4))
+    return (float(a.Q) - float(b.Q)) / (float(b.s[-1]) - float(a.s[-1]))
+
+
+def long_waves(ds, n: int) -> str:
+    """The largest growth rate at k = 0 (the mass mode's 0 is right) and the kinematic wave against dQ/dM."""
+    c = dq_dm(ds)
+    st = ektdae.stability(ds, k=[0.0, K], n=n, parity="symmetric", modes=3, functions=0, check=False)
+    i = int(np.nanargmin(np.abs(st.phase_speed.sel(k=K).values - c)))
+    return (f"largest growth rate at k = 0 {float(st.growth_rate.sel(k=0.0).max()):+.2g}, kinematic wave "
+            f"{float(st.phase_speed.sel(k=K)[i]) / c - 1.0:+.1e} off dQ/dM")  # fmt: skip
+
+
+def main() -> None:
+    for model in VARIANTS:
+        prm = ektdae.Params(eps_i=0.0, model=model)
+        lim = ektdae.solve(R, Q=Q, branch="high", params=prm)
+        if not int(lim.has_bed):
+            print(f"{model}: no bed at the limit")
+            continue
+        st = ektdae.stability(lim, k=[0.0, K], parity="symmetric", modes=3, functions=0, check=True)
+        c = dq_dm(lim)
+        i = int(np.nanargmin(np.abs(st.phase_speed.sel(k=K).values - c)))
+        print(f"{model} at the limit: mass mode {float(st.growth_rate.sel(k=0.0)[0]):+.2g} (known "
+              f"{int(st.limit_known.sel(k=0.0)[0])}), kinematic wave {float(st.phase_speed.sel(k=K)[i]) / c - 1:+.1e} "
+              f"off dQ/dM (known {int(st.limit_known.sel(k=K)[i])}), verdicts {st.verdict.values}")  # fmt: skip
+    cases = (("kt", R, Q, {"model": "kt"}), ("the section 5.1 material", 20.0, 105.0, MAT_51))
+    for label, r, q, material in cases:
+        lim = ektdae.solve(r, Q=q, branch="high", params=ektdae.Params(eps_i=0.0, **material))
+        prm = ektdae.Params(eps_i=1.1 * float(lim.interface_offset), **material)
+        fixed = ektdae.solve(r, p=float(lim.p), params=prm, guess=lim)
+        for reach in (math.inf, base_mod.LAYER_REACH):
+            kept, base_mod.LAYER_REACH = base_mod.LAYER_REACH, reach
+            try:
+                for n in (32, 48, 64):
+                    print(f"{label}, R = {r:g}, Q = {q:g}, 1.1 x the limit's offset, LAYER_REACH = {reach:g}, "
+                          f"n = {n}: {long_waves(fixed, n)}")
+            finally:
+                base_mod.LAYER_REACH = kept
+
+
+if __name__ == "__main__":
+    main()

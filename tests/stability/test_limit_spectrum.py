@@ -135,11 +135,11 @@ def test_a_state_of_the_extrapolation_that_does_not_solve_is_a_clear_error(at_li
         ektdae.stability(ds, k=[0.0], parity="symmetric", modes=2, functions=0, check=False)
 
 
-def _variant_holds(model: str) -> tuple[dict[float, bool], dict[float, str]]:
+def _variant_holds(model: str, flow_rate: float = Q) -> tuple[dict[float, bool], dict[float, str]]:
     """Whether the mass mode (to 1e-8) and the kinematic wave (to 1e-4 of dQ/dM) hold at the limit with a closure
-    variant, and the verdicts at their k."""
+    variant (R = 14, the high branch), and the verdicts at their k."""
     prm = Params(eps_i=0.0, model=model)
-    ds = ektdae.solve(R, Q=Q, branch="high", params=prm)
+    ds = ektdae.solve(R, Q=flow_rate, branch="high", params=prm)
     assert int(ds.has_bed) == 1
     st = ektdae.stability(ds, k=[0.0, 1e-6], parity="symmetric", modes=3, functions=0, check=True)
     assert "limit_spectrum" in st.attrs
@@ -151,12 +151,12 @@ def _variant_holds(model: str) -> tuple[dict[float, bool], dict[float, str]]:
     return holds, {k: str(st.verdict.sel(k=k).values) for k in holds}
 
 
-@pytest.mark.parametrize("model", ["kt", "kt+torquato"])
-def test_closure_variants_hold_at_the_limit(model):
-    """Closure variants with a bed at R = 14, Q = 150: the mass mode and the kinematic wave at the limit, known and
-    resolved (the wave 3.5e-5 and 3.6e-5 off dQ/dM). torquato alone holds too (3.2e-6; 40 s, not in the suite:
-    `python docs/tools/limit_variants.py`); johnson-jackson's flow has no bed there."""
-    holds, said = _variant_holds(model)
+@pytest.mark.parametrize(("model", "flow_rate"), [("kt", Q), ("kt+torquato", Q), ("johnson-jackson", 60.0)])
+def test_closure_variants_hold_at_the_limit(model, flow_rate):
+    """Closure variants with a bed (johnson-jackson's flow has none at Q = 150): the mass mode and the kinematic wave
+    at the limit, known and resolved (the wave 3.5e-5, 3.6e-5 and 1.9e-5 off dQ/dM). torquato alone holds too
+    (3.3e-6; 40 s, not in the suite: `python docs/tools/limit_variants.py`)."""
+    holds, said = _variant_holds(model, flow_rate)
     assert all(holds.values()), (holds, said)
     assert said[1e-6] == "unstable"  # the wave grows like k^2 on the high branch
 

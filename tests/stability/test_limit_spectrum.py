@@ -151,11 +151,11 @@ def _variant_holds(model: str, flow_rate: float = Q) -> tuple[dict[float, bool],
     return holds, {k: str(st.verdict.sel(k=k).values) for k in holds}
 
 
-@pytest.mark.parametrize(("model", "flow_rate"), [("kt", Q), ("kt+torquato", Q), ("johnson-jackson", 60.0)])
+@pytest.mark.parametrize(("model", "flow_rate"), [("kt", Q), ("johnson-jackson", 60.0)])
 def test_closure_variants_hold_at_the_limit(model, flow_rate):
     """Closure variants with a bed (johnson-jackson's flow has none at Q = 150): the mass mode and the kinematic wave
-    at the limit, known and resolved (the wave 3.5e-5, 3.6e-5 and 1.9e-5 off dQ/dM). torquato alone holds too
-    (3.3e-6; 40 s, not in the suite: `python docs/tools/limit_variants.py`)."""
+    at the limit, known and resolved (the wave 3.5e-5 and 1.9e-5 off dQ/dM). torquato and kt+torquato hold too
+    (3.3e-6 and 3.6e-5; 30-40 s each, not in the suite: `python docs/tools/limit_variants.py`)."""
     holds, said = _variant_holds(model, flow_rate)
     assert all(holds.values()), (holds, said)
     assert said[1e-6] == "unstable"  # the wave grows like k^2 on the high branch

@@ -72,9 +72,11 @@ def _branch_key(run) -> str:
 
 
 def _limit_key() -> str:
-    from ..stability.limit import LIMIT_FACTORS, LIMIT_RTOL
+    """The limit's job: its states lie next to the singular line, so the layer's pieces' settings are in its key."""
+    from ..stability import base, limit
 
-    tag = _settings_tag(K_LIMIT, "dense", True, _discretisation(), LIMIT_FACTORS, LIMIT_RTOL)
+    layer = (base.NEAR_LINE, base.LAYER_RATIO, base.LAYER_LAST, base.LAYER_REACH, base.BEYOND_RATIO)
+    tag = _settings_tag(K_LIMIT, "dense", True, _discretisation(), limit.LIMIT_FACTORS, limit.LIMIT_RTOL, layer)
     return f"stability_{HIGH_LIMIT.name}_{tag}"
 
 

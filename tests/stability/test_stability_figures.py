@@ -140,3 +140,17 @@ def test_the_report_shows_the_high_branch_at_the_limit_with_its_estimate(results
     assert any("4.2e-07/4.6e-07/5.3e-07" in ln for ln in lines)
     lim = Results({sf.HIGH_LIMIT: xr.Dataset(attrs={"model_hash": "0123456789abcdef"})})
     assert [j.key for j in sf._jobs(["stability"], lim)] == [sf._limit_key()]
+
+
+def test_the_limits_job_is_keyed_on_the_layers_pieces(monkeypatch):
+    """The limit's states lie next to the singular line, where the layer's pieces (stability/base.py) discretise
+    them: a stored limit spectrum of another layer rule is another job."""
+    from ektdae.stability import base, limit
+
+    before = sf._limit_key()
+    for module, name, value in ((base, "LAYER_REACH", np.inf), (base, "BEYOND_RATIO", 3.0),
+                                (limit, "LIMIT_FACTORS", (1.1, 1.3, 1.5))):  # fmt: skip
+        with monkeypatch.context() as m:
+            m.setattr(module, name, value)
+            assert sf._limit_key() != before, name
+    assert sf._limit_key() == before

@@ -1,8 +1,8 @@
 """Print the measurements of docs/stability.md on the closure variants at the offset's limit and on the layer's end
-(base.LAYER_REACH): the mass mode and the kinematic wave at the limit for each variant at R = 14, Q = 150 (high
-branch, n = 32; Johnson-Jackson's at Q = 60 too, which has a bed), and, at 1.1 times the limit's offset, kt's and
-the section 5.1 flow's (R = 20, Q = 105, its material) long waves against the state's own dQ/dM without the
-layer's end and with it (not a test; two minutes).
+(base.LAYER_REACH): the mass mode and the kinematic wave at the limit for each closure variant and composition at
+R = 14, Q = 150 (high branch, n = 32; at Q = 60 where Q = 150 has no bed), and, at 1.1 times the limit's offset,
+kt's and the section 5.1 flow's (R = 20, Q = 105, its material) long waves against the state's own dQ/dM without
+the layer's end and with it (not a test; four minutes).
 
     .venv/bin/python docs/tools/limit_variants.py
 """
@@ -20,7 +20,10 @@ from ektdae.results.dataset import params_of
 
 base_mod = importlib.import_module("ektdae.stability.base")
 R, Q, K = 14.0, 150.0, 1e-6
-VARIANTS = (("kt", Q), ("torquato", Q), ("kt+torquato", Q), ("johnson-jackson", 150.0), ("johnson-jackson", 60.0))
+VARIANTS = ("kt", "torquato", "johnson-jackson", "kt+torquato", "kt+johnson-jackson", "torquato+johnson-jackson",
+            "kt+torquato+johnson-jackson")
+#: The flow rates tried in turn for a bed at the limit (Johnson-Jackson's wall: none at Q = 150).
+FLOW_RATES = (Q, 60.0)
 
 
 def dq_dm(ds) -> float:
@@ -40,18 +43,21 @@ def long_waves(ds, n: int) -> str:
 
 
 def main() -> None:
-    for model, flow_rate in VARIANTS:
-        prm = ektdae.Params(eps_i=0.0, model=model)
-        lim = ektdae.solve(R, Q=flow_rate, branch="high", params=prm)
-        if not int(lim.has_bed):
-            print(f"{model}, Q = {flow_rate:g}: no bed at the limit")
-            continue
-        st = ektdae.stability(lim, k=[0.0, K], parity="symmetric", modes=3, functions=0, check=True)
-        c = dq_dm(lim)
-        i = int(np.nanargmin(np.abs(st.phase_speed.sel(k=K).values - c)))
-        print(f"{model}, Q = {flow_rate:g}, at the limit: mass mode {float(st.growth_rate.sel(k=0.0)[0]):+.2g} (known "
-              f"{int(st.limit_known.sel(k=0.0)[0])}), kinematic wave {float(st.phase_speed.sel(k=K)[i]) / c - 1:+.1e} "
-              f"off dQ/dM (known {int(st.limit_known.sel(k=K)[i])}), verdicts {st.verdict.values}")  # fmt: skip
+    for model in VARIANTS:
+        for flow_rate in FLOW_RATES:
+            prm = ektdae.Params(eps_i=0.0, model=model)
+            lim = ektdae.solve(R, Q=flow_rate, branch="high", params=prm)
+            if not int(lim.has_bed):
+                print(f"{model}, Q = {flow_rate:g}: no bed at the limit")
+                continue
+            st = ektdae.stability(lim, k=[0.0, K], parity="symmetric", modes=3, functions=0, check=True)
+            c = dq_dm(lim)
+            i = int(np.nanargmin(np.abs(st.phase_speed.sel(k=K).values - c)))
+            known = int(st.limit_known.sel(k=0.0)[0]), int(st.limit_known.sel(k=K)[i])
+            print(f"{model}, Q = {flow_rate:g}, at the limit: mass mode {float(st.growth_rate.sel(k=0.0)[0]):+.2g} "
+                  f"(known {known[0]}), kinematic wave {float(st.phase_speed.sel(k=K)[i]) / c - 1:+.1e} off dQ/dM "
+                  f"(known {known[1]}), verdicts {st.verdict.values}")  # fmt: skip
+            break
     cases = (("kt", R, Q, {"model": "kt"}), ("the section 5.1 material", 20.0, 105.0, MAT_51))
     for label, r, q, material in cases:
         lim = ektdae.solve(r, Q=q, branch="high", params=ektdae.Params(eps_i=0.0, **material))

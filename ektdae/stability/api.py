@@ -12,7 +12,7 @@ import xarray as xr
 from ..progress import bar
 from ..results.dataset import KIND_SOLVE, KIND_TRACE, annotate, base_attrs, clean_attrs, param_attrs
 from . import limit
-from .base import DEGREE_LADDER, MIN_DEGREE, SMOOTH_TOL, BaseState, base_state
+from .base import DEGREE_LADDER, MIN_DEGREE, SMOOTH_TOL, BaseState, base_state, piece_kinds
 from .operator import FIELDS, PARITIES
 from .polynomial import OperatorPolynomial
 from .spectrum import INVERSE_ITERATIONS, dense_modes, eigenfunctions, mass_content, one_blas_thread, with_vectors
@@ -219,7 +219,8 @@ def _analysed(steady: Steady, ks, n, parities, modes, lead, check) -> dict:
     kind = complex if np.iscomplexobj(ks) else float  # real k: the real path as before, bit for bit
     rows = [_one_k(base, fine, kind(k), parities, modes, lead, y, polys, others) for k in ks]
     degrees = "/".join(str(rb.grid.n) for rb in base.regions)
-    out = {"rows": rows, "pieces": len(base.regions), "degrees": degrees, "seconds": time.perf_counter() - t0, "y": y}
+    out = {"rows": rows, "pieces": len(base.regions), "degrees": degrees, "kinds": piece_kinds(base),
+           "seconds": time.perf_counter() - t0, "y": y}  # fmt: skip
     if offsets is not None:
         out["limit_offsets"] = offsets
     return out
@@ -373,6 +374,7 @@ def _attrs(kind: str, s0: Steady, n: int, check: bool, method: str, parities, re
             "parities": ",".join(parities),
             "pieces": ",".join(str(r["pieces"]) for r in results),
             "degrees": ",".join(r["degrees"] for r in results),
+            "piece_kinds": ",".join(r["kinds"] for r in results),
             "discretisation": DISCRETISATION,
             "wall_time_s": seconds,
         }

@@ -353,6 +353,13 @@ def layer_pieces(first: Chebyshev, n: int, system: ShootingSystem, X: np.ndarray
     return layer + [Chebyshev(n, lo, hi) for lo, hi in zip(beyond[:-1], beyond[1:], strict=True) if hi > lo]
 
 
+
+
+def piece_kinds(base: BaseState) -> str:
+    """The pieces from the centreline out, a letter each: b the bed, l the layer's (mapped, following the displaced
+    bed surface: `layer_pieces`), c a plain collisional piece; e.g. "b/l/l/c/c"."""
+    return "/".join("b" if rb.region == BED else "l" if rb.grid.origin is not None else "c" for rb in base.regions)
+
 def _adapted_pieces(system, X, region: str, grids: list[Chebyshev], params: Params, kernels: dict) -> list[RegionBase]:
     """The pieces (grids of degree n) at their `piece_degree`, from one integration with output at the nodes of
     degree n (to measure the base state's smoothness) and of every degree the rule can give (the integrator's

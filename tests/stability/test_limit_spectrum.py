@@ -148,7 +148,9 @@ def _variant_holds(model: str, flow_rate: float = Q) -> tuple[dict[float, bool],
     wave = int(np.nanargmin(np.abs(c - dq_dm)))
     holds = {0.0: abs(float(st.growth_rate.sel(k=0.0)[0])) < 1e-8, 1e-6: abs(c[wave] / dq_dm - 1.0) < 1e-4}
     holds[1e-6] &= int(st.limit_known.sel(k=1e-6)[wave]) == 1 and int(st.resolved.sel(k=1e-6)[wave]) == 1
-    return holds, {k: str(st.verdict.sel(k=k).values) for k in holds}
+    said = {k: str(st.verdict.sel(k=k).values) for k in holds}
+    said["pieces"] = st.attrs["piece_kinds"]
+    return holds, said
 
 
 @pytest.mark.parametrize(("model", "flow_rate"), [("kt", Q), ("johnson-jackson", 60.0)])
@@ -159,6 +161,8 @@ def test_closure_variants_hold_at_the_limit(model, flow_rate):
     holds, said = _variant_holds(model, flow_rate)
     assert all(holds.values()), (holds, said)
     assert said[1e-6] == "unstable"  # the wave grows like k^2 on the high branch
+    if model == "kt":  # no closure switch near the surface: the layer ends inside the first collisional piece
+        assert said["pieces"].startswith("b/l/l/c"), said
 
 
 def test_kt_at_the_limit_without_the_layers_end_is_not_resolved(monkeypatch):

@@ -78,3 +78,29 @@ def test_without_the_layer_pieces_the_same_checks_fail(near_line, monkeypatch):
     monkeypatch.setattr(base_module, "NEAR_LINE", 0.0)
     top, speed_error = _spectrum_checks(ds, c)
     assert top > 1.0 or abs(speed_error) > 1e-4
+
+
+@pytest.mark.parametrize("reach", ["inside", "past"])
+def test_the_layers_pieces_end_where_the_layer_does_and_plain_pieces_take_the_rest(monkeypatch, reach):
+    """`layer_pieces` on a given surface layer (sr, h2 - y0): mapped pieces from the surface to y0 + (h2 - y0)
+    LAYER_REACH / sr^2, then plain pieces each spanning at most BEYOND_RATIO in y - y0, together the first piece;
+    a first piece that ends within LAYER_LAST of the layer's end is all layer."""
+    sr, depth, h2 = 0.1, 1e-4, 1.0
+    y0 = h2 - depth
+    end = y0 + depth * base_module.LAYER_REACH / sr**2
+    first = Chebyshev(32, h2, 20.0 if reach == "inside" else y0 + 2.0 * (end - y0))
+    monkeypatch.setattr(base_module, "surface_layer", lambda *args: (sr, depth))
+    grids = base_module.layer_pieces(first, 32, None, None, h2)
+    assert grids[0].a == first.a and grids[-1].b == first.b
+    assert all(lo.b == hi.a for lo, hi in zip(grids[:-1], grids[1:], strict=False))
+    layer = [g for g in grids if g.origin is not None]
+    plain = grids[len(layer) :]
+    assert layer and all(g.origin == pytest.approx(y0) for g in layer)
+    assert all(g.origin is None for g in plain)
+    if reach == "inside":
+        assert layer[-1].b == pytest.approx(end) and len(plain) == 3  # y - y0 from 0.1 to 1, 10 and 19
+        assert all((g.b - y0) / (g.a - y0) <= base_module.BEYOND_RATIO * (1 + 1e-12) for g in plain)
+    else:
+        assert not plain
+    monkeypatch.setattr(base_module, "surface_layer", lambda *args: (NEAR_LINE, depth))
+    assert base_module.layer_pieces(first, 32, None, None, h2) == [first]

@@ -305,9 +305,10 @@ LAYER_RATIO = 100.0
 #: The last piece of the layer spans at least this ratio (else it joins the one before).
 LAYER_LAST = 3.0
 #: The layer's pieces end LAYER_REACH / sr^2 depths (h2 - y0) from y0, where the square-root law sr^2 ~ y - y0 would
-#: put sr at sqrt(LAYER_REACH): the state has left the line well before (sr saturates below 1). Without that end,
-#: a collisional piece that reaches far (kt's, the section 5.1 flows': no closure switch near the surface) was one
-#: mapped piece over the whole flow (docs/stability.md, "Next to the singular line").
+#: put sr at sqrt(LAYER_REACH): the state has left the line well before (sr saturates below 1). Without an end
+#: (LAYER_REACH = inf), a collisional piece that reaches far (kt's, the section 5.1 material's: no closure switch
+#: near the surface) is one mapped piece over most of the flow, and kt's long waves next to the line are not
+#: resolved (docs/stability.md, "Next to the singular line").
 LAYER_REACH = 10.0
 #: Past the layer's end, plain pieces (each of its own degree) each span this ratio of distances from y0: the
 #: state's branch point at y0 then lies 1/9 of a piece's length before it.
@@ -353,12 +354,11 @@ def layer_pieces(first: Chebyshev, n: int, system: ShootingSystem, X: np.ndarray
     return layer + [Chebyshev(n, lo, hi) for lo, hi in zip(beyond[:-1], beyond[1:], strict=True) if hi > lo]
 
 
-
-
 def piece_kinds(base: BaseState) -> str:
     """The pieces from the centreline out, a letter each: b the bed, l the layer's (mapped, following the displaced
     bed surface: `layer_pieces`), c a plain collisional piece; e.g. "b/l/l/c/c"."""
     return "/".join("b" if rb.region == BED else "l" if rb.grid.origin is not None else "c" for rb in base.regions)
+
 
 def _adapted_pieces(system, X, region: str, grids: list[Chebyshev], params: Params, kernels: dict) -> list[RegionBase]:
     """The pieces (grids of degree n) at their `piece_degree`, from one integration with output at the nodes of

@@ -147,8 +147,10 @@ def summary(st: xr.Dataset) -> str:
     else:
         head += ", no convergence estimate (--no-check)"
     if "limit_spectrum" in a:
+        from ..stability.limit import LIMIT_RTOL
+
         head += (f"\nat the offset's limit: extrapolated from the offsets {a.get('limit_offsets')} (docs/stability.md; "
-                 "a verdict needs its modes' estimate within 1e-3)")  # fmt: skip
+                 f"a verdict needs its modes' estimate within {LIMIT_RTOL:g})")  # fmt: skip
     return head + "\n" + leading_table(st)
 
 

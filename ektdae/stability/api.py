@@ -74,7 +74,8 @@ UNITS = {
     "growth_rate_offsets": ("(g/d)^(1/2)", "growth rate of the mode at the fixed offsets of the extrapolation"),
     "frequency_offsets": ("(g/d)^(1/2)", "frequency of the mode at the fixed offsets of the extrapolation"),
     "limit_error": ("(g/d)^(1/2)", "error estimate of the extrapolated sigma (stability/limit.py)"),
-    "limit_known": ("1", "1 where the error estimate is at most 1e-3 of |sigma| (stability/limit.py)"),
+    "limit_known": ("1", f"1 where the error estimate is at most {limit.LIMIT_RTOL:g} of |sigma| "
+                         "(stability/limit.py)"),
 }
 
 
@@ -269,7 +270,7 @@ def _variables(result: dict, ks: np.ndarray, modes: int, lead: int, check: bool)
     else:  # a checked mode is settled where it is resolved at the nearest offset and known at the limit
         data.update(limit_data)
         m = min(CHECKED_MODES, modes)
-        ok = limit_ok[:, :m] & (resolved(diff, at_state[:, :m]) if check else True)
+        ok = limit_ok[:, :m] & (ok if check else True)  # ok: resolved at the nearest offset (above)
         spread = np.fmax(error[:, :m], diff) if check else error[:, :m]
         words = [verdict_at_k(sig[i].real, spread[i], sig[i, :m], ok=ok[i]) for i in range(len(rows))]
     data["verdict"] = ("k", np.array(words))
@@ -280,8 +281,8 @@ def _variables(result: dict, ks: np.ndarray, modes: int, lead: int, check: bool)
 LIMIT_SPECTRUM = (
     f"extrapolated linearly in the offset to its limit from the states at the limit's p with offsets "
     f"{limit.LIMIT_FACTORS} times the limit surface's (attrs limit_offsets; stability/limit.py): growth_rate and "
-    "frequency at the limit, limit_error its estimate, limit_known where that is at most 1e-3 relative; "
-    "eigenfunctions, mass content, the convergence estimate and the mode order are those of the nearest state"
+    f"frequency at the limit, limit_error its estimate, limit_known where that is at most {limit.LIMIT_RTOL:g} "
+    "relative; eigenfunctions, mass content, the convergence estimate and the mode order are those of the nearest state"
 )
 
 

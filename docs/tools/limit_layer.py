@@ -61,8 +61,8 @@ def frozen_growth_rate(rb, node: int, m: float = 1e5) -> float:
 
 def dq_dm(ds) -> float:
     """dQ/dM of the family through ds (its own offset) from two solves at p (1 +- 1e-4)."""
-    p, prm = float(ds.p), params_of(ds)
-    a, b = (ektdae.solve(R, p=p * (1 + s), params=prm, guess=ds) for s in (1e-4, -1e-4))
+    p, prm, width = float(ds.p), params_of(ds), float(ds.attrs["R"])
+    a, b = (ektdae.solve(width, p=p * (1 + s), params=prm, guess=ds) for s in (1e-4, -1e-4))
     return (float(a.Q) - float(b.Q)) / (float(b.s[-1]) - float(a.s[-1]))
 
 

@@ -13,10 +13,10 @@ import importlib
 import math
 
 import numpy as np
+from limit_layer import dq_dm  # docs/tools (the script's folder)
 
 import ektdae
 from ektdae.paper.runs import MAT_51
-from ektdae.results.dataset import params_of
 
 base_mod = importlib.import_module("ektdae.stability.base")
 R, Q, K = 14.0, 150.0, 1e-6
@@ -24,13 +24,6 @@ VARIANTS = ("kt", "torquato", "johnson-jackson", "kt+torquato", "kt+johnson-jack
             "kt+torquato+johnson-jackson")
 #: The flow rates tried in turn for a bed at the limit (Johnson-Jackson's wall: none at Q = 150).
 FLOW_RATES = (Q, 60.0)
-
-
-def dq_dm(ds) -> float:
-    """dQ/dM of the family through ds (its own interface condition) from two solves at p (1 +- 1e-4)."""
-    p, prm, r = float(ds.p), params_of(ds), float(ds.y[-1])
-    a, b = (ektdae.solve(r, p=p * (1 + h), params=prm, guess=ds) for h in (1e-4, -1e-4))
-    return (float(a.Q) - float(b.Q)) / (float(b.s[-1]) - float(a.s[-1]))
 
 
 def long_waves(ds, n: int) -> str:
